@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package vgrip needs to build, test and run, the toolchain included.
+# Idempotent: packages already present are left alone. Run as root (or with sudo available).
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain (a fresh Debian 12 has none of these)
+  build-essential cmake ninja-build git pkg-config ccache ca-certificates iproute2
+  # math and vision
+  libeigen3-dev libopencv-dev libvisp-dev libapriltag-dev libceres-dev
+  # transport, simulation
+  liblcm-dev liblcm-bin liblcm-java libbullet-dev
+  # configuration, command line, logging, reports
+  libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
+  # tests and benchmarks
+  catch2 libbenchmark-dev
+)
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then SUDO="sudo"; else
+    echo "install-deps: run as root (or install sudo): apt-get needs it" >&2; exit 1
+  fi
+fi
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+
+echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update
+$SUDO apt-get install -y --no-install-recommends "${missing[@]}"
+echo "install-deps: done"

@@ -1,0 +1,16 @@
+// The vgrip command: one executable, one subcommand per job.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "frame_command.hpp"
+#include "vgrip/bench/math_bench.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"vgrip: see, follow and grip moving parts with a stereo rig on a 6-DOF arm"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+  vgrip::apps::add_frame_command(app, exit_code);
+  vgrip::bench::add_bench_command(app, exit_code);
+  CLI11_PARSE(app, argc, argv);
+  return exit_code;
+}

@@ -1,0 +1,143 @@
+#include "vgrip/camera/camera_io.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace vgrip {
+
+namespace {
+[[noreturn]] void fail(const std::string& path, const std::string& why) {
+  throw std::runtime_error("camera file " + path + ": " + why);
+}
+
+PinholeCamera from_arrays(const std::string& path, int w, int h, const std::vector<double>& K,
+                          const std::vector<double>& D) {
+  if (K.size() != 9) fail(path, "camera matrix needs 9 numbers, got " + std::to_string(K.size()));
+  if (D.size() != 4 && D.size() != 5 && D.size() != 8 && D.size() != 0)
+    fail(path, "distortion needs 0, 4, 5 or 8 numbers, got " + std::to_string(D.size()));
+  for (std::size_t i = 5; i < D.size(); ++i)
+    if (D[i] != 0) fail(path, "rational distortion (k4..k6) is not supported");
+  PinholeCamera cam;
+  cam.width = w;
+  cam.height = h;
+  Mat3 Km;
+  Km << K[0], K[1], K[2], K[3], K[4], K[5], K[6], K[7], K[8];
+  try {
+    cam.intr = Intrinsics::from_K(Km);
+  } catch (const std::invalid_argument& e) {
+    fail(path, e.what());
+  }
+  double d[5] = {0, 0, 0, 0, 0};
+  for (std::size_t i = 0; i < D.size() && i < 5; ++i) d[i] = D[i];
+  cam.dist = {d[0], d[1], d[2], d[3], d[4]};
+  try {
+    cam.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(path, e.what());
+  }
+  return cam;
+}
+
+std::vector<double> mat_values(const cv::Mat& m) {
+  cv::Mat d;
+  m.convertTo(d, CV_64F);
+  d = d.reshape(1, 1);
+  return std::vector<double>(d.begin<double>(), d.end<double>());
+}
+}  // namespace
+
+PinholeCamera load_camera_opencv(const std::string& path) {
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) fail(path, "cannot open");
+  } catch (const cv::Exception& e) {
+    fail(path, std::string("not a valid OpenCV FileStorage file: ") + e.what());
+  }
+  cv::Mat K, D;
+  int w = 0, h = 0;
+  fs["camera_matrix"] >> K;
+  fs["distortion_coefficients"] >> D;
+  fs["image_width"] >> w;
+  fs["image_height"] >> h;
+  if (K.empty()) fail(path, "missing camera_matrix");
+  if (w <= 0 || h <= 0) fail(path, "missing or bad image_width / image_height");
+  return from_arrays(path, w, h, mat_values(K), D.empty() ? std::vector<double>{} : mat_values(D));
+}
+
+void save_camera_opencv(const PinholeCamera& cam, const std::string& path) {
+  cam.validate();
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  if (!fs.isOpened()) throw std::runtime_error("camera file " + path + ": cannot write");
+  const Mat3 K = cam.intr.K();
+  cv::Mat Km(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Km.at<double>(r, c) = K(r, c);
+  cv::Mat D = (cv::Mat_<double>(1, 5) << cam.dist.k1, cam.dist.k2, cam.dist.p1, cam.dist.p2, cam.dist.k3);
+  fs << "image_width" << cam.width << "image_height" << cam.height << "camera_matrix" << Km
+     << "distortion_coefficients" << D;
+}
+
+PinholeCamera load_camera_ros(const std::string& path) {
+  YAML::Node n;
+  try {
+    n = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    fail(path, std::string("not valid YAML: ") + e.what());
+  }
+  try {
+    if (!n["camera_matrix"] || !n["camera_matrix"]["data"]) fail(path, "missing camera_matrix.data");
+    const std::string model = n["distortion_model"] ? n["distortion_model"].as<std::string>() : "plumb_bob";
+    if (model != "plumb_bob" && model != "radtan")
+      fail(path, "distortion_model " + model + " is not supported (plumb_bob only)");
+    std::vector<double> D;
+    if (n["distortion_coefficients"] && n["distortion_coefficients"]["data"])
+      D = n["distortion_coefficients"]["data"].as<std::vector<double>>();
+    if (!n["image_width"] || !n["image_height"]) fail(path, "missing image_width / image_height");
+    return from_arrays(path, n["image_width"].as<int>(), n["image_height"].as<int>(),
+                       n["camera_matrix"]["data"].as<std::vector<double>>(), D);
+  } catch (const YAML::Exception& e) {
+    fail(path, std::string("malformed value: ") + e.what());
+  }
+}
+
+void save_camera_ros(const PinholeCamera& cam, const std::string& path, const std::string& camera_name) {
+  cam.validate();
+  const Mat3 K = cam.intr.K();
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  auto matrix = [&](const char* key, int rows, int cols, const std::vector<double>& data) {
+    out << YAML::Key << key << YAML::Value << YAML::BeginMap << YAML::Key << "rows" << YAML::Value << rows
+        << YAML::Key << "cols" << YAML::Value << cols << YAML::Key << "data" << YAML::Value << YAML::Flow
+        << data << YAML::EndMap;
+  };
+  out << YAML::BeginMap;
+  out << YAML::Key << "image_width" << YAML::Value << cam.width;
+  out << YAML::Key << "image_height" << YAML::Value << cam.height;
+  out << YAML::Key << "camera_name" << YAML::Value << camera_name;
+  matrix("camera_matrix", 3, 3, {K(0, 0), K(0, 1), K(0, 2), K(1, 0), K(1, 1), K(1, 2), 0, 0, 1});
+  out << YAML::Key << "distortion_model" << YAML::Value << "plumb_bob";
+  matrix("distortion_coefficients", 1, 5, {cam.dist.k1, cam.dist.k2, cam.dist.p1, cam.dist.p2, cam.dist.k3});
+  matrix("rectification_matrix", 3, 3, {1, 0, 0, 0, 1, 0, 0, 0, 1});
+  matrix("projection_matrix", 3, 4, {K(0, 0), K(0, 1), K(0, 2), 0, K(1, 0), K(1, 1), K(1, 2), 0, 0, 0, 1, 0});
+  out << YAML::EndMap;
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("camera file " + path + ": cannot write");
+  f << out.c_str() << "\n";
+}
+
+PinholeCamera load_camera(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error("camera file " + path + ": cannot open");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string s = ss.str();
+  if (s.find("distortion_model") != std::string::npos) return load_camera_ros(path);
+  return load_camera_opencv(path);
+}
+
+}  // namespace vgrip

@@ -1,0 +1,62 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_library(vgrip_test_main STATIC support/catch_main.cpp)
+target_link_libraries(vgrip_test_main PUBLIC Catch2::Catch2)
+target_include_directories(vgrip_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+# vgrip_add_test(module sources... DEPS libs...): one Catch2 executable per module, each TEST_CASE a ctest.
+function(vgrip_add_test module)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(test_${module} ${T_SOURCES})
+  target_link_libraries(test_${module} PRIVATE vgrip_test_main ${T_DEPS})
+  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES TIMEOUT 120)
+endfunction()
+
+vgrip_add_test(geometry SOURCES geometry/rotation_test.cpp geometry/transform_test.cpp geometry/kuka_test.cpp
+  DEPS vgrip::geometry)
+vgrip_add_test(camera SOURCES camera/camera_test.cpp camera/camera_io_test.cpp
+  DEPS vgrip::camera opencv_core opencv_calib3d)
+vgrip_add_test(stereo SOURCES stereo/triangulation_test.cpp stereo/epipolar_test.cpp
+  DEPS vgrip::stereo opencv_core opencv_calib3d)
+vgrip_add_test(pose SOURCES pose/absolute_orientation_test.cpp pose/pnp_test.cpp
+  DEPS vgrip::pose opencv_core opencv_calib3d)
+vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
+
+if(VGRIP_BUILD_APPS)
+  # The command line: exit codes and output of `vgrip frame`, and a short `vgrip bench math` run.
+  add_test(NAME "apps: frame --kuka prints both A,B,C sets"
+    COMMAND vgrip frame --kuka "{X 1200.5, Y -30, Z 850, A 90, B 0, C 180}")
+  set_tests_properties("apps: frame --kuka prints both A,B,C sets" PROPERTIES
+    PASS_REGULAR_EXPRESSION "abc_deg\\[0\\]: 90 0 180.*abc_deg\\[1\\]: -90 180 0")
+  add_test(NAME "apps: frame --json at gimbal lock"
+    COMMAND vgrip frame --json --kuka "{X 0, Y 0, Z 0, A 30, B 90, C 0}")
+  set_tests_properties("apps: frame --json at gimbal lock" PROPERTIES
+    PASS_REGULAR_EXPRESSION "\"gimbal_lock\":true")
+  add_test(NAME "apps: frame --quat-wxyz" COMMAND vgrip frame --json --quat-wxyz 0 1 0 0 --xyz-mm 1 2 3)
+  set_tests_properties("apps: frame --quat-wxyz" PROPERTIES
+    PASS_REGULAR_EXPRESSION "\"xyz_mm\":\\[1\\.0+[0-9]*,2\\.0+[0-9]*,3\\.0+[0-9]*\\]")
+  foreach(bad "{X 1, Y 2, Z 3, A 4, B 5}" "{X 1, Y 2, Z 3, A 4, B 5, C x}" "X 1 Y 2")
+    add_test(NAME "apps: frame rejects ${bad}" COMMAND vgrip frame --kuka "${bad}")
+    set_tests_properties("apps: frame rejects ${bad}" PROPERTIES WILL_FAIL TRUE)
+  endforeach()
+  add_test(NAME "apps: frame rejects a non-rigid matrix"
+    COMMAND vgrip frame --matrix "2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1")
+  set_tests_properties("apps: frame rejects a non-rigid matrix" PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME "apps: bench math --json"
+    COMMAND ${CMAKE_COMMAND} -DVGRIP=$<TARGET_FILE:vgrip> -P ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_json_check.cmake)
+  set_tests_properties("apps: bench math --json" PROPERTIES TIMEOUT 300)
+endif()
+
+# find_package(vgrip) from a separate project: install this build to a scratch prefix, then
+# configure, build and run tests/package/consumer against it.
+add_test(NAME "package: install and find_package(vgrip)"
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DCONSUMER_SRC=${CMAKE_CURRENT_SOURCE_DIR}/package/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package-check
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -DCXX_FLAGS=${CMAKE_CXX_FLAGS}
+    -DLINK_FLAGS=${CMAKE_EXE_LINKER_FLAGS}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.cmake)
+set_tests_properties("package: install and find_package(vgrip)" PROPERTIES TIMEOUT 600)
