@@ -38,7 +38,8 @@ Mat3 cross_covariance(const std::vector<Vec3>& p_A, const Vec3& cA, const std::v
   return S;
 }
 
-Mat3 horn_rotation(const Mat3& S) {
+// Horn's 4x4 symmetric N; its eigenvector of the largest eigenvalue is the quaternion of R.
+Eigen::Matrix4d horn_matrix(const Mat3& S) {
   const double sxx = S(0, 0), sxy = S(0, 1), sxz = S(0, 2), syx = S(1, 0), syy = S(1, 1), syz = S(1, 2),
                szx = S(2, 0), szy = S(2, 1), szz = S(2, 2);
   Eigen::Matrix4d N;
@@ -46,9 +47,51 @@ Mat3 horn_rotation(const Mat3& S) {
       syz - szy, sxx - syy - szz, sxy + syx, szx + sxz,   //
       szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy,  //
       sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(N);
-  const Eigen::Vector4d q = es.eigenvectors().col(3);  // largest eigenvalue
-  return rotation_from_quat({q[0], q[1], q[2], q[3]});
+  return N;
+}
+
+double det3(const Eigen::Matrix4d& M, int skip_r, int skip_c) {
+  int r[3], c[3];
+  for (int i = 0, k = 0; i < 4; ++i)
+    if (i != skip_r) r[k++] = i;
+  for (int i = 0, k = 0; i < 4; ++i)
+    if (i != skip_c) c[k++] = i;
+  return M(r[0], c[0]) * (M(r[1], c[1]) * M(r[2], c[2]) - M(r[1], c[2]) * M(r[2], c[1])) -
+         M(r[0], c[1]) * (M(r[1], c[0]) * M(r[2], c[2]) - M(r[1], c[2]) * M(r[2], c[0])) +
+         M(r[0], c[2]) * (M(r[1], c[0]) * M(r[2], c[1]) - M(r[1], c[1]) * M(r[2], c[0]));
+}
+
+// Largest eigenpair of N without a general eigensolver (the approach of Theobald's QCP): Newton on
+// the characteristic quartic det(N - l I) = l^4 + c2 l^2 + c1 l + c0 from an upper bound, then the
+// eigenvector as the largest column of adj(N - l I), which is rank one at a simple eigenvalue. Falls
+// back to the symmetric eigensolver when the top eigenvalue is (nearly) repeated.
+Mat3 horn_rotation(const Mat3& S, double bound) {
+  const Eigen::Matrix4d N = horn_matrix(S);
+  const double c2 = -2.0 * S.squaredNorm(), c1 = -8.0 * S.determinant(), c0 = N.determinant();
+  double l = bound;
+  for (int it = 0; it < 50; ++it) {
+    const double l2 = l * l;
+    const double p = (l2 + c2) * l2 + c1 * l + c0, dp = 4 * l2 * l + 2 * c2 * l + c1;
+    if (dp == 0) break;
+    const double step = p / dp;
+    l -= step;
+    if (std::abs(step) <= 1e-13 * std::abs(l)) break;
+  }
+  Eigen::Matrix4d M = N;
+  M.diagonal().array() -= l;
+  Eigen::Vector4d best = Eigen::Vector4d::Zero();
+  for (int c = 0; c < 4; ++c) {
+    Eigen::Vector4d v;
+    for (int r = 0; r < 4; ++r) v[r] = ((r + c) % 2 ? -1.0 : 1.0) * det3(M, c, r);  // column c of adj(M)
+    if (v.squaredNorm() > best.squaredNorm()) best = v;
+  }
+  const double scale = std::max(1e-300, N.cwiseAbs().maxCoeff());
+  if (!(best.norm() > 1e-9 * scale * scale * scale)) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(N);
+    best = es.eigenvectors().col(3);
+  }
+  best.normalize();
+  return rotation_from_quat({best[0], best[1], best[2], best[3]});
 }
 
 Mat3 svd_rotation(const Mat3& S) {
@@ -117,13 +160,15 @@ PoseFit absolute_orientation(const std::vector<Vec3>& p_A, const std::vector<Vec
   if (opt.method == AbsoluteOrientationMethod::ThreePoint) {
     if (!three_point(p_A, p_B, fit.X)) {
       fit.status = FitStatus::Degenerate;
-      fit.message = "three-point system is singular";
+      fit.message = "three-point system is singular (points collinear or coincident)";
       return fit;
     }
   } else {
     const Vec3 cA = centroid(p_A), cB = centroid(p_B);
     const Mat3 S = cross_covariance(p_A, cA, p_B, cB);
-    const Mat3 R = opt.method == AbsoluteOrientationMethod::Horn ? horn_rotation(S) : svd_rotation(S);
+    double bound = 0;  // lambda_max <= (sum |a - cA|^2 + sum |b - cB|^2) / 2
+    for (std::size_t i = 0; i < p_A.size(); ++i) bound += (p_A[i] - cA).squaredNorm() + (p_B[i] - cB).squaredNorm();
+    const Mat3 R = opt.method == AbsoluteOrientationMethod::Horn ? horn_rotation(S, 0.5 * bound) : svd_rotation(S);
     fit.X = Transform::Identity();
     fit.X.linear() = R;
     fit.X.translation() = cA - R * cB;

@@ -24,7 +24,10 @@ const AbsoluteOrientationMethod kAll[] = {AbsoluteOrientationMethod::Horn, Absol
 TEST_CASE("every absolute orientation method recovers X_AB exactly from noise-free points", "[pose]") {
   std::mt19937 rng(1);
   for (int trial = 0; trial < 200; ++trial) {
-    const Transform X_AB = random_transform(rng);
+    Transform X_AB = random_transform(rng);
+    if (trial % 10 == 0) X_AB.linear().setIdentity();  // no rotation
+    if (trial % 10 == 1) X_AB.linear() = Eigen::AngleAxisd(M_PI, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+    if (trial % 10 == 2) X_AB.linear() = Eigen::AngleAxisd(M_PI, Vec3::UnitZ()).toRotationMatrix();
     const std::vector<Vec3> p_B = cloud(rng, 3 + trial % 8);
     std::vector<Vec3> p_A;
     for (const Vec3& p : p_B) p_A.push_back(X_AB * p);

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Sets up a Debian 12 machine and runs vgrip's tests: installs the packages, then configures, builds
+# (ccache, 2 jobs) and runs ctest for each preset named (default: release and asan).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/install-deps.sh
+
+presets=("$@")
+[ ${#presets[@]} -gt 0 ] || presets=(release asan)
+
+export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
+export CCACHE_MAXSIZE="${CCACHE_MAXSIZE:-2G}"
+
+for p in "${presets[@]}"; do
+  echo "=== vgrip tests: preset $p ==="
+  cmake --preset "$p"
+  cmake --build --preset "$p"
+  ctest --preset "$p" --output-on-failure
+done
+ccache --show-stats 2>/dev/null | grep -iE "hits|misses" || true
