@@ -21,8 +21,9 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgcodecs)
 find_package(yaml-cpp REQUIRED)
+find_package(Ceres 2 REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
@@ -60,13 +61,19 @@ vgrip_add_module(pose
 vgrip_add_module(grip
   SOURCES src/grip/grip.cpp
   PUBLIC_DEPS vgrip::geometry vgrip::pose)
+vgrip_add_module(calib
+  SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp
+          src/calib/refine.cpp
+  PUBLIC_DEPS vgrip::pose vgrip::stereo
+  PRIVATE_DEPS Ceres::ceres yaml-cpp opencv_core opencv_calib3d opencv_imgcodecs)
 
 if(VGRIP_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   find_package(nlohmann_json 3 REQUIRED)
   add_subdirectory(bench)
-  add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp)
-  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip_bench CLI11::CLI11 nlohmann_json::nlohmann_json)
+  add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp)
+  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip_bench CLI11::CLI11
+    nlohmann_json::nlohmann_json yaml-cpp)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "timing.hpp"
+#include "vgrip/bench/calib_bench.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/grip/grip.hpp"
 #include "vgrip/pose/absolute_orientation.hpp"
@@ -247,6 +248,7 @@ std::vector<BenchRow> run_math_bench(const MathBenchOptions& opt) {
 void add_bench_command(CLI::App& app, int& exit_code) {
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks");
   bench->require_subcommand(1);
+  add_calib_bench(*bench, exit_code);
   CLI::App* math = bench->add_subcommand("math", "Time the math core next to OpenCV/Eigen peers, same run");
   auto opt = std::make_shared<MathBenchOptions>();
   auto json = std::make_shared<bool>(false);

@@ -22,6 +22,11 @@ vgrip_add_test(stereo SOURCES stereo/triangulation_test.cpp stereo/epipolar_test
 vgrip_add_test(pose SOURCES pose/absolute_orientation_test.cpp pose/pnp_test.cpp
   DEPS vgrip::pose opencv_core opencv_calib3d)
 vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
+vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp
+  DEPS vgrip::calib opencv_core opencv_calib3d)
+# The shared folder beside the checkout holds the real ViSP dataset.
+get_filename_component(VGRIP_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
+target_compile_definitions(test_calib PRIVATE VGRIP_SHARED_DIR="${VGRIP_SHARED_DIR}")
 
 if(VGRIP_BUILD_APPS)
   # The command line: exit codes and output of `vgrip frame`, and a short `vgrip bench math` run.
@@ -43,6 +48,15 @@ if(VGRIP_BUILD_APPS)
   add_test(NAME "apps: frame rejects a non-rigid matrix"
     COMMAND vgrip frame --matrix "2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1")
   set_tests_properties("apps: frame rejects a non-rigid matrix" PROPERTIES WILL_FAIL TRUE)
+  # calibrate: a synthetic dataset through the closed form and the least-squares refinement, end to end.
+  add_test(NAME "apps: calibrate synth then hand-eye"
+    COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+      "$<TARGET_FILE:vgrip> calibrate synth --out calib-cli --poses 8 && $<TARGET_FILE:vgrip> calibrate hand-eye calib-cli/dataset.yaml --method all --refine lsq --out calib-cli/calib.yaml --report calib-cli/report.json && grep -q X_FC2 calib-cli/calib.yaml && grep -q repeatability calib-cli/report.json")
+  add_test(NAME "apps: calibrate hand-eye refuses a missing dataset"
+    COMMAND vgrip calibrate hand-eye does-not-exist.yaml --out x.yaml)
+  set_tests_properties("apps: calibrate hand-eye refuses a missing dataset" PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME "apps: bench calib" COMMAND vgrip bench calib --trials 2 --ga-trials 1 --min-time 0.001)
+  set_tests_properties("apps: bench calib" PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "lsq robot-noise")
   add_test(NAME "apps: bench math --json"
     COMMAND ${CMAKE_COMMAND} -DVGRIP=$<TARGET_FILE:vgrip> -P ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_json_check.cmake)
   set_tests_properties("apps: bench math --json" PROPERTIES TIMEOUT 300)

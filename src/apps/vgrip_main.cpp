@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "calibrate_command.hpp"
 #include "frame_command.hpp"
 #include "vgrip/bench/math_bench.hpp"
 
@@ -10,6 +11,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int exit_code = 0;
   vgrip::apps::add_frame_command(app, exit_code);
+  vgrip::apps::add_calibrate_command(app, exit_code);
   vgrip::bench::add_bench_command(app, exit_code);
   CLI11_PARSE(app, argc, argv);
   return exit_code;

@@ -1,0 +1,192 @@
+#include "vgrip/bench/calib_bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <opencv2/calib3d.hpp>
+
+#include "timing.hpp"
+#include "vgrip/calib/refine.hpp"
+#include "vgrip/calib/synth.hpp"
+#include "vgrip/geometry/rotation.hpp"
+
+namespace vgrip::bench {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+struct Errors {
+  std::vector<double> deg, mm;
+  void add(const Transform& est, const Transform& gt) {
+    deg.push_back(rotation_distance(est.linear(), gt.linear()) / kDeg);
+    mm.push_back((est.translation() - gt.translation()).norm() * 1e3);
+  }
+};
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(std::min<double>(v.size() - 1, std::floor(q * (v.size() - 1) + 0.5)))];
+}
+
+void to_cv(const Transform& X, cv::Mat& R, cv::Mat& t) {
+  R = cv::Mat(3, 3, CV_64F);
+  t = cv::Mat(3, 1, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) R.at<double>(r, c) = X.linear()(r, c);
+    t.at<double>(r) = X.translation()[r];
+  }
+}
+
+}  // namespace
+
+void run_calib_bench(const CalibBenchOptions& opt) {
+  std::map<std::string, Errors> err;
+  const std::vector<std::string> order = {"tsai", "park", "daniilidis", "opencv tsai", "opencv park",
+                                          "opencv daniilidis", "lsq", "ga (chapter)", "lsq robot-noise+priors",
+                                          "park robot-noise"};
+  for (int trial = 0; trial < opt.trials; ++trial) {
+    if (opt.progress && (trial % 10 == 0 || trial + 1 == opt.trials))
+      std::fprintf(stderr, "bench calib: trial %d/%d\n", trial + 1, opt.trials);
+    SynthOptions so;
+    so.seed = 1000 + trial;
+    so.poses = opt.stations;
+    const SynthDataset s = make_synth_dataset(so);
+    std::optional<RigCalibration> park;
+    for (HandEyeMethod m : {HandEyeMethod::Tsai, HandEyeMethod::Park, HandEyeMethod::Daniilidis}) {
+      const ClosedFormRig cf = calibrate_closed_form(s.data, m);
+      if (!cf.ok()) continue;
+      err[to_string(m)].add(cf.calib.X_hand.at("C1"), s.X_FC1);
+      err[to_string(m)].add(cf.calib.X_hand.at("C2"), s.X_FC2);
+      if (m == HandEyeMethod::Park) park = cf.calib;
+    }
+    // OpenCV on the same target poses, camera 1.
+    const auto poses = target_poses(s.data, "C1");
+    std::vector<cv::Mat> Rg, tg, Rc, tc;
+    for (std::size_t k = 0; k < poses.size(); ++k) {
+      if (!poses[k]) continue;
+      cv::Mat a, b, c, d;
+      to_cv(s.data.stations[k].X_RF, a, b);
+      to_cv(*poses[k], c, d);
+      Rg.push_back(a);
+      tg.push_back(b);
+      Rc.push_back(c);
+      tc.push_back(d);
+    }
+    for (auto [name, m] : {std::pair{"opencv tsai", cv::CALIB_HAND_EYE_TSAI}, {"opencv park", cv::CALIB_HAND_EYE_PARK},
+                           {"opencv daniilidis", cv::CALIB_HAND_EYE_DANIILIDIS}}) {
+      cv::Mat R, t;
+      cv::calibrateHandEye(Rg, tg, Rc, tc, R, t, m);
+      Transform X = Transform::Identity();
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) X.linear()(r, c) = R.at<double>(r, c);
+        X.translation()[r] = t.at<double>(r);
+      }
+      X.linear() = nearest_rotation(X.linear());
+      err[name].add(X, s.X_FC1);
+    }
+    if (!park) continue;
+    const LsqResult l = refine_lsq(s.data, *park);
+    if (l.ok) {
+      err["lsq"].add(l.calib.X_hand.at("C1"), s.X_FC1);
+      err["lsq"].add(l.calib.X_hand.at("C2"), s.X_FC2);
+    }
+    if (trial < opt.ga_trials) {
+      const GaResult g = refine_ga(s.data, *park);
+      if (g.ok) {
+        err["ga (chapter)"].add(g.calib.X_hand.at("C1"), s.X_FC1);
+        err["ga (chapter)"].add(g.calib.X_hand.at("C2"), s.X_FC2);
+      }
+    }
+    SynthOptions noisy = so;
+    noisy.robot_noise_mm = 0.1;
+    noisy.robot_noise_deg = 0.01;
+    const SynthDataset sn = make_synth_dataset(noisy);
+    const ClosedFormRig pn = calibrate_closed_form(sn.data, HandEyeMethod::Park);
+    if (pn.ok()) {
+      err["park robot-noise"].add(pn.calib.X_hand.at("C1"), sn.X_FC1);
+      LsqOptions lo;
+      lo.robot_sigma_mm = 0.1;
+      lo.robot_sigma_deg = 0.01;
+      const LsqResult ln = refine_lsq(sn.data, pn.calib, lo);
+      if (ln.ok) err["lsq robot-noise+priors"].add(ln.calib.X_hand.at("C1"), sn.X_FC1);
+    }
+  }
+  std::cout << "accuracy over " << opt.trials << " trials, " << opt.stations
+            << " stations, 0.5 px, fx 2160 px, 8x6 board (errors of X_FC1 and X_FC2 pooled; OpenCV: X_FC1)\n";
+  std::cout << std::left << std::setw(26) << "method" << std::right << std::setw(8) << "n" << std::setw(12)
+            << "med deg" << std::setw(12) << "p95 deg" << std::setw(12) << "max deg" << std::setw(12) << "med mm"
+            << std::setw(12) << "p95 mm" << std::setw(12) << "max mm" << "\n";
+  for (const std::string& name : order) {
+    const Errors& e = err[name];
+    std::cout << std::left << std::setw(26) << name << std::right << std::setw(8) << e.deg.size() << std::fixed
+              << std::setprecision(3) << std::setw(12) << quantile(e.deg, 0.5) << std::setw(12) << quantile(e.deg, 0.95)
+              << std::setw(12) << quantile(e.deg, 1.0) << std::setw(12) << quantile(e.mm, 0.5) << std::setw(12)
+              << quantile(e.mm, 0.95) << std::setw(12) << quantile(e.mm, 1.0) << "\n";
+  }
+  // Time per call at 20 stations, vgrip next to OpenCV in the same run.
+  SynthOptions so;
+  so.poses = 20;
+  so.seed = 99;
+  const SynthDataset s = make_synth_dataset(so);
+  const auto poses = target_poses(s.data, "C1");
+  std::vector<HandEyeStation> st;
+  std::vector<cv::Mat> Rg, tg, Rc, tc;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    st.push_back({s.data.stations[k].X_RF, *poses[k]});
+    cv::Mat a, b, c, d;
+    to_cv(s.data.stations[k].X_RF, a, b);
+    to_cv(*poses[k], c, d);
+    Rg.push_back(a);
+    tg.push_back(b);
+    Rc.push_back(c);
+    tc.push_back(d);
+  }
+  std::cout << "\ntime per call at 20 stations (one camera; ms)\n";
+  std::cout << std::left << std::setw(26) << "method" << std::right << std::setw(12) << "vgrip" << std::setw(12)
+            << "opencv" << std::setw(10) << "ratio\n";
+  for (auto [m, cm] : {std::pair{HandEyeMethod::Tsai, cv::CALIB_HAND_EYE_TSAI}, {HandEyeMethod::Park, cv::CALIB_HAND_EYE_PARK},
+                       {HandEyeMethod::Daniilidis, cv::CALIB_HAND_EYE_DANIILIDIS}}) {
+    const double a = time_per_call_ns([&] { return solve_hand_eye(st, m).X(0, 3); }, opt.min_time_s, 3) * 1e-6;
+    const double b = time_per_call_ns(
+                         [&] {
+                           cv::Mat R, t;
+                           cv::calibrateHandEye(Rg, tg, Rc, tc, R, t, cm);
+                           return t.at<double>(0);
+                         },
+                         opt.min_time_s, 3) * 1e-6;
+    std::cout << std::left << std::setw(26) << to_string(m) << std::right << std::fixed << std::setprecision(3)
+              << std::setw(12) << a << std::setw(12) << b << std::setw(9) << std::setprecision(2) << a / b << "x\n";
+  }
+  const RigCalibration init = calibrate_closed_form(s.data, HandEyeMethod::Park).calib;
+  auto wall = [](const std::function<void()>& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e3;
+  };
+  std::cout << std::left << std::setw(26) << "lsq (2 cameras)" << std::right << std::setw(12)
+            << wall([&] { refine_lsq(s.data, init); }) << "\n";
+  std::cout << std::left << std::setw(26) << "ga (2 cameras, 300 gen)" << std::right << std::setw(12)
+            << wall([&] { refine_ga(s.data, init); }) << "\n";
+}
+
+void add_calib_bench(CLI::App& bench, int& exit_code) {
+  auto opt = std::make_shared<CalibBenchOptions>();
+  CLI::App* c = bench.add_subcommand("calib", "Hand-eye accuracy over seeded trials and time next to cv::calibrateHandEye");
+  c->add_option("--trials", opt->trials, "seeded trials")->check(CLI::PositiveNumber);
+  c->add_option("--stations", opt->stations, "stations per trial")->check(CLI::Range(3, 100));
+  c->add_option("--ga-trials", opt->ga_trials, "trials that also run the GA (slower)")->check(CLI::NonNegativeNumber);
+  c->add_option("--min-time", opt->min_time_s, "seconds per timing")->check(CLI::PositiveNumber);
+  c->callback([opt, &exit_code] {
+    run_calib_bench(*opt);
+    exit_code = 0;
+  });
+}
+
+}  // namespace vgrip::bench

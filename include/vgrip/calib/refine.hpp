@@ -1,0 +1,50 @@
+// Refinements of a closed-form rig calibration: the chapter's genetic algorithm (section 4.1) on
+// stereo repeatability, and vgrip's recommended least-squares bundle on reprojection error.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "vgrip/calib/rig_calibration.hpp"
+
+namespace vgrip {
+
+/// Least squares (Ceres, Huber loss) over X_hand of every camera and the target pose, minimising the
+/// reprojection error of every corner in every view. With robot noise priors each station's flange
+/// pose gets a correction, penalised by its standard deviation.
+struct LsqOptions {
+  double huber_px = 1.0;
+  double robot_sigma_mm = 0;   ///< > 0 with robot_sigma_deg: estimate per-station robot corrections
+  double robot_sigma_deg = 0;
+  int max_iterations = 100;
+};
+struct LsqResult {
+  RigCalibration calib;
+  bool ok = false;
+  std::string message;
+  double initial_rms_px = 0, final_rms_px = 0;
+  int iterations = 0;
+};
+LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const LsqOptions& opt = {});
+
+/// The chapter's GA with its parameters as defaults: 12 corrections (x, y, z, A, B, C of X_FC1 and
+/// X_FC2) coded as binary chains, fitness C - f(delta) with f of eq. (19): the sum over target points
+/// n and stations k >= 2 of |P_n1 - P_nk| (per coordinate) of stereo-triangulated points in the base.
+struct GaOptions {
+  int generations = 300, population = 40, elite = 5;
+  double p_crossover = 0.5, p_mutation = 0.05;  ///< mutation per bit
+  double range_mm = 5.0, range_deg = 0.5, precision = 1e-4;
+  unsigned seed = 1;
+  std::function<void(int generation, double best_f_m)> progress;  ///< called every generation
+};
+struct GaResult {
+  RigCalibration calib;
+  bool ok = false;
+  std::string message;
+  double f_initial_m = 0, f_final_m = 0;  ///< eq. (19) before and after, metres
+  double corrections[12] = {};            ///< mm and deg: dx dy dz dA dB dC for C1, then C2
+  int bits = 0;
+};
+GaResult refine_ga(const CalibDataset& d, const RigCalibration& init, const GaOptions& opt = {});
+
+}  // namespace vgrip

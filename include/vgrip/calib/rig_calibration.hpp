@@ -1,0 +1,67 @@
+// Hand-eye calibration of a whole rig from a dataset: target poses by PnP, a closed-form hand-eye
+// per camera, the target pose in the cell, and the measures a user judges a calibration by.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vgrip/calib/dataset.hpp"
+#include "vgrip/calib/hand_eye.hpp"
+
+namespace vgrip {
+
+/// A calibration of every camera of a rig. Eye-in-hand: X_hand[c] = X_FC, X_target = X_RT.
+/// Eye-to-hand: X_hand[c] = X_RC, X_target = X_FT.
+struct RigCalibration {
+  std::map<std::string, Transform> X_hand;
+  Transform X_target = Transform::Identity();
+  bool eye_to_hand = false;
+  std::string method;
+};
+
+/// X_CT for each station where the camera saw the target (planar PnP, LM-refined), nullopt elsewhere.
+std::vector<std::optional<Transform>> target_poses(const CalibDataset& d, const std::string& camera);
+
+/// Checks a dataset before solving; returns "" when usable, else what is wrong and where
+/// (fewer than 3 stations, a camera with fewer than 3 views, no two non-parallel rotation axes).
+std::string check_dataset(const CalibDataset& d);
+
+struct ClosedFormRig {
+  RigCalibration calib;
+  std::map<std::string, HandEyeResult> per_camera;
+  std::string message;  ///< non-empty on failure
+  bool ok() const { return message.empty(); }
+};
+
+/// A closed-form hand-eye for every camera, and the target pose as the chordal mean over all views.
+ClosedFormRig calibrate_closed_form(const CalibDataset& d, HandEyeMethod method, bool eye_to_hand = false);
+
+/// The robot chain G_k of a station: X_RF (eye-in-hand) or X_FR (eye-to-hand), so G_k X_hand X_CT = X_target.
+Transform robot_chain(const Transform& X_RF, bool eye_to_hand);
+
+/// The target pose in the cell implied by a calibration: chordal mean over all views of G_k X_hand X_CT_k.
+Transform estimate_target(const CalibDataset& d, const RigCalibration& c);
+
+/// RMS reprojection error (px) of the target corners through a calibration, for one camera.
+double reprojection_rms(const CalibDataset& d, const RigCalibration& c, const std::string& camera);
+
+/// How still the target stays in the cell: corners triangulated by the stereo pair C1-C2 at each
+/// station (eye-in-hand: mapped to the robot base) against their mean over stations.
+struct Repeatability {
+  int stations = 0, points = 0;
+  double rms_mm = 0;             ///< RMS distance of each station's point to the point's mean
+  double max_mm = 0;             ///< largest such distance
+  double max_vs_first_mm = 0;    ///< largest per-coordinate deviation from the first station (the chapter's measure)
+};
+std::optional<Repeatability> stereo_repeatability(const CalibDataset& d, const RigCalibration& c);
+
+/// Mono measure for one-camera datasets: the target pose in the cell from each station
+/// (G_k X_hand X_CT_k) against their mean, RMS of translation (mm) and rotation (deg).
+struct TargetScatter {
+  double rms_mm = 0, rms_deg = 0;
+};
+TargetScatter target_scatter(const CalibDataset& d, const RigCalibration& c, const std::string& camera);
+
+}  // namespace vgrip

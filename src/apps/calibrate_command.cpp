@@ -1,0 +1,204 @@
+#include "calibrate_command.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "vgrip/calib/refine.hpp"
+#include "vgrip/calib/synth.hpp"
+#include "vgrip/geometry/kuka.hpp"
+
+namespace vgrip::apps {
+
+namespace {
+
+struct SynthArgs {
+  SynthOptions opt;
+  std::string out;
+};
+
+struct HandEyeArgs {
+  std::string dataset, method = "all", refine = "lsq", out, report;
+  bool eye_to_hand = false;
+  double robot_sigma_mm = 0, robot_sigma_deg = 0;
+  unsigned seed = 1;
+};
+
+int run_synth(const SynthArgs& a) {
+  std::filesystem::create_directories(a.out);
+  const SynthDataset s = make_synth_dataset(a.opt);
+  save_calib_dataset(s.data, (std::filesystem::path(a.out) / "dataset.yaml").string());
+  save_ground_truth(s, (std::filesystem::path(a.out) / "ground_truth.yaml").string());
+  std::cout << "wrote " << a.out << "/dataset.yaml (" << s.data.stations.size() << " stations, "
+            << s.data.cameras.size() << " cameras) and " << a.out << "/ground_truth.yaml\n";
+  return 0;
+}
+
+nlohmann::json camera_json(const CalibDataset& d, const RigCalibration& c, const std::string& cam) {
+  return {{"X", row_major(c.X_hand.at(cam))},
+          {"kuka", format_kuka_frame(kuka_from_transform(c.X_hand.at(cam)))},
+          {"reprojection_rms_px", reprojection_rms(d, c, cam)}};
+}
+
+nlohmann::json calib_json(const CalibDataset& d, const RigCalibration& c) {
+  nlohmann::json j;
+  j["method"] = c.method;
+  for (const auto& [cam, X] : c.X_hand) j["cameras"][cam] = camera_json(d, c, cam);
+  j["X_target"] = row_major(c.X_target);
+  if (const auto rep = stereo_repeatability(d, c))
+    j["repeatability"] = {{"stations", rep->stations}, {"points", rep->points}, {"rms_mm", rep->rms_mm},
+                          {"max_mm", rep->max_mm}, {"max_vs_first_mm", rep->max_vs_first_mm}};
+  for (const auto& [cam, X] : c.X_hand) {
+    const TargetScatter s = target_scatter(d, c, cam);
+    j["target_scatter"][cam] = {{"rms_mm", s.rms_mm}, {"rms_deg", s.rms_deg}};
+  }
+  return j;
+}
+
+void write_calib(const RigCalibration& c, const std::string& path) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(15);
+  out << YAML::BeginMap << YAML::Key << "method" << YAML::Value << c.method;
+  out << YAML::Key << "eye_to_hand" << YAML::Value << c.eye_to_hand;
+  const std::string prefix = c.eye_to_hand ? "X_R" : "X_F";
+  for (const auto& [cam, X] : c.X_hand) out << YAML::Key << prefix + cam << YAML::Value << YAML::Flow << row_major(X);
+  out << YAML::Key << (c.eye_to_hand ? "X_FT" : "X_RT") << YAML::Value << YAML::Flow << row_major(c.X_target);
+  out << YAML::Key << "kuka" << YAML::Value << YAML::BeginMap;
+  for (const auto& [cam, X] : c.X_hand)
+    out << YAML::Key << prefix + cam << YAML::Value << format_kuka_frame(kuka_from_transform(X));
+  out << YAML::EndMap << YAML::EndMap;
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("cannot write " + path);
+  f << out.c_str() << "\n";
+}
+
+int run_hand_eye(const HandEyeArgs& a) {
+  const CalibDataset d = load_calib_dataset(a.dataset);
+  nlohmann::json report;
+  report["dataset"] = a.dataset;
+  std::vector<Transform> X_RF;
+  for (const auto& s : d.stations) X_RF.push_back(a.eye_to_hand ? s.X_RF.inverse() : s.X_RF);
+  const StationDiversity div = station_diversity(X_RF);
+  report["station_diversity"] = {{"stations", div.stations},
+                                 {"axis_strength_deg", {div.axis_strength_deg[0], div.axis_strength_deg[1], div.axis_strength_deg[2]}},
+                                 {"adequate", div.adequate},
+                                 {"advice", div.advice}};
+  std::cerr << "stations: " << div.advice << "\n";
+  const std::string problem = check_dataset(d);
+  if (!problem.empty()) throw std::runtime_error(a.dataset + ": " + problem);
+
+  std::vector<HandEyeMethod> methods;
+  if (a.method == "all")
+    methods = {HandEyeMethod::Tsai, HandEyeMethod::Park, HandEyeMethod::Daniilidis};
+  else
+    methods = {hand_eye_method_from_string(a.method)};
+  std::optional<RigCalibration> best;
+  double best_rms = INFINITY;
+  for (HandEyeMethod m : methods) {
+    const ClosedFormRig r = calibrate_closed_form(d, m, a.eye_to_hand);
+    if (!r.ok()) throw std::runtime_error(std::string(to_string(m)) + ": " + r.message);
+    nlohmann::json jm = calib_json(d, r.calib);
+    for (const auto& [cam, he] : r.per_camera) {
+      jm["cameras"][cam]["rot_residual_deg"] = he.rot_residual_deg;
+      jm["cameras"][cam]["trans_residual_mm"] = he.trans_residual_mm;
+    }
+    report["methods"][to_string(m)] = jm;
+    double rms = 0;
+    for (const auto& [cam, X] : r.calib.X_hand) rms += reprojection_rms(d, r.calib, cam);
+    std::cerr << to_string(m) << ": reprojection " << rms / r.calib.X_hand.size() << " px\n";
+    if (rms < best_rms) {
+      best_rms = rms;
+      best = r.calib;
+    }
+  }
+  RigCalibration result = *best;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (a.refine == "lsq") {
+    LsqOptions o;
+    o.robot_sigma_mm = a.robot_sigma_mm;
+    o.robot_sigma_deg = a.robot_sigma_deg;
+    const LsqResult r = refine_lsq(d, result, o);
+    if (!r.ok) throw std::runtime_error("least-squares refinement: " + r.message);
+    std::cerr << "lsq: reprojection " << r.initial_rms_px << " -> " << r.final_rms_px << " px in " << r.iterations
+              << " iterations\n";
+    result = r.calib;
+  } else if (a.refine == "ga") {
+    GaOptions o;
+    o.seed = a.seed;
+    o.progress = [&](int g, double f) {
+      if (g % 25 == 0 || g == o.generations)
+        std::fprintf(stderr, "ga: generation %3d/%d  f = %.3f mm\n", g, o.generations, f * 1e3);
+    };
+    const GaResult r = refine_ga(d, result, o);
+    if (!r.ok) throw std::runtime_error("GA: " + r.message);
+    report["ga"] = {{"f_initial_mm", r.f_initial_m * 1e3}, {"f_final_mm", r.f_final_m * 1e3}, {"bits", r.bits},
+                    {"corrections_mm_deg", std::vector<double>(r.corrections, r.corrections + 12)}};
+    result = r.calib;
+  } else if (a.refine != "none") {
+    throw std::runtime_error("--refine must be none, ga or lsq");
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  report["result"] = calib_json(d, result);
+  report["result"]["refine"] = a.refine;
+  report["result"]["refine_seconds"] = secs;
+  write_calib(result, a.out);
+  if (!a.report.empty()) std::ofstream(a.report) << report.dump(1) << "\n";
+  std::cout << "wrote " << a.out << " (" << result.method << ")\n";
+  for (const auto& [cam, X] : result.X_hand)
+    std::cout << (a.eye_to_hand ? "X_R" : "X_F") << cam << " " << format_kuka_frame(kuka_from_transform(X)) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_calibrate_command(CLI::App& app, int& exit_code) {
+  CLI::App* cal = app.add_subcommand("calibrate", "Hand-eye calibration");
+  cal->require_subcommand(1);
+
+  auto sa = std::make_shared<SynthArgs>();
+  CLI::App* synth = cal->add_subcommand("synth", "Write a synthetic dataset and its ground truth");
+  synth->add_option("--out", sa->out, "output folder")->required();
+  synth->add_option("--poses", sa->opt.poses, "stations")->check(CLI::PositiveNumber);
+  synth->add_option("--noise-px", sa->opt.noise_px, "corner noise, px")->check(CLI::NonNegativeNumber);
+  synth->add_option("--robot-noise-mm", sa->opt.robot_noise_mm, "robot translation noise")->check(CLI::NonNegativeNumber);
+  synth->add_option("--robot-noise-deg", sa->opt.robot_noise_deg, "robot rotation noise")->check(CLI::NonNegativeNumber);
+  synth->add_option("--baseline", sa->opt.baseline, "stereo baseline, m (0: one camera)")->check(CLI::NonNegativeNumber);
+  synth->add_option("--seed", sa->opt.seed, "random seed");
+  synth->callback([sa, &exit_code] {
+    try {
+      exit_code = run_synth(*sa);
+    } catch (const std::exception& e) {
+      std::cerr << "vgrip calibrate synth: " << e.what() << "\n";
+      exit_code = 2;
+    }
+  });
+
+  auto ha = std::make_shared<HandEyeArgs>();
+  CLI::App* he = cal->add_subcommand("hand-eye", "Calibrate the hand-eye frames of a dataset");
+  he->add_option("dataset", ha->dataset, "dataset YAML")->required();
+  he->add_option("--method", ha->method, "tsai|park|daniilidis|all (all: keep the best reprojection)")
+      ->check(CLI::IsMember({"tsai", "park", "daniilidis", "all"}));
+  he->add_option("--refine", ha->refine, "none|ga|lsq")->check(CLI::IsMember({"none", "ga", "lsq"}));
+  he->add_option("--out", ha->out, "calibration YAML")->required();
+  he->add_option("--report", ha->report, "JSON report");
+  he->add_flag("--eye-to-hand", ha->eye_to_hand, "camera fixed in the cell, target on the flange");
+  he->add_option("--robot-sigma-mm", ha->robot_sigma_mm, "robot noise prior for lsq (with --robot-sigma-deg)");
+  he->add_option("--robot-sigma-deg", ha->robot_sigma_deg, "robot noise prior for lsq");
+  he->add_option("--seed", ha->seed, "GA seed");
+  he->callback([ha, &exit_code] {
+    try {
+      exit_code = run_hand_eye(*ha);
+    } catch (const std::exception& e) {
+      std::cerr << "vgrip calibrate hand-eye: " << e.what() << "\n";
+      exit_code = 2;
+    }
+  });
+}
+
+}  // namespace vgrip::apps

@@ -1,0 +1,210 @@
+#include "vgrip/calib/dataset.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+
+#include "vgrip/geometry/kuka.hpp"
+
+namespace vgrip {
+
+std::vector<Vec3> ChessboardTarget::corners() const {
+  std::vector<Vec3> c;
+  for (int i = 0; i < cols * rows; ++i) c.emplace_back((i % cols) * square, (i / cols) * square, 0.0);
+  return c;
+}
+
+std::vector<double> row_major(const Transform& X) {
+  std::vector<double> m(16);
+  transform_to_row_major(X, m.data());
+  return m;
+}
+
+namespace {
+
+[[noreturn]] void fail(const std::string& path, const std::string& where, const std::string& why) {
+  throw std::runtime_error("dataset " + path + ": " + where + (where.empty() ? "" : ": ") + why);
+}
+
+std::vector<double> numbers(const YAML::Node& n, const std::string& path, const std::string& where, std::size_t count) {
+  if (!n || !n.IsSequence()) fail(path, where, "expected a list of " + std::to_string(count) + " numbers");
+  std::vector<double> v;
+  try {
+    v = n.as<std::vector<double>>();
+  } catch (const YAML::Exception&) {
+    fail(path, where, "expected numbers");
+  }
+  if (v.size() != count)
+    fail(path, where, "expected " + std::to_string(count) + " numbers, got " + std::to_string(v.size()));
+  for (double x : v)
+    if (!std::isfinite(x)) fail(path, where, "value is not finite");
+  return v;
+}
+
+uchar sample(const cv::Mat& img, const Vec2& p) {
+  const int x = std::clamp(static_cast<int>(std::lround(p.x())), 0, img.cols - 1);
+  const int y = std::clamp(static_cast<int>(std::lround(p.y())), 0, img.rows - 1);
+  return img.at<uchar>(y, x);
+}
+
+}  // namespace
+
+std::optional<std::vector<Vec2>> detect_chessboard(const std::string& image_path, const ChessboardTarget& t) {
+  const cv::Mat img = cv::imread(image_path, cv::IMREAD_GRAYSCALE);
+  if (img.empty()) throw std::runtime_error("image " + image_path + ": cannot be read");
+  std::vector<cv::Point2f> c;
+  if (!cv::findChessboardCornersSB(img, cv::Size(t.cols, t.rows), c, cv::CALIB_CB_ACCURACY | cv::CALIB_CB_NORMALIZE_IMAGE))
+    return std::nullopt;
+  std::vector<Vec2> px;
+  for (const auto& p : c) px.emplace_back(p.x, p.y);
+  if ((t.cols + t.rows) % 2 == 1 && t.cols > 1 && t.rows > 1) {
+    // The outer square diagonally beyond corner 0 and the one beyond the last corner have opposite
+    // colours on such a board: put the dark one at corner 0 in every view.
+    const std::size_t n = px.size();
+    const Vec2 first = px[0] - 0.5 * ((px[1] - px[0]) + (px[t.cols] - px[0]));
+    const Vec2 last = px[n - 1] - 0.5 * ((px[n - 2] - px[n - 1]) + (px[n - 1 - t.cols] - px[n - 1]));
+    if (sample(img, first) > sample(img, last)) std::reverse(px.begin(), px.end());
+  }
+  return px;
+}
+
+CalibDataset load_calib_dataset(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    fail(path, "", std::string("not valid YAML: ") + e.what());
+  }
+  CalibDataset d;
+  try {
+    if (!root["version"] || root["version"].as<int>() != 1) fail(path, "version", "must be 1");
+    const YAML::Node t = root["target"];
+    if (!t) fail(path, "target", "missing");
+    if (!t["type"] || t["type"].as<std::string>() != "chessboard") fail(path, "target.type", "only chessboard is supported");
+    d.target.cols = t["cols"].as<int>();
+    d.target.rows = t["rows"].as<int>();
+    d.target.square = t["square"].as<double>();
+    if (d.target.cols < 2 || d.target.rows < 2 || !(d.target.square > 0) || !std::isfinite(d.target.square))
+      fail(path, "target", "cols and rows must be >= 2 and square > 0");
+    const YAML::Node cams = root["cameras"];
+    if (!cams || !cams.IsMap() || cams.size() == 0) fail(path, "cameras", "missing or empty");
+    for (const auto& kv : cams) {
+      const std::string name = kv.first.as<std::string>();
+      const std::string where = "cameras." + name;
+      PinholeCamera c;
+      c.width = kv.second["width"].as<int>();
+      c.height = kv.second["height"].as<int>();
+      const auto K = numbers(kv.second["K"], path, where + ".K", 9);
+      const auto D = numbers(kv.second["dist"], path, where + ".dist", 5);
+      Mat3 Km;
+      Km << K[0], K[1], K[2], K[3], K[4], K[5], K[6], K[7], K[8];
+      try {
+        c.intr = Intrinsics::from_K(Km);
+        c.dist = {D[0], D[1], D[2], D[3], D[4]};
+        c.validate();
+      } catch (const std::invalid_argument& e) {
+        fail(path, where, e.what());
+      }
+      d.cameras[name] = c;
+    }
+    const YAML::Node st = root["stations"];
+    if (!st || !st.IsSequence()) fail(path, "stations", "missing");
+    const std::size_t n_corners = static_cast<std::size_t>(d.target.cols * d.target.rows);
+    const std::string dir = std::filesystem::path(path).parent_path().string();
+    for (std::size_t i = 0; i < st.size(); ++i) {
+      const YAML::Node s = st[i];
+      const std::string where = "station " + std::to_string(i);
+      CalibStation cs;
+      if (s["X_RF"]) {
+        const auto m = numbers(s["X_RF"], path, where + " X_RF", 16);
+        try {
+          cs.X_RF = transform_from_row_major(m.data(), "X_RF");
+        } catch (const std::invalid_argument& e) {
+          fail(path, where, e.what());
+        }
+      } else if (s["kuka"]) {
+        const YAML::Node k = s["kuka"];
+        const KukaFrame f{k["x"].as<double>(), k["y"].as<double>(), k["z"].as<double>(),
+                          k["a"].as<double>(), k["b"].as<double>(), k["c"].as<double>()};
+        for (double v : {f.x_mm, f.y_mm, f.z_mm, f.a_deg, f.b_deg, f.c_deg})
+          if (!std::isfinite(v)) fail(path, where + " kuka", "value is not finite");
+        cs.X_RF = transform_from_kuka(f);
+      } else {
+        fail(path, where, "needs X_RF or kuka");
+      }
+      if (s["pixels"]) {
+        for (const auto& kv : s["pixels"]) {
+          const std::string cam = kv.first.as<std::string>();
+          if (!d.cameras.count(cam)) fail(path, where, "pixels for unknown camera " + cam);
+          if (!kv.second.IsSequence() || kv.second.size() != n_corners)
+            fail(path, where + " camera " + cam,
+                 "expected " + std::to_string(n_corners) + " corners, got " + std::to_string(kv.second.size()));
+          std::vector<Vec2> px;
+          for (std::size_t k = 0; k < kv.second.size(); ++k) {
+            const auto uv = numbers(kv.second[k], path, where + " camera " + cam + " corner " + std::to_string(k), 2);
+            px.emplace_back(uv[0], uv[1]);
+          }
+          cs.pixels[cam] = px;
+        }
+      }
+      if (s["images"]) {
+        for (const auto& kv : s["images"]) {
+          const std::string cam = kv.first.as<std::string>();
+          if (!d.cameras.count(cam)) fail(path, where, "image for unknown camera " + cam);
+          if (cs.pixels.count(cam)) continue;  // given pixels win over detection
+          const std::filesystem::path img = std::filesystem::path(dir) / kv.second.as<std::string>();
+          std::optional<std::vector<Vec2>> px;
+          try {
+            px = detect_chessboard(img.string(), d.target);
+          } catch (const std::runtime_error& e) {
+            fail(path, where, e.what());
+          }
+          if (px) cs.pixels[cam] = *px;  // a camera that saw no board is absent
+        }
+      }
+      d.stations.push_back(cs);
+    }
+  } catch (const YAML::Exception& e) {
+    fail(path, "", std::string("malformed value: ") + e.what());
+  }
+  return d;
+}
+
+void save_calib_dataset(const CalibDataset& d, const std::string& path) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(12);
+  out << YAML::BeginMap << YAML::Key << "version" << YAML::Value << 1;
+  out << YAML::Key << "target" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "type" << YAML::Value
+      << "chessboard" << YAML::Key << "cols" << YAML::Value << d.target.cols << YAML::Key << "rows" << YAML::Value
+      << d.target.rows << YAML::Key << "square" << YAML::Value << d.target.square << YAML::EndMap;
+  out << YAML::Key << "cameras" << YAML::Value << YAML::BeginMap;
+  for (const auto& [name, c] : d.cameras) {
+    const Mat3 K = c.intr.K();
+    out << YAML::Key << name << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "width" << YAML::Value
+        << c.width << YAML::Key << "height" << YAML::Value << c.height << YAML::Key << "K" << YAML::Value
+        << std::vector<double>{K(0, 0), K(0, 1), K(0, 2), 0, K(1, 1), K(1, 2), 0, 0, 1} << YAML::Key << "dist"
+        << YAML::Value << std::vector<double>{c.dist.k1, c.dist.k2, c.dist.p1, c.dist.p2, c.dist.k3} << YAML::EndMap;
+  }
+  out << YAML::EndMap << YAML::Key << "stations" << YAML::Value << YAML::BeginSeq;
+  for (const CalibStation& s : d.stations) {
+    out << YAML::BeginMap << YAML::Key << "X_RF" << YAML::Value << YAML::Flow << row_major(s.X_RF);
+    out << YAML::Key << "pixels" << YAML::Value << YAML::BeginMap;
+    for (const auto& [cam, px] : s.pixels) {
+      out << YAML::Key << cam << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (const Vec2& p : px) out << YAML::Flow << std::vector<double>{p.x(), p.y()};
+      out << YAML::EndSeq;
+    }
+    out << YAML::EndMap << YAML::EndMap;
+  }
+  out << YAML::EndSeq << YAML::EndMap;
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("dataset " + path + ": cannot write");
+  f << out.c_str() << "\n";
+}
+
+}  // namespace vgrip

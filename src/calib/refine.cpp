@@ -1,0 +1,338 @@
+#include "vgrip/calib/refine.hpp"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "vgrip/camera/projection.hpp"
+#include "vgrip/geometry/kuka.hpp"
+#include "vgrip/geometry/rotation.hpp"
+#include "vgrip/stereo/triangulator.hpp"
+
+namespace vgrip {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+void to_params(const Transform& X, double* p) {
+  const Vec3 w = rotation_log(X.linear());
+  for (int i = 0; i < 3; ++i) {
+    p[i] = w[i];
+    p[3 + i] = X.translation()[i];
+  }
+}
+
+Transform from_params(const double* p) {
+  Transform X = Transform::Identity();
+  X.linear() = rotation_exp(Vec3(p[0], p[1], p[2]));
+  X.translation() = Vec3(p[3], p[4], p[5]);
+  return X;
+}
+
+// One corner in one view: p_C = X_hand^-1 * G_k^-1 * X_target * p_T, with the station's robot pose
+// corrected by C = (R(w), v) on the flange side: G_k = X_RF C (eye-in-hand) or (X_RF C)^-1 (eye-to-hand).
+struct CornerCost {
+  Intrinsics K;
+  Distortion D;
+  Vec3 p_T;
+  Vec2 uv;
+  Mat3 R_RF;
+  Vec3 t_RF;
+  bool eye_to_hand;
+
+  template <typename T>
+  bool operator()(const T* hand, const T* target, const T* corr, T* res) const {
+    T pt[3] = {T(p_T.x()), T(p_T.y()), T(p_T.z())}, q[3], s[3];
+    ceres::AngleAxisRotatePoint(target, pt, q);
+    for (int i = 0; i < 3; ++i) q[i] += target[3 + i];
+    if (!eye_to_hand) {
+      T d[3];  // X_RF^-1 q
+      for (int i = 0; i < 3; ++i) d[i] = q[i] - T(t_RF[i]);
+      for (int i = 0; i < 3; ++i) s[i] = T(R_RF(0, i)) * d[0] + T(R_RF(1, i)) * d[1] + T(R_RF(2, i)) * d[2];
+      const T mw[3] = {-corr[0], -corr[1], -corr[2]};
+      for (int i = 0; i < 3; ++i) d[i] = s[i] - corr[3 + i];
+      ceres::AngleAxisRotatePoint(mw, d, q);  // C^-1
+    } else {
+      ceres::AngleAxisRotatePoint(corr, q, s);  // C
+      for (int i = 0; i < 3; ++i) s[i] += corr[3 + i];
+      for (int i = 0; i < 3; ++i)
+        q[i] = T(R_RF(i, 0)) * s[0] + T(R_RF(i, 1)) * s[1] + T(R_RF(i, 2)) * s[2] + T(t_RF[i]);
+    }
+    T d[3], p_C[3];
+    for (int i = 0; i < 3; ++i) d[i] = q[i] - hand[3 + i];
+    const T mh[3] = {-hand[0], -hand[1], -hand[2]};
+    ceres::AngleAxisRotatePoint(mh, d, p_C);
+    if (!(p_C[2] > T(1e-6))) return false;
+    T u[2];
+    project_plumb_bob(K, D, p_C, u);
+    res[0] = u[0] - T(uv.x());
+    res[1] = u[1] - T(uv.y());
+    return true;
+  }
+};
+
+struct RobotPrior {
+  double inv_r, inv_t;
+  template <typename T>
+  bool operator()(const T* c, T* r) const {
+    for (int i = 0; i < 3; ++i) {
+      r[i] = c[i] * T(inv_r);
+      r[3 + i] = c[3 + i] * T(inv_t);
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const LsqOptions& opt) {
+  LsqResult out;
+  out.calib = init;
+  out.calib.method = init.method + "+lsq";
+  const std::vector<Vec3> corners = d.target.corners();
+  std::map<std::string, std::array<double, 6>> hand;
+  for (const auto& [name, X] : init.X_hand) to_params(X, hand[name].data());
+  std::array<double, 6> target;
+  to_params(init.X_target, target.data());
+  std::vector<std::array<double, 6>> corr(d.stations.size(), std::array<double, 6>{0, 0, 0, 0, 0, 0});
+  const bool priors = opt.robot_sigma_mm > 0 && opt.robot_sigma_deg > 0;
+
+  ceres::Problem problem;
+  int residuals = 0;
+  for (std::size_t k = 0; k < d.stations.size(); ++k) {
+    const CalibStation& s = d.stations[k];
+    bool used = false;
+    for (const auto& [name, px] : s.pixels) {
+      if (!hand.count(name)) continue;
+      const PinholeCamera& cam = d.cameras.at(name);
+      for (std::size_t i = 0; i < corners.size(); ++i) {
+        auto* cost = new ceres::AutoDiffCostFunction<CornerCost, 2, 6, 6, 6>(new CornerCost{
+            cam.intr, cam.dist, corners[i], px[i], s.X_RF.linear(), s.X_RF.translation(), init.eye_to_hand});
+        problem.AddResidualBlock(cost, new ceres::HuberLoss(opt.huber_px), hand[name].data(), target.data(),
+                                 corr[k].data());
+        ++residuals;
+        used = true;
+      }
+    }
+    if (!used) continue;
+    if (priors) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RobotPrior, 6, 6>(
+                                   new RobotPrior{1.0 / (opt.robot_sigma_deg * kDeg), 1.0 / (opt.robot_sigma_mm * 1e-3)}),
+                               nullptr, corr[k].data());
+    } else {
+      problem.SetParameterBlockConstant(corr[k].data());
+    }
+  }
+  if (residuals == 0) {
+    out.message = "no corner observations";
+    return out;
+  }
+  double sum_init = 0;
+  for (const auto& [name, X] : init.X_hand) sum_init += std::pow(reprojection_rms(d, init, name), 2);
+  out.initial_rms_px = std::sqrt(sum_init / std::max<std::size_t>(1, init.X_hand.size()));
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.max_num_iterations = opt.max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  out.iterations = static_cast<int>(summary.iterations.size());
+  if (!summary.IsSolutionUsable()) {
+    out.message = "Ceres: " + summary.message;
+    return out;
+  }
+  for (auto& [name, p] : hand) out.calib.X_hand[name] = from_params(p.data());
+  out.calib.X_target = from_params(target.data());
+  double sum = 0;
+  for (const auto& [name, X] : out.calib.X_hand) sum += std::pow(reprojection_rms(d, out.calib, name), 2);
+  out.final_rms_px = std::sqrt(sum / out.calib.X_hand.size());
+  out.ok = true;
+  return out;
+}
+
+namespace {
+
+// Eq. (19) for given hand-eye frames, over stations that both cameras saw.
+class RepeatabilityCriterion {
+ public:
+  explicit RepeatabilityCriterion(const CalibDataset& d) : d_(d) {
+    for (std::size_t k = 0; k < d.stations.size(); ++k) {
+      const CalibStation& s = d.stations[k];
+      if (!s.pixels.count("C1") || !s.pixels.count("C2")) continue;
+      std::vector<std::pair<Vec2, Vec2>> xn;
+      for (std::size_t i = 0; i < s.pixels.at("C1").size(); ++i) {
+        const auto a = d.cameras.at("C1").undistort(s.pixels.at("C1")[i]);
+        const auto b = d.cameras.at("C2").undistort(s.pixels.at("C2")[i]);
+        if (!a || !b) break;
+        xn.emplace_back(*a, *b);
+      }
+      if (xn.size() != s.pixels.at("C1").size()) continue;
+      X_RF_.push_back(s.X_RF);
+      xn_.push_back(std::move(xn));
+    }
+  }
+  std::size_t stations() const { return xn_.size(); }
+
+  double operator()(const Transform& X_FC1, const Transform& X_FC2) const {
+    StereoRig rig{d_.cameras.at("C1"), d_.cameras.at("C2"), X_FC1.inverse() * X_FC2};
+    const StereoTriangulator tri(rig);
+    TriangulationOptions o;
+    o.method = TriangulationMethod::Linear;  // eq. (14), as the chapter measured
+    const std::size_t n = xn_[0].size();
+    std::vector<Vec3> first(n);
+    double f = 0;
+    for (std::size_t k = 0; k < xn_.size(); ++k) {
+      const Transform X_RC1 = X_RF_[k] * X_FC1;
+      for (std::size_t i = 0; i < n; ++i) {
+        const Triangulation t = tri.from_normalized(xn_[k][i].first, xn_[k][i].second, o);
+        const Vec3 P = X_RC1 * t.p_C1;
+        if (k == 0)
+          first[i] = P;
+        else
+          f += (first[i] - P).cwiseAbs().sum();
+      }
+    }
+    return f;
+  }
+
+ private:
+  const CalibDataset& d_;
+  std::vector<Transform> X_RF_;
+  std::vector<std::vector<std::pair<Vec2, Vec2>>> xn_;
+};
+
+struct FrameParams {
+  double v[6];  // x, y, z (mm), A, B, C (deg)
+};
+
+FrameParams frame_params(const Transform& X) {
+  const KukaFrame f = kuka_from_transform(X);
+  return {{f.x_mm, f.y_mm, f.z_mm, f.a_deg, f.b_deg, f.c_deg}};
+}
+
+Transform corrected(const FrameParams& p, const double* delta) {
+  return transform_from_kuka({p.v[0] + delta[0], p.v[1] + delta[1], p.v[2] + delta[2], p.v[3] + delta[3],
+                              p.v[4] + delta[4], p.v[5] + delta[5]});
+}
+
+int bits_for(double range, double precision) {
+  int b = 1;
+  while (std::ldexp(1.0, b) < range / precision) ++b;  // least a with (k2 - k1) 10^n <= 2^a
+  return b;
+}
+
+}  // namespace
+
+GaResult refine_ga(const CalibDataset& d, const RigCalibration& init, const GaOptions& opt) {
+  GaResult out;
+  out.calib = init;
+  out.calib.method = init.method + "+ga";
+  if (init.eye_to_hand || !init.X_hand.count("C1") || !init.X_hand.count("C2")) {
+    out.message = "the GA of section 4.1 refines the two hand-eye frames of an eye-in-hand stereo rig";
+    return out;
+  }
+  if (opt.population < opt.elite + 2 || opt.generations < 1) {
+    out.message = "GA: population must exceed elite + 1 and generations be >= 1";
+    return out;
+  }
+  const RepeatabilityCriterion crit(d);
+  if (crit.stations() < 2) {
+    out.message = "GA needs at least 2 stations seen by both cameras";
+    return out;
+  }
+  const FrameParams f1 = frame_params(init.X_hand.at("C1")), f2 = frame_params(init.X_hand.at("C2"));
+  const int a = bits_for(2 * opt.range_mm, opt.precision), b = bits_for(2 * opt.range_deg, opt.precision);
+  const int len = 6 * a + 6 * b;
+  out.bits = len;
+  using Chromosome = std::vector<char>;
+  // Chains: translations of C1 (3 x a bits), angles of C1 (3 x b), then the same for C2. Eq. (20).
+  auto decode = [&](const Chromosome& c, double* delta) {
+    int pos = 0;
+    for (int cam = 0; cam < 2; ++cam)
+      for (int j = 0; j < 6; ++j) {
+        const int nb = j < 3 ? a : b;
+        const double range = j < 3 ? opt.range_mm : opt.range_deg;
+        double dec = 0;
+        for (int k = 0; k < nb; ++k) dec = 2 * dec + c[pos++];
+        delta[6 * cam + j] = -range + dec * 2 * range / std::ldexp(1.0, nb);
+      }
+  };
+  auto eval = [&](const Chromosome& c) {
+    double delta[12];
+    decode(c, delta);
+    return crit(corrected(f1, delta), corrected(f2, delta + 6));
+  };
+  std::mt19937 rng(opt.seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::vector<Chromosome> pop(opt.population, Chromosome(len));
+  for (Chromosome& c : pop)
+    for (char& bit : c) bit = static_cast<char>(rng() & 1u);
+  // One chromosome starts at (nearly) zero correction — the leading 1 of each chain is the midpoint —
+  // so the result can never be worse than the frames it was given. (The chapter starts fully random.)
+  for (int pos = 0, cam = 0; cam < 2; ++cam)
+    for (int j = 0; j < 6; ++j) {
+      const int nb = j < 3 ? a : b;
+      for (int k = 0; k < nb; ++k) pop[0][pos++] = static_cast<char>(k == 0);
+    }
+  const double zero[12] = {};
+  out.f_initial_m = crit(corrected(f1, zero), corrected(f2, zero + 6));
+  std::vector<double> f(opt.population);
+  for (int i = 0; i < opt.population; ++i) f[i] = eval(pop[i]);
+  std::vector<int> order(opt.population);
+  for (int g = 0; g < opt.generations; ++g) {
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int x, int y) { return f[x] < f[y]; });
+    // Fitness g = C - f with C the generation's worst f (Michalewicz's windowing keeps g >= 0).
+    const double C = f[order.back()] + 1e-12;
+    std::vector<double> cum(opt.population);
+    double acc = 0;
+    for (int i = 0; i < opt.population; ++i) cum[i] = (acc += C - f[i]);
+    auto select = [&]() -> const Chromosome& {
+      const double r = u01(rng) * acc;
+      return pop[std::lower_bound(cum.begin(), cum.end(), r) - cum.begin()];
+    };
+    std::vector<Chromosome> next;
+    std::vector<double> nf;
+    for (int e = 0; e < opt.elite; ++e) {  // elitism: the best five pass unchanged
+      next.push_back(pop[order[e]]);
+      nf.push_back(f[order[e]]);
+    }
+    while (static_cast<int>(next.size()) < opt.population) {
+      Chromosome x = select(), y = select();
+      if (u01(rng) < opt.p_crossover) {  // one-point crossover
+        const int cut = 1 + static_cast<int>(rng() % (len - 1));
+        std::swap_ranges(x.begin() + cut, x.end(), y.begin() + cut);
+      }
+      for (Chromosome* c : {&x, &y}) {
+        for (char& bit : *c)
+          if (u01(rng) < opt.p_mutation) bit ^= 1;
+        if (static_cast<int>(next.size()) < opt.population) {
+          nf.push_back(eval(*c));
+          next.push_back(*c);
+        }
+      }
+    }
+    pop.swap(next);
+    f.swap(nf);
+    if (opt.progress) opt.progress(g + 1, *std::min_element(f.begin(), f.end()));
+  }
+  const int best = static_cast<int>(std::min_element(f.begin(), f.end()) - f.begin());
+  decode(pop[best], out.corrections);
+  out.f_final_m = f[best];
+  out.calib.X_hand["C1"] = corrected(f1, out.corrections);
+  out.calib.X_hand["C2"] = corrected(f2, out.corrections + 6);
+  out.calib.X_target = estimate_target(d, out.calib);
+  out.ok = true;
+  return out;
+}
+
+}  // namespace vgrip

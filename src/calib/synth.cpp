@@ -1,0 +1,120 @@
+#include "vgrip/calib/synth.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+
+#include "vgrip/geometry/rotation.hpp"
+
+namespace vgrip {
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+// Camera frame at `eye` looking at `target` (z forward), rolled about its axis by `roll`.
+Transform look_at(const Vec3& eye, const Vec3& target, double roll) {
+  const Vec3 z = (target - eye).normalized();
+  Vec3 x = z.cross(Vec3::UnitZ());
+  if (x.norm() < 1e-6) x = Vec3::UnitX();
+  x.normalize();
+  const Vec3 y = z.cross(x);
+  Mat3 R;
+  R.col(0) = x;
+  R.col(1) = y;
+  R.col(2) = z;
+  return make_transform(R * Eigen::AngleAxisd(roll, Vec3::UnitZ()).toRotationMatrix(), eye);
+}
+
+PinholeCamera chapter_camera(double fx, double fy, double cx, double cy, const Distortion& d) {
+  PinholeCamera c;
+  c.width = 640;
+  c.height = 480;
+  c.intr = {fx, fy, 0.0, cx, cy};
+  c.dist = d;
+  return c;
+}
+}  // namespace
+
+SynthDataset make_synth_dataset(const SynthOptions& opt) {
+  if (opt.poses < 1) throw std::invalid_argument("synth: poses must be >= 1");
+  std::mt19937 rng(opt.seed);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  std::normal_distribution<double> pxn(0.0, opt.noise_px > 0 ? opt.noise_px : 1.0);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  SynthDataset s;
+  CalibDataset& d = s.data;
+  d.target = {8, 6, 0.012};
+  d.cameras["C1"] = chapter_camera(2160, 2158, 321.3, 242.1, {-0.21, 0.15, 1e-3, -5e-4, 0.02});
+  // Cell: board flat on the table 1.2 m in front of the robot; camera about 120 mm off the flange.
+  s.X_RT = make_transform(rotation_from_euler_zyx({0.3, 0.0, 0.0}), Vec3(1.2, -0.05, 0.02));
+  s.X_FC1 = make_transform(rotation_from_euler_zyx({M_PI / 2 + 0.05, 0.04, -0.03}), Vec3(0.058, -0.112, 0.064));
+  if (opt.baseline > 0) {
+    d.cameras["C2"] = chapter_camera(2163, 2161, 318.7, 239.4, {-0.19, 0.11, -8e-4, 3e-4, 0.0});
+    const double yaw = -std::atan2(opt.baseline, opt.distance);  // converged on the board at `distance`
+    s.X_FC2 = s.X_FC1 * make_transform(rotation_from_euler_zyx({0.002, yaw, -0.003}), Vec3(opt.baseline, 0.004, 0.01));
+  } else {
+    s.X_FC2 = s.X_FC1;
+  }
+  const std::vector<Vec3> corners = d.target.corners();
+  const Vec3 centre_T(0.5 * (d.target.cols - 1) * d.target.square, 0.5 * (d.target.rows - 1) * d.target.square, 0.0);
+  int attempts = 0;
+  while (static_cast<int>(d.stations.size()) < opt.poses) {
+    if (++attempts > 100000) throw std::runtime_error("synth: cannot place stations that see the board");
+    const double tilt = opt.max_tilt_deg * kDeg * std::sqrt(std::abs(uni(rng)));
+    const double az = M_PI * uni(rng);
+    const double roll = opt.max_roll_deg * kDeg * uni(rng);
+    const Vec3 centre_R = s.X_RT * centre_T;
+    const Vec3 dir(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), std::cos(tilt));
+    const double dist = opt.distance * (1.0 + 0.08 * uni(rng));
+    // Camera 2 converges on camera 1's axis at `distance`, so both see the board centre.
+    const Transform X_RC1 = look_at(centre_R + dist * (s.X_RT.linear() * dir), centre_R, roll);
+    const Transform X_RF = X_RC1 * s.X_FC1.inverse();
+    CalibStation st;
+    bool c1_ok = true;
+    for (const auto& [name, cam] : d.cameras) {
+      const Transform X_CT = (X_RF * (name == "C1" ? s.X_FC1 : s.X_FC2)).inverse() * s.X_RT;
+      std::vector<Vec2> px;
+      bool all = true;
+      for (const Vec3& p : corners) {
+        const auto u = cam.project(X_CT * p);
+        if (!u || !cam.in_image(*u, 2.0)) {
+          all = false;
+          break;
+        }
+        px.push_back(*u + (opt.noise_px > 0 ? Vec2(pxn(rng), pxn(rng)) : Vec2::Zero()));
+      }
+      if (all) st.pixels[name] = px;
+      if (name == "C1") c1_ok = all;
+    }
+    if (!c1_ok || (opt.baseline > 0 && !st.pixels.count("C2"))) continue;
+    s.X_RF_true.push_back(X_RF);
+    Transform noisy = X_RF;
+    if (opt.robot_noise_mm > 0 || opt.robot_noise_deg > 0) {
+      const Vec3 dt = opt.robot_noise_mm * 1e-3 * Vec3(gauss(rng), gauss(rng), gauss(rng));
+      const Vec3 dr = opt.robot_noise_deg * kDeg * Vec3(gauss(rng), gauss(rng), gauss(rng));
+      noisy.linear() = X_RF.linear() * rotation_exp(dr);
+      noisy.translation() += dt;
+    }
+    st.X_RF = noisy;
+    d.stations.push_back(st);
+  }
+  return s;
+}
+
+void save_ground_truth(const SynthDataset& s, const std::string& path) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(15);
+  out << YAML::BeginMap;
+  out << YAML::Key << "X_FC1" << YAML::Value << YAML::Flow << row_major(s.X_FC1);
+  if (s.data.cameras.count("C2")) out << YAML::Key << "X_FC2" << YAML::Value << YAML::Flow << row_major(s.X_FC2);
+  out << YAML::Key << "X_RT" << YAML::Value << YAML::Flow << row_major(s.X_RT);
+  out << YAML::EndMap;
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("ground truth " + path + ": cannot write");
+  f << out.c_str() << "\n";
+}
+
+}  // namespace vgrip

@@ -1,0 +1,165 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "vgrip/calib/refine.hpp"
+#include "vgrip/calib/synth.hpp"
+#include "vgrip/geometry/rotation.hpp"
+
+using namespace vgrip;
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+double rot_err_deg(const Transform& a, const Transform& b) { return rotation_distance(a.linear(), b.linear()) / kDeg; }
+double trans_err_mm(const Transform& a, const Transform& b) { return (a.translation() - b.translation()).norm() * 1e3; }
+std::string tmp(const std::string& name) { return (std::filesystem::temp_directory_path() / ("vgrip_calib_" + name)).string(); }
+}  // namespace
+
+TEST_CASE("closed form and least squares meet the accuracy goals on seeded synthetic rigs", "[calib]") {
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    SynthOptions o;
+    o.seed = seed;
+    const SynthDataset s = make_synth_dataset(o);
+    for (HandEyeMethod m : {HandEyeMethod::Tsai, HandEyeMethod::Park, HandEyeMethod::Daniilidis}) {
+      const ClosedFormRig cf = calibrate_closed_form(s.data, m);
+      REQUIRE(cf.ok());
+      INFO("seed " << seed << " " << to_string(m));
+      // Per trial: below the measured worst case of `vgrip bench calib` (0.55 deg, 7.6 mm over 30 trials).
+      for (const char* cam : {"C1", "C2"}) {
+        const Transform& gt = std::string(cam) == "C1" ? s.X_FC1 : s.X_FC2;
+        CHECK(rot_err_deg(cf.calib.X_hand.at(cam), gt) < 0.6);
+        CHECK(trans_err_mm(cf.calib.X_hand.at(cam), gt) < 6.0);
+      }
+    }
+    const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park);
+    const LsqResult r = refine_lsq(s.data, cf.calib);
+    REQUIRE(r.ok);
+    INFO("seed " << seed << " lsq: C1 " << rot_err_deg(r.calib.X_hand.at("C1"), s.X_FC1) << " deg "
+                 << trans_err_mm(r.calib.X_hand.at("C1"), s.X_FC1) << " mm");
+    for (const char* cam : {"C1", "C2"}) {
+      const Transform& gt = std::string(cam) == "C1" ? s.X_FC1 : s.X_FC2;
+      CHECK(rot_err_deg(r.calib.X_hand.at(cam), gt) < 0.15);  // measured p95 0.125 deg, 0.36 mm
+      CHECK(trans_err_mm(r.calib.X_hand.at(cam), gt) < 0.5);
+      CHECK(rot_err_deg(r.calib.X_hand.at(cam), gt) < rot_err_deg(cf.calib.X_hand.at(cam), gt) + 0.01);
+    }
+    CHECK(r.final_rms_px < 0.8);  // 0.5 px noise per axis: about 0.7 px RMS in 2D
+    CHECK(r.final_rms_px < r.initial_rms_px);
+    CHECK(trans_err_mm(r.calib.X_target, s.X_RT) < 0.5);
+  }
+}
+
+TEST_CASE("with a noisy robot, the priors keep the least-squares refinement accurate", "[calib]") {
+  SynthOptions o;
+  o.robot_noise_mm = 0.1;
+  o.robot_noise_deg = 0.01;
+  o.seed = 7;
+  const SynthDataset s = make_synth_dataset(o);
+  const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park);
+  REQUIRE(cf.ok());
+  LsqOptions lo;
+  lo.robot_sigma_mm = 0.1;
+  lo.robot_sigma_deg = 0.01;
+  const LsqResult r = refine_lsq(s.data, cf.calib, lo);
+  REQUIRE(r.ok);
+  CHECK(rot_err_deg(r.calib.X_hand.at("C1"), s.X_FC1) < 0.25);  // measured p95 0.20 deg, 0.68 mm
+  CHECK(trans_err_mm(r.calib.X_hand.at("C1"), s.X_FC1) < 0.8);
+}
+
+TEST_CASE("the chapter's GA improves stereo repeatability over perturbed frames, deterministically", "[calib]") {
+  SynthOptions o;
+  o.seed = 3;
+  o.poses = 10;
+  const SynthDataset s = make_synth_dataset(o);
+  RigCalibration init;
+  init.method = "perturbed";
+  // Frames off by about 2 mm and 0.2 deg, as the chapter's MCT estimates were.
+  init.X_hand["C1"] = s.X_FC1 * make_transform(rotation_from_euler_zyx({0.2 * kDeg, -0.15 * kDeg, 0.1 * kDeg}), Vec3(0.002, -0.0015, 0.001));
+  init.X_hand["C2"] = s.X_FC2 * make_transform(rotation_from_euler_zyx({-0.1 * kDeg, 0.2 * kDeg, 0.0}), Vec3(-0.001, 0.002, -0.002));
+  init.X_target = s.X_RT;
+  int calls = 0;
+  GaOptions go;
+  go.progress = [&](int, double) { ++calls; };
+  const GaResult a = refine_ga(s.data, init, go);
+  REQUIRE(a.ok);
+  CHECK(calls == 300);
+  CHECK(a.bits == 6 * 17 + 6 * 14);  // 10 mm and 1 deg at 1e-4
+  CHECK(a.f_final_m < 0.8 * a.f_initial_m);
+  // Eq. (19) measures against the first station, noise included: the GA fits that station's noise, so
+  // the spread about the mean is not what it improves. vgrip's least squares does better on it.
+  const LsqResult l = refine_lsq(s.data, init);
+  REQUIRE(l.ok);
+  const auto rep_ga = stereo_repeatability(s.data, a.calib), rep_lsq = stereo_repeatability(s.data, l.calib);
+  REQUIRE(rep_ga);
+  REQUIRE(rep_lsq);
+  CHECK(rep_lsq->rms_mm < rep_ga->rms_mm);
+  for (double c : a.corrections) CHECK(std::abs(c) <= 5.0);
+  const GaResult b = refine_ga(s.data, init, go);
+  CHECK(b.f_final_m == a.f_final_m);  // same seed, same answer
+}
+
+TEST_CASE("datasets round trip through YAML, and bad ones name the station", "[calib]") {
+  SynthOptions o;
+  o.poses = 4;
+  const SynthDataset s = make_synth_dataset(o);
+  const std::string p = tmp("ds.yaml");
+  save_calib_dataset(s.data, p);
+  const CalibDataset d = load_calib_dataset(p);
+  REQUIRE(d.stations.size() == 4);
+  CHECK((d.stations[2].X_RF.matrix() - s.data.stations[2].X_RF.matrix()).cwiseAbs().maxCoeff() < 1e-11);
+  CHECK((d.stations[1].pixels.at("C2")[5] - s.data.stations[1].pixels.at("C2")[5]).norm() < 1e-9);
+  CHECK(d.cameras.at("C1").dist.k1 == Approx(s.data.cameras.at("C1").dist.k1));
+  const std::string head = "version: 1\ntarget: {type: chessboard, cols: 2, rows: 2, square: 0.01}\n"
+                           "cameras:\n  C1: {width: 640, height: 480, K: [2160, 0, 320, 0, 2160, 240, 0, 0, 1], dist: [0, 0, 0, 0, 0]}\n";
+  const std::string ok_pose = "[1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]";
+  std::ofstream(p) << head << "stations:\n  - X_RF: " << ok_pose << "\n    pixels: {C1: [[1, 2], [3, 4], [5, 6]]}\n";
+  CHECK_THROWS_WITH(load_calib_dataset(p), Catch::Contains("station 0") && Catch::Contains("expected 4 corners"));
+  std::ofstream(p) << head << "stations:\n  - X_RF: " << ok_pose << "\n  - X_RF: [1,0,0,.nan, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n";
+  CHECK_THROWS_WITH(load_calib_dataset(p), Catch::Contains("station 1") && Catch::Contains("not finite"));
+  std::ofstream(p) << head << "stations:\n  - kuka: {x: 1200.5, y: -30, z: 850, a: 90, b: 0, c: 180}\n"
+                   << "    pixels: {C3: [[1, 2], [3, 4], [5, 6], [7, 8]]}\n";
+  CHECK_THROWS_WITH(load_calib_dataset(p), Catch::Contains("unknown camera C3"));
+  std::ofstream(p) << head << "stations:\n  - kuka: {x: 1200.5, y: -30, z: 850, a: 90, b: 0, c: 180}\n";
+  const CalibDataset k = load_calib_dataset(p);
+  CHECK(k.stations[0].X_RF.translation().x() == Approx(1.2005));
+  CHECK_THAT(check_dataset(k), Catch::Contains("at least 3 stations"));
+  std::remove(p.c_str());
+}
+
+TEST_CASE("ViSP's real Franka eye-in-hand data calibrates like ViSP, and the target stays as still", "[calib]") {
+  const std::string path = std::string(VGRIP_SHARED_DIR) + "/datasets/visp-franka-eih/dataset.yaml";
+  if (!std::filesystem::exists(path)) {
+    WARN("dataset not found at " << path);
+    return;
+  }
+  const CalibDataset d = load_calib_dataset(path);  // corners detected in the 8 images
+  REQUIRE(d.stations.size() == 8);
+  int seen = 0;
+  for (const auto& s : d.stations) seen += s.pixels.count("C1") ? 1 : 0;
+  CHECK(seen == 8);
+  double best_mm = INFINITY, best_deg = INFINITY;
+  // ViSP's published eMc: (57.72, -33.92, -42.28) mm, theta-u (0.102, 0.526, 90.629) deg.
+  const Transform X_visp = make_transform(rotation_exp(Vec3(0.102, 0.526, 90.629) * kDeg), Vec3(0.05772, -0.03392, -0.04228));
+  for (HandEyeMethod m : {HandEyeMethod::Tsai, HandEyeMethod::Park, HandEyeMethod::Daniilidis}) {
+    const ClosedFormRig cf = calibrate_closed_form(d, m);
+    REQUIRE(cf.ok());
+    INFO(to_string(m));
+    CHECK(trans_err_mm(cf.calib.X_hand.at("C1"), X_visp) < 2.0);
+    CHECK(rot_err_deg(cf.calib.X_hand.at("C1"), X_visp) < 0.3);
+    const TargetScatter sc = target_scatter(d, cf.calib, "C1");
+    best_mm = std::min(best_mm, sc.rms_mm);
+    best_deg = std::min(best_deg, sc.rms_deg);
+  }
+  CHECK(best_mm < 6.0);  // ViSP reports 5.4 mm / 0.46 deg mean residual on these files
+  // The Franka's own pose error dominates here: refinement with robot priors keeps the target as still.
+  LsqOptions lo;
+  lo.robot_sigma_mm = 2.0;
+  lo.robot_sigma_deg = 0.3;
+  const LsqResult r = refine_lsq(d, calibrate_closed_form(d, HandEyeMethod::Daniilidis).calib, lo);
+  REQUIRE(r.ok);
+  const TargetScatter sc = target_scatter(d, r.calib, "C1");
+  INFO("lsq scatter " << sc.rms_mm << " mm " << sc.rms_deg << " deg; best closed form " << best_mm << " mm "
+                      << best_deg << " deg");
+  CHECK(sc.rms_mm <= best_mm * 1.02);
+  CHECK(sc.rms_deg <= best_deg * 1.05);
+}
