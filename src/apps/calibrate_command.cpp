@@ -170,6 +170,7 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   synth->add_option("--robot-noise-deg", sa->opt.robot_noise_deg, "robot rotation noise")->check(CLI::NonNegativeNumber);
   synth->add_option("--baseline", sa->opt.baseline, "stereo baseline, m (0: one camera)")->check(CLI::NonNegativeNumber);
   synth->add_option("--seed", sa->opt.seed, "random seed");
+  synth->add_flag("--eye-to-hand", sa->opt.eye_to_hand, "cameras fixed in the cell, board on the flange");
   synth->callback([sa, &exit_code] {
     try {
       exit_code = run_synth(*sa);

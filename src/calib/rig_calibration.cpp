@@ -120,7 +120,8 @@ std::optional<Repeatability> stereo_repeatability(const CalibDataset& d, const R
   Repeatability rep;
   for (const CalibStation& s : d.stations) {
     if (!s.pixels.count("C1") || !s.pixels.count("C2")) continue;
-    const Transform X = c.eye_to_hand ? c.X_hand.at("C1") : s.X_RF * c.X_hand.at("C1");
+    // The frame the target is fixed in: the robot base (eye-in-hand) or the flange (eye-to-hand).
+    const Transform X = robot_chain(s.X_RF, c.eye_to_hand) * c.X_hand.at("C1");
     std::vector<Vec3> here;
     for (std::size_t i = 0; i < n; ++i) {
       const Triangulation t = tri.from_pixels(s.pixels.at("C1")[i], s.pixels.at("C2")[i]);

@@ -58,6 +58,11 @@ SynthDataset make_synth_dataset(const SynthOptions& opt) {
   } else {
     s.X_FC2 = s.X_FC1;
   }
+  s.eye_to_hand = opt.eye_to_hand;
+  // Eye-to-hand: camera 1 on a stand above the table looking down; the board 90 mm off the flange.
+  s.X_RC1 = make_transform(rotation_from_euler_zyx({0.4, 0.0, M_PI}), Vec3(1.1, 0.2, 1.3));
+  s.X_RC2 = s.X_RC1 * (s.X_FC1.inverse() * s.X_FC2);
+  s.X_FT = make_transform(rotation_from_euler_zyx({0.2, 0.0, M_PI}), Vec3(-0.03, 0.02, 0.09));
   const std::vector<Vec3> corners = d.target.corners();
   const Vec3 centre_T(0.5 * (d.target.cols - 1) * d.target.square, 0.5 * (d.target.rows - 1) * d.target.square, 0.0);
   int attempts = 0;
@@ -71,11 +76,15 @@ SynthDataset make_synth_dataset(const SynthOptions& opt) {
     const double dist = opt.distance * (1.0 + 0.08 * uni(rng));
     // Camera 2 converges on camera 1's axis at `distance`, so both see the board centre.
     const Transform X_RC1 = look_at(centre_R + dist * (s.X_RT.linear() * dir), centre_R, roll);
-    const Transform X_RF = X_RC1 * s.X_FC1.inverse();
+    // Eye-in-hand: the flange carries the camera there. Eye-to-hand: the same view of the board, made by
+    // the flange carrying the board in front of the fixed camera.
+    const Transform X_C1T = X_RC1.inverse() * s.X_RT;
+    const Transform X_RF = opt.eye_to_hand ? s.X_RC1 * X_C1T * s.X_FT.inverse() : X_RC1 * s.X_FC1.inverse();
     CalibStation st;
     bool c1_ok = true;
     for (const auto& [name, cam] : d.cameras) {
-      const Transform X_CT = (X_RF * (name == "C1" ? s.X_FC1 : s.X_FC2)).inverse() * s.X_RT;
+      const Transform X_CT = opt.eye_to_hand ? s.hand(name).inverse() * X_RF * s.X_FT
+                                             : (X_RF * s.hand(name)).inverse() * s.X_RT;
       std::vector<Vec2> px;
       bool all = true;
       for (const Vec3& p : corners) {
@@ -104,13 +113,19 @@ SynthDataset make_synth_dataset(const SynthOptions& opt) {
   return s;
 }
 
+const Transform& SynthDataset::hand(const std::string& camera) const {
+  if (camera == "C1") return eye_to_hand ? X_RC1 : X_FC1;
+  if (camera == "C2") return eye_to_hand ? X_RC2 : X_FC2;
+  throw std::invalid_argument("synth: no camera " + camera);
+}
+
 void save_ground_truth(const SynthDataset& s, const std::string& path) {
   YAML::Emitter out;
   out.SetDoublePrecision(15);
   out << YAML::BeginMap;
-  out << YAML::Key << "X_FC1" << YAML::Value << YAML::Flow << row_major(s.X_FC1);
-  if (s.data.cameras.count("C2")) out << YAML::Key << "X_FC2" << YAML::Value << YAML::Flow << row_major(s.X_FC2);
-  out << YAML::Key << "X_RT" << YAML::Value << YAML::Flow << row_major(s.X_RT);
+  const std::string hand = s.eye_to_hand ? "X_R" : "X_F";
+  for (const auto& [name, cam] : s.data.cameras) out << YAML::Key << hand + name << YAML::Value << YAML::Flow << row_major(s.hand(name));
+  out << YAML::Key << (s.eye_to_hand ? "X_FT" : "X_RT") << YAML::Value << YAML::Flow << row_major(s.target());
   out << YAML::EndMap;
   std::ofstream f(path);
   if (!f) throw std::runtime_error("ground truth " + path + ": cannot write");

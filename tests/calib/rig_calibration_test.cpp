@@ -49,6 +49,28 @@ TEST_CASE("closed form and least squares meet the accuracy goals on seeded synth
   }
 }
 
+TEST_CASE("eye-to-hand datasets calibrate X_RC of both fixed cameras, closed form and least squares", "[calib]") {
+  SynthOptions o;
+  o.eye_to_hand = true;
+  o.seed = 5;
+  const SynthDataset s = make_synth_dataset(o);
+  const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Daniilidis, true);
+  REQUIRE(cf.ok());
+  const LsqResult r = refine_lsq(s.data, cf.calib);
+  REQUIRE(r.ok);
+  for (const char* cam : {"C1", "C2"}) {
+    INFO(cam);
+    CHECK(rot_err_deg(cf.calib.X_hand.at(cam), s.hand(cam)) < 0.6);
+    CHECK(trans_err_mm(cf.calib.X_hand.at(cam), s.hand(cam)) < 6.0);
+    CHECK(rot_err_deg(r.calib.X_hand.at(cam), s.hand(cam)) < 0.15);
+    CHECK(trans_err_mm(r.calib.X_hand.at(cam), s.hand(cam)) < 0.5);
+  }
+  CHECK(trans_err_mm(r.calib.X_target, s.X_FT) < 0.5);
+  const auto rep = stereo_repeatability(s.data, r.calib);  // board corners mapped into the flange frame
+  REQUIRE(rep);
+  CHECK(rep->rms_mm < 1.0);
+}
+
 TEST_CASE("with a noisy robot, the priors keep the least-squares refinement accurate", "[calib]") {
   SynthOptions o;
   o.robot_noise_mm = 0.1;

@@ -47,8 +47,8 @@ Transform estimate_target(const CalibDataset& d, const RigCalibration& c);
 /// RMS reprojection error (px) of the target corners through a calibration, for one camera.
 double reprojection_rms(const CalibDataset& d, const RigCalibration& c, const std::string& camera);
 
-/// How still the target stays in the cell: corners triangulated by the stereo pair C1-C2 at each
-/// station (eye-in-hand: mapped to the robot base) against their mean over stations.
+/// How still the target stays: corners triangulated by the stereo pair C1-C2 at each station, mapped
+/// to the frame the target is fixed in (robot base eye-in-hand, flange eye-to-hand), against their mean.
 struct Repeatability {
   int stations = 0, points = 0;
   double rms_mm = 0;             ///< RMS distance of each station's point to the point's mean

@@ -16,18 +16,24 @@ struct SynthOptions {
   double baseline = 0.22;      ///< metres; 0 for one camera
   double distance = 0.45;      ///< camera to board centre
   double max_tilt_deg = 30, max_roll_deg = 35;
+  bool eye_to_hand = false;    ///< cameras fixed in the cell, board on the flange
   unsigned seed = 1;
 };
 
+/// Ground truth: eye-in-hand sets X_FC1, X_FC2, X_RT; eye-to-hand sets X_RC1, X_RC2, X_FT.
 struct SynthDataset {
   CalibDataset data;
-  Transform X_FC1, X_FC2, X_RT;  ///< ground truth
+  bool eye_to_hand = false;
+  Transform X_FC1, X_FC2, X_RT;
+  Transform X_RC1, X_RC2, X_FT;
   std::vector<Transform> X_RF_true;  ///< the exact flange poses (data holds the noisy ones)
+  const Transform& hand(const std::string& camera) const;  ///< X_FC or X_RC of a camera
+  const Transform& target() const { return eye_to_hand ? X_FT : X_RT; }
 };
 
 SynthDataset make_synth_dataset(const SynthOptions& opt);
 
-/// Writes X_FC1, X_FC2, X_RT (16 numbers row-major each) to a YAML file.
+/// Writes the ground truth (16 numbers row-major each, keys named by their frames) to a YAML file.
 void save_ground_truth(const SynthDataset& s, const std::string& path);
 
 }  // namespace vgrip
