@@ -169,14 +169,11 @@ std::vector<BenchRow> run_math_bench(const MathBenchOptions& opt) {
        {AbsoluteOrientationMethod::Horn, AbsoluteOrientationMethod::Svd, AbsoluteOrientationMethod::ThreePoint}) {
     AbsoluteOrientationOptions ao;
     ao.method = m;
-    Eigen::Matrix3Xd A(3, 10), B(3, 10);
-    for (int i = 0; i < 10; ++i) {
-      A.col(i) = s10.p_C1[i];
-      B.col(i) = s10.p_W[i];
-    }
+    const auto cv_W = to_cv(s10.p_W), cv_C = to_cv(s10.p_C1);
     cases.push_back({std::string("absolute orientation ") + to_string(m) + " n=10",
                      [&, ao] { return absolute_orientation(s10.p_C1, s10.p_W, ao).X.translation().x(); },
-                     "Eigen::umeyama", [A, B] { return Eigen::umeyama(B, A, false)(0, 3); }, 1});
+                     "cv::estimateAffine3D (Umeyama, rigid)",
+                     [cv_W, cv_C] { return cv::estimateAffine3D(cv_W, cv_C).at<double>(0, 3); }, 1});
   }
   auto pnp_scenes = std::make_shared<std::vector<Scene>>();
   for (int n : {4, 10, 100}) pnp_scenes->push_back(make_scene(n, 10 + n));
@@ -201,8 +198,7 @@ std::vector<BenchRow> run_math_bench(const MathBenchOptions& opt) {
   taught.X_C1W = s10.X_C1W;
   const Transform X_RGp = make_transform(rotation_from_euler_zyx({1.0, 0.2, 3.0}), Vec3(1.2, -0.03, 0.85));
   const auto cv10_px1 = to_cv(s10.px1), cv10_px2 = to_cv(s10.px2);
-  Eigen::Matrix3Xd W10(3, 10);
-  for (int i = 0; i < 10; ++i) W10.col(i) = s10.p_W[i];
+  const auto cv10_W = to_cv(s10.p_W);
   cases.push_back({"full pose update n=10 (undistort, triangulate, Horn, 15a, ABC)",
                    [&] {
                      std::vector<Vec3> p(10);
@@ -211,18 +207,21 @@ std::vector<BenchRow> run_math_bench(const MathBenchOptions& opt) {
                      const GripTargets g = grip_exterior(taught, f.X, X_RGp);
                      return euler_zyx_from_rotation(g.X_GpGb.linear()).solutions[0].A;
                    },
-                   "cv::undistortPoints x2 + triangulatePoints + Eigen::umeyama + RQDecomp3x3",
-                   [&, W10, cv10_px1, cv10_px2] {
+                   "cv::undistortPoints x2 + triangulatePoints + estimateAffine3D + RQDecomp3x3",
+                   [&, cv10_W, cv10_px1, cv10_px2] {
                      std::vector<cv::Point2d> n1, n2;
                      cv::undistortPoints(cv10_px1, n1, K1noskew, D1);
                      cv::undistortPoints(cv10_px2, n2, K2noskew, D2);
                      cv::Mat X;
                      cv::triangulatePoints(P1, P2, n1, n2, X);
-                     Eigen::Matrix3Xd C(3, 10);
+                     std::vector<cv::Point3d> C;
                      for (int i = 0; i < 10; ++i)
-                       C.col(i) = Vec3(X.at<double>(0, i), X.at<double>(1, i), X.at<double>(2, i)) / X.at<double>(3, i);
-                     Transform T;
-                     T.matrix() = Eigen::umeyama(W10, C, false);
+                       C.emplace_back(X.at<double>(0, i) / X.at<double>(3, i), X.at<double>(1, i) / X.at<double>(3, i),
+                                      X.at<double>(2, i) / X.at<double>(3, i));
+                     const cv::Mat A = cv::estimateAffine3D(cv10_W, C);
+                     Transform T = Transform::Identity();
+                     for (int r = 0; r < 3; ++r)
+                       for (int c = 0; c < 4; ++c) T.matrix()(r, c) = A.at<double>(r, c);
                      const Transform G = taught.X_C1G.inverse() * T * taught.X_C1W.inverse() * taught.X_C1G * taught.X_GGb;
                      cv::Matx33d R, Rm, Qm;
                      for (int r = 0; r < 3; ++r)

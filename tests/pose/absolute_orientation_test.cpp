@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <opencv2/calib3d.hpp>
 #include <random>
 
 #include "support/random.hpp"
@@ -43,7 +44,7 @@ TEST_CASE("every absolute orientation method recovers X_AB exactly from noise-fr
   }
 }
 
-TEST_CASE("Horn and SVD agree with Eigen::umeyama and beat the 3-point form under noise", "[pose]") {
+TEST_CASE("Horn and SVD agree with Eigen::umeyama and cv::estimateAffine3D and beat the 3-point form under noise", "[pose]") {
   std::mt19937 rng(2);
   std::normal_distribution<double> noise(0.0, 0.3e-3);
   double err_horn = 0, err_3pt = 0;
@@ -59,6 +60,15 @@ TEST_CASE("Horn and SVD agree with Eigen::umeyama and beat the 3-point form unde
     }
     Transform U;
     U.matrix() = Eigen::umeyama(B, A, false);
+    std::vector<cv::Point3d> ca, cb;
+    for (int i = 0; i < 10; ++i) {
+      ca.emplace_back(p_A[i].x(), p_A[i].y(), p_A[i].z());
+      cb.emplace_back(p_B[i].x(), p_B[i].y(), p_B[i].z());
+    }
+    const cv::Mat Acv = cv::estimateAffine3D(cb, ca);  // OpenCV's rigid Umeyama
+    Transform C = Transform::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) C.matrix()(r, c) = Acv.at<double>(r, c);
     AbsoluteOrientationOptions o;
     const PoseFit horn = absolute_orientation(p_A, p_B, o);
     o.method = AbsoluteOrientationMethod::Svd;
@@ -69,6 +79,7 @@ TEST_CASE("Horn and SVD agree with Eigen::umeyama and beat the 3-point form unde
     REQUIRE(svd.ok());
     REQUIRE(three.ok());
     CHECK(max_abs_diff(horn.X, U) < 1e-9);
+    CHECK(max_abs_diff(horn.X, C) < 1e-9);
     CHECK(max_abs_diff(svd.X, U) < 1e-9);
     err_horn += (horn.X.translation() - X_AB.translation()).norm() + rotation_distance(horn.X.linear(), X_AB.linear());
     err_3pt += (three.X.translation() - X_AB.translation()).norm() + rotation_distance(three.X.linear(), X_AB.linear());
