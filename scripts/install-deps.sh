@@ -9,7 +9,7 @@ PACKAGES=(
   # math and vision
   libeigen3-dev libopencv-dev libvisp-dev libapriltag-dev libceres-dev
   # transport, simulation
-  liblcm-dev liblcm-bin liblcm-java libbullet-dev
+  liblcm-dev liblcm-bin liblcm-java default-jdk-headless libbullet-dev
   # configuration, command line, logging, reports
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   # tests and benchmarks

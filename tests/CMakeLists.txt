@@ -24,6 +24,7 @@ vgrip_add_test(pose SOURCES pose/absolute_orientation_test.cpp pose/pnp_test.cpp
 vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
 vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp
   DEPS vgrip::calib opencv_core opencv_calib3d)
+vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp DEPS vgrip::msgs vgrip::nodes)
 # The shared folder beside the checkout holds the real ViSP dataset.
 get_filename_component(VGRIP_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
 target_compile_definitions(test_calib PRIVATE VGRIP_SHARED_DIR="${VGRIP_SHARED_DIR}")

@@ -4,6 +4,8 @@
 
 #include "vgrip/geometry/kuka.hpp"
 #include "vgrip/grip/grip.hpp"
+#include "vgrip/calib/hand_eye.hpp"
+#include "vgrip/msgs/convert.hpp"
 #include "vgrip/stereo/stereo.hpp"
 
 int main() {
@@ -18,6 +20,15 @@ int main() {
   const auto u1 = rig.c1.project(p), u2 = rig.c2.project(rig.X_C1C2.inverse() * p);
   const vgrip::Triangulation t = vgrip::triangulate(rig, *u1, *u2);
   const double err = (t.p_C1 - p).norm();
-  std::cout << "x_mm " << f.x_mm << " triangulation error " << err << "\n";
-  return (std::abs(f.x_mm - 1200.5) < 1e-9 && t.ok() && err < 1e-9) ? 0 : 1;
+  // The generated LCM types and the guarded decoder are installed too.
+  vgrip::health_t h{};
+  h.node = "consumer";
+  h.num_reasons = 0;
+  const std::vector<std::uint8_t> buf = vgrip::msgs::encode(h);
+  vgrip::health_t back;
+  const bool lcm_ok = vgrip::msgs::decode(buf.data(), static_cast<int>(buf.size()), back, {}) == vgrip::msgs::Reject::None &&
+                      back.node == "consumer";
+  const bool calib_ok = vgrip::hand_eye_method_from_string("park") == vgrip::HandEyeMethod::Park;
+  std::cout << "x_mm " << f.x_mm << " triangulation error " << err << " lcm " << lcm_ok << "\n";
+  return (std::abs(f.x_mm - 1200.5) < 1e-9 && t.ok() && err < 1e-9 && lcm_ok && calib_ok) ? 0 : 1;
 }

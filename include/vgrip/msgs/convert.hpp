@@ -1,0 +1,48 @@
+// Conversions between vgrip types and LCM message fields, and consistency checks before encoding
+// (LCM 1.3 encodes `num` elements whatever the vector holds: a mismatch overflows the heap).
+#pragma once
+
+#include <lcm/lcm-cpp.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "vgrip/geometry/transform.hpp"
+#include "vgrip/msgs/wire.hpp"
+
+namespace vgrip::msgs {
+
+/// Row-major 16 numbers of a transform into an LCM double[16] field.
+void to_lcm(const Transform& X, double* m16);
+/// Transform of an LCM double[16] field; throws std::invalid_argument when it is not rigid.
+Transform from_lcm(const double* m16, const char* what);
+
+/// "" when every length field of m matches its vector(s), else which one does not.
+std::string length_mismatch(const image_t& m);
+std::string length_mismatch(const stereo_image_t& m);
+std::string length_mismatch(const arm_status_t& m);
+std::string length_mismatch(const arm_command_t& m);
+std::string length_mismatch(const features_t& m);
+std::string length_mismatch(const grip_status_t& m);
+std::string length_mismatch(const health_t& m);
+std::string length_mismatch(const sim_truth_t& m);
+
+/// Encodes m after checking its lengths; throws std::invalid_argument naming the bad field.
+template <class T>
+std::vector<std::uint8_t> encode(const T& m) {
+  const std::string e = length_mismatch(m);
+  if (!e.empty()) throw std::invalid_argument(std::string(T::getTypeName()) + ": " + e);
+  std::vector<std::uint8_t> buf(static_cast<std::size_t>(m.getEncodedSize()));
+  if (m.encode(buf.data(), 0, static_cast<int>(buf.size())) != static_cast<int>(buf.size()))
+    throw std::invalid_argument(std::string(T::getTypeName()) + ": encoding failed");
+  return buf;
+}
+
+/// Publishes m on channel after the length check; returns LCM's status (0 on success).
+template <class T>
+int publish(lcm::LCM& lcm, const std::string& channel, const T& m) {
+  const std::vector<std::uint8_t> buf = encode(m);
+  return lcm.publish(channel, buf.data(), static_cast<unsigned>(buf.size()));
+}
+
+}  // namespace vgrip::msgs

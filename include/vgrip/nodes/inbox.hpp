@@ -1,0 +1,83 @@
+// A guarded LCM subscription: every message is structurally checked, decoded, validated and ordered
+// (duplicate, out-of-order and stale messages are dropped) before the handler sees it; whatever
+// goes wrong, including the handler throwing, is counted in Health and the node keeps running.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <lcm/lcm-cpp.hpp>
+#include <string>
+
+#include "vgrip/msgs/wire.hpp"
+#include "vgrip/nodes/health.hpp"
+
+namespace vgrip::nodes {
+
+/// The node's notion of now: the newest utime it has accepted on any input (time is message time).
+struct MessageClock {
+  std::int64_t now_utime = INT64_MIN;
+  void observe(std::int64_t utime) {
+    if (utime > now_utime) now_utime = utime;
+  }
+};
+
+/// Runs f; anything it throws is counted as Reject::Handler in health (a node's handler catches
+/// everything, ARCHITECTURE.md) and logged once.
+void run_guarded(Health& health, const std::string& channel, const std::function<void()>& f);
+
+struct InboxConfig {
+  msgs::WireLimits limits;
+  std::int64_t max_age_us = 0;  ///< > 0: drop messages older than clock - max_age_us as stale
+};
+
+template <class T>
+class Inbox {
+ public:
+  using Handler = std::function<void(const T&)>;
+
+  Inbox(lcm::LCM& lcm, const std::string& channel, Health& health, MessageClock& clock, Handler handler,
+        InboxConfig cfg = {})
+      : channel_(channel), health_(health), clock_(clock), handler_(std::move(handler)), cfg_(cfg) {
+    sub_ = lcm.subscribe(channel, &Inbox::on_message, this);
+  }
+  Inbox(const Inbox&) = delete;
+  Inbox& operator=(const Inbox&) = delete;
+  std::int64_t accepted() const { return accepted_; }
+  std::int64_t last_seq() const { return last_seq_; }
+
+ private:
+  void on_message(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    health_.received();
+    T msg;
+    std::string detail;
+    const msgs::Reject r = msgs::decode(rbuf->data, static_cast<int>(rbuf->data_size), msg, cfg_.limits, &detail);
+    if (r != msgs::Reject::None) return health_.reject(r, channel_, detail);
+    if (have_ && msg.seq == last_seq_)
+      return health_.reject(msgs::Reject::Duplicate, channel_, "seq " + std::to_string(msg.seq) + " again");
+    if (have_ && (msg.seq < last_seq_ || msg.utime < last_utime_))
+      return health_.reject(msgs::Reject::OutOfOrder, channel_,
+                            "seq " + std::to_string(msg.seq) + " after " + std::to_string(last_seq_));
+    if (cfg_.max_age_us > 0 && clock_.now_utime != INT64_MIN && msg.utime < clock_.now_utime - cfg_.max_age_us) {
+      health_.late();
+      return health_.reject(msgs::Reject::Stale, channel_,
+                            "utime " + std::to_string(msg.utime) + " behind clock " + std::to_string(clock_.now_utime));
+    }
+    have_ = true;
+    last_seq_ = msg.seq;
+    last_utime_ = msg.utime;
+    clock_.observe(msg.utime);
+    ++accepted_;
+    run_guarded(health_, channel_, [&] { handler_(msg); });
+  }
+
+  std::string channel_;
+  Health& health_;
+  MessageClock& clock_;
+  Handler handler_;
+  InboxConfig cfg_;
+  lcm::Subscription* sub_ = nullptr;
+  bool have_ = false;
+  std::int64_t last_seq_ = 0, last_utime_ = 0, accepted_ = 0;
+};
+
+}  // namespace vgrip::nodes

@@ -1,0 +1,295 @@
+#include "vgrip/msgs/wire.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include "vgrip/geometry/transform.hpp"
+
+namespace vgrip::msgs {
+
+const char* to_string(Reject r) {
+  switch (r) {
+    case Reject::None: return "none";
+    case Reject::Truncated: return "truncated";
+    case Reject::Fingerprint: return "fingerprint";
+    case Reject::BadLength: return "bad_length";
+    case Reject::Oversized: return "oversized";
+    case Reject::Trailing: return "trailing_bytes";
+    case Reject::NotFinite: return "not_finite";
+    case Reject::Invalid: return "invalid";
+    case Reject::Duplicate: return "duplicate";
+    case Reject::OutOfOrder: return "out_of_order";
+    case Reject::Stale: return "stale";
+    case Reject::Handler: return "handler_error";
+  }
+  return "?";
+}
+
+namespace {
+
+// Walks LCM's big-endian encoding of a known schema without allocating. Field order and sizes mirror
+// lcm_types/*.lcm; tests check the walk consumes exactly what the generated encoder writes.
+class Walker {
+ public:
+  Walker(const void* buf, int len, const WireLimits& lim)
+      : p_(static_cast<const std::uint8_t*>(buf)), len_(len), lim_(lim) {}
+  Reject error() const { return err_; }
+  bool ok() const { return err_ == Reject::None; }
+  int pos() const { return pos_; }
+  const WireLimits& limits() const { return lim_; }
+
+  void skip(long n) {
+    if (!ok()) return;
+    if (n < 0 || n > len_ - pos_) {
+      err_ = Reject::Truncated;
+      return;
+    }
+    pos_ += static_cast<int>(n);
+  }
+  std::int64_t i64() {
+    std::int64_t v = 0;
+    if (need(8))
+      for (int i = 0; i < 8; ++i) v = static_cast<std::int64_t>((static_cast<std::uint64_t>(v) << 8) | p_[pos_++]);
+    return v;
+  }
+  std::int32_t i32() {
+    std::uint32_t v = 0;
+    if (need(4))
+      for (int i = 0; i < 4; ++i) v = (v << 8) | p_[pos_++];
+    return static_cast<std::int32_t>(v);
+  }
+  /// A length field: >= 0 and <= cap, else flagged.
+  int length(int cap) {
+    const std::int32_t n = i32();
+    if (!ok()) return 0;
+    if (n < 0) return fail(Reject::BadLength), 0;
+    if (n > cap) return fail(Reject::Oversized), 0;
+    return n;
+  }
+  void string() {
+    const std::int32_t n = i32();
+    if (!ok()) return;
+    if (n <= 0) return fail(Reject::BadLength);
+    if (n > lim_.max_string) return fail(Reject::Oversized);
+    if (n > len_ - pos_) return fail(Reject::Truncated);
+    if (p_[pos_ + n - 1] != 0) return fail(Reject::BadLength);
+    pos_ += n;
+  }
+  void fingerprint(std::int64_t hash) {
+    if (i64() != hash && ok()) fail(Reject::Fingerprint);
+  }
+  void fail(Reject r) {
+    if (ok()) err_ = r;
+  }
+  Reject finish() {
+    if (ok() && pos_ != len_) err_ = Reject::Trailing;
+    return err_;
+  }
+
+ private:
+  bool need(int n) {
+    if (!ok()) return false;
+    if (n > len_ - pos_) {
+      err_ = Reject::Truncated;
+      return false;
+    }
+    return true;
+  }
+  const std::uint8_t* p_;
+  int len_, pos_ = 0;
+  const WireLimits& lim_;
+  Reject err_ = Reject::None;
+};
+
+constexpr long kI64 = 8, kI32 = 4, kI8 = 1, kD = 8;
+
+void walk_image(Walker& w) {  // utime seq width height stride pixel_format size data[size]
+  w.skip(2 * kI64 + 3 * kI32 + kI8);
+  w.skip(w.length(w.limits().max_image_bytes));
+}
+
+void walk_feature(Walker& w) {  // id seen_c1 seen_c2 px_c1[2] px_c2[2] p_C1[3] cov_C1[9] epipolar_err_px
+  w.skip(kI32 + 2 * kI8 + (2 + 2 + 3 + 9 + 1) * kD);
+}
+
+bool finite(const double* v, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) return false;
+  return true;
+}
+
+// A row-major rigid transform: finite, last row 0 0 0 1, orthonormal rotation.
+bool rigid(const double* m) {
+  if (!finite(m, 16)) return false;
+  if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1) return false;
+  Mat3 R;
+  R << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
+  return is_rotation(R, 1e-6);
+}
+
+std::string bad(Reject* why, Reject r, const std::string& what) {
+  *why = r;
+  return what;
+}
+
+}  // namespace
+
+template <>
+Reject check_wire<image_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(image_t::getHash());
+  walk_image(w);
+  return w.finish();
+}
+
+template <>
+Reject check_wire<stereo_image_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(stereo_image_t::getHash());
+  w.skip(2 * kI64 + 16 * kD);
+  walk_image(w);
+  walk_image(w);
+  return w.finish();
+}
+
+template <>
+Reject check_wire<arm_status_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(arm_status_t::getHash());
+  w.skip(2 * kI64 + (6 + 6 + 16 + 1) * kD + 3 * kI8 + kI64);
+  return w.finish();
+}
+
+template <>
+Reject check_wire<arm_command_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(arm_command_t::getHash());
+  w.skip(2 * kI64 + 2 * kI8 + (16 + 6 + 3) * kD + kI8 + 2 * kI64 + kD);
+  w.skip(w.length(lim.max_auth));
+  return w.finish();
+}
+
+template <>
+Reject check_wire<features_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(features_t::getHash());
+  w.skip(3 * kI64);
+  const int n = w.length(lim.max_features);
+  for (int i = 0; i < n && w.ok(); ++i) walk_feature(w);
+  w.skip(kI8 + (16 + 36 + 2) * kD + kI8);
+  return w.finish();
+}
+
+template <>
+Reject check_wire<grip_status_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(grip_status_t::getHash());
+  w.skip(2 * kI64 + kI8 + (16 + 16 + 2) * kD + kI64 + kD);
+  w.string();
+  return w.finish();
+}
+
+template <>
+Reject check_wire<health_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(health_t::getHash());
+  w.skip(2 * kI64);
+  w.string();
+  w.skip(3 * kI64);
+  const int n = w.length(lim.max_reasons);
+  for (int i = 0; i < n && w.ok(); ++i) w.string();
+  w.skip(n * kI64);
+  w.string();
+  return w.finish();
+}
+
+template <>
+Reject check_wire<sim_truth_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(sim_truth_t::getHash());
+  w.skip(2 * kI64 + 16 * kD);
+  const int n = w.length(lim.max_parts);
+  w.skip(n * kI32 + n * 16 * kD);
+  return w.finish();
+}
+
+std::string validate(const image_t& m, Reject* why) {
+  if (m.width <= 0 || m.height <= 0) return bad(why, Reject::Invalid, "image size must be positive");
+  const int channels = m.pixel_format == image_t::PIXEL_MONO8 ? 1 : m.pixel_format == image_t::PIXEL_RGB8 ? 3 : 0;
+  if (channels == 0) return bad(why, Reject::Invalid, "unknown pixel_format " + std::to_string(m.pixel_format));
+  if (m.stride < m.width * channels) return bad(why, Reject::Invalid, "stride shorter than a row");
+  if (static_cast<long>(m.stride) * m.height != m.size) return bad(why, Reject::Invalid, "size != stride * height");
+  return "";
+}
+
+std::string validate(const stereo_image_t& m, Reject* why) {
+  if (!rigid(m.X_RF)) return bad(why, finite(m.X_RF, 16) ? Reject::Invalid : Reject::NotFinite, "X_RF is not rigid");
+  std::string e = validate(m.c1, why);
+  if (!e.empty()) return "c1: " + e;
+  e = validate(m.c2, why);
+  if (!e.empty()) return "c2: " + e;
+  return "";
+}
+
+std::string validate(const arm_status_t& m, Reject* why) {
+  if (!finite(m.q, 6) || !finite(m.qd, 6) || !std::isfinite(m.gripper_opening_m))
+    return bad(why, Reject::NotFinite, "joint state is not finite");
+  if (!rigid(m.X_RF)) return bad(why, finite(m.X_RF, 16) ? Reject::Invalid : Reject::NotFinite, "X_RF is not rigid");
+  if (m.mode < arm_command_t::MODE_HOLD || m.mode > arm_command_t::MODE_TRACK)
+    return bad(why, Reject::Invalid, "unknown mode " + std::to_string(m.mode));
+  return "";
+}
+
+std::string validate(const arm_command_t& m, Reject* why) {
+  if (m.mode < arm_command_t::MODE_HOLD || m.mode > arm_command_t::MODE_TRACK)
+    return bad(why, Reject::Invalid, "unknown mode " + std::to_string(m.mode));
+  if (m.target_kind != arm_command_t::TARGET_POSE && m.target_kind != arm_command_t::TARGET_JOINTS)
+    return bad(why, Reject::Invalid, "unknown target_kind " + std::to_string(m.target_kind));
+  if (m.gripper < arm_command_t::GRIPPER_KEEP || m.gripper > arm_command_t::GRIPPER_CLOSE)
+    return bad(why, Reject::Invalid, "unknown gripper command " + std::to_string(m.gripper));
+  const double lim[] = {m.max_speed_mps, m.max_angular_speed_rps, m.max_joint_speed_frac, m.horizon_s};
+  if (!finite(lim, 4) || !finite(m.q, 6)) return bad(why, Reject::NotFinite, "a limit or joint target is not finite");
+  if (m.max_speed_mps < 0 || m.max_angular_speed_rps < 0 || m.max_joint_speed_frac < 0 || m.max_joint_speed_frac > 1)
+    return bad(why, Reject::Invalid, "speed limits out of range");
+  if (m.target_kind == arm_command_t::TARGET_POSE && m.mode >= arm_command_t::MODE_PTP && !rigid(m.X_RG))
+    return bad(why, finite(m.X_RG, 16) ? Reject::Invalid : Reject::NotFinite, "X_RG is not rigid");
+  return "";
+}
+
+std::string validate(const features_t& m, Reject* why) {
+  for (const feature_t& f : m.features) {
+    if ((f.seen_c1 && !finite(f.px_c1, 2)) || (f.seen_c2 && !finite(f.px_c2, 2)) || !finite(f.p_C1, 3) ||
+        !finite(f.cov_C1, 9))
+      return bad(why, Reject::NotFinite, "feature " + std::to_string(f.id) + " is not finite");
+  }
+  if (m.has_pose && !rigid(m.X_C1W))
+    return bad(why, finite(m.X_C1W, 16) ? Reject::Invalid : Reject::NotFinite, "X_C1W is not rigid");
+  if (m.has_pose && !finite(m.cov_X_C1W, 36)) return bad(why, Reject::NotFinite, "pose covariance is not finite");
+  if (!std::isfinite(m.quality) || m.quality < 0 || m.quality > 1) return bad(why, Reject::Invalid, "quality outside [0, 1]");
+  if (m.status < features_t::STATUS_OK || m.status > features_t::STATUS_NO_OBJECT)
+    return bad(why, Reject::Invalid, "unknown status " + std::to_string(m.status));
+  return "";
+}
+
+std::string validate(const grip_status_t& m, Reject* why) {
+  if (!finite(m.X_RW_pred, 16) || !finite(m.X_GpGb, 16) || !std::isfinite(m.pos_err_m) || !std::isfinite(m.rot_err_rad))
+    return bad(why, Reject::NotFinite, "grip status is not finite");
+  if (m.phase < grip_status_t::PHASE_SEARCH || m.phase > grip_status_t::PHASE_HOLD)
+    return bad(why, Reject::Invalid, "unknown phase " + std::to_string(m.phase));
+  return "";
+}
+
+std::string validate(const health_t& m, Reject* why) {
+  if (m.received < 0 || m.rejected < 0 || m.late < 0) return bad(why, Reject::Invalid, "negative counters");
+  return "";
+}
+
+std::string validate(const sim_truth_t& m, Reject* why) {
+  if (!rigid(m.X_RF)) return bad(why, Reject::Invalid, "X_RF is not rigid");
+  for (const auto& X : m.X_RW)
+    if (!rigid(X.data())) return bad(why, Reject::Invalid, "a part pose is not rigid");
+  return "";
+}
+
+}  // namespace vgrip::msgs

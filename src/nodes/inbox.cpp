@@ -1,0 +1,15 @@
+#include "vgrip/nodes/inbox.hpp"
+
+namespace vgrip::nodes {
+
+void run_guarded(Health& health, const std::string& channel, const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    health.reject(msgs::Reject::Handler, channel, e.what());
+  } catch (...) {
+    health.reject(msgs::Reject::Handler, channel, "unknown exception");
+  }
+}
+
+}  // namespace vgrip::nodes
