@@ -25,6 +25,13 @@ vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
 vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp
   DEPS vgrip::calib opencv_core opencv_calib3d)
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp DEPS vgrip::msgs vgrip::nodes)
+find_package(CLI11 REQUIRED)
+add_executable(lcm_peer msgs/lcm_peer.cpp)
+target_link_libraries(lcm_peer PRIVATE vgrip::nodes CLI11::CLI11)
+add_test(NAME "msgs: three processes over UDP multicast in a private network namespace"
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/msgs/multiprocess_udpm.sh $<TARGET_FILE:lcm_peer>)
+set_tests_properties("msgs: three processes over UDP multicast in a private network namespace" PROPERTIES
+  TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 # The shared folder beside the checkout holds the real ViSP dataset.
 get_filename_component(VGRIP_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
 target_compile_definitions(test_calib PRIVATE VGRIP_SHARED_DIR="${VGRIP_SHARED_DIR}")

@@ -62,17 +62,27 @@ Vec3 solve_translation(const std::vector<Pair>& pairs, const Mat3& R) {
   return M.colPivHouseholderQr().solve(b);
 }
 
+Mat3 park_rotation(const std::vector<Pair>& pairs);
+
+// The quaternion of B_k with its sign matched to A_k's through a first rotation estimate qx0:
+// near 180 deg the sign of a rotation's quaternion (the direction of its axis) is decided by noise,
+// and methods that combine A and B linearly break when the two are picked inconsistently.
+Quaternion matched_quat_B(const Pair& p, const Quaternion& qa, const Quaternion& qx0) {
+  Quaternion qb = quat_from_rotation(p.B.linear());
+  if ((qx0 * qb * qx0.conjugate()).dot(qa) < 0) qb = {-qb.w, -qb.x, -qb.y, -qb.z};
+  return qb;
+}
+
 Mat3 tsai_rotation(const std::vector<Pair>& pairs) {
-  // Tsai & Lenz 1989: modified Rodrigues vectors P = 2 sin(theta/2) n; skew(P_A + P_B) P' = P_B - P_A.
-  auto mrod = [](const Mat3& R) {
-    const Vec3 w = rotation_log(R);
-    const double th = w.norm();
-    return th < 1e-12 ? Vec3(Vec3::Zero()) : Vec3(w * (2.0 * std::sin(0.5 * th) / th));
-  };
+  // Tsai & Lenz 1989: modified Rodrigues vectors P = 2 sin(theta/2) n = 2 q_vec;
+  // skew(P_A + P_B) P' = P_B - P_A, then P = 2 P' / sqrt(1 + |P'|^2). Signs of q_B are matched to q_A
+  // (matched_quat_B), which OpenCV 4.6's Tsai does not do: its errors on pairs near 180 deg come from that.
+  const Quaternion qx0 = quat_from_rotation(park_rotation(pairs));
   Eigen::MatrixXd M(3 * pairs.size(), 3);
   Eigen::VectorXd b(3 * pairs.size());
   for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const Vec3 pa = mrod(pairs[k].A.linear()), pb = mrod(pairs[k].B.linear());
+    const Quaternion qa = quat_from_rotation(pairs[k].A.linear());
+    const Vec3 pa = 2.0 * qa.vec(), pb = 2.0 * matched_quat_B(pairs[k], qa, qx0).vec();
     M.block<3, 3>(3 * k, 0) = skew(pa + pb);
     b.segment<3>(3 * k) = pb - pa;
   }
@@ -95,16 +105,14 @@ Mat3 park_rotation(const std::vector<Pair>& pairs) {
 Transform daniilidis(const std::vector<Pair>& pairs) {
   // Daniilidis 1998: unit dual quaternions a, b of A, B; the screw congruence gives per pair a 6x8
   // linear system T (q, q') = 0; the solution lies in the span of the two smallest right singular
-  // vectors, fixed by |q| = 1 and q . q' = 0. Quaternion signs: q_B is chosen to agree with q_A
-  // through Park-Martin's rotation, which avoids the sign errors of OpenCV 4.6's implementation.
+  // vectors, fixed by |q| = 1 and q . q' = 0. Quaternion signs: matched_quat_B, through Park-Martin's
+  // rotation, which avoids the sign errors of OpenCV 4.6's implementation.
   const Quaternion qx0 = quat_from_rotation(park_rotation(pairs));
   Eigen::MatrixXd T(6 * pairs.size(), 8);
   T.setZero();
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const Quaternion qa = quat_from_rotation(pairs[k].A.linear());
-    Quaternion qb = quat_from_rotation(pairs[k].B.linear());
-    const Quaternion qb_mapped = qx0 * qb * qx0.conjugate();
-    if (qb_mapped.dot(qa) < 0) qb = {-qb.w, -qb.x, -qb.y, -qb.z};
+    const Quaternion qb = matched_quat_B(pairs[k], qa, qx0);
     const Vec3 ta = pairs[k].A.translation(), tb = pairs[k].B.translation();
     const Quaternion da = Quaternion{0, ta.x(), ta.y(), ta.z()} * qa, db = Quaternion{0, tb.x(), tb.y(), tb.z()} * qb;
     const Vec3 a = qa.vec(), b = qb.vec(), ad = 0.5 * da.vec(), bd = 0.5 * db.vec();

@@ -102,6 +102,33 @@ TEST_CASE("closed-form hand-eye stays accurate on noisy data where OpenCV 4.6 is
   CHECK(worst_ours < 2.0);
 }
 
+TEST_CASE("pairs rotating by nearly 180 deg do not break Tsai-Lenz (quaternion signs matched)", "[calib]") {
+  std::mt19937 rng(7);
+  const Transform X_FC = make_transform(rotation_from_euler_zyx({1.6, 0.04, -0.03}), Vec3(0.058, -0.112, 0.064));
+  const Transform X_RT = make_transform(Mat3::Identity(), Vec3(1.2, 0.0, 0.0));
+  std::normal_distribution<double> g(0, 1);
+  double worst = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    auto st = stations(rng, 6, X_FC, X_RT, 20, 0.03, 0.2);
+    // Add stations turned by 179.9 deg about random axes from the first: their pairs sit on the
+    // quaternion sign flip, where noise decides the sign of each rotation's axis.
+    for (int k = 0; k < 4; ++k) {
+      const Vec3 axis = Vec3(g(rng), g(rng), g(rng)).normalized();
+      HandEyeStation s = st[0];
+      s.X_RF.linear() = st[0].X_RF.linear() * Eigen::AngleAxisd(179.9 * kDeg, axis).toRotationMatrix();
+      s.X_CT = (s.X_RF * X_FC).inverse() * X_RT;
+      s.X_CT.linear() = s.X_CT.linear() * rotation_exp(0.03 * kDeg * Vec3(g(rng), g(rng), g(rng)));
+      st.push_back(s);
+    }
+    for (HandEyeMethod m : kMethods) {
+      const HandEyeResult r = solve_hand_eye(st, m);
+      REQUIRE(r.ok);
+      worst = std::max(worst, rotation_distance(r.X.linear(), X_FC.linear()) / kDeg);
+    }
+  }
+  CHECK(worst < 0.2);
+}
+
 TEST_CASE("eye-to-hand solves X_RC from a target on the flange", "[calib]") {
   std::mt19937 rng(3);
   const Transform X_RC = make_transform(rotation_from_euler_zyx({2.0, 0.3, M_PI}), Vec3(1.0, 0.4, 1.5));

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Three real processes over LCM's default UDP multicast, inside a private network namespace whose only
+# interface is lo (no packet can leave the machine): delivery, order, hostile packets, and a relay
+# killed and restarted while the others keep running. Usage: multiprocess_udpm.sh PEER_BINARY
+set -euo pipefail
+peer=$1
+if [ -z "${VGRIP_IN_NETNS:-}" ]; then
+  exec unshare --net env VGRIP_IN_NETNS=1 bash "$0" "$@"
+fi
+ip link set lo up multicast on
+ip route add 224.0.0.0/4 dev lo
+work=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; cat "$f"; done; exit 1; }
+
+echo "== 1: source -> relay -> sink, 300 messages at 200 Hz, a hostile packet after every 50"
+"$peer" --role sink --count 300 --timeout 5 > "$work/sink1.log" 2>&1 & sink=$!
+"$peer" --role relay > "$work/relay1.log" 2>&1 & relay=$!
+sleep 0.3
+"$peer" --role source --count 300 --rate 200 --junk-every 50 > "$work/source1.log" 2>&1
+wait $sink || fail "sink reported disorder or nothing"
+kill -TERM $relay; wait $relay || fail "relay did not exit cleanly"
+line=$(grep '^sink received' "$work/sink1.log")
+echo "$line"
+read -r _ _ received _ last _ gaps _ ordered _ relay_rej _ <<<"$line"
+[ "$received" -eq 300 ] || fail "expected 300 delivered, got $received"
+[ "$last" -eq 299 ] && [ "$gaps" -eq 0 ] && [ "$ordered" -eq 1 ] || fail "order or gaps"
+[ "$relay_rej" -ge 6 ] || fail "relay should have counted 6 hostile packets, its health says $relay_rej"
+grep -q "relay accepted 300 rejected 6" "$work/relay1.log" || fail "relay counts"
+
+echo "== 2: the relay is killed and restarted mid-stream; source and sink keep running"
+"$peer" --role sink --count 400 --timeout 5 > "$work/sink2.log" 2>&1 & sink=$!
+"$peer" --role relay > "$work/relay2.log" 2>&1 & relay=$!
+sleep 0.3
+"$peer" --role source --count 400 --rate 200 > "$work/source2.log" 2>&1 & source=$!
+sleep 0.6
+kill -KILL $relay; wait $relay 2>/dev/null || true
+sleep 0.3
+kill -0 $source && kill -0 $sink || fail "source or sink died with the relay"
+"$peer" --role relay > "$work/relay3.log" 2>&1 & relay=$!
+wait $source || fail "source failed"
+wait $sink || fail "sink failed"
+kill -TERM $relay; wait $relay || true
+line=$(grep '^sink received' "$work/sink2.log")
+echo "$line"
+read -r _ _ received _ last _ gaps _ ordered _ <<<"$line"
+[ "$last" -eq 399 ] || fail "sink did not resynchronise to the end of the stream (last $last)"
+[ "$ordered" -eq 1 ] || fail "disorder after restart"
+[ "$gaps" -ge 1 ] && [ "$received" -lt 400 ] || fail "expected a gap while the relay was down"
+[ "$received" -ge 250 ] || fail "too little delivered around the restart: $received"
+echo "PASS"
