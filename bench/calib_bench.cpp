@@ -44,6 +44,30 @@ void to_cv(const Transform& X, cv::Mat& R, cv::Mat& t) {
   }
 }
 
+// cv::calibrateHandEye's inputs from vgrip stations.
+struct CvStations {
+  std::vector<cv::Mat> Rg, tg, Rc, tc;
+  explicit CvStations(const std::vector<HandEyeStation>& st) {
+    for (const HandEyeStation& s : st) {
+      cv::Mat a, b, c, d;
+      to_cv(s.X_RF, a, b);
+      to_cv(s.X_CT, c, d);
+      Rg.push_back(a);
+      tg.push_back(b);
+      Rc.push_back(c);
+      tc.push_back(d);
+    }
+  }
+};
+
+std::vector<HandEyeStation> stations_of(const SynthDataset& s, const std::string& cam) {
+  const auto poses = target_poses(s.data, cam);
+  std::vector<HandEyeStation> st;
+  for (std::size_t k = 0; k < poses.size(); ++k)
+    if (poses[k]) st.push_back({s.data.stations[k].X_RF, *poses[k]});
+  return st;
+}
+
 }  // namespace
 
 void run_calib_bench(const CalibBenchOptions& opt) {
@@ -67,22 +91,11 @@ void run_calib_bench(const CalibBenchOptions& opt) {
       if (m == HandEyeMethod::Park) park = cf.calib;
     }
     // OpenCV on the same target poses, camera 1.
-    const auto poses = target_poses(s.data, "C1");
-    std::vector<cv::Mat> Rg, tg, Rc, tc;
-    for (std::size_t k = 0; k < poses.size(); ++k) {
-      if (!poses[k]) continue;
-      cv::Mat a, b, c, d;
-      to_cv(s.data.stations[k].X_RF, a, b);
-      to_cv(*poses[k], c, d);
-      Rg.push_back(a);
-      tg.push_back(b);
-      Rc.push_back(c);
-      tc.push_back(d);
-    }
+    const CvStations cs(stations_of(s, "C1"));
     for (auto [name, m] : {std::pair{"opencv tsai", cv::CALIB_HAND_EYE_TSAI}, {"opencv park", cv::CALIB_HAND_EYE_PARK},
                            {"opencv daniilidis", cv::CALIB_HAND_EYE_DANIILIDIS}}) {
       cv::Mat R, t;
-      cv::calibrateHandEye(Rg, tg, Rc, tc, R, t, m);
+      cv::calibrateHandEye(cs.Rg, cs.tg, cs.Rc, cs.tc, R, t, m);
       Transform X = Transform::Identity();
       for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) X.linear()(r, c) = R.at<double>(r, c);
@@ -135,19 +148,8 @@ void run_calib_bench(const CalibBenchOptions& opt) {
   so.poses = 20;
   so.seed = 99;
   const SynthDataset s = make_synth_dataset(so);
-  const auto poses = target_poses(s.data, "C1");
-  std::vector<HandEyeStation> st;
-  std::vector<cv::Mat> Rg, tg, Rc, tc;
-  for (std::size_t k = 0; k < poses.size(); ++k) {
-    st.push_back({s.data.stations[k].X_RF, *poses[k]});
-    cv::Mat a, b, c, d;
-    to_cv(s.data.stations[k].X_RF, a, b);
-    to_cv(*poses[k], c, d);
-    Rg.push_back(a);
-    tg.push_back(b);
-    Rc.push_back(c);
-    tc.push_back(d);
-  }
+  const std::vector<HandEyeStation> st = stations_of(s, "C1");
+  const CvStations cs(st);
   std::cout << "\ntime per call at 20 stations (one camera; ms)\n";
   std::cout << std::left << std::setw(26) << "method" << std::right << std::setw(12) << "vgrip" << std::setw(12)
             << "opencv" << std::setw(10) << "ratio\n";
@@ -157,7 +159,7 @@ void run_calib_bench(const CalibBenchOptions& opt) {
     const double b = time_per_call_ns(
                          [&] {
                            cv::Mat R, t;
-                           cv::calibrateHandEye(Rg, tg, Rc, tc, R, t, cm);
+                           cv::calibrateHandEye(cs.Rg, cs.tg, cs.Rc, cs.tc, R, t, cm);
                            return t.at<double>(0);
                          },
                          opt.min_time_s, 3) * 1e-6;
