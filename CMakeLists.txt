@@ -66,7 +66,7 @@ vgrip_add_module(grip
   SOURCES src/grip/grip.cpp
   PUBLIC_DEPS vgrip::geometry vgrip::pose)
 vgrip_add_module(robot
-  SOURCES src/robot/arm_model.cpp
+  SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp
   PUBLIC_DEPS vgrip::geometry)
 vgrip_add_module(calib
   SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp
