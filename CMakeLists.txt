@@ -68,6 +68,7 @@ vgrip_add_module(grip
 vgrip_add_module(robot
   SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp
   PUBLIC_DEPS vgrip::geometry)
+add_subdirectory(sim)
 vgrip_add_module(calib
   SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp
           src/calib/refine.cpp

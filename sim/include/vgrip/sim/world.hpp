@@ -1,0 +1,80 @@
+// The simulated cell: a Bullet (double precision) world with the 6-DOF arm as a btMultiBody driven
+// by joint motors, a conveyor belt that carries parts by friction, box parts, and a parallel-jaw
+// gripper that holds a part with a constraint once it closes on it. No Bullet type leaks out.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vgrip/robot/arm_model.hpp"
+
+namespace vgrip::sim {
+
+struct BeltConfig {
+  Vec3 centre = Vec3(1.6, 0.0, 0.45);    ///< centre of the belt's top surface, robot base frame
+  Vec3 direction = Vec3(0.0, 1.0, 0.0);  ///< motion direction (horizontal)
+  double length = 4.0, width = 0.6;
+  double speed = 0.2;                    ///< m/s, may change during a run
+};
+
+struct WorldConfig {
+  ArmGeometry geometry;
+  JointLimits limits = JointLimits::kr60_3();
+  Joints q_initial = ArmModel::home();
+  double dt = 0.001;                 ///< physics step, s
+  double max_joint_torque = 2.0e5;   ///< N m: a stiff position-controlled servo
+  BeltConfig belt;
+  bool with_belt = true;
+  /// TCP of the gripper in the flange frame (between the jaws' fingertips).
+  Transform X_FG = Transform(Eigen::Translation3d(0, 0, 0.20));
+  double jaw_max_opening = 0.15;     ///< m
+};
+
+struct PartSpec {
+  Vec3 size = Vec3(0.10, 0.08, 0.06);  ///< box edges along the part frame's x, y, z, metres
+  double mass = 1.0;
+  double friction = 0.8;
+};
+
+class World {
+ public:
+  explicit World(const WorldConfig& cfg);
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  /// One physics step of cfg.dt (motors track the last joint targets).
+  void step();
+  double time() const;
+  const WorldConfig& config() const;
+
+  Joints joint_positions() const;
+  Joints joint_velocities() const;
+  /// Flange pose from the simulated links (not from the kinematic model).
+  Transform X_RF() const;
+  /// Joint targets the motors servo to (position and velocity feed-forward), clamped to the limits.
+  void set_joint_targets(const Joints& q, const Joints& qd);
+  /// Puts the arm at q at rest (teleport): scenario set-up and tests only.
+  void reset_joints(const Joints& q);
+
+  /// Adds a box part at X_RW (its centre); returns its id.
+  int add_part(const PartSpec& spec, const Transform& X_RW);
+  int part_count() const;
+  Transform part_pose(int id) const;
+  Vec3 part_velocity(int id) const;
+  void set_belt_speed(double mps);
+  double belt_speed() const;
+
+  /// Closes the jaws: a part whose centre lies between them (within the jaw opening and 3 cm of the TCP)
+  /// is attached by a fixed constraint. Returns the part id or -1 when the jaws close on nothing.
+  int close_gripper();
+  void open_gripper();
+  int held_part() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vgrip::sim

@@ -1,0 +1,104 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <random>
+
+#include "vgrip/geometry/rotation.hpp"
+#include "vgrip/robot/trajectory.hpp"
+#include "vgrip/sim/world.hpp"
+
+using namespace vgrip;
+using namespace vgrip::sim;
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+double pose_err(const Transform& a, const Transform& b) { return (a.matrix() - b.matrix()).cwiseAbs().maxCoeff(); }
+
+// Runs a PTP profile through the motors, then lets the arm settle.
+void run_ptp(World& w, const Joints& q1, double settle = 0.3) {
+  const PtpProfile p(w.joint_positions(), q1, w.config().limits, 0.5);
+  const double t0 = w.time();
+  while (w.time() - t0 < p.duration() + settle) {
+    const JointSample s = p.at(w.time() - t0 + w.config().dt);
+    w.set_joint_targets(s.q, s.qd);
+    w.step();
+  }
+}
+}  // namespace
+
+TEST_CASE("the simulated arm's flange is where the kinematic model puts it", "[sim]") {
+  WorldConfig cfg;
+  cfg.with_belt = false;
+  World w(cfg);
+  const ArmModel model(cfg.geometry, cfg.limits);
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 200; ++trial) {
+    Joints q;
+    for (int i = 0; i < 6; ++i) {
+      std::uniform_real_distribution<double> u(cfg.limits.lower[i], cfg.limits.upper[i]);
+      q[i] = u(rng);
+    }
+    w.reset_joints(q);
+    CHECK(pose_err(w.X_RF(), model.forward(q)) < 1e-9);
+  }
+}
+
+TEST_CASE("joint motors follow a PTP profile under gravity and stop on target within 0.1 mm", "[sim]") {
+  WorldConfig cfg;
+  cfg.with_belt = false;
+  World w(cfg);
+  const ArmModel model(cfg.geometry, cfg.limits);
+  Joints q1;
+  q1 << 40 * kDeg, -70 * kDeg, 110 * kDeg, 30 * kDeg, 45 * kDeg, -60 * kDeg;
+  run_ptp(w, q1);
+  CHECK((w.X_RF().translation() - model.forward(q1).translation()).norm() < 1e-4);
+  CHECK(rotation_distance(w.X_RF().linear(), model.forward(q1).linear()) < 1e-4);
+  CHECK(w.joint_velocities().norm() < 1e-3);
+}
+
+TEST_CASE("a part on the belt moves at belt speed, and follows a speed change", "[sim]") {
+  WorldConfig cfg;
+  World w(cfg);
+  const BeltConfig& b = cfg.belt;
+  const int id = w.add_part(PartSpec{}, Transform(Eigen::Translation3d(b.centre + Vec3(0, -1.0, 0.031))));
+  for (int k = 0; k < 1500; ++k) w.step();
+  const Vec3 d = b.direction.normalized();
+  CHECK(w.part_velocity(id).dot(d) == Approx(0.2).epsilon(0.01));
+  const Vec3 p0 = w.part_pose(id).translation();
+  for (int k = 0; k < 1000; ++k) w.step();
+  CHECK((w.part_pose(id).translation() - p0).dot(d) == Approx(0.2).epsilon(0.01));  // 1 s at 0.2 m/s
+  CHECK(std::abs(w.part_pose(id).translation().z() - p0.z()) < 1e-3);             // stays on the belt
+  w.set_belt_speed(0.5);
+  for (int k = 0; k < 1000; ++k) w.step();
+  CHECK(w.part_velocity(id).dot(d) == Approx(0.5).epsilon(0.01));
+}
+
+TEST_CASE("the gripper grasps a static part and lifts it with the flange", "[sim]") {
+  WorldConfig cfg;
+  cfg.with_belt = false;
+  World w(cfg);
+  const ArmModel model(cfg.geometry, cfg.limits);
+  // A part on the floor, 1.4 m in front of the robot; the gripper comes from above (TCP z down).
+  const Transform X_RW(Eigen::Translation3d(1.4, 0.2, 0.03));
+  const int id = w.add_part(PartSpec{}, X_RW);
+  for (int k = 0; k < 200; ++k) w.step();  // settle on the floor
+  Transform X_RG = Transform::Identity();
+  X_RG.linear() = rotation_from_euler_zyx({0, M_PI, 0});
+  X_RG.translation() = w.part_pose(id).translation();
+  const Transform X_RF = X_RG * cfg.X_FG.inverse();
+  const IkResult ik = model.inverse(X_RF, ArmModel::home());
+  REQUIRE(ik.ok());
+  CHECK(w.close_gripper() == -1);  // nothing between the jaws yet
+  run_ptp(w, ik.q);
+  CHECK(w.close_gripper() == id);
+  CHECK(w.held_part() == id);
+  Transform up = X_RF;
+  up.translation().z() += 0.1;
+  const IkResult ik2 = model.inverse(up, w.joint_positions());
+  REQUIRE(ik2.ok());
+  const double z0 = w.part_pose(id).translation().z();
+  run_ptp(w, ik2.q);
+  CHECK(w.part_pose(id).translation().z() - z0 == Approx(0.1).margin(1e-3));
+  w.open_gripper();
+  for (int k = 0; k < 500; ++k) w.step();
+  CHECK(w.part_pose(id).translation().z() < z0 + 0.01);  // dropped back to the floor
+}
