@@ -52,7 +52,7 @@ vgrip_add_module(geometry
   SOURCES src/geometry/transform.cpp src/geometry/rotation.cpp src/geometry/se3.cpp src/geometry/kuka.cpp
   PUBLIC_DEPS Eigen3::Eigen)
 vgrip_add_module(camera
-  SOURCES src/camera/camera.cpp src/camera/camera_io.cpp
+  SOURCES src/camera/camera.cpp src/camera/camera_io.cpp src/camera/image.cpp
   PUBLIC_DEPS vgrip::geometry
   PRIVATE_DEPS opencv_core yaml-cpp)
 vgrip_add_module(stereo
@@ -68,6 +68,12 @@ vgrip_add_module(grip
 vgrip_add_module(robot
   SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp
   PUBLIC_DEPS vgrip::geometry)
+find_package(VISP REQUIRED visp_core visp_robot visp_detection)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
+vgrip_add_module(vision
+  SOURCES src/vision/render.cpp
+  PUBLIC_DEPS vgrip::camera
+  PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG)
 add_subdirectory(sim)
 vgrip_add_module(calib
   SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp

@@ -1,0 +1,46 @@
+// Image synthesis for the simulated cameras: textured planar quads (AprilTags, part faces, the belt)
+// drawn by ViSP's vpImageSimulator in an ideal pinhole image, then warped through vgrip's full camera
+// model (Plumb Bob distortion, skew) and given Gaussian noise. Faces are culled and painted far to
+// near here, since ViSP 3.5's list renderer crashes on back-facing planes.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "vgrip/camera/camera.hpp"
+#include "vgrip/camera/image.hpp"
+
+namespace vgrip {
+
+/// A planar textured rectangle. corners_C[0..3] are the 3D points (camera frame) of the texture's
+/// top-left, top-right, bottom-right and bottom-left *edges* (not texel centres).
+struct TexturedQuad {
+  std::array<Vec3, 4> corners_C;
+  std::shared_ptr<const GrayImage> texture;
+};
+
+/// Texture of AprilTag 36h11 number `id`, with its white quiet border: (10 bits) x px_per_bit pixels
+/// square. The black square (8 bits of the 10) is what "tag size" means.
+std::shared_ptr<const GrayImage> apriltag_36h11_texture(int id, int px_per_bit = 8);
+/// Fraction of the texture's width that the tag's black square spans (8/10 for 36h11).
+double apriltag_36h11_black_fraction();
+
+class CameraRenderer {
+ public:
+  /// Precomputes the distortion warp of this camera (one undistortion per output pixel).
+  explicit CameraRenderer(const PinholeCamera& cam);
+  ~CameraRenderer();
+  CameraRenderer(CameraRenderer&&) noexcept;
+  /// Renders the quads over a uniform background, then adds N(0, noise_sigma) per pixel (rounded, clamped).
+  GrayImage render(const std::vector<TexturedQuad>& quads, std::uint8_t background, double noise_sigma,
+                   std::mt19937& rng) const;
+  const PinholeCamera& camera() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vgrip

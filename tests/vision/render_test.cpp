@@ -1,0 +1,113 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <visp3/core/vpImage.h>
+#include <visp3/detection/vpDetectorAprilTag.h>
+
+#include "vgrip/geometry/rotation.hpp"
+#include "vgrip/vision/render.hpp"
+
+using namespace vgrip;
+
+namespace {
+
+PinholeCamera chapter_camera(bool distortion) {
+  PinholeCamera c;
+  c.width = 640;
+  c.height = 480;
+  c.intr = {2160, 2158, 0.0, 321.3, 242.1};
+  if (distortion) c.dist = {-0.21, 0.15, 1e-3, -5e-4, 0.02};
+  return c;
+}
+
+// A tag whose black square has side `size`, at X_CT (tag frame: x right, y down on the printed face, z into it).
+TexturedQuad tag_quad(int id, double size, const Transform& X_CT, std::array<Vec3, 4>* black_corners) {
+  const double h = 0.5 * size / apriltag_36h11_black_fraction();  // the texture includes the white border
+  const double b = 0.5 * size;
+  TexturedQuad q;
+  q.texture = apriltag_36h11_texture(id, 10);
+  const Vec3 c[4] = {Vec3(-h, -h, 0), Vec3(h, -h, 0), Vec3(h, h, 0), Vec3(-h, h, 0)};
+  const Vec3 k[4] = {Vec3(-b, -b, 0), Vec3(b, -b, 0), Vec3(b, b, 0), Vec3(-b, b, 0)};
+  for (int i = 0; i < 4; ++i) {
+    q.corners_C[i] = X_CT * c[i];
+    (*black_corners)[i] = X_CT * k[i];
+  }
+  return q;
+}
+
+}  // namespace
+
+TEST_CASE("a rendered AprilTag's corners are detected where the camera model projects them", "[vision]") {
+  for (bool distortion : {false, true}) {
+    const PinholeCamera cam = chapter_camera(distortion);
+    const CameraRenderer r(cam);
+    std::mt19937 rng(1);
+    vpDetectorAprilTag det(vpDetectorAprilTag::TAG_36h11);
+    det.setAprilTagQuadDecimate(1);
+    double worst = 0, mean_dx = 0, mean_dy = 0;
+    int n = 0;
+    for (int trial = 0; trial < 6; ++trial) {
+      const Transform X_CT = make_transform(rotation_from_euler_zyx({0.3 * trial, 0.2 - 0.05 * trial, 0.1 * trial - 0.2}),
+                                            Vec3(0.01 * (trial - 3), 0.006 * (trial - 2), 0.42 + 0.02 * trial));
+      std::array<Vec3, 4> k;
+      const GrayImage img = r.render({tag_quad(trial + 1, 0.04, X_CT, &k)}, 128, 0.0, rng);
+      vpImage<unsigned char> I(static_cast<unsigned>(img.height), static_cast<unsigned>(img.width));
+      std::copy(img.pixels.begin(), img.pixels.end(), I.bitmap);
+      REQUIRE(det.detect(I));
+      REQUIRE(det.getNbObjects() == 1);
+      CHECK(det.getTagsId()[0] == trial + 1);
+      for (const vpImagePoint& p : det.getPolygon(0)) {
+        // The AprilTag detector reports corners half a pixel down-right of the pixel-centre convention
+        // (STACK-NOTES); undo it before comparing.
+        const Vec2 d_px(p.get_u() - 0.5, p.get_v() - 0.5);
+        double best = INFINITY;
+        Vec2 off;
+        for (const Vec3& c : k) {
+          const Vec2 u = *cam.project(c);
+          const double d = (d_px - u).norm();
+          if (d < best) best = d, off = d_px - u;
+        }
+        worst = std::max(worst, best);
+        mean_dx += off.x();
+        mean_dy += off.y();
+        ++n;
+      }
+    }
+    INFO("distortion " << distortion << ": worst corner error " << worst << " px, mean offset (" << mean_dx / n << ", "
+                       << mean_dy / n << ") px");
+    CHECK(worst <= 0.5);
+    CHECK(std::abs(mean_dx / n) < 0.1);
+    CHECK(std::abs(mean_dy / n) < 0.1);
+  }
+}
+
+TEST_CASE("back faces, quads behind the camera and the painter's order", "[vision]") {
+  const PinholeCamera cam = chapter_camera(false);
+  const CameraRenderer r(cam);
+  std::mt19937 rng(2);
+  auto flat = [](std::uint8_t v) {
+    auto t = std::make_shared<GrayImage>(4, 4, v);
+    return std::shared_ptr<const GrayImage>(t);
+  };
+  auto quad = [&](double z, double s, std::uint8_t v, bool flip) {
+    TexturedQuad q;
+    q.texture = flat(v);
+    q.corners_C = {Vec3(-s, -s, z), Vec3(s, -s, z), Vec3(s, s, z), Vec3(-s, s, z)};
+    if (flip) std::swap(q.corners_C[1], q.corners_C[3]);
+    return q;
+  };
+  // Near small dark square over a far large bright one: the centre is dark, the rim bright.
+  const GrayImage a = r.render({quad(0.4, 0.01, 20, false), quad(0.8, 0.05, 230, false)}, 128, 0.0, rng);
+  CHECK(a.at(321, 242) == 20);
+  CHECK(a.at(321 + 60, 242) == 230);
+  CHECK(a.at(2, 2) == 128);
+  // A back-facing quad is not drawn; one behind the camera neither (and neither crashes).
+  const GrayImage b = r.render({quad(0.4, 0.01, 20, true), quad(-0.4, 0.01, 20, false)}, 128, 0.0, rng);
+  CHECK(b.at(321, 242) == 128);
+  // Noise has the asked standard deviation.
+  const GrayImage c = r.render({}, 128, 2.0, rng);
+  double s = 0, ss = 0;
+  for (auto p : c.pixels) s += p, ss += double(p) * p;
+  const double mean = s / c.pixels.size(), sd = std::sqrt(ss / c.pixels.size() - mean * mean);
+  CHECK(mean == Approx(128).margin(0.05));
+  CHECK(sd == Approx(2.0).epsilon(0.05));
+}
