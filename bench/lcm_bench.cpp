@@ -66,15 +66,17 @@ Row memq_round(const T& msg, int count, const char* what) {
     Row* row;
     Clock::time_point* t0;
     int* got;
-    void on(const lcm::ReceiveBuffer* rb, const std::string&) {
+    static void on(const lcm_recv_buf_t* rb, const char*, void* self) {
+      H* h = static_cast<H*>(self);
       T m;
       if (msgs::decode(rb->data, static_cast<int>(rb->data_size), m, {}) == msgs::Reject::None) {
-        row->us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - *t0).count());
-        ++*got;
+        h->row->us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - *h->t0).count());
+        ++*h->got;
       }
     }
   } h{&row, &t0, &got};
-  lcm.subscribe("BENCH", &H::on, &h);
+  // The C API: LCM 1.3's C++ untyped subscriptions misroute their callback under UBSan (see nodes/inbox.hpp).
+  lcm_subscribe(lcm.getUnderlyingLCM(), "BENCH", &H::on, &h);
   const auto start = Clock::now();
   for (int i = 0; i < count; ++i) {
     t0 = Clock::now();
@@ -94,22 +96,22 @@ Row udpm_round(const std::string& url, const T& msg, int count, const char* what
   std::thread echo([&] {
     lcm::LCM e(url);
     struct E {
-      lcm::LCM* l;
-      void on(const lcm::ReceiveBuffer* rb, const std::string&) { l->publish("BENCH_PONG", rb->data, rb->data_size); }
-    } eh{&e};
-    e.subscribe("BENCH_PING", &E::on, &eh);
+      static void on(const lcm_recv_buf_t* rb, const char*, void* self) {
+        static_cast<lcm::LCM*>(self)->publish("BENCH_PONG", rb->data, rb->data_size);
+      }
+    };
+    lcm_subscribe(e.getUnderlyingLCM(), "BENCH_PING", &E::on, &e);
     while (!stop) e.handleTimeout(20);
   });
   lcm::LCM lcm(url);
   bool back = false;
   struct H {
-    bool* back;
-    void on(const lcm::ReceiveBuffer* rb, const std::string&) {
+    static void on(const lcm_recv_buf_t* rb, const char*, void* self) {
       T m;
-      *back = msgs::decode(rb->data, static_cast<int>(rb->data_size), m, {}) == msgs::Reject::None;
+      *static_cast<bool*>(self) = msgs::decode(rb->data, static_cast<int>(rb->data_size), m, {}) == msgs::Reject::None;
     }
-  } h{&back};
-  lcm.subscribe("BENCH_PONG", &H::on, &h);
+  };
+  lcm_subscribe(lcm.getUnderlyingLCM(), "BENCH_PONG", &H::on, &back);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // let the echo subscribe
   const auto start = Clock::now();
   for (int i = 0; i < count; ++i) {

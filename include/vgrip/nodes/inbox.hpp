@@ -37,8 +37,14 @@ class Inbox {
 
   Inbox(lcm::LCM& lcm, const std::string& channel, Health& health, MessageClock& clock, Handler handler,
         InboxConfig cfg = {})
-      : channel_(channel), health_(health), clock_(clock), handler_(std::move(handler)), cfg_(cfg) {
-    sub_ = lcm.subscribe(channel, &Inbox::on_message, this);
+      : lcm_(lcm.getUnderlyingLCM()), channel_(channel), health_(health), clock_(clock), handler_(std::move(handler)),
+        cfg_(cfg) {
+    // LCM's C API directly: LCM 1.3's C++ untyped subscription misroutes its callback under UBSan, and
+    // this way the subscription ends with the inbox instead of outliving it inside lcm::LCM.
+    sub_ = lcm_subscribe(lcm_, channel.c_str(), &Inbox::on_c_message, this);
+  }
+  ~Inbox() {
+    if (sub_) lcm_unsubscribe(lcm_, sub_);
   }
   Inbox(const Inbox&) = delete;
   Inbox& operator=(const Inbox&) = delete;
@@ -46,11 +52,15 @@ class Inbox {
   std::int64_t last_seq() const { return last_seq_; }
 
  private:
-  void on_message(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  static void on_c_message(const lcm_recv_buf_t* rbuf, const char* /*channel*/, void* self) {
+    static_cast<Inbox*>(self)->on_message(rbuf->data, static_cast<int>(rbuf->data_size));
+  }
+
+  void on_message(const void* data, int size) {
     health_.received();
     T msg;
     std::string detail;
-    const msgs::Reject r = msgs::decode(rbuf->data, static_cast<int>(rbuf->data_size), msg, cfg_.limits, &detail);
+    const msgs::Reject r = msgs::decode(data, size, msg, cfg_.limits, &detail);
     if (r != msgs::Reject::None) return health_.reject(r, channel_, detail);
     if (have_ && msg.seq == last_seq_)
       return health_.reject(msgs::Reject::Duplicate, channel_, "seq " + std::to_string(msg.seq) + " again");
@@ -70,12 +80,13 @@ class Inbox {
     run_guarded(health_, channel_, [&] { handler_(msg); });
   }
 
+  lcm_t* lcm_;
   std::string channel_;
   Health& health_;
   MessageClock& clock_;
   Handler handler_;
   InboxConfig cfg_;
-  lcm::Subscription* sub_ = nullptr;
+  lcm_subscription_t* sub_ = nullptr;
   bool have_ = false;
   std::int64_t last_seq_ = 0, last_utime_ = 0, accepted_ = 0;
 };
