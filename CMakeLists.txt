@@ -71,7 +71,7 @@ vgrip_add_module(robot
 find_package(VISP REQUIRED visp_core visp_robot visp_detection)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision
-  SOURCES src/vision/render.cpp
+  SOURCES src/vision/render.cpp src/vision/part_model.cpp
   PUBLIC_DEPS vgrip::camera
   PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG)
 add_subdirectory(sim)

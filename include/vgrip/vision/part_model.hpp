@@ -1,0 +1,37 @@
+// The parts vgrip grips in the demo cell: boxes with an AprilTag 36h11 centred on each face. The model
+// gives the tags' corner positions in the part frame W (what the tracker fits to) and the textured
+// quads a renderer draws.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "vgrip/camera/image.hpp"
+#include "vgrip/geometry/transform.hpp"
+#include "vgrip/vision/render.hpp"
+
+namespace vgrip {
+
+struct TagPlacement {
+  int id = 0;
+  double size = 0;     ///< side of the tag's black square, metres
+  Transform X_WT;      ///< tag frame in the part: origin at the tag centre, x right, y down, z into the part
+  /// Black-square corners in W, in the order the detector reports them for an upright tag seen head on:
+  /// top-left, top-right, bottom-right, bottom-left of the printed face.
+  std::array<Vec3, 4> corners_W() const;
+};
+
+struct BoxPartModel {
+  Vec3 size = Vec3(0.10, 0.08, 0.06);  ///< edges along W's x, y, z; W at the box centre
+  std::uint8_t face_gray = 70;          ///< the box's paint
+  std::vector<TagPlacement> tags;
+
+  /// A box with one tag per face, ids first_id .. first_id + 5 (+x, -x, +y, -y, +z, -z), each tag's black
+  /// square `fill` of the face's shorter side.
+  static BoxPartModel with_tags(const Vec3& size, int first_id, double fill = 0.6);
+  /// Quads for a renderer: six faces and the tags on them, in the camera frame given X_CW.
+  std::vector<TexturedQuad> quads(const Transform& X_CW) const;
+};
+
+}  // namespace vgrip
