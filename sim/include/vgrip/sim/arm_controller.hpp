@@ -1,0 +1,58 @@
+// Executes arm commands the way a robot controller does: PTP (synchronised joint profile), LIN
+// (straight TCP line), TRACK (follow a moving target with bounded speed), HOLD and STOP (decelerate
+// within the joint limits). A command the arm cannot execute — out of reach, through a joint limit,
+// through a singularity — is refused before any motion, and the arm holds.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "vgrip/robot/trajectory.hpp"
+
+namespace vgrip::sim {
+
+enum class ArmMode { Hold, Stop, Ptp, Lin, Track };
+const char* to_string(ArmMode m);
+
+struct ArmCommand {
+  ArmMode mode = ArmMode::Hold;
+  bool joint_target = false;  ///< target is q, not X_RG
+  Transform X_RG = Transform::Identity();
+  Joints q = Joints::Zero();
+  double speed_fraction = 0.5;  ///< PTP: of each joint's limits
+  LinLimits lin;                ///< LIN and TRACK: TCP speed limits
+};
+
+struct ControllerStatus {
+  ArmMode mode = ArmMode::Hold;
+  bool moving = false;
+  bool refused = false;       ///< the last command was refused
+  std::string message;        ///< why
+};
+
+class ArmController {
+ public:
+  /// X_FG: the tool (gripper TCP) on the flange. dt: control period.
+  ArmController(const ArmModel& model, const Transform& X_FG, double dt);
+  /// Starts executing cmd from the measured joints q. Returns false (and holds) when it is refused.
+  bool command(const ArmCommand& cmd, const Joints& q_measured);
+  /// The joint targets for the next control period.
+  JointSample step();
+  const ControllerStatus& status() const { return status_; }
+  const Transform& X_FG() const { return X_FG_; }
+
+ private:
+  void hold(const std::string& why);
+  const ArmModel& model_;
+  Transform X_FG_;
+  double dt_;
+  ControllerStatus status_;
+  JointSample current_;
+  double t_ = 0;
+  std::optional<PtpProfile> ptp_;
+  LinJointPath lin_;
+  std::size_t lin_index_ = 0;
+  ArmCommand track_;
+};
+
+}  // namespace vgrip::sim

@@ -1,0 +1,139 @@
+#include "vgrip/sim/arm_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vgrip::sim {
+
+const char* to_string(ArmMode m) {
+  switch (m) {
+    case ArmMode::Hold: return "HOLD";
+    case ArmMode::Stop: return "STOP";
+    case ArmMode::Ptp: return "PTP";
+    case ArmMode::Lin: return "LIN";
+    case ArmMode::Track: return "TRACK";
+  }
+  return "?";
+}
+
+ArmController::ArmController(const ArmModel& model, const Transform& X_FG, double dt)
+    : model_(model), X_FG_(X_FG), dt_(dt) {
+  current_.q = ArmModel::home();
+  current_.qd.setZero();
+}
+
+void ArmController::hold(const std::string& why) {
+  status_.mode = ArmMode::Stop;  // decelerate to rest, then hold
+  status_.refused = !why.empty();
+  status_.message = why;
+  ptp_.reset();
+  lin_ = {};
+}
+
+bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
+  if (status_.mode == ArmMode::Hold && current_.qd.isZero()) current_.q = q_measured;
+  status_.refused = false;
+  status_.message.clear();
+  const Transform X_RF = cmd.X_RG * X_FG_.inverse();
+  switch (cmd.mode) {
+    case ArmMode::Hold:
+    case ArmMode::Stop:
+      hold("");
+      status_.mode = cmd.mode == ArmMode::Hold && current_.qd.isZero() ? ArmMode::Hold : ArmMode::Stop;
+      return true;
+    case ArmMode::Ptp: {
+      Joints target = cmd.q;
+      if (!cmd.joint_target) {
+        const IkResult ik = model_.inverse(X_RF, current_.q);
+        if (!ik.ok()) return hold(std::string("PTP refused: ") + to_string(ik.status) + ": " + ik.message), false;
+        target = ik.q;
+      }
+      const std::string lim = model_.limits().violation(target);
+      if (!lim.empty()) return hold("PTP refused: " + lim), false;
+      if (!(cmd.speed_fraction > 0 && cmd.speed_fraction <= 1)) return hold("PTP refused: speed fraction outside (0, 1]"), false;
+      if (!current_.qd.isZero()) return hold("PTP refused: the arm is moving; STOP first"), false;
+      ptp_.emplace(current_.q, target, model_.limits(), cmd.speed_fraction);
+      t_ = 0;
+      status_.mode = ArmMode::Ptp;
+      return true;
+    }
+    case ArmMode::Lin: {
+      if (!current_.qd.isZero()) return hold("LIN refused: the arm is moving; STOP first"), false;
+      LinJointPath p = lin_joint_path(model_, current_.q, X_RF, cmd.lin, dt_);
+      if (!p.ok) return hold("LIN refused: " + p.message), false;
+      lin_ = std::move(p);
+      lin_index_ = 0;
+      status_.mode = ArmMode::Lin;
+      return true;
+    }
+    case ArmMode::Track: {
+      const IkResult ik = model_.inverse(X_RF, current_.q);
+      if (!ik.ok()) return hold(std::string("TRACK refused: ") + to_string(ik.status) + ": " + ik.message), false;
+      track_ = cmd;
+      status_.mode = ArmMode::Track;
+      return true;
+    }
+  }
+  return false;
+}
+
+JointSample ArmController::step() {
+  const JointLimits& L = model_.limits();
+  switch (status_.mode) {
+    case ArmMode::Ptp:
+      t_ += dt_;
+      current_ = ptp_->at(t_);
+      if (t_ >= ptp_->duration()) {
+        current_.qd.setZero();
+        status_.mode = ArmMode::Hold;
+      }
+      break;
+    case ArmMode::Lin:
+      if (++lin_index_ < lin_.q.size()) {
+        const Joints q = lin_.q[lin_index_];
+        current_.qd = (q - current_.q) / dt_;
+        current_.q = q;
+      } else {
+        current_.qd.setZero();
+        status_.mode = ArmMode::Hold;
+      }
+      break;
+    case ArmMode::Track: {
+      const TrackStep s = track_step(model_, current_.q, track_.X_RG * X_FG_.inverse(), track_.lin, dt_);
+      if (!s.ok) {
+        hold("TRACK stopped: " + s.message);
+        break;
+      }
+      // Joint accelerations stay within limits too.
+      Joints qd = (s.q - current_.q) / dt_;
+      for (int i = 0; i < 6; ++i) {
+        const double dv = L.max_acceleration[i] * dt_;
+        qd[i] = std::clamp(qd[i], current_.qd[i] - dv, current_.qd[i] + dv);
+      }
+      current_.q += qd * dt_;
+      current_.qd = qd;
+      break;
+    }
+    case ArmMode::Stop: {
+      // Each joint decelerates at its limit; done when all are at rest.
+      bool rest = true;
+      for (int i = 0; i < 6; ++i) {
+        const double dv = L.max_acceleration[i] * dt_;
+        const double v = current_.qd[i];
+        current_.qd[i] = std::abs(v) <= dv ? 0.0 : v - std::copysign(dv, v);
+        rest = rest && current_.qd[i] == 0.0;
+      }
+      current_.q += current_.qd * dt_;
+      if (rest) status_.mode = ArmMode::Hold;
+      break;
+    }
+    case ArmMode::Hold:
+      current_.qd.setZero();
+      break;
+  }
+  for (int i = 0; i < 6; ++i) current_.q[i] = std::clamp(current_.q[i], L.lower[i], L.upper[i]);
+  status_.moving = !current_.qd.isZero();
+  return current_;
+}
+
+}  // namespace vgrip::sim

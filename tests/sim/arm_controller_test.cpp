@@ -1,0 +1,127 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "vgrip/geometry/rotation.hpp"
+#include "vgrip/sim/arm_controller.hpp"
+#include "vgrip/sim/world.hpp"
+
+using namespace vgrip;
+using namespace vgrip::sim;
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+struct Cell {
+  WorldConfig cfg;
+  World world;
+  ArmModel model;
+  ArmController ctl;
+  Cell() : cfg(make_cfg()), world(cfg), model(cfg.geometry, cfg.limits), ctl(model, cfg.X_FG, cfg.dt) {}
+  static WorldConfig make_cfg() {
+    WorldConfig c;
+    c.with_belt = false;
+    c.q_initial << 0, -80 * kDeg, 100 * kDeg, 0, 30 * kDeg, 0;
+    return c;
+  }
+  void run(double seconds) {
+    for (double t = 0; t < seconds; t += cfg.dt) {
+      const JointSample s = ctl.step();
+      world.set_joint_targets(s.q, s.qd);
+      world.step();
+    }
+  }
+  Transform tcp() const { return world.X_RF() * cfg.X_FG; }
+};
+}  // namespace
+
+TEST_CASE("PTP and LIN commands end on target within 0.1 mm in the simulated arm", "[sim]") {
+  Cell c;
+  Transform goal = c.tcp();
+  goal.translation() += Vec3(-0.2, 0.3, -0.25);
+  ArmCommand ptp;
+  ptp.mode = ArmMode::Ptp;
+  ptp.X_RG = goal;
+  REQUIRE(c.ctl.command(ptp, c.world.joint_positions()));
+  c.run(4.0);
+  CHECK(c.ctl.status().mode == ArmMode::Hold);
+  CHECK((c.tcp().translation() - goal.translation()).norm() < 1e-4);
+  ArmCommand lin;
+  lin.mode = ArmMode::Lin;
+  lin.X_RG = goal;
+  lin.X_RG.translation() += Vec3(0, 0, -0.15);
+  lin.lin.v = 0.25;
+  REQUIRE(c.ctl.command(lin, c.world.joint_positions()));
+  const Vec3 start = c.tcp().translation();
+  double off_line = 0;
+  for (int k = 0; k < 1500; ++k) {
+    c.run(c.cfg.dt);
+    const Vec3 p = c.tcp().translation() - start;
+    off_line = std::max(off_line, std::hypot(p.x(), p.y()));
+  }
+  CHECK((c.tcp().translation() - lin.X_RG.translation()).norm() < 1e-4);
+  CHECK(off_line < 5e-4);  // the TCP went straight down (servo lag included)
+}
+
+TEST_CASE("commands out of reach or through joint limits are refused and the arm holds", "[sim]") {
+  Cell c;
+  c.run(0.2);
+  const Transform before = c.tcp();
+  ArmCommand far;
+  far.mode = ArmMode::Ptp;
+  far.X_RG = Transform(Eigen::Translation3d(3.5, 0, 1.0));
+  CHECK_FALSE(c.ctl.command(far, c.world.joint_positions()));
+  CHECK(c.ctl.status().refused);
+  CHECK_THAT(c.ctl.status().message, Catch::Contains("out of reach"));
+  ArmCommand limits;
+  limits.mode = ArmMode::Ptp;
+  limits.joint_target = true;
+  limits.q = ArmModel::home();
+  limits.q[1] = 80 * kDeg;  // beyond A2's +35 deg
+  CHECK_FALSE(c.ctl.command(limits, c.world.joint_positions()));
+  CHECK_THAT(c.ctl.status().message, Catch::Contains("A2"));
+  c.run(0.5);
+  CHECK((c.tcp().translation() - before.translation()).norm() < 1e-4);  // it never moved
+}
+
+TEST_CASE("STOP decelerates within the limits; TRACK follows a moving target", "[sim]") {
+  Cell c;
+  ArmCommand ptp;
+  ptp.mode = ArmMode::Ptp;
+  ptp.joint_target = true;
+  ptp.q << 60 * kDeg, -60 * kDeg, 80 * kDeg, 20 * kDeg, 40 * kDeg, 10 * kDeg;
+  ptp.speed_fraction = 1.0;
+  REQUIRE(c.ctl.command(ptp, c.world.joint_positions()));
+  c.run(0.8);
+  REQUIRE(c.ctl.status().moving);
+  ArmCommand stop;
+  stop.mode = ArmMode::Stop;
+  c.ctl.command(stop, c.world.joint_positions());
+  Joints prev = c.ctl.step().qd;
+  int steps = 1;
+  while (c.ctl.status().moving && steps < 5000) {
+    const JointSample s = c.ctl.step();
+    for (int i = 0; i < 6; ++i) {
+      CHECK(std::abs(s.qd[i]) <= std::abs(prev[i]) + 1e-12);  // only slowing down
+      CHECK(std::abs(s.qd[i] - prev[i]) <= c.cfg.limits.max_acceleration[i] * c.cfg.dt + 1e-12);
+    }
+    prev = s.qd;
+    ++steps;
+  }
+  CHECK_FALSE(c.ctl.status().moving);
+  CHECK(steps < 2000);
+  // TRACK: a target moving along y at 0.2 m/s.
+  Cell t;
+  const Transform X0 = t.tcp();
+  ArmCommand tr;
+  tr.mode = ArmMode::Track;
+  tr.lin.v = 0.5;
+  double err = 0;
+  for (int k = 0; k < 3000; ++k) {
+    tr.X_RG = X0;
+    tr.X_RG.translation() += Vec3(0, 0.2 * k * t.cfg.dt, 0);
+    if (k % 4 == 0) REQUIRE(t.ctl.command(tr, t.world.joint_positions()));  // 250 Hz command updates
+    t.run(t.cfg.dt);
+    err = (t.tcp().translation() - tr.X_RG.translation()).norm();
+  }
+  CHECK(err < 2e-3);  // steady-state lag at 0.2 m/s: under 2 mm
+}
