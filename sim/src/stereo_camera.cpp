@@ -54,6 +54,7 @@ std::pair<GrayImage, GrayImage> StereoCamera::render(const Transform& X_RF, cons
         for (int j = 0; j < ny; ++j) {
           TexturedQuad q;
           q.texture = belt_texture_;
+          q.background = true;
           // Seen from above: texture x along the belt, y across it, front face up.
           const Vec3 c0 = origin + i * tx * d - j * ty * s;
           q.corners_C = {X_CR * c0, X_CR * (c0 + tx * d), X_CR * (c0 + tx * d - ty * s), X_CR * (c0 - ty * s)};

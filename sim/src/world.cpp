@@ -85,7 +85,7 @@ struct World::Impl {
     world = std::make_unique<btMultiBodyDynamicsWorld>(&dispatcher, &broadphase, &solver, &collision_config);
     world->setGravity(btVector3(0, 0, -9.81));
     world->getSolverInfo().m_solverMode |= SOLVER_ENABLE_FRICTION_DIRECTION_CACHING;
-    world->getSolverInfo().m_numIterations = 50;
+    world->getSolverInfo().m_numIterations = 10;
     gContactAddedCallback = belt_contact;
     add_ground();
     if (cfg.with_belt) add_belt();

@@ -41,7 +41,8 @@ BoxPartModel BoxPartModel::with_tags(const Vec3& size, int first_id, double fill
   BoxPartModel m;
   m.size = size;
   const auto fs = faces(size);
-  for (int i = 0; i < 6; ++i) m.tags.push_back({first_id + i, fill * std::min(fs[i].w, fs[i].h), fs[i].X_WF});
+  for (int i = 0; i < 6; ++i)
+    m.tags.push_back({first_id + i, apriltag_36h11_texture(first_id + i, 10), fill * std::min(fs[i].w, fs[i].h), fs[i].X_WF});
   return m;
 }
 
@@ -58,7 +59,7 @@ std::vector<TexturedQuad> BoxPartModel::quads(const Transform& X_CW) const {
   }
   for (const TagPlacement& t : tags) {
     TexturedQuad q;
-    q.texture = apriltag_36h11_texture(t.id, 10);
+    q.texture = t.texture ? t.texture : apriltag_36h11_texture(t.id, 10);
     const double h = 0.5 * t.size / apriltag_36h11_black_fraction();
     const Vec3 c[4] = {Vec3(-h, -h, -1e-4), Vec3(h, -h, -1e-4), Vec3(h, h, -1e-4), Vec3(-h, h, -1e-4)};  // just off the face
     for (int k = 0; k < 4; ++k) q.corners_C[k] = X_CW * (t.X_WT * c[k]);

@@ -15,6 +15,7 @@ namespace vgrip {
 
 struct TagPlacement {
   int id = 0;
+  std::shared_ptr<const GrayImage> texture;  ///< the tag's texture (made once)
   double size = 0;     ///< side of the tag's black square, metres
   Transform X_WT;      ///< tag frame in the part: origin at the tag centre, x right, y down, z into the part
   /// Black-square corners in W, in the order the detector reports them for an upright tag seen head on:

@@ -19,6 +19,9 @@ namespace vgrip {
 struct TexturedQuad {
   std::array<Vec3, 4> corners_C;
   std::shared_ptr<const GrayImage> texture;
+  /// Draw with vgrip's own homography fill instead of vpImageSimulator: for large background planes
+  /// (the belt), where ViSP's per-pixel triangle tests would dominate the frame time.
+  bool background = false;
 };
 
 /// Texture of AprilTag 36h11 number `id`, with its white quiet border: (10 bits) x px_per_bit pixels
@@ -29,11 +32,14 @@ double apriltag_36h11_black_fraction();
 
 class CameraRenderer {
  public:
-  /// Precomputes the distortion warp of this camera (one undistortion per output pixel).
+  /// Precomputes the distortion warp of this camera (one undistortion per output pixel). One renderer
+  /// draws one frame at a time (it reuses its canvas); give each thread its own.
   explicit CameraRenderer(const PinholeCamera& cam);
   ~CameraRenderer();
   CameraRenderer(CameraRenderer&&) noexcept;
-  /// Renders the quads over a uniform background, then adds N(0, noise_sigma) per pixel (rounded, clamped).
+  /// Renders the quads over a uniform background, then adds N(0, noise_sigma) per pixel (rounded, clamped;
+  /// the noise is read from a 1 Mi-sample Gaussian table at a random offset per frame, which is what makes
+  /// rendering fast enough to run the cell ten times faster than real time).
   GrayImage render(const std::vector<TexturedQuad>& quads, std::uint8_t background, double noise_sigma,
                    std::mt19937& rng) const;
   const PinholeCamera& camera() const;
