@@ -66,7 +66,7 @@ vgrip_add_module(grip
   SOURCES src/grip/grip.cpp
   PUBLIC_DEPS vgrip::geometry vgrip::pose)
 vgrip_add_module(robot
-  SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp
+  SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp src/robot/arm_command.cpp
   PUBLIC_DEPS vgrip::geometry)
 find_package(VISP REQUIRED visp_core visp_robot visp_detection)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
@@ -74,7 +74,6 @@ vgrip_add_module(vision
   SOURCES src/vision/render.cpp src/vision/part_model.cpp
   PUBLIC_DEPS vgrip::camera
   PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG)
-add_subdirectory(sim)
 vgrip_add_module(calib
   SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp
           src/calib/refine.cpp
@@ -117,7 +116,7 @@ endif()
 
 vgrip_add_module(msgs
   SOURCES src/msgs/wire.cpp src/msgs/convert.cpp ${VGRIP_GEN_HEADERS}
-  PUBLIC_DEPS vgrip::geometry PkgConfig::LCM)
+  PUBLIC_DEPS vgrip::geometry vgrip::camera vgrip::robot PkgConfig::LCM)
 target_include_directories(vgrip_msgs PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
 add_dependencies(vgrip_msgs vgrip_lcm_headers)
 vgrip_add_module(nodes
@@ -125,12 +124,15 @@ vgrip_add_module(nodes
   PUBLIC_DEPS vgrip::msgs
   PRIVATE_DEPS spdlog::spdlog)
 
+add_subdirectory(sim)
+
 if(VGRIP_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   find_package(nlohmann_json 3 REQUIRED)
   add_subdirectory(bench)
-  add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp)
-  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip_bench CLI11::CLI11
+  add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp
+    src/apps/sim_command.cpp)
+  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::sim vgrip_bench CLI11::CLI11
     nlohmann_json::nlohmann_json yaml-cpp)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

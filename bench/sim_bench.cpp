@@ -28,8 +28,8 @@ void run_sim_bench(const SimBenchOptions& opt) {
   Transform X_RG0 = Transform::Identity();
   X_RG0.linear() = rotation_from_euler_zyx({0, M_PI, 0});
   X_RG0.translation() = wc.belt.centre + Vec3(0, -0.6, 0.45);
-  sim::ArmCommand ptp;
-  ptp.mode = sim::ArmMode::Ptp;
+  ArmCommand ptp;
+  ptp.mode = ArmMode::Ptp;
   ptp.X_RG = X_RG0;
   if (!ctl.command(ptp, world.joint_positions())) {
     std::cerr << "bench sim: " << ctl.status().message << "\n";
@@ -43,13 +43,13 @@ void run_sim_bench(const SimBenchOptions& opt) {
   const auto t0 = Clock::now();
   for (int k = 0; k < steps; ++k) {
     if (k == steps / 4) {  // then track along the belt
-      sim::ArmCommand tr;
-      tr.mode = sim::ArmMode::Track;
+      ArmCommand tr;
+      tr.mode = ArmMode::Track;
       ctl.command(tr, world.joint_positions());
     }
     if (k > steps / 4 && k % 4 == 0) {
-      sim::ArmCommand tr;
-      tr.mode = sim::ArmMode::Track;
+      ArmCommand tr;
+      tr.mode = ArmMode::Track;
       tr.X_RG = X_RG0;
       tr.X_RG.translation() += wc.belt.direction.normalized() * wc.belt.speed * (k - steps / 4) * wc.dt;
       ctl.command(tr, world.joint_positions());

@@ -1,11 +1,11 @@
 # The simulated cell (Bullet, double precision). Only this library sees Bullet.
 pkg_check_modules(BULLET64 REQUIRED IMPORTED_TARGET bullet-float64)
-add_library(vgrip_sim src/world.cpp src/stereo_camera.cpp src/arm_controller.cpp)
+add_library(vgrip_sim src/world.cpp src/stereo_camera.cpp src/arm_controller.cpp src/sim_node.cpp)
 add_library(vgrip::sim ALIAS vgrip_sim)
 set_target_properties(vgrip_sim PROPERTIES EXPORT_NAME sim)
 target_include_directories(vgrip_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(vgrip_sim PUBLIC vgrip::robot vgrip::vision PRIVATE PkgConfig::BULLET64)
+target_link_libraries(vgrip_sim PUBLIC vgrip::robot vgrip::vision vgrip::nodes PRIVATE PkgConfig::BULLET64)
 install(TARGETS vgrip_sim EXPORT vgripTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/vgrip/sim DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vgrip)

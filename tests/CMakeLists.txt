@@ -26,7 +26,7 @@ vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.
   DEPS vgrip::calib opencv_core opencv_calib3d)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp DEPS vgrip::robot)
 vgrip_add_test(vision SOURCES vision/render_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
-vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
+vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp DEPS vgrip::msgs vgrip::nodes)
 find_package(CLI11 REQUIRED)
 add_executable(lcm_peer msgs/lcm_peer.cpp)
@@ -66,6 +66,13 @@ if(VGRIP_BUILD_APPS)
   add_test(NAME "apps: calibrate hand-eye refuses a missing dataset"
     COMMAND vgrip calibrate hand-eye does-not-exist.yaml --out x.yaml)
   set_tests_properties("apps: calibrate hand-eye refuses a missing dataset" PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME "apps: sim runs a scenario over memq and reports progress"
+    COMMAND sh -c "printf 'belt_speed: 0.3\\nparts: 2\\nseed: 4\\n' > sim-scenario.yaml && $<TARGET_FILE:vgrip> sim --config sim-scenario.yaml --lcm-url memq:// --duration 1.5 --fast")
+  set_tests_properties("apps: sim runs a scenario over memq and reports progress" PROPERTIES
+    PASS_REGULAR_EXPRESSION "sim: t =   1.0 s" TIMEOUT 120)
+  add_test(NAME "apps: sim refuses a bad scenario"
+    COMMAND sh -c "printf 'belt_speed: fast\\n' > bad-scenario.yaml && $<TARGET_FILE:vgrip> sim --config bad-scenario.yaml --lcm-url memq:// --duration 1")
+  set_tests_properties("apps: sim refuses a bad scenario" PROPERTIES WILL_FAIL TRUE)
   add_test(NAME "apps: bench calib" COMMAND vgrip bench calib --trials 2 --ga-trials 1 --min-time 0.001)
   set_tests_properties("apps: bench calib" PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "lsq robot-noise")
   add_test(NAME "apps: bench math --json"

@@ -5,17 +5,6 @@
 
 namespace vgrip::sim {
 
-const char* to_string(ArmMode m) {
-  switch (m) {
-    case ArmMode::Hold: return "HOLD";
-    case ArmMode::Stop: return "STOP";
-    case ArmMode::Ptp: return "PTP";
-    case ArmMode::Lin: return "LIN";
-    case ArmMode::Track: return "TRACK";
-  }
-  return "?";
-}
-
 ArmController::ArmController(const ArmModel& model, const Transform& X_FG, double dt)
     : model_(model), X_FG_(X_FG), dt_(dt) {
   current_.q = ArmModel::home();

@@ -4,6 +4,7 @@
 
 #include "calibrate_command.hpp"
 #include "frame_command.hpp"
+#include "sim_command.hpp"
 #include "vgrip/bench/math_bench.hpp"
 
 int main(int argc, char** argv) {
@@ -12,6 +13,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   vgrip::apps::add_frame_command(app, exit_code);
   vgrip::apps::add_calibrate_command(app, exit_code);
+  vgrip::apps::add_sim_command(app, exit_code);
   vgrip::bench::add_bench_command(app, exit_code);
   CLI11_PARSE(app, argc, argv);
   return exit_code;

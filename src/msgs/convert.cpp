@@ -1,10 +1,73 @@
 #include "vgrip/msgs/convert.hpp"
 
+#include <algorithm>
+
 namespace vgrip::msgs {
 
 void to_lcm(const Transform& X, double* m16) { transform_to_row_major(X, m16); }
 
 Transform from_lcm(const double* m16, const char* what) { return transform_from_row_major(m16, what); }
+
+image_t to_lcm(const GrayImage& img, std::int64_t utime, std::int64_t seq) {
+  image_t m;
+  m.utime = utime;
+  m.seq = seq;
+  m.width = img.width;
+  m.height = img.height;
+  m.stride = img.width;
+  m.pixel_format = image_t::PIXEL_MONO8;
+  m.size = static_cast<int32_t>(img.pixels.size());
+  m.data = img.pixels;
+  return m;
+}
+
+GrayImage from_lcm(const image_t& m) {
+  if (m.pixel_format != image_t::PIXEL_MONO8) throw std::invalid_argument("image_t: only mono8 converts to GrayImage");
+  GrayImage g(m.width, m.height);
+  for (int y = 0; y < m.height; ++y)
+    std::copy_n(m.data.begin() + static_cast<long>(y) * m.stride, m.width, g.pixels.begin() + static_cast<long>(y) * m.width);
+  return g;
+}
+
+namespace {
+const ArmMode kModes[] = {ArmMode::Hold, ArmMode::Stop, ArmMode::Ptp, ArmMode::Lin, ArmMode::Track};
+}
+
+std::int8_t to_lcm_mode(ArmMode m) {
+  for (int i = 0; i < 5; ++i)
+    if (kModes[i] == m) return static_cast<std::int8_t>(i);  // MODE_HOLD = 0 ... MODE_TRACK = 4
+  return arm_command_t::MODE_HOLD;
+}
+
+ArmCommand from_lcm(const arm_command_t& m) {
+  ArmCommand c;
+  c.mode = m.mode >= 0 && m.mode <= 4 ? kModes[m.mode] : ArmMode::Hold;
+  c.joint_target = m.target_kind == arm_command_t::TARGET_JOINTS;
+  if (!c.joint_target && c.mode != ArmMode::Hold && c.mode != ArmMode::Stop) c.X_RG = from_lcm(m.X_RG, "X_RG");
+  for (int i = 0; i < 6; ++i) c.q[i] = m.q[i];
+  if (m.max_joint_speed_frac > 0) c.speed_fraction = m.max_joint_speed_frac;
+  if (m.max_speed_mps > 0) c.lin.v = m.max_speed_mps;
+  if (m.max_angular_speed_rps > 0) c.lin.w = m.max_angular_speed_rps;
+  return c;
+}
+
+arm_command_t to_lcm(const ArmCommand& c, std::int64_t utime, std::int64_t seq) {
+  arm_command_t m{};
+  m.utime = utime;
+  m.seq = seq;
+  m.mode = to_lcm_mode(c.mode);
+  m.target_kind = c.joint_target ? arm_command_t::TARGET_JOINTS : arm_command_t::TARGET_POSE;
+  to_lcm(c.X_RG, m.X_RG);
+  for (int i = 0; i < 6; ++i) m.q[i] = c.q[i];
+  m.max_speed_mps = c.lin.v;
+  m.max_angular_speed_rps = c.lin.w;
+  m.max_joint_speed_frac = c.speed_fraction;
+  m.gripper = arm_command_t::GRIPPER_KEEP;
+  m.features_seq = -1;
+  m.features_utime = 0;
+  m.auth_size = 0;
+  return m;
+}
 
 namespace {
 std::string mismatch(const char* field, long claimed, std::size_t actual) {

@@ -7,8 +7,10 @@
 #include <string>
 #include <vector>
 
+#include "vgrip/camera/image.hpp"
 #include "vgrip/geometry/transform.hpp"
 #include "vgrip/msgs/wire.hpp"
+#include "vgrip/robot/arm_command.hpp"
 
 namespace vgrip::msgs {
 
@@ -16,6 +18,17 @@ namespace vgrip::msgs {
 void to_lcm(const Transform& X, double* m16);
 /// Transform of an LCM double[16] field; throws std::invalid_argument when it is not rigid.
 Transform from_lcm(const double* m16, const char* what);
+
+/// An LCM image of a grayscale image (mono8, stride = width).
+image_t to_lcm(const GrayImage& img, std::int64_t utime, std::int64_t seq);
+/// The grayscale image of an LCM mono8 image; throws std::invalid_argument for other formats.
+GrayImage from_lcm(const image_t& m);
+
+/// The vgrip command an arm_command_t asks for (validate() it first). X_RG / q fill the target, the
+/// limits map onto the PTP speed fraction and the LIN/TRACK speeds.
+ArmCommand from_lcm(const arm_command_t& m);
+arm_command_t to_lcm(const ArmCommand& c, std::int64_t utime, std::int64_t seq);
+std::int8_t to_lcm_mode(ArmMode m);
 
 /// "" when every length field of m matches its vector(s), else which one does not.
 std::string length_mismatch(const image_t& m);

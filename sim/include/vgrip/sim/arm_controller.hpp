@@ -7,21 +7,9 @@
 #include <optional>
 #include <string>
 
-#include "vgrip/robot/trajectory.hpp"
+#include "vgrip/robot/arm_command.hpp"
 
 namespace vgrip::sim {
-
-enum class ArmMode { Hold, Stop, Ptp, Lin, Track };
-const char* to_string(ArmMode m);
-
-struct ArmCommand {
-  ArmMode mode = ArmMode::Hold;
-  bool joint_target = false;  ///< target is q, not X_RG
-  Transform X_RG = Transform::Identity();
-  Joints q = Joints::Zero();
-  double speed_fraction = 0.5;  ///< PTP: of each joint's limits
-  LinLimits lin;                ///< LIN and TRACK: TCP speed limits
-};
 
 struct ControllerStatus {
   ArmMode mode = ArmMode::Hold;

@@ -1,0 +1,21 @@
+// A motion command for the arm, as vgrip means it whatever carries it (LCM arm_command_t, a robot
+// driver's own protocol): the mode, the target (TCP pose or joints) and the limits to move within.
+#pragma once
+
+#include "vgrip/robot/trajectory.hpp"
+
+namespace vgrip {
+
+enum class ArmMode { Hold, Stop, Ptp, Lin, Track };
+const char* to_string(ArmMode m);
+
+struct ArmCommand {
+  ArmMode mode = ArmMode::Hold;
+  bool joint_target = false;  ///< target is q, not X_RG
+  Transform X_RG = Transform::Identity();
+  Joints q = Joints::Zero();
+  double speed_fraction = 0.5;  ///< PTP: of each joint's limits
+  LinLimits lin;                ///< LIN and TRACK: TCP speed limits
+};
+
+}  // namespace vgrip

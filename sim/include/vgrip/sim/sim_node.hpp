@@ -1,0 +1,60 @@
+// The simulator as an LCM node: steps the cell at 1 kHz, publishes arm_status_t (250 Hz) and
+// stereo_image_t (camera rate) stamped with simulation time, executes arm_command_t through the arm
+// controller, publishes ground truth on its own channel and its health once a simulated second.
+// In a plant the robot driver and the camera driver take its place.
+#pragma once
+
+#include <lcm/lcm-cpp.hpp>
+#include <memory>
+#include <random>
+
+#include "vgrip/msgs/channels.hpp"
+#include "vgrip/nodes/inbox.hpp"
+#include "vgrip/sim/arm_controller.hpp"
+#include "vgrip/sim/stereo_camera.hpp"
+
+namespace vgrip::sim {
+
+struct SimNodeConfig {
+  WorldConfig world;
+  StereoRigConfig rig = StereoRigConfig::chapter();
+  msgs::Channels channels;
+  double status_hz = 250, camera_hz = 30;
+  int parts = 3;
+  double part_spacing = 0.35;  ///< m along the belt
+  unsigned seed = 1;
+  double track_timeout_s = 0.1;  ///< TRACK with no fresh command for this long: the arm stops
+};
+
+class SimNode {
+ public:
+  SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg);
+  /// One physics step; publishes what is due. Handle LCM traffic between steps (handleTimeout(0)).
+  void step();
+  double time() const { return world_.time(); }
+  std::int64_t utime() const;
+  const World& world() const { return world_; }
+  World& world() { return world_; }
+  const nodes::Health& health() const { return health_; }
+  const ArmController& controller() const { return ctl_; }
+
+ private:
+  void on_command(const arm_command_t& m);
+  void publish_status();
+  void publish_images();
+  lcm::LCM& lcm_;
+  SimNodeConfig cfg_;
+  World world_;
+  ArmModel model_;
+  ArmController ctl_;
+  StereoCamera cams_;
+  std::vector<BoxPartModel> part_models_;
+  nodes::Health health_{"sim"};
+  nodes::MessageClock clock_;
+  std::unique_ptr<nodes::Inbox<arm_command_t>> commands_;
+  std::mt19937 rng_;
+  std::int64_t steps_ = 0, status_seq_ = 0, image_seq_ = 0, health_seq_ = 0, last_command_seq_ = -1;
+  double last_track_command_t_ = 0;
+};
+
+}  // namespace vgrip::sim

@@ -1,0 +1,107 @@
+#include "vgrip/sim/sim_node.hpp"
+
+#include <cmath>
+
+#include "vgrip/msgs/convert.hpp"
+
+namespace vgrip::sim {
+
+SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
+    : lcm_(lcm),
+      cfg_(cfg),
+      world_(cfg.world),
+      model_(cfg.world.geometry, cfg.world.limits),
+      ctl_(model_, cfg.world.X_FG, cfg.world.dt),
+      cams_(cfg.rig),
+      rng_(cfg.seed) {
+  std::uniform_real_distribution<double> off(-0.08, 0.08), yaw(-M_PI, M_PI);
+  const BeltConfig& b = cfg.world.belt;
+  const Vec3 d = b.direction.normalized(), s = Vec3::UnitZ().cross(d);
+  for (int i = 0; i < cfg.parts; ++i) {
+    part_models_.push_back(BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 6 * i));
+    Transform X = Transform::Identity();
+    X.linear() = Eigen::AngleAxisd(yaw(rng_), Vec3::UnitZ()).toRotationMatrix();
+    X.translation() = b.centre - d * (0.5 * b.length - 0.3 - i * cfg.part_spacing) + s * off(rng_) +
+                      Vec3(0, 0, 0.5 * part_models_.back().size.z() + 0.002);
+    world_.add_part({part_models_.back().size, 1.0, 0.8}, X);
+  }
+  commands_ = std::make_unique<nodes::Inbox<arm_command_t>>(lcm, cfg.channels.arm_command(), health_, clock_,
+                                                            [this](const arm_command_t& m) { on_command(m); });
+}
+
+std::int64_t SimNode::utime() const { return static_cast<std::int64_t>(std::llround(world_.time() * 1e6)); }
+
+void SimNode::on_command(const arm_command_t& m) {
+  const ArmCommand c = msgs::from_lcm(m);
+  last_command_seq_ = m.seq;
+  if (c.mode == ArmMode::Track) last_track_command_t_ = world_.time();
+  if (m.gripper == arm_command_t::GRIPPER_CLOSE) world_.close_gripper();
+  if (m.gripper == arm_command_t::GRIPPER_OPEN) world_.open_gripper();
+  if (!ctl_.command(c, world_.joint_positions()))
+    health_.reject(msgs::Reject::Invalid, cfg_.channels.arm_command(), ctl_.status().message);
+}
+
+void SimNode::step() {
+  // Watchdog: a TRACK target that stops coming means the planner lost the part or died.
+  if (ctl_.status().mode == ArmMode::Track && world_.time() - last_track_command_t_ > cfg_.track_timeout_s) {
+    ArmCommand stop;
+    stop.mode = ArmMode::Stop;
+    ctl_.command(stop, world_.joint_positions());
+    health_.reject(msgs::Reject::Stale, cfg_.channels.arm_command(), "TRACK commands stopped: arm stopped");
+  }
+  const JointSample s = ctl_.step();
+  world_.set_joint_targets(s.q, s.qd);
+  world_.step();
+  ++steps_;
+  clock_.observe(utime());
+  const auto every = [&](double hz) {
+    const long n = std::max(1L, std::lround(1.0 / (hz * cfg_.world.dt)));
+    return steps_ % n == 0;
+  };
+  if (every(cfg_.status_hz)) publish_status();
+  if (every(cfg_.camera_hz)) publish_images();
+  if (every(1.0)) msgs::publish(lcm_, cfg_.channels.health(), health_.to_lcm(utime(), health_seq_++));
+}
+
+void SimNode::publish_status() {
+  arm_status_t m{};
+  m.utime = utime();
+  m.seq = status_seq_++;
+  const Joints q = world_.joint_positions(), qd = world_.joint_velocities();
+  for (int i = 0; i < 6; ++i) m.q[i] = q[i], m.qd[i] = qd[i];
+  msgs::to_lcm(world_.X_RF(), m.X_RF);
+  m.gripper_opening_m = world_.held_part() >= 0 ? 0.0 : cfg_.world.jaw_max_opening;
+  m.gripper_closed = world_.held_part() >= 0;
+  m.holding_part = world_.held_part() >= 0;
+  m.mode = msgs::to_lcm_mode(ctl_.status().mode);
+  m.command_seq = last_command_seq_;
+  msgs::publish(lcm_, cfg_.channels.arm_status(), m);
+}
+
+void SimNode::publish_images() {
+  std::vector<SceneObject> objs;
+  for (int i = 0; i < world_.part_count(); ++i) objs.push_back({&part_models_[static_cast<std::size_t>(i)], world_.part_pose(i)});
+  const Transform X_RF = world_.X_RF();
+  const auto [a, b] = cams_.render(X_RF, objs, cfg_.world.with_belt ? &cfg_.world.belt : nullptr, rng_);
+  stereo_image_t m;
+  m.utime = utime();
+  m.seq = image_seq_++;
+  msgs::to_lcm(X_RF, m.X_RF);
+  m.c1 = msgs::to_lcm(a, m.utime, m.seq);
+  m.c2 = msgs::to_lcm(b, m.utime, m.seq);
+  msgs::publish(lcm_, cfg_.channels.stereo(), m);
+  sim_truth_t t{};
+  t.utime = m.utime;
+  t.seq = m.seq;
+  msgs::to_lcm(X_RF, t.X_RF);
+  t.num_parts = world_.part_count();
+  for (int i = 0; i < world_.part_count(); ++i) {
+    t.part_ids.push_back(i);
+    std::vector<double> X(16);
+    msgs::to_lcm(world_.part_pose(i), X.data());
+    t.X_RW.push_back(X);
+  }
+  msgs::publish(lcm_, cfg_.channels.sim_truth(), t);
+}
+
+}  // namespace vgrip::sim
