@@ -59,7 +59,7 @@ vgrip_add_module(stereo
   SOURCES src/stereo/stereo.cpp src/stereo/epipolar_monitor.cpp
   PUBLIC_DEPS vgrip::camera)
 vgrip_add_module(pose
-  SOURCES src/pose/absolute_orientation.cpp src/pose/point_checks.cpp src/pose/pnp.cpp
+  SOURCES src/pose/absolute_orientation.cpp src/pose/point_checks.cpp src/pose/pnp.cpp src/pose/multiview.cpp
   PUBLIC_DEPS vgrip::camera
   PRIVATE_DEPS opencv_core opencv_calib3d)
 vgrip_add_module(grip
@@ -71,7 +71,7 @@ vgrip_add_module(robot
 find_package(VISP REQUIRED visp_core visp_robot visp_detection)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision
-  SOURCES src/vision/render.cpp src/vision/part_model.cpp
+  SOURCES src/vision/render.cpp src/vision/part_model.cpp src/vision/tag_detector.cpp
   PUBLIC_DEPS vgrip::camera
   PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG)
 vgrip_add_module(calib

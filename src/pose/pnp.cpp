@@ -1,8 +1,6 @@
 #include "vgrip/pose/pnp.hpp"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -10,7 +8,7 @@
 #include <random>
 
 #include "vgrip/geometry/rotation.hpp"
-#include "vgrip/geometry/se3.hpp"
+#include "vgrip/pose/multiview.hpp"
 #include "vgrip/pose/point_checks.hpp"
 
 namespace vgrip {
@@ -25,8 +23,6 @@ const char* to_string(PnpSeed s) {
 }
 
 namespace {
-
-using Mat6 = Eigen::Matrix<double, 6, 6>;
 
 Transform from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec) {
   const Vec3 w(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
@@ -81,70 +77,8 @@ bool planar(const std::vector<Vec3>& p) {
 
 PnpResult refine_pnp(const PinholeCamera& cam, const std::vector<Vec3>& p_W, const std::vector<Vec2>& px,
                      const Transform& X_CW0, double pixel_sigma, int max_iterations) {
-  PnpResult res;
-  res.covariance.setZero();
-  const std::size_t n = p_W.size();
-  auto cost = [&](const Transform& X) {
-    double c = 0;
-    for (std::size_t i = 0; i < n; ++i) c += sq_reproj(cam, X, p_W[i], px[i]);
-    return c;
-  };
-  Transform X = X_CW0;
-  double c = cost(X);
-  double lambda = 1e-3;
-  Mat6 H = Mat6::Zero();
-  bool converged = false;
-  for (res.iterations = 0; res.iterations < max_iterations; ++res.iterations) {
-    H.setZero();
-    Vec6 g = Vec6::Zero();
-    for (std::size_t i = 0; i < n; ++i) {
-      Mat23 Jp;
-      const Vec3 p_C = X * p_W[i];
-      const auto u = cam.project(p_C, &Jp);
-      if (!u) continue;
-      Eigen::Matrix<double, 3, 6> Jx;  // d(p_C)/d(xi) for X * exp(xi): R [I, -[p_W]x]
-      Jx.leftCols<3>() = X.linear();
-      Jx.rightCols<3>() = -X.linear() * skew(p_W[i]);
-      const Eigen::Matrix<double, 2, 6> J = Jp * Jx;
-      const Vec2 r = *u - px[i];
-      H.noalias() += J.transpose() * J;
-      g.noalias() += J.transpose() * r;
-    }
-    bool improved = false;
-    for (int k = 0; k < 10 && !improved; ++k) {
-      Mat6 A = H;
-      A.diagonal() *= (1.0 + lambda);
-      const Vec6 step = A.ldlt().solve(-g);
-      if (!step.allFinite()) break;
-      const Transform Xn = X * se3_exp(step);
-      const double cn = cost(Xn);
-      if (cn < c) {
-        const double rel = (c - cn) / std::max(c, 1e-300);
-        X = Xn;
-        c = cn;
-        lambda = std::max(1e-9, lambda * 0.3);
-        improved = true;
-        if (step.norm() < 1e-12 || rel < 1e-14) converged = true;
-      } else {
-        lambda *= 10;
-      }
-    }
-    if (!improved) converged = true;  // no descent left: at the minimum to machine precision
-    if (converged) break;
-  }
-  res.fit.X = X;
-  res.fit.rms = std::sqrt(c / static_cast<double>(n));
-  if (!std::isfinite(c)) {
-    res.fit.status = FitStatus::NoConvergence;
-    res.fit.message = "a model point projects behind the camera";
-    return res;
-  }
-  const double dof = 2.0 * static_cast<double>(n) - 6.0;
-  const double s2 = pixel_sigma > 0 ? pixel_sigma * pixel_sigma : (dof > 0 ? c / dof : 0.0);
-  Eigen::FullPivLU<Mat6> lu(H);
-  if (lu.isInvertible()) res.covariance = s2 * lu.inverse();
-  res.fit.status = FitStatus::Ok;
-  res.inliers.resize(n);
+  PnpResult res = refine_multiview({PoseView{&cam, Transform::Identity(), p_W, px}}, X_CW0, pixel_sigma, max_iterations);
+  res.inliers.resize(p_W.size());
   std::iota(res.inliers.begin(), res.inliers.end(), 0);
   return res;
 }
