@@ -71,8 +71,8 @@ vgrip_add_module(robot
 find_package(VISP REQUIRED visp_core visp_robot visp_detection)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision
-  SOURCES src/vision/render.cpp src/vision/part_model.cpp src/vision/tag_detector.cpp
-  PUBLIC_DEPS vgrip::camera
+  SOURCES src/vision/render.cpp src/vision/part_model.cpp src/vision/tag_detector.cpp src/vision/tag_pose.cpp
+  PUBLIC_DEPS vgrip::camera vgrip::stereo vgrip::pose
   PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG)
 vgrip_add_module(calib
   SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp

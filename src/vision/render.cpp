@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <visp3/core/vpCameraParameters.h>
 #include <visp3/core/vpImage.h>
+#include <visp3/core/vpMatrix.h>
 #include <visp3/core/vpPoint.h>
 #include <visp3/robot/vpImageSimulator.h>
 
@@ -79,6 +80,7 @@ struct CameraRenderer::Impl {
   // Gaussian noise of unit sigma in units of 1/1024, drawn once; each frame reads it from a random offset.
   std::vector<std::int16_t> noise;
   mutable vpImage<unsigned char> ideal;  // reused between frames (render is not reentrant per renderer)
+  mutable vpMatrix zbuffer;               // depth of what is painted in `ideal`
 };
 
 CameraRenderer::CameraRenderer(const PinholeCamera& cam) : impl_(std::make_unique<Impl>()) {
@@ -136,6 +138,10 @@ GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::ui
   if (ideal.getHeight() != static_cast<unsigned>(m.ih) || ideal.getWidth() != static_cast<unsigned>(m.iw))
     ideal.resize(static_cast<unsigned>(m.ih), static_cast<unsigned>(m.iw));
   std::fill(ideal.bitmap, ideal.bitmap + ideal.getSize(), background);
+  // Faces meet at edges, where a painter's order by centroid fails: vpImageSimulator's z-buffer decides.
+  if (m.zbuffer.getRows() != static_cast<unsigned>(m.ih) || m.zbuffer.getCols() != static_cast<unsigned>(m.iw))
+    m.zbuffer.resize(static_cast<unsigned>(m.ih), static_cast<unsigned>(m.iw), false);
+  std::fill(m.zbuffer.data, m.zbuffer.data + m.zbuffer.size(), 1e9);
   const vpCameraParameters K0(m.cam.intr.fx, m.cam.intr.fy, m.cam.intr.cx + m.ox, m.cam.intr.cy + m.oy);
   // Front faces entirely in front of the camera, far to near.
   std::vector<std::pair<double, const TexturedQuad*>> order;
@@ -181,7 +187,7 @@ GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::ui
     sim.setInterpolationType(vpImageSimulator::BILINEAR_INTERPOLATION);
     sim.init(tex, X);
     sim.setCameraPosition(vpHomogeneousMatrix());
-    sim.getImage(ideal, K0);
+    sim.getImage(ideal, K0, m.zbuffer);
   }
   GrayImage out(m.cam.width, m.cam.height, background);
   const unsigned char* src = ideal.bitmap;

@@ -40,8 +40,15 @@ std::vector<TagDetection> TagDetector::detect(const GrayImage& img) {
       const vpImagePoint& q = p[static_cast<std::size_t>(kOrder[k])];
       d.corners[static_cast<std::size_t>(k)] = Vec2(q.get_u() - 0.5, q.get_v() - 0.5);
     }
-    for (int k = 0; k < 4; ++k) side = std::min(side, (d.corners[k] - d.corners[(k + 1) % 4]).norm());
-    if (side < cfg_.min_side_px) continue;
+    bool inside = true;
+    for (int k = 0; k < 4; ++k) {
+      side = std::min(side, (d.corners[k] - d.corners[(k + 1) % 4]).norm());
+      const Vec2& c = d.corners[k];
+      inside = inside && c.x() >= cfg_.border_margin_px && c.y() >= cfg_.border_margin_px &&
+               c.x() <= img.width - 1 - cfg_.border_margin_px && c.y() <= img.height - 1 - cfg_.border_margin_px;
+    }
+    // The detector extrapolates the corners of a tag cut by the image edge: such detections are wrong.
+    if (side < cfg_.min_side_px || !inside) continue;
     out.push_back(d);
   }
   return out;

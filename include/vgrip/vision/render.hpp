@@ -1,7 +1,7 @@
 // Image synthesis for the simulated cameras: textured planar quads (AprilTags, part faces, the belt)
 // drawn by ViSP's vpImageSimulator in an ideal pinhole image, then warped through vgrip's full camera
-// model (Plumb Bob distortion, skew) and given Gaussian noise. Faces are culled and painted far to
-// near here, since ViSP 3.5's list renderer crashes on back-facing planes.
+// model (Plumb Bob distortion, skew) and given Gaussian noise. Faces are culled here and drawn one at a
+// time through ViSP's z-buffer, since ViSP 3.5's list renderer crashes on back-facing planes.
 #pragma once
 
 #include <array>

@@ -25,6 +25,7 @@ struct TagDetectorConfig {
   float quad_decimate = 1.0f;  ///< 2 halves the detection time at 640x480 (and the corner precision)
   int threads = 1;
   double min_side_px = 12;     ///< smaller quads are too unreliable to use
+  double border_margin_px = 4; ///< a tag with a corner this close to the image edge is cut off: dropped
 };
 
 class TagDetector {

@@ -1,0 +1,114 @@
+#include "vgrip/vision/tag_pose.hpp"
+
+#include <Eigen/LU>
+#include <map>
+
+#include "vgrip/pose/absolute_orientation.hpp"
+#include "vgrip/stereo/triangulator.hpp"
+
+namespace vgrip {
+
+TagPoseEstimator::TagPoseEstimator(const StereoRig& rig, const BoxPartModel& model, const TagPoseConfig& cfg)
+    : rig_(rig), model_(model), cfg_(cfg) {}
+
+namespace {
+// First-order covariance of a triangulated point: sigma^2 (J^T J)^-1 with J = d(px1, px2)/d(p_C1).
+Mat3 point_covariance(const StereoRig& rig, const Vec3& p, double sigma) {
+  Mat23 J1, J2;
+  rig.c1.project(p, &J1);
+  const Transform X_C2C1 = rig.X_C1C2.inverse();
+  rig.c2.project(X_C2C1 * p, &J2);
+  Eigen::Matrix<double, 4, 3> J;
+  J.topRows<2>() = J1;
+  J.bottomRows<2>() = J2 * X_C2C1.linear();
+  return sigma * sigma * (J.transpose() * J).inverse();
+}
+}  // namespace
+
+TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, const std::vector<TagDetection>& c2,
+                                         EpipolarMonitor* monitor) const {
+  TagPoseResult out;
+  std::map<int, const TagPlacement*> tags;
+  for (const TagPlacement& t : model_.tags) tags[t.id] = &t;
+  std::map<int, TagFeature> feats;  // by feature id
+  std::map<int, Vec3> model_point;
+  auto add = [&](const std::vector<TagDetection>& dets, bool first) {
+    for (const TagDetection& d : dets) {
+      const auto it = tags.find(d.id);
+      if (it == tags.end()) continue;  // not on this part: not ours
+      const auto cw = it->second->corners_W();
+      for (int k = 0; k < 4; ++k) {
+        TagFeature& f = feats[d.id * 4 + k];
+        f.id = d.id * 4 + k;
+        model_point[f.id] = cw[static_cast<std::size_t>(k)];
+        (first ? f.seen_c1 : f.seen_c2) = true;
+        (first ? f.px_c1 : f.px_c2) = d.corners[static_cast<std::size_t>(k)];
+      }
+    }
+  };
+  add(c1, true);
+  add(c2, false);
+  if (feats.empty()) {
+    out.message = "no tag of the part in view";
+    return out;
+  }
+  const StereoTriangulator tri(rig_);
+  std::vector<Vec3> p_C1, p_W;
+  PoseView v1{&rig_.c1, Transform::Identity(), {}, {}}, v2{&rig_.c2, rig_.X_C1C2.inverse(), {}, {}};
+  for (auto& [id, f] : feats) {
+    if (f.seen_c1) v1.p_W.push_back(model_point[id]), v1.px.push_back(f.px_c1);
+    if (f.seen_c2) v2.p_W.push_back(model_point[id]), v2.px.push_back(f.px_c2);
+    if (!f.seen_c1 || !f.seen_c2) continue;
+    const auto e = epipolar_error(rig_, f.px_c1, f.px_c2);
+    f.epipolar_err_px = e ? *e : INFINITY;
+    if (monitor) monitor->add(f.epipolar_err_px);
+    if (!(f.epipolar_err_px <= cfg_.epipolar_gate_px)) {
+      ++out.epipolar_rejects;
+      continue;
+    }
+    const Triangulation t = tri.from_pixels(f.px_c1, f.px_c2);
+    if (!t.ok()) continue;
+    f.triangulated = true;
+    f.p_C1 = t.p_C1;
+    f.cov_C1 = point_covariance(rig_, t.p_C1, cfg_.pixel_sigma);
+    p_C1.push_back(t.p_C1);
+    p_W.push_back(model_point[id]);
+  }
+  // A first pose: 3D-3D on the triangulated corners, or PnP in the camera that sees most.
+  Transform X0;
+  const PoseFit ao = absolute_orientation(p_C1, p_W);
+  if (ao.ok()) {
+    X0 = ao.X;
+  } else {
+    const bool use1 = v1.p_W.size() >= v2.p_W.size();
+    const PoseView& v = use1 ? v1 : v2;
+    if (v.p_W.size() < 4) {
+      out.message = "fewer than one whole tag seen";
+      return out;
+    }
+    const PnpResult r = solve_pnp(*v.camera, v.p_W, v.px);
+    if (!r.fit.ok()) {
+      out.message = "PnP: " + r.fit.message;
+      return out;
+    }
+    X0 = use1 ? r.fit.X : rig_.X_C1C2 * r.fit.X;
+    out.mono = v1.p_W.empty() || v2.p_W.empty();
+  }
+  std::vector<PoseView> views;
+  if (!v1.p_W.empty()) views.push_back(v1);
+  if (!v2.p_W.empty()) views.push_back(v2);
+  const PnpResult r = refine_multiview(views, X0, cfg_.pixel_sigma);
+  out.features.reserve(feats.size());
+  for (auto& [id, f] : feats) out.features.push_back(f);
+  if (!r.fit.ok() || !(r.fit.rms <= cfg_.max_rms_px)) {
+    out.message = "pose fit rejected (reprojection RMS " + std::to_string(r.fit.rms) + " px)";
+    return out;
+  }
+  out.has_pose = true;
+  out.X_C1W = r.fit.X;
+  out.covariance = r.covariance;
+  out.rms_px = r.fit.rms;
+  return out;
+}
+
+}  // namespace vgrip
