@@ -120,8 +120,8 @@ vgrip_add_module(msgs
 target_include_directories(vgrip_msgs PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
 add_dependencies(vgrip_msgs vgrip_lcm_headers)
 vgrip_add_module(nodes
-  SOURCES src/nodes/health.cpp src/nodes/inbox.cpp
-  PUBLIC_DEPS vgrip::msgs
+  SOURCES src/nodes/health.cpp src/nodes/inbox.cpp src/nodes/tracker_node.cpp
+  PUBLIC_DEPS vgrip::msgs vgrip::vision
   PRIVATE_DEPS spdlog::spdlog)
 
 add_subdirectory(sim)

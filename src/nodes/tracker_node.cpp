@@ -1,0 +1,60 @@
+#include "vgrip/nodes/tracker_node.hpp"
+
+#include <chrono>
+
+#include "vgrip/msgs/convert.hpp"
+
+namespace vgrip::nodes {
+
+TrackerNode::TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg)
+    : lcm_(lcm),
+      cfg_(cfg),
+      det1_(cfg.detector),
+      det2_(cfg.detector),
+      estimator_(cfg.rig, cfg.part, cfg.pose),
+      monitor_(cfg.epipolar) {
+  InboxConfig ic;
+  ic.max_age_us = cfg.max_image_age_us;
+  images_ = std::make_unique<Inbox<stereo_image_t>>(lcm, cfg.channels.stereo(), health_, clock_,
+                                                    [this](const stereo_image_t& m) { on_images(m); }, ic);
+}
+
+void TrackerNode::on_images(const stereo_image_t& m) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (m.c1.width != cfg_.rig.c1.width || m.c1.height != cfg_.rig.c1.height || m.c2.width != cfg_.rig.c2.width ||
+      m.c2.height != cfg_.rig.c2.height)
+    return health_.reject(msgs::Reject::Invalid, cfg_.channels.stereo(), "image size does not match the calibration");
+  const TagPoseResult r = estimator_.estimate(det1_.detect(msgs::from_lcm(m.c1)), det2_.detect(msgs::from_lcm(m.c2)), &monitor_);
+  features_t f{};
+  f.utime = m.utime;  // the exposure, not now
+  f.seq = seq_++;
+  f.images_seq = m.seq;
+  for (const TagFeature& t : r.features) {
+    feature_t x{};
+    x.id = t.id;
+    x.seen_c1 = t.seen_c1;
+    x.seen_c2 = t.seen_c2;
+    x.px_c1[0] = t.px_c1.x(), x.px_c1[1] = t.px_c1.y();
+    x.px_c2[0] = t.px_c2.x(), x.px_c2[1] = t.px_c2.y();
+    if (t.triangulated) {
+      for (int i = 0; i < 3; ++i) x.p_C1[i] = t.p_C1[i];
+      for (int i = 0; i < 9; ++i) x.cov_C1[i] = t.cov_C1(i / 3, i % 3);
+    }
+    x.epipolar_err_px = std::isfinite(t.epipolar_err_px) ? t.epipolar_err_px : -1;
+    f.features.push_back(x);
+  }
+  f.num_features = static_cast<int32_t>(f.features.size());
+  f.has_pose = r.has_pose;
+  msgs::to_lcm(r.has_pose ? r.X_C1W : Transform::Identity(), f.X_C1W);
+  for (int i = 0; i < 36; ++i) f.cov_X_C1W[i] = r.covariance(i / 6, i % 6);
+  f.quality = r.has_pose ? std::clamp(1.0 - r.rms_px / cfg_.pose.max_rms_px, 0.0, 1.0) : 0.0;
+  f.status = r.has_pose ? features_t::STATUS_OK : r.features.empty() ? features_t::STATUS_NO_OBJECT : features_t::STATUS_LOST;
+  f.processing_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  msgs::publish(lcm_, cfg_.channels.features(), f);
+  if (last_health_utime_ == INT64_MIN || m.utime - last_health_utime_ >= 1000000) {
+    msgs::publish(lcm_, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
+    last_health_utime_ = m.utime;
+  }
+}
+
+}  // namespace vgrip::nodes
