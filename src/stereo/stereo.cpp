@@ -1,5 +1,6 @@
 #include "vgrip/stereo/stereo.hpp"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <stdexcept>
 
@@ -25,6 +26,17 @@ const char* to_string(TriangulationStatus s) {
     case TriangulationStatus::InvalidInput: return "invalid input";
   }
   return "?";
+}
+
+Mat3 triangulation_covariance(const StereoRig& rig, const Vec3& p_C1, double pixel_sigma) {
+  Mat23 J1, J2;
+  const Transform X_C2C1 = rig.X_C1C2.inverse();
+  if (!rig.c1.project(p_C1, &J1) || !rig.c2.project(X_C2C1 * p_C1, &J2))
+    throw std::invalid_argument("triangulation covariance: the point is behind a camera");
+  Eigen::Matrix<double, 4, 3> J;
+  J.topRows<2>() = J1;
+  J.bottomRows<2>() = J2 * X_C2C1.linear();
+  return pixel_sigma * pixel_sigma * (J.transpose() * J).inverse();
 }
 
 Mat3 essential_matrix(const Transform& X_C1C2) {

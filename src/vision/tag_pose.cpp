@@ -1,6 +1,5 @@
 #include "vgrip/vision/tag_pose.hpp"
 
-#include <Eigen/LU>
 #include <map>
 
 #include "vgrip/pose/absolute_orientation.hpp"
@@ -11,19 +10,6 @@ namespace vgrip {
 TagPoseEstimator::TagPoseEstimator(const StereoRig& rig, const BoxPartModel& model, const TagPoseConfig& cfg)
     : rig_(rig), model_(model), cfg_(cfg) {}
 
-namespace {
-// First-order covariance of a triangulated point: sigma^2 (J^T J)^-1 with J = d(px1, px2)/d(p_C1).
-Mat3 point_covariance(const StereoRig& rig, const Vec3& p, double sigma) {
-  Mat23 J1, J2;
-  rig.c1.project(p, &J1);
-  const Transform X_C2C1 = rig.X_C1C2.inverse();
-  rig.c2.project(X_C2C1 * p, &J2);
-  Eigen::Matrix<double, 4, 3> J;
-  J.topRows<2>() = J1;
-  J.bottomRows<2>() = J2 * X_C2C1.linear();
-  return sigma * sigma * (J.transpose() * J).inverse();
-}
-}  // namespace
 
 TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, const std::vector<TagDetection>& c2,
                                          EpipolarMonitor* monitor) const {
@@ -70,7 +56,7 @@ TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, co
     if (!t.ok()) continue;
     f.triangulated = true;
     f.p_C1 = t.p_C1;
-    f.cov_C1 = point_covariance(rig_, t.p_C1, cfg_.pixel_sigma);
+    f.cov_C1 = triangulation_covariance(rig_, t.p_C1, cfg_.pixel_sigma);
     p_C1.push_back(t.p_C1);
     p_W.push_back(model_point[id]);
   }

@@ -1,7 +1,6 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
-#include <Eigen/LU>
 #include <random>
 
 #include "rig.hpp"
@@ -30,18 +29,6 @@ std::vector<Sample> samples(const StereoRig& rig, double focus, int n, double no
     out.push_back({p, *a + Vec2(noise(rng), noise(rng)), *b + Vec2(noise(rng), noise(rng))});
   }
   return out;
-}
-
-// Trace of the first-order covariance of a triangulated point, sigma^2 (J^T J)^-1, J = d(px1, px2)/d(p_C1).
-double cramer_rao_trace(const StereoRig& rig, const Vec3& p, double sigma_px) {
-  Mat23 J1, J2;
-  rig.c1.project(p, &J1);
-  const Transform X_C2C1 = rig.X_C1C2.inverse();
-  rig.c2.project(X_C2C1 * p, &J2);
-  Eigen::Matrix<double, 4, 3> J;
-  J.topRows<2>() = J1;
-  J.bottomRows<2>() = J2 * X_C2C1.linear();
-  return sigma_px * sigma_px * (J.transpose() * J).inverse().trace();
 }
 
 cv::Mat P_C2C1(const StereoRig& rig) {
@@ -100,7 +87,7 @@ TEST_CASE("triangulation agrees with cv::triangulatePoints and ground truth at 0
       const Triangulation lin = tri.from_pixels(ss[i].px1, ss[i].px2, o);
       o.method = TriangulationMethod::Midpoint;
       const Triangulation mid = tri.from_pixels(ss[i].px1, ss[i].px2, o);
-      crb += cramer_rao_trace(rig, ss[i].p, 0.5);
+      crb += triangulation_covariance(rig, ss[i].p, 0.5).trace();
       REQUIRE(opt.ok());
       REQUIRE(lin.ok());
       REQUIRE(mid.ok());

@@ -49,6 +49,10 @@ Triangulation triangulate(const StereoRig& rig, const Vec2& px1, const Vec2& px2
 Triangulation triangulate_normalized(const StereoRig& rig, const Vec2& xn1, const Vec2& xn2,
                                      const TriangulationOptions& opt = {});
 
+/// First-order covariance of a triangulated point, sigma^2 (J^T J)^-1 with J = d(px1, px2)/d(p_C1): the
+/// Cramer-Rao bound of the rig for isotropic pixel noise pixel_sigma (px) in both images.
+Mat3 triangulation_covariance(const StereoRig& rig, const Vec3& p_C1, double pixel_sigma);
+
 /// Essential matrix E with xn2^T E xn1 = 0 for normalised coordinates: E = [t_C2C1]x R_C2C1.
 Mat3 essential_matrix(const Transform& X_C1C2);
 /// Fundamental matrix F with u2^T F u1 = 0 for undistorted pixels u = K xn: F = K2^-T E K1^-1.
