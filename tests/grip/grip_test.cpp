@@ -31,7 +31,6 @@ Cell make_cell(std::mt19937& rng) {
   c.X_GbGa = make_transform(Mat3::Identity(), Vec3(0.0, 0.0, 0.1));
   std::uniform_real_distribution<double> u(-0.04, 0.04);
   for (int i = 0; i < 6; ++i) c.p_W.emplace_back(u(rng), u(rng), 0.5 * u(rng));
-  (void)rng;
   return c;
 }
 
