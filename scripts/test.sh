@@ -11,6 +11,8 @@ presets=("$@")
 
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
 export CCACHE_MAXSIZE="${CCACHE_MAXSIZE:-2G}"
+# Relative paths in the cache keys, so a fresh clone elsewhere (as CI makes) hits the same cache.
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 
 for p in "${presets[@]}"; do
   echo "=== vgrip tests: preset $p ==="
