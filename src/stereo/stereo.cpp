@@ -101,7 +101,6 @@ Triangulation StereoTriangulator::from_pixels(const Vec2& px1, const Vec2& px2, 
     return out;
   }
   out = solve(*xn1, *xn2, opt);
-  if (out.status != TriangulationStatus::Ok && out.status != TriangulationStatus::BehindCamera) return out;
   if (out.ok()) {
     const Vec3 p2 = X_C2C1_ * out.p_C1;
     out.reproj_err_px[0] = (*rig_.c1.project(out.p_C1) - px1).norm();
