@@ -1,4 +1,5 @@
 #include "calibrate_command.hpp"
+#include "report_errors.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -171,14 +172,7 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   synth->add_option("--baseline", sa->opt.baseline, "stereo baseline, m (0: one camera)")->check(CLI::NonNegativeNumber);
   synth->add_option("--seed", sa->opt.seed, "random seed");
   synth->add_flag("--eye-to-hand", sa->opt.eye_to_hand, "cameras fixed in the cell, board on the flange");
-  synth->callback([sa, &exit_code] {
-    try {
-      exit_code = run_synth(*sa);
-    } catch (const std::exception& e) {
-      std::cerr << "vgrip calibrate synth: " << e.what() << "\n";
-      exit_code = 2;
-    }
-  });
+  synth->callback([sa, &exit_code] { exit_code = report_errors("calibrate synth", [&] { return run_synth(*sa); }); });
 
   auto ha = std::make_shared<HandEyeArgs>();
   CLI::App* he = cal->add_subcommand("hand-eye", "Calibrate the hand-eye frames of a dataset");
@@ -192,14 +186,7 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   he->add_option("--robot-sigma-mm", ha->robot_sigma_mm, "robot noise prior for lsq (with --robot-sigma-deg)");
   he->add_option("--robot-sigma-deg", ha->robot_sigma_deg, "robot noise prior for lsq");
   he->add_option("--seed", ha->seed, "GA seed");
-  he->callback([ha, &exit_code] {
-    try {
-      exit_code = run_hand_eye(*ha);
-    } catch (const std::exception& e) {
-      std::cerr << "vgrip calibrate hand-eye: " << e.what() << "\n";
-      exit_code = 2;
-    }
-  });
+  he->callback([ha, &exit_code] { exit_code = report_errors("calibrate hand-eye", [&] { return run_hand_eye(*ha); }); });
 }
 
 }  // namespace vgrip::apps

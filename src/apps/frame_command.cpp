@@ -1,4 +1,5 @@
 #include "frame_command.hpp"
+#include "report_errors.hpp"
 
 #include <cmath>
 #include <iomanip>
@@ -112,13 +113,10 @@ void add_frame_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--xyz-mm", args->xyz_mm, "position X Y Z in mm (with --quat-wxyz)")->expected(3);
   cmd->add_flag("--json", args->json, "print one JSON object");
   cmd->callback([args, &exit_code] {
-    try {
+    exit_code = report_errors("frame", [&] {
       print_report(input_transform(*args), args->json);
-      exit_code = 0;
-    } catch (const std::exception& e) {
-      std::cerr << "vgrip frame: " << e.what() << "\n";
-      exit_code = 2;
-    }
+      return 0;
+    });
   });
 }
 

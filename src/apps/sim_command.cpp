@@ -1,4 +1,5 @@
 #include "sim_command.hpp"
+#include "report_errors.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -97,14 +98,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   c->add_option("--channel-prefix", a->prefix, "prefix of every channel");
   c->add_option("--duration", a->duration, "simulated seconds")->check(CLI::PositiveNumber);
   c->add_flag("--fast", a->fast, "as fast as possible instead of against the clock");
-  c->callback([a, &exit_code] {
-    try {
-      exit_code = run_sim(*a);
-    } catch (const std::exception& e) {
-      std::cerr << "vgrip sim: " << e.what() << "\n";
-      exit_code = 2;
-    }
-  });
+  c->callback([a, &exit_code] { exit_code = report_errors("sim", [&] { return run_sim(*a); }); });
 }
 
 }  // namespace vgrip::apps
