@@ -8,7 +8,7 @@
 namespace vgrip {
 
 TagPoseEstimator::TagPoseEstimator(const StereoRig& rig, const BoxPartModel& model, const TagPoseConfig& cfg)
-    : rig_(rig), model_(model), cfg_(cfg) {}
+    : rig_(rig), F_(fundamental_matrix(rig)), model_(model), cfg_(cfg) {}
 
 
 TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, const std::vector<TagDetection>& c2,
@@ -45,8 +45,8 @@ TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, co
     if (f.seen_c1) v1.p_W.push_back(model_point[id]), v1.px.push_back(f.px_c1);
     if (f.seen_c2) v2.p_W.push_back(model_point[id]), v2.px.push_back(f.px_c2);
     if (!f.seen_c1 || !f.seen_c2) continue;
-    const auto e = epipolar_error(rig_, f.px_c1, f.px_c2);
-    f.epipolar_err_px = e ? *e : INFINITY;
+    const auto u1 = undistorted_pixel(rig_.c1, f.px_c1), u2 = undistorted_pixel(rig_.c2, f.px_c2);
+    f.epipolar_err_px = u1 && u2 ? sampson_distance(F_, *u1, *u2) : INFINITY;
     if (monitor) monitor->add(f.epipolar_err_px);
     if (!(f.epipolar_err_px <= cfg_.epipolar_gate_px)) {
       ++out.epipolar_rejects;

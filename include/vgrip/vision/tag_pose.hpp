@@ -52,6 +52,7 @@ class TagPoseEstimator {
 
  private:
   StereoRig rig_;
+  Mat3 F_;  // the rig's fundamental matrix, for the epipolar check of every corner
   BoxPartModel model_;
   TagPoseConfig cfg_;
 };
