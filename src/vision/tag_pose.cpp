@@ -3,12 +3,11 @@
 #include <map>
 
 #include "vgrip/pose/absolute_orientation.hpp"
-#include "vgrip/stereo/triangulator.hpp"
 
 namespace vgrip {
 
 TagPoseEstimator::TagPoseEstimator(const StereoRig& rig, const BoxPartModel& model, const TagPoseConfig& cfg)
-    : rig_(rig), F_(fundamental_matrix(rig)), model_(model), cfg_(cfg) {}
+    : rig_(rig), tri_(rig), model_(model), cfg_(cfg) {}
 
 
 TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, const std::vector<TagDetection>& c2,
@@ -38,7 +37,6 @@ TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, co
     out.message = "no tag of the part in view";
     return out;
   }
-  const StereoTriangulator tri(rig_);
   std::vector<Vec3> p_C1, p_W;
   PoseView v1{&rig_.c1, Transform::Identity(), {}, {}}, v2{&rig_.c2, rig_.X_C1C2.inverse(), {}, {}};
   for (auto& [id, f] : feats) {
@@ -46,13 +44,13 @@ TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, co
     if (f.seen_c2) v2.p_W.push_back(model_point[id]), v2.px.push_back(f.px_c2);
     if (!f.seen_c1 || !f.seen_c2) continue;
     const auto u1 = undistorted_pixel(rig_.c1, f.px_c1), u2 = undistorted_pixel(rig_.c2, f.px_c2);
-    f.epipolar_err_px = u1 && u2 ? sampson_distance(F_, *u1, *u2) : INFINITY;
+    f.epipolar_err_px = u1 && u2 ? sampson_distance(tri_.F(), *u1, *u2) : INFINITY;
     if (monitor) monitor->add(f.epipolar_err_px);
     if (!(f.epipolar_err_px <= cfg_.epipolar_gate_px)) {
       ++out.epipolar_rejects;
       continue;
     }
-    const Triangulation t = tri.from_pixels(f.px_c1, f.px_c2);
+    const Triangulation t = tri_.from_pixels(f.px_c1, f.px_c2);
     if (!t.ok()) continue;
     f.triangulated = true;
     f.p_C1 = t.p_C1;

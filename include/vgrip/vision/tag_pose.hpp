@@ -10,6 +10,7 @@
 #include "vgrip/pose/multiview.hpp"
 #include "vgrip/stereo/epipolar_monitor.hpp"
 #include "vgrip/stereo/stereo.hpp"
+#include "vgrip/stereo/triangulator.hpp"
 #include "vgrip/vision/part_model.hpp"
 #include "vgrip/vision/tag_detector.hpp"
 
@@ -52,7 +53,7 @@ class TagPoseEstimator {
 
  private:
   StereoRig rig_;
-  Mat3 F_;  // the rig's fundamental matrix, for the epipolar check of every corner
+  StereoTriangulator tri_;  // also holds the rig's fundamental matrix for the epipolar check
   BoxPartModel model_;
   TagPoseConfig cfg_;
 };
