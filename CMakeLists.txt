@@ -66,7 +66,7 @@ vgrip_add_module(grip
   SOURCES src/grip/grip.cpp
   PUBLIC_DEPS vgrip::geometry vgrip::pose)
 vgrip_add_module(track
-  SOURCES src/track/point_filter.cpp
+  SOURCES src/track/point_filter.cpp src/track/pose_filter.cpp
   PUBLIC_DEPS vgrip::geometry)
 vgrip_add_module(robot
   SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp src/robot/arm_command.cpp

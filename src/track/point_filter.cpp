@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <limits>
 
 namespace vgrip {
 
@@ -85,6 +86,16 @@ std::optional<Vec3> PointFilter::predict(double t, Mat3* covariance) const {
 std::optional<Vec3> PointFilter::velocity() const {
   if (!have_) return std::nullopt;
   return Vec3(x_.segment<3>(3));
+}
+
+double PointFilter::mahalanobis2(double t, const Vec3& p) const {
+  if (!have_ || !std::isfinite(t) || !p.allFinite() || t < t_) return std::numeric_limits<double>::infinity();
+  Vec9 x = x_;
+  Mat9 P = P_;
+  propagate(t - t_, x, P);
+  const Vec3 innov = p - x.head<3>();
+  const Mat3 S = P.block<3, 3>(0, 0) + cfg_.measurement_sigma * cfg_.measurement_sigma * Mat3::Identity();
+  return innov.dot(S.ldlt().solve(innov));
 }
 
 bool PointFilter::active(double t) const { return have_ && t - t_ <= cfg_.max_silence_s; }

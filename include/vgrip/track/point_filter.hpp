@@ -37,6 +37,11 @@ class PointFilter {
   bool active(double t) const;  ///< a track exists and was updated within max_silence_s of t
   double last_time() const { return t_; }
   void reset();
+  /// Squared Mahalanobis distance of a measurement at t (>= last_time()) from the prediction; +inf without
+  /// a track. For callers that gate several filters together (PoseFilter).
+  double mahalanobis2(double t, const Vec3& p) const;
+  /// Multiplies the covariance by factor (> 1: trust the next measurements more, after a manoeuvre).
+  void inflate(double factor) { P_ *= factor; }
 
  private:
   using Vec9 = Eigen::Matrix<double, 9, 1>;
