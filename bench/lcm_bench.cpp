@@ -23,6 +23,7 @@ features_t features_sample(int n) {
   f.num_features = n;
   f.features.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) f.features[i].id = i, f.features[i].p_C1[2] = 0.4;
+  for (int i = 0; i < 16; i += 5) f.X_RF[i] = 1.0;  // identity
   f.quality = 1;
   return f;
 }

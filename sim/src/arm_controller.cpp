@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "vgrip/geometry/rotation.hpp"
+
 namespace vgrip::sim {
 
 ArmController::ArmController(const ArmModel& model, const Transform& X_FG, double dt)
@@ -59,6 +61,7 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
       const IkResult ik = model_.inverse(X_RF, current_.q);
       if (!ik.ok()) return hold(std::string("TRACK refused: ") + to_string(ik.status) + ": " + ik.message), false;
       track_ = cmd;
+      track_age_ = 0;
       status_.mode = ArmMode::Track;
       return true;
     }
@@ -88,7 +91,17 @@ JointSample ArmController::step() {
       }
       break;
     case ArmMode::Track: {
-      const TrackStep s = track_step(model_, current_.q, track_.X_RG * X_FG_.inverse(), track_.lin, dt_);
+      // The target moves on with its feed-forward twist (for at most kMaxExtrapolation without news).
+      constexpr double kMaxExtrapolation = 0.2;
+      track_age_ = std::min(track_age_ + dt_, kMaxExtrapolation);
+      Transform X_RG = track_.X_RG;
+      X_RG.translation() += track_.target_twist.head<3>() * track_age_;
+      X_RG.linear() = rotation_exp(track_.target_twist.tail<3>() * track_age_) * X_RG.linear();
+      // The flange's feed-forward: the TCP's twist moved to the flange origin.
+      const Transform X_RF = X_RG * X_FG_.inverse();
+      Vec6 ff = track_.target_twist;
+      ff.head<3>() += ff.tail<3>().cross(X_RF.translation() - X_RG.translation());
+      const TrackStep s = track_step(model_, current_.q, X_RF, track_.lin, dt_, ff);
       if (!s.ok) {
         hold("TRACK stopped: " + s.message);
         break;

@@ -44,7 +44,7 @@ ArmCommand from_lcm(const arm_command_t& m) {
   c.mode = m.mode >= 0 && m.mode <= 4 ? kModes[m.mode] : ArmMode::Hold;
   c.joint_target = m.target_kind == arm_command_t::TARGET_JOINTS;
   if (!c.joint_target && c.mode != ArmMode::Hold && c.mode != ArmMode::Stop) c.X_RG = from_lcm(m.X_RG, "X_RG");
-  for (int i = 0; i < 6; ++i) c.q[i] = m.q[i];
+  for (int i = 0; i < 6; ++i) c.q[i] = m.q[i], c.target_twist[i] = m.target_twist[i];
   if (m.max_joint_speed_frac > 0) c.speed_fraction = m.max_joint_speed_frac;
   if (m.max_speed_mps > 0) c.lin.v = m.max_speed_mps;
   if (m.max_angular_speed_rps > 0) c.lin.w = m.max_angular_speed_rps;
@@ -58,7 +58,7 @@ arm_command_t to_lcm(const ArmCommand& c, std::int64_t utime, std::int64_t seq) 
   m.mode = to_lcm_mode(c.mode);
   m.target_kind = c.joint_target ? arm_command_t::TARGET_JOINTS : arm_command_t::TARGET_POSE;
   to_lcm(c.X_RG, m.X_RG);
-  for (int i = 0; i < 6; ++i) m.q[i] = c.q[i];
+  for (int i = 0; i < 6; ++i) m.q[i] = c.q[i], m.target_twist[i] = c.target_twist[i];
   m.max_speed_mps = c.lin.v;
   m.max_angular_speed_rps = c.lin.w;
   m.max_joint_speed_frac = c.speed_fraction;

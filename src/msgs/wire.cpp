@@ -165,7 +165,7 @@ template <>
 Reject check_wire<arm_command_t>(const void* buf, int len, const WireLimits& lim) {
   Walker w(buf, len, lim);
   w.fingerprint(arm_command_t::getHash());
-  w.skip(2 * kI64 + 2 * kI8 + (16 + 6 + 3) * kD + kI8 + 2 * kI64 + kD);
+  w.skip(2 * kI64 + 2 * kI8 + (16 + 6 + 3 + 6) * kD + kI8 + 2 * kI64 + kD);
   w.skip(w.length(lim.max_auth));
   return w.finish();
 }
@@ -177,7 +177,7 @@ Reject check_wire<features_t>(const void* buf, int len, const WireLimits& lim) {
   w.skip(3 * kI64);
   const int n = w.length(lim.max_features);
   for (int i = 0; i < n && w.ok(); ++i) walk_feature(w);
-  w.skip(kI8 + (16 + 36 + 2) * kD + kI8);
+  w.skip(kI8 + (16 + 36 + 16 + 2) * kD + kI8);
   return w.finish();
 }
 
@@ -249,7 +249,8 @@ std::string validate(const arm_command_t& m, Reject* why) {
   if (m.gripper < arm_command_t::GRIPPER_KEEP || m.gripper > arm_command_t::GRIPPER_CLOSE)
     return bad(why, Reject::Invalid, "unknown gripper command " + std::to_string(m.gripper));
   const double lim[] = {m.max_speed_mps, m.max_angular_speed_rps, m.max_joint_speed_frac, m.horizon_s};
-  if (!finite(lim, 4) || !finite(m.q, 6)) return bad(why, Reject::NotFinite, "a limit or joint target is not finite");
+  if (!finite(lim, 4) || !finite(m.q, 6) || !finite(m.target_twist, 6))
+    return bad(why, Reject::NotFinite, "a limit, joint target or target twist is not finite");
   if (m.max_speed_mps < 0 || m.max_angular_speed_rps < 0 || m.max_joint_speed_frac < 0 || m.max_joint_speed_frac > 1)
     return bad(why, Reject::Invalid, "speed limits out of range");
   if (m.target_kind == arm_command_t::TARGET_POSE && m.mode >= arm_command_t::MODE_PTP && !rigid(m.X_RG))
@@ -265,6 +266,7 @@ std::string validate(const features_t& m, Reject* why) {
   }
   if (m.has_pose && !rigid(m.X_C1W))
     return bad(why, finite(m.X_C1W, 16) ? Reject::Invalid : Reject::NotFinite, "X_C1W is not rigid");
+  if (!rigid(m.X_RF)) return bad(why, finite(m.X_RF, 16) ? Reject::Invalid : Reject::NotFinite, "X_RF is not rigid");
   if (m.has_pose && !finite(m.cov_X_C1W, 36)) return bad(why, Reject::NotFinite, "pose covariance is not finite");
   if (!std::isfinite(m.quality) || m.quality < 0 || m.quality > 1) return bad(why, Reject::Invalid, "quality outside [0, 1]");
   if (m.status < features_t::STATUS_OK || m.status > features_t::STATUS_NO_OBJECT)

@@ -46,6 +46,7 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   f.num_features = static_cast<int32_t>(f.features.size());
   f.has_pose = r.has_pose;
   msgs::to_lcm(r.has_pose ? r.X_C1W : Transform::Identity(), f.X_C1W);
+  std::copy_n(m.X_RF, 16, f.X_RF);  // where the cameras were: the planner needs it to put the part in R
   for (int i = 0; i < 36; ++i) f.cov_X_C1W[i] = r.covariance(i / 6, i % 6);
   f.quality = r.has_pose ? std::clamp(1.0 - r.rms_px / cfg_.pose.max_rms_px, 0.0, 1.0) : 0.0;
   f.status = r.has_pose ? features_t::STATUS_OK : r.features.empty() ? features_t::STATUS_NO_OBJECT : features_t::STATUS_LOST;

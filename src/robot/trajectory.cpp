@@ -142,16 +142,28 @@ LinJointPath lin_joint_path(const ArmModel& arm, const Joints& q0, const Transfo
   return out;
 }
 
-TrackStep track_step(const ArmModel& arm, const Joints& q, const Transform& X_target, const LinLimits& lim, double dt) {
+TrackStep track_step(const ArmModel& arm, const Joints& q, const Transform& X_target, const LinLimits& lim, double dt,
+                     const Vec6& feed_forward) {
   TrackStep out;
   const Transform X = arm.forward(q);
+  // Speed toward the target: proportional, within what can still brake to rest on it, within the limit.
+  const auto correction = [&](const Vec3& e, double v_max, double a_max) -> Vec3 {
+    const double d = e.norm();
+    if (d == 0) return Vec3::Zero();
+    const double speed = std::min({kTrackGain * d, std::sqrt(2.0 * a_max * d), v_max, d / dt});
+    return e * (speed / d);
+  };
+  const auto capped = [](const Vec3& v, double v_max) -> Vec3 {
+    const double n = v.norm();
+    return n > v_max ? Vec3(v * (v_max / n)) : v;
+  };
   const Vec3 dp = X_target.translation() - X.translation();
   const Vec3 dw = rotation_log(X_target.linear() * X.linear().transpose());
-  const double sp = std::min(1.0, lim.v * dt / std::max(1e-300, dp.norm()));
-  const double sw = std::min(1.0, lim.w * dt / std::max(1e-300, dw.norm()));
+  const Vec3 v = capped(feed_forward.head<3>() + correction(dp, lim.v, lim.a), lim.v);
+  const Vec3 w = capped(feed_forward.tail<3>() + correction(dw, lim.w, lim.alpha), lim.w);
   Transform next = Transform::Identity();
-  next.translation() = X.translation() + sp * dp;
-  next.linear() = rotation_exp(sw * dw) * X.linear();
+  next.translation() = X.translation() + v * dt;
+  next.linear() = rotation_exp(w * dt) * X.linear();
   const IkResult r = arm.inverse(next, q);
   if (!r.ok()) {
     out.q = q;

@@ -31,6 +31,7 @@ vgrip::features_t sample(std::int64_t seq) {
     f.features[i].id = i;
     f.features[i].p_C1[2] = 0.4;
   }
+  for (int i = 0; i < 16; i += 5) f.X_RF[i] = 1.0;  // identity
   f.quality = 1;
   f.status = vgrip::features_t::STATUS_OK;
   return f;

@@ -87,6 +87,7 @@ features_t features(int n) {
   f.num_features = n;
   f.has_pose = true;
   identity16(f.X_C1W);
+  identity16(f.X_RF);
   f.quality = 0.9;
   f.status = features_t::STATUS_OK;
   return f;
@@ -250,6 +251,9 @@ TEST_CASE("decoded values are validated: NaN, non-rigid transforms, inconsistent
   rejected(f, Reject::NotFinite);
   f = features(2);
   f.quality = 2;
+  rejected(f, Reject::Invalid);
+  f = features(2);
+  f.X_RF[0] = 3;  // the flange pose at exposure must be rigid too: the planner puts the part in R with it
   rejected(f, Reject::Invalid);
   grip_status_t g = grip_status();
   g.phase = 42;

@@ -91,22 +91,31 @@ TEST_CASE("LIN refuses a line that leaves the workspace; TRACK follows with boun
   const LinJointPath bad = lin_joint_path(arm, q0, far, {}, 0.004);
   CHECK_FALSE(bad.ok);  // it stretches the elbow into its singularity before it runs out of reach
   CHECK_THAT(bad.message, Catch::Contains("LIN"));
-  // TRACK: a target moving at 0.3 m/s along y is followed with a lag that stays bounded.
+  // TRACK: a target moving at 0.3 m/s along y. Without feed-forward the proportional law lags by
+  // v / kTrackGain (12 mm); with the target's twist as feed-forward it stays within one step.
   LinLimits lim;
   lim.v = 0.5;
-  Joints q = q0;
-  const Transform X0 = arm.forward(q0);
-  double max_step = 0, final_err = 0;
-  for (int k = 0; k < 500; ++k) {
-    Transform target = X0;
-    target.translation() += Vec3(0.0, 0.3 * k * 0.004, -0.1);
-    const Vec3 before = arm.forward(q).translation();
-    const TrackStep s = track_step(arm, q, target, lim, 0.004);
-    REQUIRE(s.ok);
-    q = s.q;
-    max_step = std::max(max_step, (arm.forward(q).translation() - before).norm());
-    final_err = (arm.forward(q).translation() - target.translation()).norm();
+  lim.a = 4.0;
+  Joints q1 = q0;
+  q1[4] = 30 * kDeg;  // off the wrist singularity
+  for (const bool ff : {false, true}) {
+    Joints q = q1;
+    const Transform X0 = arm.forward(q1);
+    Vec6 twist = Vec6::Zero();
+    if (ff) twist[1] = 0.3;
+    double max_step = 0, final_err = 0;
+    for (int k = 0; k < 500; ++k) {
+      Transform target = X0;
+      target.translation() += Vec3(0.0, 0.3 * k * 0.004, -0.1);
+      const Vec3 before = arm.forward(q).translation();
+      const TrackStep s = track_step(arm, q, target, lim, 0.004, twist);
+      REQUIRE(s.ok);
+      q = s.q;
+      max_step = std::max(max_step, (arm.forward(q).translation() - before).norm());
+      final_err = (arm.forward(q).translation() - target.translation()).norm();
+    }
+    INFO("feed-forward " << ff << ": final error " << final_err * 1e3 << " mm");
+    CHECK(max_step <= 0.5 * 0.004 + 1e-9);
+    CHECK(final_err < (ff ? 0.3 * 0.004 + 1e-6 : 0.3 / kTrackGain + 1e-3));
   }
-  CHECK(max_step <= 0.5 * 0.004 + 1e-9);
-  CHECK(final_err < 0.3 * 0.004 + 1e-6);  // caught up: within one step of the moving target
 }

@@ -115,6 +115,7 @@ TEST_CASE("STOP decelerates within the limits; TRACK follows a moving target", "
   ArmCommand tr;
   tr.mode = ArmMode::Track;
   tr.lin.v = 0.5;
+  tr.lin.a = 4.0;
   double err = 0;
   for (int k = 0; k < 3000; ++k) {
     tr.X_RG = X0;
@@ -123,5 +124,27 @@ TEST_CASE("STOP decelerates within the limits; TRACK follows a moving target", "
     t.run(t.cfg.dt);
     err = (t.tcp().translation() - tr.X_RG.translation()).norm();
   }
-  CHECK(err < 2e-3);  // steady-state lag at 0.2 m/s: under 2 mm
+  CHECK(err < 0.2 / kTrackGain + 1e-3);  // bare targets: the proportional law's lag, 8 mm at 0.2 m/s
+  // With the target's twist as feed-forward, camera-rate (30 Hz) commands follow a 0.5 m/s target
+  // without the sawtooth that bare targets leave between updates.
+  Cell f;
+  const Transform F0 = f.tcp();
+  ArmCommand ff;
+  ff.mode = ArmMode::Track;
+  ff.lin.v = 1.0;
+  ff.target_twist << 0, 0.5, 0, 0, 0, 0;
+  double worst = 0;
+  for (int k = 0; k < 1200; ++k) {  // 0.6 m along y
+    Transform X = F0;
+    X.translation() += Vec3(0, 0.5 * k * f.cfg.dt, 0);
+    if (k % 33 == 0) {
+      ff.X_RG = X;
+      REQUIRE(f.ctl.command(ff, f.world.joint_positions()));
+    }
+    f.run(f.cfg.dt);
+    X.translation().y() += 0.5 * f.cfg.dt;
+    if (k > 600) worst = std::max(worst, (f.tcp().translation() - X.translation()).norm());
+  }
+  INFO("worst following error at 0.5 m/s, 30 Hz commands with feed-forward: " << worst * 1e3 << " mm");
+  CHECK(worst < 1e-3);
 }

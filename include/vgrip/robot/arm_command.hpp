@@ -2,6 +2,7 @@
 // driver's own protocol): the mode, the target (TCP pose or joints) and the limits to move within.
 #pragma once
 
+#include "vgrip/geometry/se3.hpp"
 #include "vgrip/robot/trajectory.hpp"
 
 namespace vgrip {
@@ -16,6 +17,9 @@ struct ArmCommand {
   Joints q = Joints::Zero();
   double speed_fraction = 0.5;  ///< PTP: of each joint's limits
   LinLimits lin;                ///< LIN and TRACK: TCP speed limits
+  /// TRACK: the target's velocity in R (linear m/s, then angular rad/s) when the command was made; the
+  /// arm moves the target on with it between commands (feed-forward), so it follows a belt without lag.
+  Vec6 target_twist = Vec6::Zero();
 };
 
 }  // namespace vgrip

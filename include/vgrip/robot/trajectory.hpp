@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "vgrip/geometry/se3.hpp"
 #include "vgrip/robot/arm_model.hpp"
 
 namespace vgrip {
@@ -69,13 +70,17 @@ struct LinJointPath {
 LinJointPath lin_joint_path(const ArmModel& arm, const Joints& q0, const Transform& X_RF1, const LinLimits& lim,
                             double dt);
 
-/// TRACK: one control step toward a moving target: the flange moves toward X_target by at most
-/// v * dt and w * dt, and the resulting joint step is clamped to the joint speed limits.
+/// TRACK: one control step toward a moving target. The flange moves with the target's velocity
+/// `feed_forward` (linear, angular, in R) plus a correction proportional to the remaining error (time
+/// constant 1 / kTrackGain), the correction never faster than lets it stop on the target within lim.a
+/// and lim.alpha, the whole within lim.v and lim.w; the joint step is clamped to the joint speed limits.
 struct TrackStep {
   bool ok = false;
   std::string message;
   Joints q;
 };
-TrackStep track_step(const ArmModel& arm, const Joints& q, const Transform& X_target, const LinLimits& lim, double dt);
+constexpr double kTrackGain = 25.0;  ///< 1/s
+TrackStep track_step(const ArmModel& arm, const Joints& q, const Transform& X_target, const LinLimits& lim, double dt,
+                     const Vec6& feed_forward = Vec6::Zero());
 
 }  // namespace vgrip

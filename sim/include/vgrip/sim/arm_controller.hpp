@@ -41,6 +41,7 @@ class ArmController {
   LinJointPath lin_;
   std::size_t lin_index_ = 0;
   ArmCommand track_;
+  double track_age_ = 0;  ///< s since the TRACK target was given
 };
 
 }  // namespace vgrip::sim
