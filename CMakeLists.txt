@@ -21,7 +21,7 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgcodecs imgproc videoio)
 find_package(yaml-cpp REQUIRED)
 find_package(Ceres 2 REQUIRED)
 find_package(spdlog REQUIRED)
@@ -123,9 +123,10 @@ vgrip_add_module(msgs
 target_include_directories(vgrip_msgs PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
 add_dependencies(vgrip_msgs vgrip_lcm_headers)
 vgrip_add_module(nodes
-  SOURCES src/nodes/health.cpp src/nodes/inbox.cpp src/nodes/tracker_node.cpp
-  PUBLIC_DEPS vgrip::msgs vgrip::vision
-  PRIVATE_DEPS spdlog::spdlog)
+  SOURCES src/nodes/health.cpp src/nodes/inbox.cpp src/nodes/tracker_node.cpp src/nodes/planner_node.cpp
+    src/nodes/taught_cell.cpp
+  PUBLIC_DEPS vgrip::msgs vgrip::vision vgrip::grip vgrip::track vgrip::robot
+  PRIVATE_DEPS spdlog::spdlog yaml-cpp)
 
 add_subdirectory(sim)
 
@@ -134,8 +135,8 @@ if(VGRIP_BUILD_APPS)
   find_package(nlohmann_json 3 REQUIRED)
   add_subdirectory(bench)
   add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp
-    src/apps/sim_command.cpp)
-  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::sim vgrip_bench CLI11::CLI11
+    src/apps/sim_command.cpp src/apps/demo_command.cpp)
+  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::sim vgrip::demo vgrip_bench CLI11::CLI11
     nlohmann_json::nlohmann_json yaml-cpp)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

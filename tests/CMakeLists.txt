@@ -7,10 +7,13 @@ target_include_directories(vgrip_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # vgrip_add_test(module sources... DEPS libs...): one Catch2 executable per module, each TEST_CASE a ctest.
 function(vgrip_add_test module)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
   add_executable(test_${module} ${T_SOURCES})
   target_link_libraries(test_${module} PRIVATE vgrip_test_main ${T_DEPS})
-  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES TIMEOUT 120)
+  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
 vgrip_add_test(geometry SOURCES geometry/rotation_test.cpp geometry/transform_test.cpp geometry/kuka_test.cpp
@@ -27,6 +30,7 @@ vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp DEPS vgrip::robot)
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
+vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp DEPS vgrip::nodes)
 vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp DEPS vgrip::msgs vgrip::nodes)
 find_package(CLI11 REQUIRED)
@@ -93,3 +97,9 @@ add_test(NAME "package: install and find_package(vgrip)"
     -DLINK_FLAGS=${CMAKE_EXE_LINKER_FLAGS}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.cmake)
 set_tests_properties("package: install and find_package(vgrip)" PROPERTIES TIMEOUT 600)
+
+# Scenario tests of the whole cell (simulator, tracker, planner in lockstep): the slow ones, few and bounded.
+vgrip_add_test(demo SOURCES demo/conveyor_test.cpp DEPS vgrip::demo ${VISP_LIBRARIES} TIMEOUT 400)
+if(CMAKE_CXX_FLAGS MATCHES "sanitize")
+  target_compile_definitions(test_demo PRIVATE VGRIP_SANITIZED)
+endif()

@@ -13,6 +13,13 @@ ArmController::ArmController(const ArmModel& model, const Transform& X_FG, doubl
   current_.qd.setZero();
 }
 
+void ArmController::reset(const Joints& q) {
+  current_.q = q;
+  current_.qd.setZero();
+  hold("");
+  status_.mode = ArmMode::Hold;
+}
+
 void ArmController::hold(const std::string& why) {
   status_.mode = ArmMode::Stop;  // decelerate to rest, then hold
   status_.refused = !why.empty();

@@ -14,19 +14,30 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
       ctl_(model_, cfg.world.X_FG, cfg.world.dt),
       cams_(cfg.rig),
       rng_(cfg.seed) {
-  std::uniform_real_distribution<double> off(-0.08, 0.08), yaw(-M_PI, M_PI);
-  const BeltConfig& b = cfg.world.belt;
-  const Vec3 d = b.direction.normalized(), s = Vec3::UnitZ().cross(d);
-  for (int i = 0; i < cfg.parts; ++i) {
-    part_models_.push_back(BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 6 * i));
-    Transform X = Transform::Identity();
-    X.linear() = Eigen::AngleAxisd(yaw(rng_), Vec3::UnitZ()).toRotationMatrix();
-    X.translation() = b.centre - d * (0.5 * b.length - 0.3 - i * cfg.part_spacing) + s * off(rng_) +
-                      Vec3(0, 0, 0.5 * part_models_.back().size.z() + 0.002);
-    world_.add_part({part_models_.back().size, 1.0, 0.8}, X);
-  }
+  ctl_.reset(world_.joint_positions());  // hold where the arm starts, not at the model's home
+  if (cfg.spawn_period_s <= 0)
+    for (int i = 0; i < cfg.parts; ++i) spawn(i, cfg.spawn_along_m + i * cfg.part_spacing);
   commands_ = std::make_unique<nodes::Inbox<arm_command_t>>(lcm, cfg.channels.arm_command(), health_, clock_,
                                                             [this](const arm_command_t& m) { on_command(m); });
+}
+
+void SimNode::spawn(int i, double along_m) {
+  std::uniform_real_distribution<double> off(-cfg_.spawn_offset_m, cfg_.spawn_offset_m),
+      yaw(-cfg_.spawn_yaw_rad, cfg_.spawn_yaw_rad);
+  const BeltConfig& b = cfg_.world.belt;
+  const Vec3 d = b.direction.normalized(), s = Vec3::UnitZ().cross(d);
+  part_models_.push_back(BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), cfg_.identical_parts ? 0 : 6 * i, cfg_.tag_fill));
+  Transform X = Transform::Identity();
+  X.linear() = Eigen::AngleAxisd(yaw(rng_), Vec3::UnitZ()).toRotationMatrix();
+  X.translation() = b.centre - d * (0.5 * b.length - along_m) + s * off(rng_) +
+                    Vec3(0, 0, 0.5 * part_models_.back().size.z() + 0.002);
+  world_.add_part({part_models_.back().size, 1.0, 0.8}, X);
+  ++spawned_;
+}
+
+int SimNode::add_part(const Transform& X_RW) {
+  part_models_.push_back(BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), cfg_.identical_parts ? 0 : 6 * world_.part_count(), cfg_.tag_fill));
+  return world_.add_part({part_models_.back().size, 1.0, 0.8}, X_RW);
 }
 
 std::int64_t SimNode::utime() const { return static_cast<std::int64_t>(std::llround(world_.time() * 1e6)); }
@@ -49,6 +60,8 @@ void SimNode::step() {
     ctl_.command(stop, world_.joint_positions());
     health_.reject(msgs::Reject::Stale, cfg_.channels.arm_command(), "TRACK commands stopped: arm stopped");
   }
+  if (cfg_.spawn_period_s > 0 && spawned_ < cfg_.parts && world_.time() + 1e-9 >= spawned_ * cfg_.spawn_period_s)
+    spawn(spawned_, cfg_.spawn_along_m);
   const JointSample s = ctl_.step();
   world_.set_joint_targets(s.q, s.qd);
   world_.step();

@@ -15,6 +15,7 @@ TrackerNode::TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg)
       monitor_(cfg.epipolar) {
   InboxConfig ic;
   ic.max_age_us = cfg.max_image_age_us;
+  ic.accept_restarts = true;  // a camera driver that restarts is taken back
   images_ = std::make_unique<Inbox<stereo_image_t>>(lcm, cfg.channels.stereo(), health_, clock_,
                                                     [this](const stereo_image_t& m) { on_images(m); }, ic);
 }

@@ -37,15 +37,22 @@ void PointFilter::propagate(double dt, Vec9& x, Mat9& P) const {
   P = F * P * F.transpose() + Q;
 }
 
-UpdateResult PointFilter::update(double t, const Vec3& p) {
+namespace {
+Mat3 measurement_cov(const PointFilterConfig& cfg, const Mat3* R) {
+  if (!R || !R->allFinite()) return cfg.measurement_sigma * cfg.measurement_sigma * Mat3::Identity();
+  return *R + cfg.min_measurement_sigma * cfg.min_measurement_sigma * Mat3::Identity();
+}
+}  // namespace
+
+UpdateResult PointFilter::update(double t, const Vec3& p, const Mat3* Rm) {
   if (!std::isfinite(t) || !p.allFinite()) return UpdateResult::Invalid;
-  const double r2 = cfg_.measurement_sigma * cfg_.measurement_sigma;
+  const Mat3 Rcov = measurement_cov(cfg_, Rm);
   if (!have_ || t - t_ > cfg_.max_silence_s) {
     const bool dropped = have_;
     x_.setZero();
     x_.head<3>() = p;
     P_.setZero();
-    P_.block<3, 3>(0, 0) = r2 * Mat3::Identity();
+    P_.block<3, 3>(0, 0) = Rcov;
     P_.block<3, 3>(3, 3) = std::pow(cfg_.initial_velocity_sigma, 2) * Mat3::Identity();
     if (cfg_.model == MotionModel::ConstantAcceleration) P_.block<3, 3>(6, 6) = 4.0 * Mat3::Identity();
     have_ = true;
@@ -58,12 +65,12 @@ UpdateResult PointFilter::update(double t, const Vec3& p) {
   Mat9 P = P_;
   propagate(t - t_, x, P);
   const Vec3 innov = p - x.head<3>();
-  Mat3 S = P.block<3, 3>(0, 0) + r2 * Mat3::Identity();
+  Mat3 S = P.block<3, 3>(0, 0) + Rcov;
   const double d2 = innov.dot(S.ldlt().solve(innov));
   if (d2 > cfg_.gate_sigma * cfg_.gate_sigma) {
     if (++gated_ < cfg_.max_gated) return UpdateResult::Gated;  // an outlier: the state stays
     P *= 1e4;  // a manoeuvre (the belt sped up, the part was pushed): trust the measurements again
-    S = P.block<3, 3>(0, 0) + r2 * Mat3::Identity();
+    S = P.block<3, 3>(0, 0) + Rcov;
   }
   gated_ = 0;
   const Eigen::LDLT<Mat3> Sl(S);
@@ -88,13 +95,13 @@ std::optional<Vec3> PointFilter::velocity() const {
   return Vec3(x_.segment<3>(3));
 }
 
-double PointFilter::mahalanobis2(double t, const Vec3& p) const {
+double PointFilter::mahalanobis2(double t, const Vec3& p, const Mat3* Rm) const {
   if (!have_ || !std::isfinite(t) || !p.allFinite() || t < t_) return std::numeric_limits<double>::infinity();
   Vec9 x = x_;
   Mat9 P = P_;
   propagate(t - t_, x, P);
   const Vec3 innov = p - x.head<3>();
-  const Mat3 S = P.block<3, 3>(0, 0) + cfg_.measurement_sigma * cfg_.measurement_sigma * Mat3::Identity();
+  const Mat3 S = P.block<3, 3>(0, 0) + measurement_cov(cfg_, Rm);
   return innov.dot(S.ldlt().solve(innov));
 }
 

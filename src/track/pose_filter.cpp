@@ -39,26 +39,34 @@ void PoseFilter::propagate(double dt, Mat3& R, Vec3& w, Mat66& P) const {
   P = F * P * F.transpose() + Q;
 }
 
-double PoseFilter::rotation_mahalanobis2(double t, const Mat3& R_meas) const {
+double PoseFilter::rotation_mahalanobis2(double t, const Mat3& R_meas, const Mat3& Rcov) const {
   Mat3 R = R_;
   Vec3 w = w_;
   Mat66 P = P_;
   propagate(t - last_time(), R, w, P);
   const Vec3 z = rotation_log(R_meas * R.transpose());
-  const Mat3 S = P.block<3, 3>(0, 0) + cfg_.rotation_sigma * cfg_.rotation_sigma * Mat3::Identity();
+  const Mat3 S = P.block<3, 3>(0, 0) + Rcov;
   return z.dot(S.ldlt().solve(z));
 }
 
-UpdateResult PoseFilter::update(double t, const Transform& X_RW) {
-  if (!std::isfinite(t) || !X_RW.matrix().allFinite()) return UpdateResult::Invalid;
+UpdateResult PoseFilter::update(double t, const Transform& X_RW, const Mat6* cov) {
+  if (!std::isfinite(t) || !X_RW.matrix().allFinite() || (cov && !cov->allFinite())) return UpdateResult::Invalid;
   const Mat3 R_meas = X_RW.linear();
-  const double r2 = cfg_.rotation_sigma * cfg_.rotation_sigma;
+  // The right perturbation's blocks in R: position R_RW * v, orientation (left, in R) R_RW * w.
+  Mat3 Pcov, Rcov = cfg_.rotation_sigma * cfg_.rotation_sigma * Mat3::Identity();
+  const Mat3* Pp = nullptr;
+  if (cov) {
+    Pcov = R_meas * cov->block<3, 3>(0, 0) * R_meas.transpose();
+    Rcov = R_meas * cov->block<3, 3>(3, 3) * R_meas.transpose() +
+           cfg_.min_rotation_sigma * cfg_.min_rotation_sigma * Mat3::Identity();
+    Pp = &Pcov;
+  }
   if (!have_ || !position_.active(t)) {
-    const UpdateResult r = position_.update(t, X_RW.translation());  // starts (or restarts) the track
+    const UpdateResult r = position_.update(t, X_RW.translation(), Pp);  // starts (or restarts) the track
     R_ = R_meas;
     w_.setZero();
     P_.setZero();
-    P_.block<3, 3>(0, 0) = r2 * Mat3::Identity();
+    P_.block<3, 3>(0, 0) = Rcov;
     P_.block<3, 3>(3, 3) = std::pow(cfg_.initial_angular_velocity_sigma, 2) * Mat3::Identity();
     gated_ = 0;
     have_ = true;
@@ -66,7 +74,7 @@ UpdateResult PoseFilter::update(double t, const Transform& X_RW) {
   }
   if (t < last_time()) return UpdateResult::OutOfOrder;
   const double gate2 = cfg_.position.gate_sigma * cfg_.position.gate_sigma;
-  const double d2p = position_.mahalanobis2(t, X_RW.translation()), d2r = rotation_mahalanobis2(t, R_meas);
+  const double d2p = position_.mahalanobis2(t, X_RW.translation(), Pp), d2r = rotation_mahalanobis2(t, R_meas, Rcov);
   const bool manoeuvre = d2p > gate2 || d2r > gate2;
   if (manoeuvre && ++gated_ < cfg_.position.max_gated) return UpdateResult::Gated;
   gated_ = 0;
@@ -76,9 +84,9 @@ UpdateResult PoseFilter::update(double t, const Transform& X_RW) {
     position_.inflate(1e4);
     P_ *= 1e4;
   }
-  position_.update(t, X_RW.translation());
+  position_.update(t, X_RW.translation(), Pp);
   const Vec3 z = rotation_log(R_meas * R_.transpose());
-  const Mat3 S = P_.block<3, 3>(0, 0) + r2 * Mat3::Identity();
+  const Mat3 S = P_.block<3, 3>(0, 0) + Rcov;
   const Eigen::Matrix<double, 6, 3> K = P_.leftCols<3>() * S.ldlt().solve(Mat3::Identity());
   const Vec6 dx = K * z;
   R_ = rotation_exp(dx.head<3>()) * R_;

@@ -36,6 +36,7 @@ TEST_CASE("a guarded inbox over memq delivers good messages and counts every bad
   std::vector<std::int64_t> got;
   InboxConfig cfg;
   cfg.max_age_us = 100000;
+  cfg.accept_restarts = true;
   Inbox<arm_status_t> inbox(lcm, ch.arm_status(), health, clock, [&](const arm_status_t& m) {
     if (m.seq == 6) throw std::runtime_error("handler failed on purpose");
     got.push_back(m.seq);
@@ -90,9 +91,22 @@ TEST_CASE("a guarded inbox over memq delivers good messages and counts every bad
   CHECK(health.received_count() == 12);
   CHECK(health.rejected_count() == 8);
 
+  // A sender that restarted begins its seq again with newer data: taken, and counted as a restart.
+  send(status(0, 1340000));
+  send(status(1, 1350000));
+  pump();
+  CHECK(got == std::vector<std::int64_t>{1, 2, 5, 7, 0, 1});
+  CHECK(inbox.restarts() == 1);
+  CHECK(health.rejected_count() == 8);
+  send(status(0, 1000000));  // an old one is still out of order
+  pump();
+  CHECK(health.count(Reject::OutOfOrder) == 2);
+  CHECK(health.received_count() == 15);
+  CHECK(health.rejected_count() == 9);
+
   // Health goes out as health_t and decodes on the other side.
   health_t h = health.to_lcm(clock.now_utime, 1);
-  CHECK(h.rejected == 8);
+  CHECK(h.rejected == 9);
   CHECK(h.num_reasons == 7);
   std::vector<health_t> seen;
   Health h2("monitor");

@@ -28,6 +28,9 @@ void run_guarded(Health& health, const std::string& channel, const std::function
 struct InboxConfig {
   msgs::WireLimits limits;
   std::int64_t max_age_us = 0;  ///< > 0: drop messages older than clock - max_age_us as stale
+  /// Take a lower seq with a newer utime as the sender restarted (its seq began again). Off where a
+  /// replayed message must never pass (arm commands); a sender there keeps seq increasing over restarts.
+  bool accept_restarts = false;
 };
 
 template <class T>
@@ -50,6 +53,7 @@ class Inbox {
   Inbox& operator=(const Inbox&) = delete;
   std::int64_t accepted() const { return accepted_; }
   std::int64_t last_seq() const { return last_seq_; }
+  std::int64_t restarts() const { return restarts_; }  ///< times the sender's seq began again
 
  private:
   static void on_c_message(const lcm_recv_buf_t* rbuf, const char* /*channel*/, void* self) {
@@ -64,9 +68,12 @@ class Inbox {
     if (r != msgs::Reject::None) return health_.reject(r, channel_, detail);
     if (have_ && msg.seq == last_seq_)
       return health_.reject(msgs::Reject::Duplicate, channel_, "seq " + std::to_string(msg.seq) + " again");
-    if (have_ && (msg.seq < last_seq_ || msg.utime < last_utime_))
+    // A lower seq with a newer utime is a sender that restarted (its seq began again), not a reordering.
+    const bool restarted = cfg_.accept_restarts && have_ && msg.seq < last_seq_ && msg.utime > last_utime_;
+    if (have_ && !restarted && (msg.seq < last_seq_ || msg.utime < last_utime_))
       return health_.reject(msgs::Reject::OutOfOrder, channel_,
                             "seq " + std::to_string(msg.seq) + " after " + std::to_string(last_seq_));
+    if (restarted) ++restarts_;
     if (cfg_.max_age_us > 0 && clock_.now_utime != INT64_MIN && msg.utime < clock_.now_utime - cfg_.max_age_us) {
       health_.late();
       return health_.reject(msgs::Reject::Stale, channel_,
@@ -88,7 +95,7 @@ class Inbox {
   InboxConfig cfg_;
   lcm_subscription_t* sub_ = nullptr;
   bool have_ = false;
-  std::int64_t last_seq_ = 0, last_utime_ = 0, accepted_ = 0;
+  std::int64_t last_seq_ = 0, last_utime_ = 0, accepted_ = 0, restarts_ = 0;
 };
 
 }  // namespace vgrip::nodes

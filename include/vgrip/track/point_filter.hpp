@@ -20,6 +20,7 @@ struct PointFilterConfig {
   double gate_sigma = 4.0;            ///< a measurement beyond this many sigma (Mahalanobis) is rejected
   int max_gated = 3;                  ///< this many rejections in a row mean the motion changed, not outliers:
                                       ///< the filter widens its covariance and takes the measurement
+  double min_measurement_sigma = 0.1e-3;  ///< floor on a given measurement covariance (model errors), m
   double max_silence_s = 0.5;         ///< no accepted measurement for this long: the track is dropped
   double initial_velocity_sigma = 1.0;  ///< m/s, before the second measurement
 };
@@ -30,7 +31,8 @@ class PointFilter {
  public:
   explicit PointFilter(const PointFilterConfig& cfg = {});
   /// A measurement p of the point at time t (seconds, message time). The first one starts the track.
-  UpdateResult update(double t, const Vec3& p);
+  /// R: its covariance (m^2) when the measurement knows it (a triangulated point); else measurement_sigma.
+  UpdateResult update(double t, const Vec3& p, const Mat3* R = nullptr);
   /// The point extrapolated to time t (>= the last update), with its 3x3 covariance; nullopt without a track.
   std::optional<Vec3> predict(double t, Mat3* covariance = nullptr) const;
   std::optional<Vec3> velocity() const;
@@ -39,7 +41,7 @@ class PointFilter {
   void reset();
   /// Squared Mahalanobis distance of a measurement at t (>= last_time()) from the prediction; +inf without
   /// a track. For callers that gate several filters together (PoseFilter).
-  double mahalanobis2(double t, const Vec3& p) const;
+  double mahalanobis2(double t, const Vec3& p, const Mat3* R = nullptr) const;
   /// Multiplies the covariance by factor (> 1: trust the next measurements more, after a manoeuvre).
   void inflate(double factor) { P_ *= factor; }
 

@@ -14,6 +14,7 @@ namespace vgrip {
 struct PoseFilterConfig {
   PointFilterConfig position;             ///< the object's origin; its gate, max_gated and silence rule both parts
   double rotation_sigma = 2e-3;           ///< rad, per axis, of a measured orientation
+  double min_rotation_sigma = 0.5e-3;     ///< floor on a given rotation covariance, rad
   double angular_process_sigma = 0.05;    ///< white angular-acceleration spectral density, rad/s^2/sqrt(Hz)
   double initial_angular_velocity_sigma = 1.0;  ///< rad/s, before the second measurement
 };
@@ -25,7 +26,9 @@ class PoseFilter {
   explicit PoseFilter(const PoseFilterConfig& cfg = {});
   /// A measured pose X_RW of the object at time t (seconds, message time) in a frame where it moves
   /// smoothly (the robot base R, not the moving camera). The first one starts the track.
-  UpdateResult update(double t, const Transform& X_RW);
+  /// cov: the measurement's 6x6 covariance of (v, w) for the right perturbation X_RW * exp(v, w) (what
+  /// refine_multiview and the tracker give, rotated into R); without it the configured sigmas.
+  UpdateResult update(double t, const Transform& X_RW, const Mat6* cov = nullptr);
   /// The pose extrapolated to t (>= the last update); covariance (translation, rotation) 6x6 in R.
   std::optional<Transform> predict(double t, Mat6* covariance = nullptr) const;
   /// Linear velocity of W's origin and angular velocity, both in R.
@@ -37,7 +40,7 @@ class PoseFilter {
  private:
   using Mat66 = Mat6;
   void propagate(double dt, Mat3& R, Vec3& w, Mat66& P) const;
-  double rotation_mahalanobis2(double t, const Mat3& R_meas) const;
+  double rotation_mahalanobis2(double t, const Mat3& R_meas, const Mat3& Rcov) const;
   PoseFilterConfig cfg_;
   PointFilter position_;
   bool have_ = false;

@@ -24,6 +24,8 @@ class ArmController {
   ArmController(const ArmModel& model, const Transform& X_FG, double dt);
   /// Starts executing cmd from the measured joints q. Returns false (and holds) when it is refused.
   bool command(const ArmCommand& cmd, const Joints& q_measured);
+  /// Holds at q (the arm's joints when the controller starts, or after the arm was put somewhere).
+  void reset(const Joints& q);
   /// The joint targets for the next control period.
   JointSample step();
   const ControllerStatus& status() const { return status_; }

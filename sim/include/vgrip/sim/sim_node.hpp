@@ -21,7 +21,14 @@ struct SimNodeConfig {
   msgs::Channels channels;
   double status_hz = 250, camera_hz = 30;
   int parts = 3;
-  double part_spacing = 0.35;  ///< m along the belt
+  double part_spacing = 0.35;  ///< m along the belt, between parts placed at the start
+  /// > 0: no parts at the start; part i is fed onto the belt at t = i * spawn_period_s instead.
+  double spawn_period_s = 0;
+  double spawn_along_m = 0.3;          ///< where parts appear: this far from the belt's upstream end
+  double spawn_offset_m = 0.08;        ///< lateral offset, uniform in +-this
+  double spawn_yaw_rad = M_PI;         ///< yaw, uniform in +-this
+  bool identical_parts = false;        ///< every part carries tags 0..5 (one product), else part i 6i..6i+5
+  double tag_fill = 0.6;               ///< tag side over the face's shorter side (BoxPartModel::with_tags)
   unsigned seed = 1;
   double track_timeout_s = 0.1;  ///< TRACK with no fresh command for this long: the arm stops
 };
@@ -33,13 +40,18 @@ class SimNode {
   void step();
   double time() const { return world_.time(); }
   std::int64_t utime() const;
+  std::int64_t steps() const { return steps_; }
   const World& world() const { return world_; }
   World& world() { return world_; }
   const nodes::Health& health() const { return health_; }
   const ArmController& controller() const { return ctl_; }
+  /// Puts a part (with its tags, rendered) at X_RW now; returns its id.
+  int add_part(const Transform& X_RW);
+  const BoxPartModel& part_model(int id) const { return part_models_.at(static_cast<std::size_t>(id)); }
 
  private:
   void on_command(const arm_command_t& m);
+  void spawn(int i, double along_m);
   void publish_status();
   void publish_images();
   lcm::LCM& lcm_;
@@ -53,6 +65,7 @@ class SimNode {
   nodes::MessageClock clock_;
   std::unique_ptr<nodes::Inbox<arm_command_t>> commands_;
   std::mt19937 rng_;
+  int spawned_ = 0;
   std::int64_t steps_ = 0, status_seq_ = 0, image_seq_ = 0, health_seq_ = 0, last_command_seq_ = -1;
   double last_track_command_t_ = 0;
 };

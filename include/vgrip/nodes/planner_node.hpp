@@ -1,0 +1,157 @@
+// The planner as an LCM node (section 3.2): features from the tracker feed a predictor in the robot
+// base; on every arm status (the robot's sample) it extrapolates the part to the moment the command
+// acts, recomputes eq. (15a) or (15b), and steers the gripper: SEARCH at Look -> TRACK the moving
+// before-grip pose Gb -> GRIP (Gb to Ga, a LIN relative to the moving part) -> close -> LIFT -> PLACE
+// -> back to Look. A watchdog holds the arm when features go stale or bad; unreachable targets are
+// refused before they are sent. Time is message time (arm status utime).
+#pragma once
+
+#include <lcm/lcm-cpp.hpp>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vgrip/arm_status_t.hpp"
+#include "vgrip/features_t.hpp"
+#include "vgrip/grip_status_t.hpp"
+#include "vgrip/msgs/channels.hpp"
+#include "vgrip/nodes/inbox.hpp"
+#include "vgrip/nodes/taught_cell.hpp"
+#include "vgrip/robot/arm_command.hpp"
+#include "vgrip/track/pose_filter.hpp"
+
+namespace vgrip::nodes {
+
+enum class GripMethod { Exterior15a, Relative15b };
+const char* to_string(GripMethod m);
+
+struct PlannerNodeConfig {
+  TaughtCell taught;
+  GripMethod method = GripMethod::Exterior15a;
+  ArmGeometry geometry;
+  JointLimits limits = JointLimits::kr60_3();
+  Joints q_place = Joints::Zero();      ///< where gripped parts are put down (joint target)
+  msgs::Channels channels;
+
+  bool predict = true;                  ///< false: use the newest measurement as it is (horizon 0, no feed-forward)
+  /// Predict this far past the arm status a command answers: the command's transport delay to the arm
+  /// (0 in lockstep). The arm moves the target on with the command's twist from then, so no extra sample
+  /// is added; the horizon sent is this plus the age of the features (exposure to status).
+  double lookahead_s = 0.0;
+  PoseFilterConfig pose_filter = belt_pose_filter();    ///< (15a) and the feed-forward of both methods
+  PointFilterConfig point_filter = belt_point_filter();  ///< (15b): one per taught feature
+  /// Predictors tuned for parts carried by a belt: steady motion, long memory (a speed change is still
+  /// followed: after max_gated rejections in a row the filter takes the new motion).
+  static PoseFilterConfig belt_pose_filter();
+  static PointFilterConfig belt_point_filter();
+
+  // Watchdog and acquisition.
+  double max_feature_age_s = 0.15;      ///< TRACK: features older than this (message time) hold the arm
+  double max_blind_s = 2.5;             ///< GRIP: the final approach may run on prediction alone this long
+  double min_quality = 0.2;             ///< features_t.quality below this count as no measurement
+  int acquire_samples = 2;              ///< good poses in a row before SEARCH becomes TRACK
+  double min_track_s = 0.8;             ///< track at least this long (the predictor's velocity settles) before GRIP
+
+  // Motion.
+  LinLimits track{1.5, 6.0, 2.5, 10.0}; ///< TRACK speed limits sent to the arm
+  double align_rad_s = 1.5;             ///< rate at which the grip's turn about the part's axis is taken up
+  double grip_speed_mps = 0.5;          ///< peak speed of the Gb -> Ga motion relative to the part
+  double at_gb_m = 0.003, at_gb_rad = 0.01;  ///< within this of Gb for settle_samples samples: GRIP may start
+  int settle_samples = 10;
+  double close_tolerance_m = 0.0015;    ///< at Ga within this: close the jaws (or after close_timeout_s)
+  double close_timeout_s = 0.3;
+  double lift_m = 0.15;
+  double ptp_speed_fraction = 0.6;
+  double release_s = 0.2;               ///< jaws open this long before leaving the place position
+  double give_up_s = 2.0;               ///< held this long while the tracker runs but sees no part: back to Look
+};
+
+/// One grasp as the planner saw it, for reports.
+struct GraspEvent {
+  std::int64_t utime = 0;          ///< when the close command was sent
+  Transform X_RG_target;           ///< where the planner believed Ga was
+  Transform X_RG_measured;         ///< the TCP from arm status at that moment
+  Transform X_WGa;                 ///< the grip used, in the part frame (symmetry included)
+  double turn_rad = 0;             ///< the symmetric turn about the part's z it includes
+  double horizon_s = 0;            ///< of the command that closed
+  double blind_s = 0;              ///< age of the newest features at closing
+  bool held = false;               ///< the arm reported holding a part afterwards
+};
+
+class PlannerNode {
+ public:
+  enum class Phase { Search, Track, Grip, Lift, Place, Hold };
+  PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg);
+  Phase phase() const { return phase_; }
+  const Health& health() const { return health_; }
+  const std::vector<GraspEvent>& grasps() const { return grasps_; }
+  /// Exposure-to-command compute per used features_t: tracker processing + planner, ms (wall clock).
+  const std::vector<double>& latency_ms() const { return latency_ms_; }
+  /// The predictor's pose of the part in R at t (seconds of message time), if it tracks one.
+  std::optional<Transform> predicted_X_RW(double t) const;
+  /// Commands refused before sending (out of reach, joint limits) and watchdog holds.
+  int refused() const { return refused_; }
+  int watchdog_holds() const { return watchdog_holds_; }
+  const std::string& last_message() const { return message_; }
+  /// The newest TRACK target sent (TCP in R).
+  const Transform& last_target() const { return last_target_; }
+
+ private:
+  enum class Step { GoLook, Search, Track, Grip, Closing, Lift, StopLift, ToPlace, Release, Hold };
+  void on_features(const features_t& m);
+  void on_status(const arm_status_t& m);
+  void enter(Step s, const std::string& why = "");
+  void send(ArmCommand c, std::int8_t gripper = 0);
+  bool ptp_done(const arm_status_t& m, const Joints& target) const;
+  /// The method's Gb in R for the part predicted at t (the grip turned by the current alignment), and
+  /// whether it could be computed.
+  std::optional<Transform> before_grip(double t, const Transform& X_RF_now) const;
+  bool measurement_fresh(double t) const;
+  void track_sample(const arm_status_t& m, double t);
+  void publish_status(const arm_status_t& m, double t);
+  void start_part();
+
+  lcm::LCM& lcm_;
+  PlannerNodeConfig cfg_;
+  TaughtGrip grip_;
+  Transform X_WGb_;  ///< the taught before-grip in the part frame
+  ArmModel arm_;
+  Health health_{"planner"};
+  MessageClock clock_;
+  std::unique_ptr<Inbox<features_t>> features_in_;
+  std::unique_ptr<Inbox<arm_status_t>> status_in_;
+
+  Phase phase_ = Phase::Search;
+  Step step_ = Step::GoLook;
+  PoseFilter pose_;
+  std::map<int, PointFilter> points_;
+  // The newest measurement in R (used as it is when predict = false).
+  bool have_meas_ = false;
+  double meas_t_ = 0;
+  Transform meas_X_RW_ = Transform::Identity();
+  std::map<int, Vec3> meas_p_R_;
+  std::int64_t meas_seq_ = -1;
+  double meas_compute_ms_ = 0;  // tracker + planner time for it, until the first command that uses it
+  bool meas_latency_open_ = false;
+  int good_in_row_ = 0;
+  double track_start_t_ = 0, search_start_t_ = 0, step_t_ = 0;
+  double phi_ = 0, phi_goal_ = 0, grip_T_ = 0;
+  int settled_ = 0;
+  Transform lift_target_ = Transform::Identity();
+  std::int64_t cmd_seq_ = 0, grip_seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN,
+               last_grip_status_utime_ = INT64_MIN;
+  double last_features_t_ = -1e9, grip_start_t_ = 0;
+  std::int64_t sent_seq_ = -1;  // seq of the last one-shot command (PTP, STOP, HOLD)
+  double last_horizon_ = 0;
+  Transform last_target_ = Transform::Identity();
+  std::vector<GraspEvent> grasps_;
+  std::vector<double> latency_ms_;
+  int refused_ = 0, watchdog_holds_ = 0;
+  std::string message_;
+};
+
+const char* to_string(PlannerNode::Phase p);
+
+}  // namespace vgrip::nodes

@@ -1,0 +1,75 @@
+// The conveyor demo (chapter section 3.2 in a simulated KR 60-3 cell): teach a grip on a part at rest,
+// then feed parts onto a moving belt and let simulator, tracker and planner nodes grip them over LCM
+// (in one process over memq:// by default, in lockstep, so a run is deterministic). Writes a JSON
+// report, camera views with overlays, error plots and an overview video into the output folder.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "vgrip/nodes/planner_node.hpp"
+#include "vgrip/nodes/tracker_node.hpp"
+#include "vgrip/sim/sim_node.hpp"
+
+namespace vgrip::sim {
+
+struct ConveyorDemoConfig {
+  double belt_speed = 0.25;   ///< m/s
+  int parts = 5;
+  unsigned seed = 1;
+  nodes::GripMethod method = nodes::GripMethod::Exterior15a;
+  bool predict = true;        ///< false: the planner uses each measurement as it is (horizon 0)
+  double baseline = 0.22;     ///< stereo baseline, m
+  double spawn_period_s = 7;  ///< a part is fed every this many seconds
+  std::string lcm_url = "memq://";
+  std::string out;            ///< folder for the report and pictures; empty: nothing written
+  bool pictures = true, video = true;
+  std::function<void(const std::string&)> progress;  ///< a line per event (part gripped, missed, ...)
+};
+
+struct Stats {
+  double median = 0, p95 = 0, max = 0;
+  static Stats of(std::vector<double> v);
+};
+
+struct PartOutcome {
+  int part = 0;
+  bool grasped = false;             ///< lifted off the belt in the jaws
+  double grasp_error_mm = -1, grasp_error_deg = -1;  ///< gripper at closing vs the part's true grip pose
+  double t_grasp_s = -1;
+  double blind_s = 0;               ///< age of the newest features at closing
+};
+
+struct ConveyorDemoReport {
+  ConveyorDemoConfig config;
+  int parts = 0, grasped = 0;
+  double success_rate = 0;
+  Stats grasp_error_mm, grasp_error_deg, latency_ms, predictor_error_mm;
+  double sim_time_s = 0, wall_s = 0, realtime_factor = 0;
+  int refused = 0, watchdog_holds = 0;
+  std::int64_t rejected_messages = 0;
+  std::vector<PartOutcome> outcomes;
+  std::vector<std::string> files;   ///< what was written into config.out
+  std::string to_json() const;
+};
+
+/// The demo cell: the simulated KR 60-3, the belt and the chapter's stereo rig.
+SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg);
+
+/// Teaches the grip in a cell of its own (a part at rest under the cameras at Look): the taught cell,
+/// and the part's true pose then (for judging grasps against the truth, not against the measurement).
+struct DemoTeaching {
+  nodes::TaughtCell cell;
+  Transform X_RW_true;
+};
+DemoTeaching teach_demo_grip(const ConveyorDemoConfig& cfg);
+
+/// The nodes of the demo cell, as run_conveyor_demo builds them (for tests and separate processes).
+nodes::TrackerNodeConfig demo_tracker_config(const SimNodeConfig& cell);
+nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, const nodes::TaughtCell& taught,
+                                             const SimNodeConfig& cell);
+
+ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg);
+
+}  // namespace vgrip::sim

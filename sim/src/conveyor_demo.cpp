@@ -1,0 +1,464 @@
+#include "vgrip/sim/conveyor_demo.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <lcm/lcm-cpp.hpp>
+#include <map>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <stdexcept>
+#include <tuple>
+
+#include "demo_drawing.hpp"
+#include "vgrip/geometry/rotation.hpp"
+#include "vgrip/msgs/convert.hpp"
+#include "vgrip/nodes/tracker_node.hpp"
+
+namespace vgrip::sim {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+constexpr double kLookY = -0.55;        // m, where the cameras wait over the belt
+constexpr double kLookHeight = 0.45;    // m, camera 1 above the part's top face at Look
+constexpr double kGbBelowLook = 0.05;   // m, Gb: the Look TCP this much lower (the cameras still see the part)
+const Vec3 kPartSize(0.10, 0.08, 0.06);
+
+/// The part pose the cell is taught on: at rest on the belt under Look.
+Transform teach_part_pose(const SimNodeConfig& c) {
+  Transform X = Transform::Identity();
+  X.translation() = Vec3(c.world.belt.centre.x(), kLookY, c.world.belt.centre.z() + 0.5 * kPartSize.z());
+  return X;
+}
+
+Transform look_flange(const SimNodeConfig& c) {
+  Transform X_RC1 = Transform::Identity();
+  // Optical axis down, image x (the long side) along the belt: a part stays longest in view.
+  X_RC1.linear() << 0, 1, 0, 1, 0, 0, 0, 0, -1;
+  X_RC1.translation() = teach_part_pose(c).translation() + Vec3(0, 0, 0.5 * kPartSize.z() + kLookHeight);
+  return X_RC1 * c.rig.X_FC1.inverse();
+}
+
+void pump(lcm::LCM& lcm) {
+  while (lcm.handleTimeout(0) > 0) {
+  }
+}
+
+double pos_err_mm(const Transform& A, const Transform& B) { return (A.translation() - B.translation()).norm() * 1e3; }
+double rot_err_deg(const Transform& A, const Transform& B) { return rotation_distance(A.linear(), B.linear()) * 180 / M_PI; }
+
+nlohmann::json stats_json(const Stats& s) { return {{"median", s.median}, {"p95", s.p95}, {"max", s.max}}; }
+}  // namespace
+
+Stats Stats::of(std::vector<double> v) {
+  Stats s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  const auto q = [&](double f) { return v[static_cast<std::size_t>(std::min<double>(v.size() - 1, std::ceil(f * v.size()) - 1))]; };
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  s.p95 = q(0.95);
+  s.max = v.back();
+  return s;
+}
+
+nodes::TrackerNodeConfig demo_tracker_config(const SimNodeConfig& sc) {
+  nodes::TrackerNodeConfig tc;
+  tc.rig = StereoRig{sc.rig.c1, sc.rig.c2, sc.rig.X_FC1.inverse() * sc.rig.X_FC2};
+  tc.part = BoxPartModel::with_tags(kPartSize, 0, sc.tag_fill);
+  tc.channels = sc.channels;
+  return tc;
+}
+
+nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, const nodes::TaughtCell& taught,
+                                             const SimNodeConfig& sc) {
+  nodes::PlannerNodeConfig pc;
+  pc.taught = taught;
+  pc.method = cfg.method;
+  pc.predict = cfg.predict;
+  pc.geometry = sc.world.geometry;
+  pc.limits = sc.world.limits;
+  pc.channels = sc.channels;
+  pc.q_place = taught.q_look;
+  pc.q_place[0] -= 1.2;  // swing A1 away from the belt and drop the part beside the robot
+  return pc;
+}
+
+SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
+  SimNodeConfig c;
+  c.world.belt.centre = Vec3(1.1, 0.4, 0.45);
+  c.world.belt.direction = Vec3(0, 1, 0);
+  c.world.belt.length = 3.0;
+  c.world.belt.width = 0.5;
+  c.world.belt.speed = cfg.belt_speed;
+  c.rig = StereoRigConfig::chapter(cfg.baseline);
+  c.parts = cfg.parts;
+  c.spawn_period_s = cfg.spawn_period_s;
+  c.spawn_along_m = 0.25;
+  c.spawn_offset_m = 0.015;
+  c.tag_fill = 0.5;  // 40 mm tags: a turned part's top tag fits the view over a longer stretch of belt
+  c.spawn_yaw_rad = M_PI;
+  c.identical_parts = true;
+  c.seed = cfg.seed;
+  const ArmModel model(c.world.geometry, c.world.limits);
+  const IkResult ik = model.inverse(look_flange(c), ArmModel::home());
+  if (!ik.ok()) throw std::logic_error("demo cell: Look is out of reach: " + ik.message);
+  c.world.q_initial = ik.q;
+  return c;
+}
+
+DemoTeaching teach_demo_grip(const ConveyorDemoConfig& cfg) {
+  SimNodeConfig sc = demo_cell(cfg);
+  sc.world.belt.speed = 0;
+  sc.parts = 0;
+  sc.spawn_period_s = 0;
+  lcm::LCM lcm("memq://");
+  SimNode sim(lcm, sc);
+  sim.add_part(teach_part_pose(sc));
+  nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
+  nodes::Health h("teach");
+  nodes::MessageClock clock;
+  std::vector<features_t> seen;
+  nodes::Inbox<features_t> in(lcm, sc.channels.features(), h, clock, [&](const features_t& m) {
+    if (m.has_pose && sim.time() > 0.2) seen.push_back(m);  // after the part settled
+  });
+  while (sim.time() < 0.8) {
+    sim.step();
+    pump(lcm);
+  }
+  if (seen.size() < 5) throw std::runtime_error("teach: the tracker saw the part in " + std::to_string(seen.size()) + " frames");
+  // The Look measurement: mean of the frames (rotation by the normalised quaternion mean).
+  Vec3 t = Vec3::Zero();
+  Eigen::Vector4d qsum = Eigen::Vector4d::Zero();
+  std::map<int, std::pair<Vec3, int>> pts;
+  for (const features_t& f : seen) {
+    const Transform X = msgs::from_lcm(f.X_C1W, "X_C1W");
+    t += X.translation();
+    Eigen::Quaterniond q(X.linear());
+    if (qsum.dot(q.coeffs()) < 0) q.coeffs() *= -1;
+    qsum += q.coeffs();
+    for (const feature_t& x : f.features)
+      if (x.seen_c1 && x.seen_c2 && x.p_C1[2] > 0) {
+        auto& p = pts.try_emplace(x.id, Vec3::Zero(), 0).first->second;  // Eigen vectors start uninitialised
+        p.first += Vec3(x.p_C1[0], x.p_C1[1], x.p_C1[2]);
+        ++p.second;
+      }
+  }
+  nodes::TaughtCell c;
+  c.X_C1W = make_transform(Eigen::Quaterniond(qsum.normalized()).toRotationMatrix(), t / seen.size());
+  for (const auto& [id, p] : pts)
+    if (p.second == static_cast<int>(seen.size())) c.point_ids.push_back(id), c.p_C1.push_back(p.first / p.second);
+  c.q_look = sc.world.q_initial;
+  c.X_RF_look = sim.world().X_RF();
+  c.X_FC1 = sc.rig.X_FC1;
+  c.X_FG = sc.world.X_FG;
+  // The grips a person would jog to: Gb a little below Look, Ga with the TCP at the part's centre.
+  const Transform X_RG_look = c.X_RF_look * c.X_FG;
+  c.X_RGb = X_RG_look;
+  c.X_RGb.translation().z() -= kGbBelowLook;
+  c.X_RGa = X_RG_look;
+  c.X_RGa.translation() = sim.world().part_pose(0).translation();
+  c.symmetry = 2;  // the jaws grip the box the same way turned by half a turn
+  return {c, sim.world().part_pose(0)};
+}
+
+std::string ConveyorDemoReport::to_json() const {
+  nlohmann::json j;
+  j["parts"] = parts;
+  j["grasped"] = grasped;
+  j["success_rate"] = success_rate;
+  j["belt_speed_mps"] = config.belt_speed;
+  j["method"] = nodes::to_string(config.method);
+  j["predictor"] = config.predict;
+  j["baseline_m"] = config.baseline;
+  j["seed"] = config.seed;
+  j["grasp_error_mm"] = stats_json(grasp_error_mm);
+  j["grasp_error_deg"] = stats_json(grasp_error_deg);
+  j["latency_ms"] = stats_json(latency_ms);
+  j["latency_ms"]["what"] = "exposure to command, compute: tracker processing + planner, wall clock";
+  j["predictor_error_mm"] = stats_json(predictor_error_mm);
+  j["realtime_factor"] = realtime_factor;
+  j["sim_time_s"] = sim_time_s;
+  j["wall_s"] = wall_s;
+  j["refused_targets"] = refused;
+  j["watchdog_holds"] = watchdog_holds;
+  j["rejected_messages"] = rejected_messages;
+  nlohmann::json o = nlohmann::json::array();
+  for (const PartOutcome& p : outcomes)
+    o.push_back({{"part", p.part}, {"grasped", p.grasped}, {"grasp_error_mm", p.grasp_error_mm},
+                 {"grasp_error_deg", p.grasp_error_deg}, {"t_grasp_s", p.t_grasp_s}, {"blind_s", p.blind_s}});
+  j["outcomes"] = o;
+  j["files"] = files;
+  return j.dump(2);
+}
+
+ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
+  const auto wall0 = Clock::now();
+  const auto say = [&](const std::string& s) {
+    if (cfg.progress) cfg.progress(s);
+  };
+  ConveyorDemoReport rep;
+  rep.config = cfg;
+  namespace fs = std::filesystem;
+  const bool write = !cfg.out.empty();
+  if (write) fs::create_directories(cfg.out);
+  const auto file = [&](const std::string& name) {
+    rep.files.push_back(name);
+    return (fs::path(cfg.out) / name).string();
+  };
+
+  say("teaching the grip on a part at rest under Look ...");
+  const DemoTeaching teaching = teach_demo_grip(cfg);
+  const nodes::TaughtCell& taught = teaching.cell;
+  // The taught grip relative to the part's true pose (the planner only knows it relative to the measured one).
+  const Transform X_WGa_true = teaching.X_RW_true.inverse() * taught.X_RGa;
+  if (write) nodes::save_taught_cell(taught, file("taught_cell.yaml"));
+
+  const SimNodeConfig sc = demo_cell(cfg);
+  lcm::LCM lcm(cfg.lcm_url);
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + cfg.lcm_url + "'");
+  SimNode sim(lcm, sc);
+  nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
+  const nodes::PlannerNodeConfig pc = demo_planner_config(cfg, taught, sc);
+  nodes::PlannerNode planner(lcm, pc);
+  const ArmModel model(sc.world.geometry, sc.world.limits);
+
+  // What the pictures need: the newest images and features.
+  nodes::Health rec_health("demo");
+  nodes::MessageClock rec_clock;
+  stereo_image_t last_images;
+  features_t last_features;
+  bool have_images = false;
+  nodes::Inbox<stereo_image_t> in_img(lcm, sc.channels.stereo(), rec_health, rec_clock, [&](const stereo_image_t& m) {
+    last_images = m;
+    have_images = true;
+  });
+  nodes::Inbox<features_t> in_feat(lcm, sc.channels.features(), rec_health, rec_clock,
+                                   [&](const features_t& m) { last_features = m; });
+
+  std::unique_ptr<cv::VideoWriter> video;
+  draw::OverviewCamera overview(640, 480);
+  if (write && cfg.video) {
+    video = std::make_unique<cv::VideoWriter>(file("overview.mp4"), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 10.0,
+                                              cv::Size(640, 480));
+    if (!video->isOpened()) {
+      rep.files.pop_back();
+      video.reset();
+      say("warning: no video writer for mp4 here; overview.mp4 is not written");
+    }
+  }
+
+  std::map<int, PartOutcome> outcome;
+  std::vector<double> t_pred, e_pred, t_grip, e_grip;
+  struct Sample {
+    double t;
+    Transform X_RG, X_RW;
+  };
+  std::vector<Sample> approach;  // TCP and the tracked part's truth since tracking began
+  std::size_t grasps_seen = 0;
+  int tracked = -1, pictured_parts = 0;
+  std::set<int> pictured;
+  const double t_end = cfg.parts * cfg.spawn_period_s + 12.0;
+  const double belt_top = sc.world.belt.centre.z();
+  nodes::PlannerNode::Phase last_phase = planner.phase();
+  int next_frame = 0;
+  double last_report_t = 0;
+
+  const auto nearest_part = [&](const Vec3& p) {
+    int best = -1;
+    double d = 1e300;
+    for (int i = 0; i < sim.world().part_count(); ++i) {
+      const double di = (sim.world().part_pose(i).translation() - p).norm();
+      if (di < d) d = di, best = i;
+    }
+    return best;
+  };
+  const auto done = [&] {
+    if (sim.world().part_count() < cfg.parts) return false;
+    for (int i = 0; i < cfg.parts; ++i) {
+      const bool lifted = outcome.count(i) && outcome[i].grasped;
+      const Vec3 p = sim.world().part_pose(i).translation();
+      const bool gone = p.z() < belt_top - 0.1 || p.y() > sc.world.belt.centre.y() + 0.5 * sc.world.belt.length;
+      if (!lifted && !gone) return false;
+    }
+    return planner.phase() == nodes::PlannerNode::Phase::Search;
+  };
+
+  say("running: " + std::to_string(cfg.parts) + " parts at " + std::to_string(cfg.belt_speed).substr(0, 4) + " m/s, method " +
+      nodes::to_string(cfg.method) + (cfg.predict ? "" : ", predictor off"));
+  while (sim.time() < t_end && !done()) {
+    sim.step();
+    pump(lcm);
+    const double t = sim.time();
+    const Transform X_RG_true = sim.world().X_RF() * sc.world.X_FG;
+    const nodes::PlannerNode::Phase ph = planner.phase();
+    const bool following = ph == nodes::PlannerNode::Phase::Track || ph == nodes::PlannerNode::Phase::Grip;
+    const std::optional<Transform> pred = planner.predicted_X_RW(t);
+    if (following && pred) {
+      if (last_phase != ph && ph == nodes::PlannerNode::Phase::Track && tracked < 0) approach.clear();
+      tracked = nearest_part(pred->translation());
+      approach.push_back({t, X_RG_true, sim.world().part_pose(tracked)});
+      if (sim.steps() % 10 == 0) {
+        t_pred.push_back(t);
+        e_pred.push_back(pos_err_mm(*pred, sim.world().part_pose(tracked)));
+      }
+      // The first camera frames of each part, with what the tracker and the predictor made of them.
+      if (write && cfg.pictures && have_images && tracked >= 0 && !pictured.count(tracked) &&
+          last_features.images_seq == last_images.seq && last_features.has_pose && pictured_parts < 3) {
+        pictured.insert(tracked);
+        ++pictured_parts;
+        const Transform X_RF_exp = msgs::from_lcm(last_images.X_RF, "X_RF");
+        const Transform X_RC1 = X_RF_exp * sc.rig.X_FC1, X_RC2 = X_RF_exp * sc.rig.X_FC2;
+        cv::Mat v1 = draw::to_bgr(msgs::from_lcm(last_images.c1)), v2 = draw::to_bgr(msgs::from_lcm(last_images.c2));
+        const Transform X_C1W = msgs::from_lcm(last_features.X_C1W, "X_C1W");
+        draw::box_edges(v1, sc.rig.c1, X_C1W, kPartSize, cv::Scalar(255, 255, 0));
+        draw::box_edges(v2, sc.rig.c2, X_RC2.inverse() * X_RC1 * X_C1W, kPartSize, cv::Scalar(255, 255, 0));
+        for (const feature_t& f : last_features.features) {
+          if (f.seen_c1) draw::circle(v1, Vec2(f.px_c1[0], f.px_c1[1]), cv::Scalar(0, 255, 0));
+          if (f.seen_c2) draw::circle(v2, Vec2(f.px_c2[0], f.px_c2[1]), cv::Scalar(0, 255, 0));
+        }
+        // The predictor's corners for the next frame (one camera period on), tags facing the camera only.
+        const std::optional<Transform> X_RW_pred = planner.predicted_X_RW(last_images.utime * 1e-6 + 1.0 / sc.camera_hz);
+        if (X_RW_pred) {
+          const BoxPartModel m = BoxPartModel::with_tags(kPartSize, 0, sc.tag_fill);
+          for (const TagPlacement& tag : m.tags)
+            for (auto [cam, X_RC, img] : {std::tuple{&sc.rig.c1, X_RC1, &v1}, std::tuple{&sc.rig.c2, X_RC2, &v2}}) {
+              const Transform X_CT = X_RC.inverse() * *X_RW_pred * tag.X_WT;
+              if (X_CT.linear().col(2).dot(X_CT.translation()) <= 0) continue;  // the tag faces away
+              for (const Vec3& c : tag.corners_W()) {
+                const Vec3 p = X_RC.inverse() * *X_RW_pred * c;
+                if (p.z() > 0.05)
+                  if (auto px = cam->project(p)) draw::cross(*img, *px, cv::Scalar(255, 0, 255));
+              }
+            }
+        }
+        draw::text(v1, "camera 1", 10, 20);
+        draw::text(v2, "camera 2", 10, 20);
+        draw::text(v1, "green: tag corners  cyan: model at tracked pose  magenta: predicted for the next frame", 10, 470,
+                   {255, 255, 255}, 0.4);
+        cv::Mat both;
+        cv::hconcat(v1, v2, both);
+        cv::imwrite(file("views_part" + std::to_string(tracked) + ".png"), both);
+      }
+    }
+    if (ph != last_phase) {
+      char b[200];
+      std::snprintf(b, sizeof b, "  t = %.2f s  %s -> %s: %s", t, nodes::to_string(last_phase), nodes::to_string(ph),
+                    planner.last_message().c_str());
+      say(b);
+    }
+    last_phase = ph;
+    // Grasps: the gripper at closing against the part's true grip pose.
+    if (planner.grasps().size() > grasps_seen) {
+      const nodes::GraspEvent& g = planner.grasps()[grasps_seen++];
+      const int k = nearest_part(X_RG_true.translation());
+      const Transform X_RGa_true =
+          sim.world().part_pose(k) * make_transform(rotation_exp(Vec3(0, 0, g.turn_rad)), Vec3::Zero()) * X_WGa_true;
+      PartOutcome& o = outcome[k];
+      o.part = k;
+      o.grasp_error_mm = pos_err_mm(X_RG_true, X_RGa_true);
+      o.grasp_error_deg = rot_err_deg(X_RG_true, X_RGa_true);
+      o.t_grasp_s = t;
+      o.blind_s = g.blind_s;
+      {
+        char b[200];
+        std::snprintf(b, sizeof b, "  closing: TCP to the planner's target %.2f mm, that target to the true grip %.2f mm",
+                      pos_err_mm(X_RG_true, g.X_RG_target), pos_err_mm(g.X_RG_target, X_RGa_true));
+        say(b);
+      }
+      for (const Sample& s : approach) {
+        t_grip.push_back(s.t);
+        e_grip.push_back(pos_err_mm(s.X_RG, s.X_RW * make_transform(rotation_exp(Vec3(0, 0, g.turn_rad)), Vec3::Zero()) * X_WGa_true));
+      }
+      approach.clear();
+      tracked = -1;
+    }
+    for (auto& [k, o] : outcome)
+      if (!o.grasped && sim.world().held_part() == k && sim.world().part_pose(k).translation().z() > belt_top + 0.08) {
+        o.grasped = true;
+        char b[200];
+        std::snprintf(b, sizeof b, "part %d/%d: gripped at t = %.1f s, error %.2f mm %.2f deg (%.0f ms blind)", k + 1,
+                      cfg.parts, o.t_grasp_s, o.grasp_error_mm, o.grasp_error_deg, o.blind_s * 1e3);
+        say(b);
+      }
+    if (t - last_report_t >= 5.0) {
+      last_report_t = t;
+      const double wall = std::chrono::duration<double>(Clock::now() - wall0).count();
+      char b[200];
+      std::snprintf(b, sizeof b, "t = %.0f s (%.2fx real time), planner %s: %s", t, t / wall,
+                    nodes::to_string(planner.phase()), planner.last_message().c_str());
+      say(b);
+    }
+    // Overview frame every 100 ms of simulated time.
+    if (video && t + 1e-9 >= next_frame * 0.1) {
+      ++next_frame;
+      cv::Mat img(480, 640, CV_8UC3, cv::Scalar(40, 30, 25));
+      overview.belt(img, sc.world.belt);
+      for (int i = 0; i < sim.world().part_count(); ++i)
+        overview.box(img, sim.world().part_pose(i), kPartSize,
+                     sim.world().held_part() == i ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 220, 255), 2);
+      overview.arm(img, model, sim.world().joint_positions(), sc.world.X_FG);
+      if (following && pred) {
+        for (int k = 0; k < 10; ++k)
+          if (auto a = planner.predicted_X_RW(t + 0.1 * k), b = planner.predicted_X_RW(t + 0.1 * (k + 1)); a && b && k % 2 == 0)
+            overview.line(img, a->translation(), b->translation(), cv::Scalar(255, 0, 255), 2);
+        overview.frame(img, planner.last_target(), 0.08);
+      }
+      char b[160];
+      int grasped = 0;
+      for (auto& [k, o] : outcome) grasped += o.grasped;
+      std::snprintf(b, sizeof b, "t %.1f s  belt %.2f m/s  %s  gripped %d/%d", t, cfg.belt_speed,
+                    nodes::to_string(planner.phase()), grasped, cfg.parts);
+      draw::text(img, b, 10, 22);
+      draw::text(img, "magenta: predicted path of the tracked part (1 s)   axes: gripper target", 10, 468, {200, 200, 200}, 0.4);
+      video->write(img);
+    }
+  }
+  if (video) video->release();
+
+  rep.sim_time_s = sim.time();
+  rep.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+  rep.realtime_factor = rep.sim_time_s / rep.wall_s;
+  rep.parts = cfg.parts;
+  std::vector<double> emm, edeg;
+  for (int i = 0; i < cfg.parts; ++i) {
+    PartOutcome o = outcome.count(i) ? outcome[i] : PartOutcome{};
+    o.part = i;
+    if (o.grasped) {
+      ++rep.grasped;
+      emm.push_back(o.grasp_error_mm);
+      edeg.push_back(o.grasp_error_deg);
+    } else {
+      say("part " + std::to_string(i + 1) + "/" + std::to_string(cfg.parts) + ": not gripped");
+    }
+    rep.outcomes.push_back(o);
+  }
+  rep.success_rate = cfg.parts > 0 ? static_cast<double>(rep.grasped) / cfg.parts : 0;
+  rep.grasp_error_mm = Stats::of(emm);
+  rep.grasp_error_deg = Stats::of(edeg);
+  rep.latency_ms = Stats::of(planner.latency_ms());
+  rep.predictor_error_mm = Stats::of(e_pred);
+  rep.refused = planner.refused();
+  rep.watchdog_holds = planner.watchdog_holds();
+  rep.rejected_messages = sim.health().rejected_count() + tracker.health().rejected_count() + planner.health().rejected_count();
+  if (write && cfg.pictures) {
+    draw::plot(file("grip_error.png"), "gripper TCP to the part's true grip pose Ga, from tracking to closing", "t [s]",
+               "error [mm]", {{"|p_G - p_Ga| (truth)", cv::Scalar(200, 80, 0), t_grip, e_grip}});
+    draw::plot(file("predictor_error.png"), "predictor: part position predicted for now vs truth", "t [s]", "error [mm]",
+               {{cfg.predict ? "predicted (Kalman, SE(3))" : "newest measurement (predictor off)", cv::Scalar(0, 0, 200), t_pred,
+                 e_pred, true}},
+               std::min(20.0, 1.2 * Stats::of(e_pred).max + 0.1));
+  }
+  if (write) {
+    rep.files.push_back("report.json");
+    std::ofstream(fs::path(cfg.out) / "report.json") << rep.to_json() << "\n";
+  }
+  return rep;
+}
+
+}  // namespace vgrip::sim

@@ -1,0 +1,55 @@
+#include "demo_command.hpp"
+
+#include <cstdio>
+#include <memory>
+
+#include "report_errors.hpp"
+#include "vgrip/sim/conveyor_demo.hpp"
+
+namespace vgrip::apps {
+
+namespace {
+struct DemoArgs {
+  sim::ConveyorDemoConfig cfg;
+  std::string method = "15a";
+  bool no_predict = false, no_video = false;
+};
+
+int run_demo(DemoArgs& a) {
+  a.cfg.method = a.method == "15b" ? nodes::GripMethod::Relative15b : nodes::GripMethod::Exterior15a;
+  a.cfg.predict = !a.no_predict;
+  a.cfg.video = !a.no_video;
+  a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };
+  const sim::ConveyorDemoReport r = sim::run_conveyor_demo(a.cfg);
+  std::printf("gripped %d of %d parts (%.0f %%) at %.2f m/s, method %s%s\n", r.grasped, r.parts, 100 * r.success_rate,
+              a.cfg.belt_speed, a.method.c_str(), a.cfg.predict ? "" : ", predictor off");
+  std::printf("grasp error: median %.2f mm / %.2f deg, p95 %.2f mm / %.2f deg, max %.2f mm / %.2f deg\n",
+              r.grasp_error_mm.median, r.grasp_error_deg.median, r.grasp_error_mm.p95, r.grasp_error_deg.p95,
+              r.grasp_error_mm.max, r.grasp_error_deg.max);
+  std::printf("exposure-to-command compute: median %.2f ms, p95 %.2f ms; %.1f s simulated in %.1f s (%.2fx real time)\n",
+              r.latency_ms.median, r.latency_ms.p95, r.sim_time_s, r.wall_s, r.realtime_factor);
+  if (!a.cfg.out.empty()) std::printf("report and pictures in %s\n", a.cfg.out.c_str());
+  return r.grasped == r.parts ? 0 : 3;
+}
+}  // namespace
+
+void add_demo_command(CLI::App& app, int& exit_code) {
+  CLI::App* demo = app.add_subcommand("demo", "Demonstrations in the simulated cell");
+  demo->require_subcommand(1);
+  auto a = std::make_shared<DemoArgs>();
+  CLI::App* c = demo->add_subcommand("conveyor", "Grip parts off a moving conveyor: simulator, tracker and planner over LCM");
+  c->add_option("--speed", a->cfg.belt_speed, "belt speed, m/s")->check(CLI::Range(0.0, 0.6));
+  c->add_option("--parts", a->cfg.parts, "parts fed onto the belt")->check(CLI::Range(1, 100));
+  c->add_option("--seed", a->cfg.seed, "scenario seed (part offsets and yaw, image noise)");
+  c->add_option("--method", a->method, "loop equation: 15a (exterior orientation) or 15b (relative orientation)")
+      ->check(CLI::IsMember({"15a", "15b"}));
+  c->add_option("--baseline", a->cfg.baseline, "stereo baseline, m")->check(CLI::Range(0.1, 0.5));
+  c->add_option("--period", a->cfg.spawn_period_s, "seconds between parts")->check(CLI::Range(3.0, 60.0));
+  c->add_option("--out", a->cfg.out, "folder for report.json, pictures and overview.mp4")->required();
+  c->add_option("--lcm-url", a->cfg.lcm_url, "LCM URL the nodes talk over (default memq://: one process, lockstep)");
+  c->add_flag("--no-predict", a->no_predict, "planner uses each measurement as it is (prediction horizon 0)");
+  c->add_flag("--no-video", a->no_video, "skip overview.mp4");
+  c->callback([a, &exit_code] { exit_code = report_errors("demo", [&] { return run_demo(*a); }); });
+}
+
+}  // namespace vgrip::apps
