@@ -103,3 +103,9 @@ vgrip_add_test(demo SOURCES demo/conveyor_test.cpp DEPS vgrip::demo ${VISP_LIBRA
 if(CMAKE_CXX_FLAGS MATCHES "sanitize")
   target_compile_definitions(test_demo PRIVATE VGRIP_SANITIZED)
 endif()
+if(VGRIP_BUILD_APPS)
+  add_test(NAME "demo: simulator, tracker and planner as three processes over UDP multicast grip a part"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip>)
+  set_tests_properties("demo: simulator, tracker and planner as three processes over UDP multicast grip a part"
+    PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+endif()

@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 
 #include "demo_drawing.hpp"
@@ -197,13 +198,50 @@ std::string ConveyorDemoReport::to_json() const {
   return j.dump(2);
 }
 
-ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
+namespace {
+/// A tracker or planner process of the demo cell: its node on the LCM URL until told to stop.
+void run_single_node(const ConveyorDemoConfig& cfg, const std::function<void(const std::string&)>& say) {
+  const SimNodeConfig sc = demo_cell(cfg);
+  lcm::LCM lcm(cfg.lcm_url);
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + cfg.lcm_url + "'");
+  std::unique_ptr<nodes::TrackerNode> tracker;
+  std::unique_ptr<nodes::PlannerNode> planner;
+  if (cfg.node == DemoNode::Tracker) {
+    tracker = std::make_unique<nodes::TrackerNode>(lcm, demo_tracker_config(sc));
+  } else {
+    say("planner: teaching the grip in a cell of its own ...");
+    planner = std::make_unique<nodes::PlannerNode>(lcm, demo_planner_config(cfg, teach_demo_grip(cfg).cell, sc));
+  }
+  say(std::string(cfg.node == DemoNode::Tracker ? "tracker" : "planner") + " running on " + cfg.lcm_url);
+  const auto t0 = Clock::now();
+  double next = 5;
+  for (;;) {
+    const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    if ((cfg.should_stop && cfg.should_stop()) || (cfg.duration_s > 0 && wall >= cfg.duration_s)) break;
+    lcm.handleTimeout(50);
+    if (wall >= next) {
+      next += 5;
+      const nodes::Health& h = tracker ? tracker->health() : planner->health();
+      say((tracker ? "tracker: " : "planner: ") + std::to_string(h.received_count()) + " messages, " +
+          std::to_string(h.rejected_count()) + " rejected" + (planner ? std::string(", ") + nodes::to_string(planner->phase()) + ": " + planner->last_message() : ""));
+    }
+  }
+}
+}  // namespace
+
+ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   const auto wall0 = Clock::now();
+  ConveyorDemoConfig cfg = cfg_in;
+  if (cfg.node == DemoNode::Sim) cfg.realtime = true;
   const auto say = [&](const std::string& s) {
     if (cfg.progress) cfg.progress(s);
   };
   ConveyorDemoReport rep;
   rep.config = cfg;
+  if (cfg.node == DemoNode::Tracker || cfg.node == DemoNode::Planner) {
+    run_single_node(cfg, say);
+    return rep;
+  }
   namespace fs = std::filesystem;
   const bool write = !cfg.out.empty();
   if (write) fs::create_directories(cfg.out);
@@ -223,9 +261,16 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
   lcm::LCM lcm(cfg.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + cfg.lcm_url + "'");
   SimNode sim(lcm, sc);
-  nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
-  const nodes::PlannerNodeConfig pc = demo_planner_config(cfg, taught, sc);
-  nodes::PlannerNode planner(lcm, pc);
+  // In one process all three nodes; with node = Sim the tracker and planner are other processes.
+  std::unique_ptr<nodes::TrackerNode> tracker;
+  std::unique_ptr<nodes::PlannerNode> planner;
+  if (cfg.node == DemoNode::All) {
+    tracker = std::make_unique<nodes::TrackerNode>(lcm, demo_tracker_config(sc));
+    planner = std::make_unique<nodes::PlannerNode>(lcm, demo_planner_config(cfg, taught, sc));
+  }
+  using Phase = nodes::PlannerNode::Phase;
+  const auto phase = [&] { return planner ? planner->phase() : Phase::Search; };
+  const auto planner_message = [&] { return planner ? planner->last_message() : std::string("(planner in another process)"); };
   const ArmModel model(sc.world.geometry, sc.world.limits);
 
   // What the pictures need: the newest images and features.
@@ -260,12 +305,12 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
     Transform X_RG, X_RW;
   };
   std::vector<Sample> approach;  // TCP and the tracked part's truth since tracking began
-  std::size_t grasps_seen = 0;
+  std::size_t closes_seen = 0;
   int tracked = -1, pictured_parts = 0;
   std::set<int> pictured;
   const double t_end = cfg.parts * cfg.spawn_period_s + 12.0;
   const double belt_top = sc.world.belt.centre.z();
-  nodes::PlannerNode::Phase last_phase = planner.phase();
+  Phase last_phase = phase();
   int next_frame = 0;
   double last_report_t = 0;
 
@@ -286,23 +331,25 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
       const bool gone = p.z() < belt_top - 0.1 || p.y() > sc.world.belt.centre.y() + 0.5 * sc.world.belt.length;
       if (!lifted && !gone) return false;
     }
-    return planner.phase() == nodes::PlannerNode::Phase::Search;
+    return sim.world().held_part() < 0 && phase() == Phase::Search;
   };
 
   say("running: " + std::to_string(cfg.parts) + " parts at " + std::to_string(cfg.belt_speed).substr(0, 4) + " m/s, method " +
       nodes::to_string(cfg.method) + (cfg.predict ? "" : ", predictor off"));
+  const auto loop_start = Clock::now();
   while (sim.time() < t_end && !done()) {
     sim.step();
     pump(lcm);
     const double t = sim.time();
-    const Transform X_RG_true = sim.world().X_RF() * sc.world.X_FG;
-    const nodes::PlannerNode::Phase ph = planner.phase();
-    const bool following = ph == nodes::PlannerNode::Phase::Track || ph == nodes::PlannerNode::Phase::Grip;
-    const std::optional<Transform> pred = planner.predicted_X_RW(t);
+    if (cfg.realtime)  // other processes keep pace with the clock, not with this loop
+      std::this_thread::sleep_until(loop_start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t)));
+    const Phase ph = phase();
+    const bool following = ph == Phase::Track || ph == Phase::Grip;
+    const std::optional<Transform> pred = planner ? planner->predicted_X_RW(t) : std::nullopt;
     if (following && pred) {
-      if (last_phase != ph && ph == nodes::PlannerNode::Phase::Track && tracked < 0) approach.clear();
+      if (last_phase != ph && ph == Phase::Track && tracked < 0) approach.clear();
       tracked = nearest_part(pred->translation());
-      approach.push_back({t, X_RG_true, sim.world().part_pose(tracked)});
+      approach.push_back({t, sim.world().X_RF() * sc.world.X_FG, sim.world().part_pose(tracked)});
       if (sim.steps() % 10 == 0) {
         t_pred.push_back(t);
         e_pred.push_back(pos_err_mm(*pred, sim.world().part_pose(tracked)));
@@ -323,7 +370,7 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
           if (f.seen_c2) draw::circle(v2, Vec2(f.px_c2[0], f.px_c2[1]), cv::Scalar(0, 255, 0));
         }
         // The predictor's corners for the next frame (one camera period on), tags facing the camera only.
-        const std::optional<Transform> X_RW_pred = planner.predicted_X_RW(last_images.utime * 1e-6 + 1.0 / sc.camera_hz);
+        const std::optional<Transform> X_RW_pred = planner->predicted_X_RW(last_images.utime * 1e-6 + 1.0 / sc.camera_hz);
         if (X_RW_pred) {
           const BoxPartModel m = BoxPartModel::with_tags(kPartSize, 0, sc.tag_fill);
           for (const TagPlacement& tag : m.tags)
@@ -349,31 +396,31 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
     if (ph != last_phase) {
       char b[200];
       std::snprintf(b, sizeof b, "  t = %.2f s  %s -> %s: %s", t, nodes::to_string(last_phase), nodes::to_string(ph),
-                    planner.last_message().c_str());
+                    planner_message().c_str());
       say(b);
     }
     last_phase = ph;
-    // Grasps: the gripper at closing against the part's true grip pose.
-    if (planner.grasps().size() > grasps_seen) {
-      const nodes::GraspEvent& g = planner.grasps()[grasps_seen++];
-      const int k = nearest_part(X_RG_true.translation());
-      const Transform X_RGa_true =
-          sim.world().part_pose(k) * make_transform(rotation_exp(Vec3(0, 0, g.turn_rad)), Vec3::Zero()) * X_WGa_true;
-      PartOutcome& o = outcome[k];
-      o.part = k;
-      o.grasp_error_mm = pos_err_mm(X_RG_true, X_RGa_true);
-      o.grasp_error_deg = rot_err_deg(X_RG_true, X_RGa_true);
-      o.t_grasp_s = t;
-      o.blind_s = g.blind_s;
-      {
-        char b[200];
-        std::snprintf(b, sizeof b, "  closing: TCP to the planner's target %.2f mm, that target to the true grip %.2f mm",
-                      pos_err_mm(X_RG_true, g.X_RG_target), pos_err_mm(g.X_RG_target, X_RGa_true));
-        say(b);
+    // Grasps: the gripper when the jaws closed against the part's true grip pose (the nearest of its
+    // symmetric twins: the planner may grip it turned).
+    while (sim.gripper_closes().size() > closes_seen) {
+      const GripperClose& c = sim.gripper_closes()[closes_seen++];
+      if (c.part < 0) continue;
+      double best_deg = 1e9, best_mm = 0, best_turn = 0;
+      for (int k = 0; k < taught.symmetry; ++k) {
+        const double turn = 2 * M_PI * k / taught.symmetry;
+        const Transform X = c.X_RW * make_transform(rotation_exp(Vec3(0, 0, turn)), Vec3::Zero()) * X_WGa_true;
+        if (rot_err_deg(c.X_RG, X) < best_deg) best_deg = rot_err_deg(c.X_RG, X), best_mm = pos_err_mm(c.X_RG, X), best_turn = turn;
       }
-      for (const Sample& s : approach) {
-        t_grip.push_back(s.t);
-        e_grip.push_back(pos_err_mm(s.X_RG, s.X_RW * make_transform(rotation_exp(Vec3(0, 0, g.turn_rad)), Vec3::Zero()) * X_WGa_true));
+      PartOutcome& o = outcome[c.part];
+      o.part = c.part;
+      o.grasp_error_mm = best_mm;
+      o.grasp_error_deg = best_deg;
+      o.t_grasp_s = c.utime * 1e-6;
+      o.blind_s = (c.utime - c.features_utime) * 1e-6;
+      if (!c.held) say("part " + std::to_string(c.part + 1) + ": the jaws closed on nothing");
+      for (const Sample& a : approach) {
+        t_grip.push_back(a.t);
+        e_grip.push_back(pos_err_mm(a.X_RG, a.X_RW * make_transform(rotation_exp(Vec3(0, 0, best_turn)), Vec3::Zero()) * X_WGa_true));
       }
       approach.clear();
       tracked = -1;
@@ -390,8 +437,8 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
       last_report_t = t;
       const double wall = std::chrono::duration<double>(Clock::now() - wall0).count();
       char b[200];
-      std::snprintf(b, sizeof b, "t = %.0f s (%.2fx real time), planner %s: %s", t, t / wall,
-                    nodes::to_string(planner.phase()), planner.last_message().c_str());
+      std::snprintf(b, sizeof b, "t = %.0f s (%.2fx real time), planner %s: %s", t, t / wall, nodes::to_string(phase()),
+                    planner_message().c_str());
       say(b);
     }
     // Overview frame every 100 ms of simulated time.
@@ -405,15 +452,15 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
       overview.arm(img, model, sim.world().joint_positions(), sc.world.X_FG);
       if (following && pred) {
         for (int k = 0; k < 10; ++k)
-          if (auto a = planner.predicted_X_RW(t + 0.1 * k), b = planner.predicted_X_RW(t + 0.1 * (k + 1)); a && b && k % 2 == 0)
+          if (auto a = planner->predicted_X_RW(t + 0.1 * k), b = planner->predicted_X_RW(t + 0.1 * (k + 1)); a && b && k % 2 == 0)
             overview.line(img, a->translation(), b->translation(), cv::Scalar(255, 0, 255), 2);
-        overview.frame(img, planner.last_target(), 0.08);
+        overview.frame(img, planner->last_target(), 0.08);
       }
       char b[160];
       int grasped = 0;
       for (auto& [k, o] : outcome) grasped += o.grasped;
       std::snprintf(b, sizeof b, "t %.1f s  belt %.2f m/s  %s  gripped %d/%d", t, cfg.belt_speed,
-                    nodes::to_string(planner.phase()), grasped, cfg.parts);
+                    nodes::to_string(phase()), grasped, cfg.parts);
       draw::text(img, b, 10, 22);
       draw::text(img, "magenta: predicted path of the tracked part (1 s)   axes: gripper target", 10, 468, {200, 200, 200}, 0.4);
       video->write(img);
@@ -441,12 +488,15 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg) {
   rep.success_rate = cfg.parts > 0 ? static_cast<double>(rep.grasped) / cfg.parts : 0;
   rep.grasp_error_mm = Stats::of(emm);
   rep.grasp_error_deg = Stats::of(edeg);
-  rep.latency_ms = Stats::of(planner.latency_ms());
   rep.predictor_error_mm = Stats::of(e_pred);
-  rep.refused = planner.refused();
-  rep.watchdog_holds = planner.watchdog_holds();
-  rep.rejected_messages = sim.health().rejected_count() + tracker.health().rejected_count() + planner.health().rejected_count();
-  if (write && cfg.pictures) {
+  rep.rejected_messages = sim.health().rejected_count();
+  if (planner) {
+    rep.latency_ms = Stats::of(planner->latency_ms());
+    rep.refused = planner->refused();
+    rep.watchdog_holds = planner->watchdog_holds();
+    rep.rejected_messages += tracker->health().rejected_count() + planner->health().rejected_count();
+  }
+  if (write && cfg.pictures && planner) {
     draw::plot(file("grip_error.png"), "gripper TCP to the part's true grip pose Ga, from tracking to closing", "t [s]",
                "error [mm]", {{"|p_G - p_Ga| (truth)", cv::Scalar(200, 80, 0), t_grip, e_grip}});
     draw::plot(file("predictor_error.png"), "predictor: part position predicted for now vs truth", "t [s]", "error [mm]",

@@ -46,7 +46,20 @@ void SimNode::on_command(const arm_command_t& m) {
   const ArmCommand c = msgs::from_lcm(m);
   last_command_seq_ = m.seq;
   if (c.mode == ArmMode::Track) last_track_command_t_ = world_.time();
-  if (m.gripper == arm_command_t::GRIPPER_CLOSE) world_.close_gripper();
+  if (m.gripper == arm_command_t::GRIPPER_CLOSE && world_.held_part() < 0) {
+    GripperClose c;
+    c.utime = utime();
+    c.X_RG = world_.X_RF() * cfg_.world.X_FG;
+    c.features_utime = m.features_utime;
+    c.part = world_.close_gripper();
+    c.held = c.part >= 0;
+    for (int i = 0; !c.held && i < world_.part_count(); ++i)
+      if (c.part < 0 || (world_.part_pose(i).translation() - c.X_RG.translation()).norm() <
+                            (world_.part_pose(c.part).translation() - c.X_RG.translation()).norm())
+        c.part = i;
+    if (c.part >= 0) c.X_RW = world_.part_pose(c.part);
+    closes_.push_back(c);
+  }
   if (m.gripper == arm_command_t::GRIPPER_OPEN) world_.open_gripper();
   if (!ctl_.command(c, world_.joint_positions()))
     health_.reject(msgs::Reject::Invalid, cfg_.channels.arm_command(), ctl_.status().message);

@@ -14,7 +14,15 @@
 
 namespace vgrip::sim {
 
+/// Which nodes this process runs: all three (lockstep over memq by default), or one of them, the others
+/// being other processes on the same LCM URL (the simulator then keeps pace with the wall clock).
+enum class DemoNode { All, Sim, Tracker, Planner };
+
 struct ConveyorDemoConfig {
+  DemoNode node = DemoNode::All;
+  bool realtime = false;      ///< pace the simulation against the wall clock (always with node = Sim)
+  double duration_s = 0;      ///< tracker and planner processes: wall seconds to run, 0 = until should_stop
+  std::function<bool()> should_stop;  ///< polled by the tracker and planner processes (signals)
   double belt_speed = 0.25;   ///< m/s
   int parts = 5;
   unsigned seed = 1;

@@ -33,6 +33,16 @@ struct SimNodeConfig {
   double track_timeout_s = 0.1;  ///< TRACK with no fresh command for this long: the arm stops
 };
 
+/// The jaws closing on a command, as the cell saw it (for judging grasps against the truth).
+struct GripperClose {
+  std::int64_t utime = 0;           ///< simulation time of the close
+  Transform X_RG;                   ///< the TCP then
+  int part = -1;                    ///< the part held now, else the one nearest the TCP (-1: none in the cell)
+  bool held = false;                ///< the jaws closed on it
+  Transform X_RW;                   ///< that part's true pose then
+  std::int64_t features_utime = 0;  ///< exposure of the features the closing command came from
+};
+
 class SimNode {
  public:
   SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg);
@@ -47,6 +57,7 @@ class SimNode {
   const ArmController& controller() const { return ctl_; }
   /// Puts a part (with its tags, rendered) at X_RW now; returns its id.
   int add_part(const Transform& X_RW);
+  const std::vector<GripperClose>& gripper_closes() const { return closes_; }
   const BoxPartModel& part_model(int id) const { return part_models_.at(static_cast<std::size_t>(id)); }
 
  private:
@@ -66,6 +77,7 @@ class SimNode {
   std::unique_ptr<nodes::Inbox<arm_command_t>> commands_;
   std::mt19937 rng_;
   int spawned_ = 0;
+  std::vector<GripperClose> closes_;
   std::int64_t steps_ = 0, status_seq_ = 0, image_seq_ = 0, health_seq_ = 0, last_command_seq_ = -1;
   double last_track_command_t_ = 0;
 };

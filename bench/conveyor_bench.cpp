@@ -1,0 +1,59 @@
+#include "vgrip/bench/conveyor_bench.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "vgrip/sim/conveyor_demo.hpp"
+
+namespace vgrip::bench {
+
+namespace {
+int run_conveyor_bench(const ConveyorBenchOptions& opt) {
+  std::vector<sim::ConveyorDemoReport> rows;
+  const std::size_t total = opt.speeds.size() * opt.methods.size() * opt.predictor.size();
+  for (double v : opt.speeds)
+    for (const std::string& m : opt.methods)
+      for (const std::string& p : opt.predictor) {
+        sim::ConveyorDemoConfig cfg;
+        cfg.belt_speed = v;
+        cfg.parts = opt.parts;
+        cfg.seed = opt.seed;
+        cfg.method = m == "15b" ? nodes::GripMethod::Relative15b : nodes::GripMethod::Exterior15a;
+        cfg.predict = p == "on";
+        std::fprintf(stderr, "bench conveyor [%zu/%zu] %.2f m/s, %s, predictor %s, %d parts\n", rows.size() + 1, total, v,
+                     m.c_str(), p.c_str(), opt.parts);
+        rows.push_back(sim::run_conveyor_demo(cfg));
+        const sim::ConveyorDemoReport& r = rows.back();
+        std::fprintf(stderr, "  gripped %d/%d, p95 %.2f mm %.2f deg, %.2fx real time\n", r.grasped, r.parts,
+                     r.grasp_error_mm.p95, r.grasp_error_deg.p95, r.realtime_factor);
+      }
+  std::printf("%-6s %-6s %-5s %8s %9s %9s %9s %9s %10s %10s %6s\n", "m/s", "method", "pred", "success", "mm med",
+              "mm p95", "mm max", "deg p95", "lat p95ms", "refused", "RTF");
+  nlohmann::json j = nlohmann::json::array();
+  for (const sim::ConveyorDemoReport& r : rows) {
+    std::printf("%-6.2f %-6s %-5s %7.0f%% %9.2f %9.2f %9.2f %9.2f %10.1f %10d %6.2f\n", r.config.belt_speed,
+                nodes::to_string(r.config.method), r.config.predict ? "on" : "off", 100 * r.success_rate,
+                r.grasp_error_mm.median, r.grasp_error_mm.p95, r.grasp_error_mm.max, r.grasp_error_deg.p95,
+                r.latency_ms.p95, r.refused, r.realtime_factor);
+    j.push_back(nlohmann::json::parse(r.to_json()));
+  }
+  if (!opt.json.empty()) std::ofstream(opt.json) << j.dump(1) << "\n";
+  return 0;
+}
+}  // namespace
+
+void add_conveyor_bench(CLI::App& bench, int& exit_code) {
+  auto opt = std::make_shared<ConveyorBenchOptions>();
+  CLI::App* c = bench.add_subcommand("conveyor", "The conveyor demo over belt speeds and methods, with and without prediction");
+  c->add_option("--speeds", opt->speeds, "belt speeds, m/s")->delimiter(',');
+  c->add_option("--methods", opt->methods, "15a and/or 15b")->delimiter(',')->check(CLI::IsMember({"15a", "15b"}));
+  c->add_option("--predictor", opt->predictor, "on and/or off")->delimiter(',')->check(CLI::IsMember({"on", "off"}));
+  c->add_option("--parts", opt->parts, "parts per run")->check(CLI::Range(1, 100));
+  c->add_option("--seed", opt->seed, "scenario seed");
+  c->add_option("--json", opt->json, "also write the rows (each run's report) to this file");
+  c->callback([opt, &exit_code] { exit_code = run_conveyor_bench(*opt); });
+}
+
+}  // namespace vgrip::bench

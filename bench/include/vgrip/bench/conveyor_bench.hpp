@@ -1,0 +1,22 @@
+// `vgrip bench conveyor`: the conveyor demo over belt speeds, both loop equations, with and without the
+// predictor (horizon 0), one table: success rate, grasp error, exposure-to-command compute, real-time factor.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+namespace vgrip::bench {
+
+struct ConveyorBenchOptions {
+  std::vector<double> speeds{0.05, 0.1, 0.25, 0.5};
+  std::vector<std::string> methods{"15a", "15b"};
+  std::vector<std::string> predictor{"on", "off"};
+  int parts = 20;
+  unsigned seed = 1;
+  std::string json;  ///< also write the rows here
+};
+
+void add_conveyor_bench(CLI::App& bench, int& exit_code);
+
+}  // namespace vgrip::bench

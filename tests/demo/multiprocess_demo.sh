@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The conveyor cell as three real processes — simulator, tracker, planner — over LCM's default UDP
+# multicast inside a private network namespace whose only interface is lo: one part is gripped.
+# Usage: multiprocess_demo.sh VGRIP_BINARY
+set -euo pipefail
+vgrip=$1
+if [ -z "${VGRIP_IN_NETNS:-}" ]; then
+  exec unshare --net env VGRIP_IN_NETNS=1 bash "$0" "$@"
+fi
+ip link set lo up multicast on
+ip route add 224.0.0.0/4 dev lo
+work=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -40 "$f"; done; exit 1; }
+url="udpm://239.255.76.67:7667?ttl=0"
+cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$url")
+
+"$vgrip" demo conveyor "${cell[@]}" --node tracker > "$work/tracker.log" 2>&1 & tracker=$!
+"$vgrip" demo conveyor "${cell[@]}" --node planner > "$work/planner.log" 2>&1 & planner=$!
+for _ in $(seq 100); do  # the planner teaches its grip before it listens
+  grep -q "planner running" "$work/planner.log" && grep -q "tracker running" "$work/tracker.log" && break
+  sleep 0.2
+done
+grep -q "planner running" "$work/planner.log" || fail "the planner did not start"
+"$vgrip" demo conveyor "${cell[@]}" --node sim --no-video --out "$work/out" > "$work/sim.log" 2>&1 || true
+kill -TERM $tracker $planner
+wait $tracker || fail "tracker did not exit cleanly"
+wait $planner || fail "planner did not exit cleanly"
+grep -q "gripped 1 of 1 parts" "$work/sim.log" || fail "the part was not gripped"
+grep -q '"grasped": 1' "$work/out/report.json" || fail "report.json does not say so"
+grep "grasp error" "$work/sim.log"
+echo "PASS"
