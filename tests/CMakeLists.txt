@@ -30,7 +30,7 @@ vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp DEPS vgrip::robot)
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
-vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp DEPS vgrip::nodes)
+vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp DEPS vgrip::nodes)
 vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp DEPS vgrip::msgs vgrip::nodes)
 find_package(CLI11 REQUIRED)
@@ -103,7 +103,9 @@ vgrip_add_test(demo SOURCES demo/conveyor_test.cpp DEPS vgrip::demo ${VISP_LIBRA
 if(CMAKE_CXX_FLAGS MATCHES "sanitize")
   target_compile_definitions(test_demo PRIVATE VGRIP_SANITIZED)
 endif()
-if(VGRIP_BUILD_APPS)
+# Real time across processes: under the sanitizers the simulator cannot keep pace with the clock, so
+# this one runs in the release build only (the lockstep scenario tests above run under both).
+if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   add_test(NAME "demo: simulator, tracker and planner as three processes over UDP multicast grip a part"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip>)
   set_tests_properties("demo: simulator, tracker and planner as three processes over UDP multicast grip a part"

@@ -20,6 +20,7 @@
 #include "demo_drawing.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/nodes/teach_recorder.hpp"
 #include "vgrip/nodes/tracker_node.hpp"
 
 namespace vgrip::sim {
@@ -122,50 +123,27 @@ DemoTeaching teach_demo_grip(const ConveyorDemoConfig& cfg) {
   SimNode sim(lcm, sc);
   sim.add_part(teach_part_pose(sc));
   nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
-  nodes::Health h("teach");
-  nodes::MessageClock clock;
-  std::vector<features_t> seen;
-  nodes::Inbox<features_t> in(lcm, sc.channels.features(), h, clock, [&](const features_t& m) {
-    if (m.has_pose && sim.time() > 0.2) seen.push_back(m);  // after the part settled
-  });
-  while (sim.time() < 0.8) {
-    sim.step();
-    pump(lcm);
-  }
-  if (seen.size() < 5) throw std::runtime_error("teach: the tracker saw the part in " + std::to_string(seen.size()) + " frames");
-  // The Look measurement: mean of the frames (rotation by the normalised quaternion mean).
-  Vec3 t = Vec3::Zero();
-  Eigen::Vector4d qsum = Eigen::Vector4d::Zero();
-  std::map<int, std::pair<Vec3, int>> pts;
-  for (const features_t& f : seen) {
-    const Transform X = msgs::from_lcm(f.X_C1W, "X_C1W");
-    t += X.translation();
-    Eigen::Quaterniond q(X.linear());
-    if (qsum.dot(q.coeffs()) < 0) q.coeffs() *= -1;
-    qsum += q.coeffs();
-    for (const feature_t& x : f.features)
-      if (x.seen_c1 && x.seen_c2 && x.p_C1[2] > 0) {
-        auto& p = pts.try_emplace(x.id, Vec3::Zero(), 0).first->second;  // Eigen vectors start uninitialised
-        p.first += Vec3(x.p_C1[0], x.p_C1[1], x.p_C1[2]);
-        ++p.second;
-      }
-  }
-  nodes::TaughtCell c;
-  c.X_C1W = make_transform(Eigen::Quaterniond(qsum.normalized()).toRotationMatrix(), t / seen.size());
-  for (const auto& [id, p] : pts)
-    if (p.second == static_cast<int>(seen.size())) c.point_ids.push_back(id), c.p_C1.push_back(p.first / p.second);
-  c.q_look = sc.world.q_initial;
-  c.X_RF_look = sim.world().X_RF();
-  c.X_FC1 = sc.rig.X_FC1;
-  c.X_FG = sc.world.X_FG;
+  nodes::TeachRecorder rec(lcm, sc.channels, sc.rig.X_FC1, sc.world.X_FG, 15);
+  const auto run_until = [&](double t_max, const std::function<bool()>& done) {
+    while (sim.time() < t_max && !done()) {
+      sim.step();
+      pump(lcm);
+    }
+  };
+  run_until(0.2, [] { return false; });  // the part settles on the belt
+  rec.mark_look();
+  run_until(1.5, [&] { return rec.look_done(); });
   // The grips a person would jog to: Gb a little below Look, Ga with the TCP at the part's centre.
-  const Transform X_RG_look = c.X_RF_look * c.X_FG;
-  c.X_RGb = X_RG_look;
-  c.X_RGb.translation().z() -= kGbBelowLook;
-  c.X_RGa = X_RG_look;
-  c.X_RGa.translation() = sim.world().part_pose(0).translation();
-  c.symmetry = 2;  // the jaws grip the box the same way turned by half a turn
-  return {c, sim.world().part_pose(0)};
+  const Transform X_RG_look = sim.world().X_RF() * sc.world.X_FG;
+  Transform X_RGb = X_RG_look, X_RGa = X_RG_look;
+  X_RGb.translation().z() -= kGbBelowLook;
+  X_RGa.translation() = sim.world().part_pose(0).translation();
+  rec.mark_gb(X_RGb);
+  rec.mark_ga(X_RGa);
+  std::optional<nodes::TaughtCell> c = rec.cell();
+  if (!c) throw std::runtime_error("teach: " + rec.error());
+  c->symmetry = 2;  // the jaws grip the box the same way turned by half a turn
+  return {*c, sim.world().part_pose(0)};
 }
 
 std::string ConveyorDemoReport::to_json() const {

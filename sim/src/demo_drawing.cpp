@@ -111,8 +111,8 @@ OverviewCamera::OverviewCamera(int width, int height) {
   cam.width = width;
   cam.height = height;
   cam.intr = {0.9 * width, 0.9 * width, 0, 0.5 * width, 0.5 * height};
-  // From behind and above the robot's right shoulder, looking at the belt.
-  const Vec3 eye(-1.6, -2.6, 2.6), at(1.0, 0.2, 0.5);
+  // From across the belt, in front of the robot and to its right: arm, belt and parts side by side.
+  const Vec3 eye(3.6, -2.4, 2.4), at(0.8, 0.2, 0.6);
   const Vec3 z = (at - eye).normalized(), x = z.cross(Vec3::UnitZ()).normalized(), y = z.cross(x);
   Transform X_RV = Transform::Identity();
   X_RV.linear().col(0) = x;

@@ -5,6 +5,7 @@
 #include "calibrate_command.hpp"
 #include "demo_command.hpp"
 #include "frame_command.hpp"
+#include "planner_command.hpp"
 #include "sim_command.hpp"
 #include "vgrip/bench/math_bench.hpp"
 
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   vgrip::apps::add_calibrate_command(app, exit_code);
   vgrip::apps::add_sim_command(app, exit_code);
   vgrip::apps::add_demo_command(app, exit_code);
+  vgrip::apps::add_planner_command(app, exit_code);
   vgrip::bench::add_bench_command(app, exit_code);
   CLI11_PARSE(app, argc, argv);
   return exit_code;

@@ -373,6 +373,14 @@ void PlannerNode::track_sample(const arm_status_t& m, double t) {
   // Refuse what the arm cannot do before sending it.
   const IkResult ik = arm_.inverse(*X * cfg_.taught.X_FG.inverse(), Joints(Eigen::Map<const Joints>(m.q)));
   const std::string lim = ik.ok() ? arm_.limits().violation(ik.q) : std::string();
+  // A part faster than the arm may follow (a belt sped up beyond the TRACK limits): give it up too.
+  const bool too_fast = c.target_twist.head<3>().norm() > 0.9 * cfg_.track.v || c.target_twist.tail<3>().norm() > 0.9 * cfg_.track.w;
+  if (too_fast) {
+    ++refused_;
+    enter(Step::GoLook, "target refused: the part moves at " +
+                            std::to_string(c.target_twist.head<3>().norm()).substr(0, 4) + " m/s, beyond 90 % of the TRACK limit");
+    return;
+  }
   if (!ik.ok() || !lim.empty()) {  // the part rides out of reach (or into a limit): give it up, stop, back to Look
     ++refused_;
     enter(Step::GoLook, std::string("target refused: ") + (ik.ok() ? lim : to_string(ik.status) + std::string(": ") + ik.message));

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The conveyor cell as three real processes — simulator, tracker, planner — over LCM's default UDP
+# The conveyor cell as three real processes — simulator, tracker, planner (the plant-side `vgrip planner
+# run` with a taught cell file) — over LCM's default UDP
 # multicast inside a private network namespace whose only interface is lo: one part is gripped.
 # Usage: multiprocess_demo.sh VGRIP_BINARY
 set -euo pipefail
@@ -9,6 +10,8 @@ if [ -z "${VGRIP_IN_NETNS:-}" ]; then
 fi
 ip link set lo up multicast on
 ip route add 224.0.0.0/4 dev lo
+# Stereo images are 600 kB a message: give the sockets room (per namespace; ignored where not allowed).
+sysctl -qw net.core.rmem_max=16777216 net.core.rmem_default=16777216 2>/dev/null || true
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -40 "$f"; done; exit 1; }
@@ -16,13 +19,17 @@ url="udpm://239.255.76.67:7667?ttl=0"
 cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$url")
 
 "$vgrip" demo conveyor "${cell[@]}" --node tracker > "$work/tracker.log" 2>&1 & tracker=$!
-"$vgrip" demo conveyor "${cell[@]}" --node planner > "$work/planner.log" 2>&1 & planner=$!
-for _ in $(seq 100); do  # the planner teaches its grip before it listens
-  grep -q "planner running" "$work/planner.log" && grep -q "tracker running" "$work/tracker.log" && break
-  sleep 0.2
+# The simulator process teaches the cell first and writes taught_cell.yaml; the plant-side planner
+# command then runs with that file (its place position: A1 swung away from the belt).
+"$vgrip" demo conveyor "${cell[@]}" --node sim --no-video --out "$work/out" > "$work/sim.log" 2>&1 & sim=$!
+for _ in $(seq 100); do
+  [ -s "$work/out/taught_cell.yaml" ] && grep -q "tracker running" "$work/tracker.log" && break
+  sleep 0.1
 done
-grep -q "planner running" "$work/planner.log" || fail "the planner did not start"
-"$vgrip" demo conveyor "${cell[@]}" --node sim --no-video --out "$work/out" > "$work/sim.log" 2>&1 || true
+[ -s "$work/out/taught_cell.yaml" ] || fail "no taught cell from the simulator"
+"$vgrip" planner run --taught "$work/out/taught_cell.yaml" --lcm-url "$url" --place-deg "-100 -80 100 0 70 0" \
+  > "$work/planner.log" 2>&1 & planner=$!
+wait $sim || true
 kill -TERM $tracker $planner
 wait $tracker || fail "tracker did not exit cleanly"
 wait $planner || fail "planner did not exit cleanly"
