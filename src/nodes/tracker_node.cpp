@@ -1,6 +1,7 @@
 #include "vgrip/nodes/tracker_node.hpp"
 
 #include <chrono>
+#include <future>
 
 #include "vgrip/msgs/convert.hpp"
 
@@ -25,7 +26,17 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   if (m.c1.width != cfg_.rig.c1.width || m.c1.height != cfg_.rig.c1.height || m.c2.width != cfg_.rig.c2.width ||
       m.c2.height != cfg_.rig.c2.height)
     return health_.reject(msgs::Reject::Invalid, cfg_.channels.stereo(), "image size does not match the calibration");
-  const TagPoseResult r = estimator_.estimate(det1_.detect(msgs::from_lcm(m.c1)), det2_.detect(msgs::from_lcm(m.c2)), &monitor_);
+  // The two images are independent until matching: camera 2's tags are found on a second thread.
+  std::vector<TagDetection> d2;
+  std::future<void> second;
+  if (cfg_.parallel_cameras)
+    second = std::async(std::launch::async, [&] { d2 = det2_.detect(msgs::from_lcm(m.c2)); });
+  const std::vector<TagDetection> d1 = det1_.detect(msgs::from_lcm(m.c1));
+  if (cfg_.parallel_cameras)
+    second.get();
+  else
+    d2 = det2_.detect(msgs::from_lcm(m.c2));
+  const TagPoseResult r = estimator_.estimate(d1, d2, &monitor_);
   features_t f{};
   f.utime = m.utime;  // the exposure, not now
   f.seq = seq_++;

@@ -15,11 +15,19 @@ namespace vgrip::nodes {
 struct TrackerNodeConfig {
   StereoRig rig;
   BoxPartModel part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);
-  TagDetectorConfig detector;
+  /// Quads searched on a 3x decimated image (the part's tags are 100+ px wide at the working distance;
+  /// AprilTag refines the edges on the full image): 4.3 ms instead of 27 ms a stereo pair in the demo,
+  /// grasp errors unchanged (0.29 vs 0.28 mm median over the same two parts).
+  TagDetectorConfig detector = [] {
+    TagDetectorConfig d;
+    d.quad_decimate = 3.0f;
+    return d;
+  }();
   TagPoseConfig pose;
   EpipolarMonitorConfig epipolar;
   msgs::Channels channels;
   std::int64_t max_image_age_us = 200000;  ///< older images than this behind the newest are dropped
+  bool parallel_cameras = true;            ///< detect in the two images on two threads
 };
 
 class TrackerNode {
