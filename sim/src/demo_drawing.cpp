@@ -1,6 +1,7 @@
 #include "demo_drawing.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
@@ -80,19 +81,32 @@ cv::Mat to_bgr(const GrayImage& g) {
   return out;
 }
 
+namespace {
+/// The corners of a box of `size` centred at W, in the frame X maps W into; corner i has the signs of
+/// its bits (x: bit 0, y: bit 1, z: bit 2), so an edge joins two corners one bit apart.
+std::array<Vec3, 8> box_corners(const Transform& X, const Vec3& size) {
+  std::array<Vec3, 8> c;
+  for (int i = 0; i < 8; ++i)
+    c[static_cast<std::size_t>(i)] =
+        X * Vec3((i & 1 ? 0.5 : -0.5) * size.x(), (i & 2 ? 0.5 : -0.5) * size.y(), (i & 4 ? 0.5 : -0.5) * size.z());
+  return c;
+}
+
+template <class F>
+void for_box_edges(const std::array<Vec3, 8>& c, F f) {
+  for (std::size_t a = 0; a < 8; ++a)
+    for (std::size_t b = a + 1; b < 8; ++b)
+      if (const std::size_t d = a ^ b; d == 1 || d == 2 || d == 4) f(c[a], c[b]);
+}
+}  // namespace
+
 void box_edges(cv::Mat& img, const PinholeCamera& cam, const Transform& X_CW, const Vec3& size, const cv::Scalar& colour,
                int thickness) {
-  Vec3 c[8];
-  for (int i = 0; i < 8; ++i)
-    c[i] = X_CW * Vec3((i & 1 ? 0.5 : -0.5) * size.x(), (i & 2 ? 0.5 : -0.5) * size.y(), (i & 4 ? 0.5 : -0.5) * size.z());
-  for (int a = 0; a < 8; ++a)
-    for (int b = a + 1; b < 8; ++b) {
-      const int d = a ^ b;
-      if (d != 1 && d != 2 && d != 4) continue;
-      if (c[a].z() <= 0.01 || c[b].z() <= 0.01) continue;
-      const auto pa = cam.project(c[a]), pb = cam.project(c[b]);
-      if (pa && pb) cv::line(img, pt(*pa), pt(*pb), colour, thickness, cv::LINE_AA);
-    }
+  for_box_edges(box_corners(X_CW, size), [&](const Vec3& a, const Vec3& b) {
+    if (a.z() <= 0.01 || b.z() <= 0.01) return;
+    const auto pa = cam.project(a), pb = cam.project(b);
+    if (pa && pb) cv::line(img, pt(*pa), pt(*pb), colour, thickness, cv::LINE_AA);
+  });
 }
 
 void cross(cv::Mat& img, const Vec2& p, const cv::Scalar& colour, int r) {
@@ -145,14 +159,7 @@ void OverviewCamera::belt(cv::Mat& img, const BeltConfig& b) const {
 }
 
 void OverviewCamera::box(cv::Mat& img, const Transform& X_RW, const Vec3& size, const cv::Scalar& colour, int thickness) const {
-  Vec3 c[8];
-  for (int i = 0; i < 8; ++i)
-    c[i] = X_RW * Vec3((i & 1 ? 0.5 : -0.5) * size.x(), (i & 2 ? 0.5 : -0.5) * size.y(), (i & 4 ? 0.5 : -0.5) * size.z());
-  for (int a = 0; a < 8; ++a)
-    for (int b = a + 1; b < 8; ++b) {
-      const int d = a ^ b;
-      if (d == 1 || d == 2 || d == 4) line(img, c[a], c[b], colour, thickness);
-    }
+  for_box_edges(box_corners(X_RW, size), [&](const Vec3& a, const Vec3& b) { line(img, a, b, colour, thickness); });
 }
 
 void OverviewCamera::arm(cv::Mat& img, const ArmModel& model, const Joints& q, const Transform& X_FG) const {

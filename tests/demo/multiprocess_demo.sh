@@ -1,15 +1,11 @@
 #!/usr/bin/env bash
-# The conveyor cell as three real processes — simulator, tracker, planner (the plant-side `vgrip planner
-# run` with a taught cell file) — over LCM's default UDP
-# multicast inside a private network namespace whose only interface is lo: one part is gripped.
+# The conveyor cell as three real processes — simulator, tracker, and the plant-side `vgrip planner run`
+# with a taught cell file — over LCM's default UDP multicast inside a private network namespace whose
+# only interface is lo: one part is gripped.
 # Usage: multiprocess_demo.sh VGRIP_BINARY
 set -euo pipefail
 vgrip=$1
-if [ -z "${VGRIP_IN_NETNS:-}" ]; then
-  exec unshare --net env VGRIP_IN_NETNS=1 bash "$0" "$@"
-fi
-ip link set lo up multicast on
-ip route add 224.0.0.0/4 dev lo
+source "$(dirname "$0")/../support/netns.sh"
 # Stereo images are 600 kB a message: give the sockets room (per namespace; ignored where not allowed).
 sysctl -qw net.core.rmem_max=16777216 net.core.rmem_default=16777216 2>/dev/null || true
 work=$(mktemp -d)

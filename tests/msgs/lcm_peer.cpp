@@ -82,6 +82,8 @@ int main(int argc, char** argv) {
     vgrip::nodes::Inbox<vgrip::features_t> inbox(lcm, in, health, clock,
                                                  [&](const vgrip::features_t& m) { vgrip::msgs::publish(lcm, out, m); });
     std::int64_t last_health = wall_us(), hseq = 0;
+    std::printf("relay ready\n");  // subscribed: the test may start the stream
+    std::fflush(stdout);
     while (!g_stop) {
       lcm.handleTimeout(50);
       if (wall_us() - last_health > 200000) {  // health several times a second, so short tests see it

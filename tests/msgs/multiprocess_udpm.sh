@@ -4,19 +4,20 @@
 # killed and restarted while the others keep running. Usage: multiprocess_udpm.sh PEER_BINARY
 set -euo pipefail
 peer=$1
-if [ -z "${VGRIP_IN_NETNS:-}" ]; then
-  exec unshare --net env VGRIP_IN_NETNS=1 bash "$0" "$@"
-fi
-ip link set lo up multicast on
-ip route add 224.0.0.0/4 dev lo
+source "$(dirname "$0")/../support/netns.sh"
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; cat "$f"; done; exit 1; }
+ready() {  # waits until the relay writing $1 has subscribed (slow starts under the sanitizers)
+  for _ in $(seq 100); do grep -q "relay ready" "$1" && return 0; sleep 0.05; done
+  fail "relay did not start"
+}
 
 echo "== 1: source -> relay -> sink, 300 messages at 200 Hz, a hostile packet after every 50"
 "$peer" --role sink --count 300 --timeout 5 > "$work/sink1.log" 2>&1 & sink=$!
 "$peer" --role relay > "$work/relay1.log" 2>&1 & relay=$!
-sleep 0.3
+ready "$work/relay1.log"
+sleep 0.2
 "$peer" --role source --count 300 --rate 200 --junk-every 50 > "$work/source1.log" 2>&1
 wait $sink || fail "sink reported disorder or nothing"
 kill -TERM $relay; wait $relay || fail "relay did not exit cleanly"
@@ -31,7 +32,8 @@ grep -q "relay accepted 300 rejected 6" "$work/relay1.log" || fail "relay counts
 echo "== 2: the relay is killed and restarted mid-stream; source and sink keep running"
 "$peer" --role sink --count 400 --timeout 5 > "$work/sink2.log" 2>&1 & sink=$!
 "$peer" --role relay > "$work/relay2.log" 2>&1 & relay=$!
-sleep 0.3
+ready "$work/relay2.log"
+sleep 0.2
 "$peer" --role source --count 400 --rate 200 > "$work/source2.log" 2>&1 & source=$!
 sleep 0.6
 kill -KILL $relay; wait $relay 2>/dev/null || true
