@@ -47,7 +47,7 @@ const char* to_string(PlannerNode::Phase p) {
 
 PointFilterConfig PlannerNodeConfig::belt_point_filter() {
   PointFilterConfig c;
-  c.process_sigma = 0.005;
+  c.process_sigma = 0.005;  // a belt runs steadily: little process noise, long memory
   c.measurement_sigma = 0.3e-3;
   return c;
 }
@@ -146,8 +146,13 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
     const int id = cfg_.taught.point_ids[i];
     std::optional<Vec3> p_R;
     if (cfg_.predict) {
+      // Each feature as filtered at its last measurement, carried on by the part's predicted rigid motion:
+      // extrapolating every point on its own velocity would bend the part (a 0.3 mm/s velocity error over
+      // a 1 s blind approach tilts a 40 mm tag by 0.4 deg).
       const PointFilter& f = points_.at(id);
-      if (f.active(meas_t_)) p_R = f.predict(std::max(t, f.last_time()));
+      const double tf = f.last_time();
+      const std::optional<Transform> X0 = pose_.predict(std::max(tf, pose_.last_time())), X1 = pose_.predict(std::max(t, pose_.last_time()));
+      if (f.active(meas_t_) && X0 && X1) p_R = *X1 * X0->inverse() * *f.predict(tf);
     } else if (auto it = meas_p_R_.find(id); it != meas_p_R_.end()) {
       p_R = it->second;
     }
