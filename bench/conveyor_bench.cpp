@@ -29,14 +29,14 @@ int run_conveyor_bench(const ConveyorBenchOptions& opt) {
         std::fprintf(stderr, "  gripped %d/%d, p95 %.2f mm %.2f deg, %.2fx real time\n", r.grasped, r.parts,
                      r.grasp_error_mm.p95, r.grasp_error_deg.p95, r.realtime_factor);
       }
-  std::printf("%-6s %-6s %-5s %8s %9s %9s %9s %9s %10s %10s %6s\n", "m/s", "method", "pred", "success", "mm med",
-              "mm p95", "mm max", "deg p95", "lat p95ms", "refused", "RTF");
+  std::printf("%-6s %-6s %-5s %8s %9s %9s %9s %9s %9s %10s %10s %8s %6s\n", "m/s", "method", "pred", "success", "mm med",
+              "mm p95", "mm max", "deg p95", "deg max", "close mm", "lat med", "lat p95", "RTF");
   nlohmann::json j = nlohmann::json::array();
   for (const sim::ConveyorDemoReport& r : rows) {
-    std::printf("%-6.2f %-6s %-5s %7.0f%% %9.2f %9.2f %9.2f %9.2f %10.1f %10d %6.2f\n", r.config.belt_speed,
+    std::printf("%-6.2f %-6s %-5s %7.0f%% %9.2f %9.2f %9.2f %9.2f %9.2f %10.1f %10.2f %8.2f %6.2f\n", r.config.belt_speed,
                 nodes::to_string(r.config.method), r.config.predict ? "on" : "off", 100 * r.success_rate,
                 r.grasp_error_mm.median, r.grasp_error_mm.p95, r.grasp_error_mm.max, r.grasp_error_deg.p95,
-                r.latency_ms.p95, r.refused, r.realtime_factor);
+                r.grasp_error_deg.max, r.close_error_mm.median, r.latency_ms.median, r.latency_ms.p95, r.realtime_factor);
     j.push_back(nlohmann::json::parse(r.to_json()));
   }
   if (!opt.json.empty()) std::ofstream(opt.json) << j.dump(1) << "\n";

@@ -161,6 +161,8 @@ std::string ConveyorDemoReport::to_json() const {
   j["latency_ms"] = stats_json(latency_ms);
   j["latency_ms"]["what"] = "exposure to command, compute: tracker processing + planner, wall clock";
   j["predictor_error_mm"] = stats_json(predictor_error_mm);
+  j["close_error_mm"] = stats_json(close_error_mm);
+  j["close_error_mm"]["what"] = "TCP to the true grip pose at every closing of the jaws, gripped or missed";
   j["realtime_factor"] = realtime_factor;
   j["sim_time_s"] = sim_time_s;
   j["wall_s"] = wall_s;
@@ -450,10 +452,11 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   rep.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   rep.realtime_factor = rep.sim_time_s / rep.wall_s;
   rep.parts = cfg.parts;
-  std::vector<double> emm, edeg;
+  std::vector<double> emm, edeg, eall;
   for (int i = 0; i < cfg.parts; ++i) {
     PartOutcome o = outcome.count(i) ? outcome[i] : PartOutcome{};
     o.part = i;
+    if (o.grasp_error_mm >= 0) eall.push_back(o.grasp_error_mm);
     if (o.grasped) {
       ++rep.grasped;
       emm.push_back(o.grasp_error_mm);
@@ -466,6 +469,7 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   rep.success_rate = cfg.parts > 0 ? static_cast<double>(rep.grasped) / cfg.parts : 0;
   rep.grasp_error_mm = Stats::of(emm);
   rep.grasp_error_deg = Stats::of(edeg);
+  rep.close_error_mm = Stats::of(eall);
   rep.predictor_error_mm = Stats::of(e_pred);
   rep.rejected_messages = sim.health().rejected_count();
   if (planner) {

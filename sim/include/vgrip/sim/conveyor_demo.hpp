@@ -54,6 +54,7 @@ struct ConveyorDemoReport {
   int parts = 0, grasped = 0;
   double success_rate = 0;
   Stats grasp_error_mm, grasp_error_deg, latency_ms, predictor_error_mm;
+  Stats close_error_mm;  ///< at every closing of the jaws, gripped or not (how far off the misses were)
   double sim_time_s = 0, wall_s = 0, realtime_factor = 0;
   int refused = 0, watchdog_holds = 0;
   std::int64_t rejected_messages = 0;
