@@ -121,3 +121,25 @@ TEST_CASE("the planner refuses a grip target out of the arm's reach and never se
   CHECK_FALSE(ever_tracked);
   CHECK(sim.health().rejected_count() == 0);  // nothing unreachable reached the arm
 }
+
+TEST_CASE("the planner refuses to follow a part faster than its TRACK limit", "[demo]") {
+  ConveyorDemoConfig cfg;
+  cfg.belt_speed = 0.25;
+  cfg.parts = 1;
+  const DemoTeaching teaching = teach_demo_grip(cfg);
+  SimNodeConfig sc = demo_cell(cfg);
+  sc.spawn_along_m = 0.5;
+  lcm::LCM lcm("memq://");
+  SimNode sim(lcm, sc);
+  nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
+  nodes::PlannerNodeConfig pc = demo_planner_config(cfg, teaching.cell, sc);
+  pc.track.v = 0.2;  // the belt runs at 0.25 m/s
+  nodes::PlannerNode planner(lcm, pc);
+  while (sim.time() < 3.0 && planner.refused() == 0) {
+    sim.step();
+    pump(lcm);
+  }
+  CHECK(planner.refused() >= 1);
+  CHECK_THAT(planner.last_message(), Catch::Contains("beyond 90 % of the TRACK limit"));
+  CHECK(planner.grasps().empty());
+}
