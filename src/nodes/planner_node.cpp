@@ -216,8 +216,6 @@ void PlannerNode::on_status(const arm_status_t& m) {
   // last ones, so the arm, which takes only increasing seq, accepts them (and never a replay).
   if (cmd_seq_ == 0) cmd_seq_ = std::max<std::int64_t>(1, m.utime);
   const Transform X_RF = msgs::from_lcm(m.X_RF, "X_RF");
-  Joints q;
-  for (int i = 0; i < 6; ++i) q[i] = m.q[i];
   const bool at_rest = m.mode == arm_command_t::MODE_HOLD && m.command_seq >= sent_seq_;
   switch (step_) {
     case Step::GoLook:
@@ -243,7 +241,6 @@ void PlannerNode::on_status(const arm_status_t& m) {
         meas_p_R_.clear();
         have_meas_ = false;
         good_in_row_ = 0;
-        search_start_t_ = t;
         enter(Step::Search, "at Look, searching");
       } else if (m.command_seq >= sent_seq_ && m.mode == arm_command_t::MODE_HOLD) {
         ++refused_;

@@ -136,7 +136,7 @@ class PlannerNode {
   double meas_compute_ms_ = 0;  // tracker + planner time for it, until the first command that uses it
   bool meas_latency_open_ = false;
   int good_in_row_ = 0;
-  double track_start_t_ = 0, search_start_t_ = 0, step_t_ = 0;
+  double track_start_t_ = 0, step_t_ = 0;
   double phi_ = 0, phi_goal_ = 0, grip_T_ = 0;
   int settled_ = 0;
   Transform lift_target_ = Transform::Identity();
