@@ -75,6 +75,13 @@ if(VGRIP_BUILD_APPS)
     COMMAND sh -c "printf 'belt_speed: 0.3\\nparts: 2\\nseed: 4\\n' > sim-scenario.yaml && $<TARGET_FILE:vgrip> sim --config sim-scenario.yaml --lcm-url memq:// --duration 1.5 --fast")
   set_tests_properties("apps: sim runs a scenario over memq and reports progress" PROPERTIES
     PASS_REGULAR_EXPRESSION "sim: t =   1.0 s" TIMEOUT 120)
+  add_test(NAME "apps: demo conveyor grips a part and writes report, pictures, video and truth"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/demo_cli.sh $<TARGET_FILE:vgrip> ${CMAKE_CURRENT_BINARY_DIR}/demo-cli)
+  set_tests_properties("apps: demo conveyor grips a part and writes report, pictures, video and truth" PROPERTIES
+    TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS")
+  add_test(NAME "apps: demo conveyor refuses --node sim without --lcm-url"
+    COMMAND vgrip demo conveyor --node sim --out demo-x)
+  set_tests_properties("apps: demo conveyor refuses --node sim without --lcm-url" PROPERTIES WILL_FAIL TRUE)
   add_test(NAME "apps: sim refuses a bad scenario"
     COMMAND sh -c "printf 'belt_speed: fast\\n' > bad-scenario.yaml && $<TARGET_FILE:vgrip> sim --config bad-scenario.yaml --lcm-url memq:// --duration 1")
   set_tests_properties("apps: sim refuses a bad scenario" PROPERTIES WILL_FAIL TRUE)

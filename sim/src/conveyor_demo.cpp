@@ -266,6 +266,23 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   nodes::Inbox<features_t> in_feat(lcm, sc.channels.features(), rec_health, rec_clock,
                                    [&](const features_t& m) { last_features = m; });
 
+  // Ground truth next to the run, at the arm status rate: the flange and every part, long format.
+  std::ofstream truth;
+  if (write) {
+    truth.open(file("truth.csv"));
+    truth << "t_s,body,x_m,y_m,z_m,qw,qx,qy,qz,held\n";
+    truth.precision(9);
+  }
+  const auto write_truth = [&] {
+    const auto row = [&](const std::string& body, const Transform& X, bool held) {
+      const Eigen::Quaterniond q(X.linear());
+      truth << sim.time() << ',' << body << ',' << X.translation().x() << ',' << X.translation().y() << ','
+            << X.translation().z() << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << held << '\n';
+    };
+    row("flange", sim.world().X_RF(), false);
+    for (int i = 0; i < sim.world().part_count(); ++i)
+      row("part" + std::to_string(i), sim.world().part_pose(i), sim.world().held_part() == i);
+  };
   std::unique_ptr<cv::VideoWriter> video;
   draw::OverviewCamera overview(640, 480);
   if (write && cfg.video) {
@@ -421,6 +438,7 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
                     planner_message().c_str());
       say(b);
     }
+    if (truth.is_open() && sim.steps() % 4 == 0) write_truth();
     // Overview frame every 100 ms of simulated time.
     if (video && t + 1e-9 >= next_frame * 0.1) {
       ++next_frame;
