@@ -142,23 +142,25 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
   TaughtGrip g = grip_;
   g.p_C1.clear();
   std::vector<Vec3> p_C1p;
+  const Transform X_C1pR = X_RC1p.inverse();
+  // Each feature as filtered at its last measurement, carried on by the part's predicted rigid motion:
+  // extrapolating every point on its own velocity would bend the part (a 0.3 mm/s velocity error over
+  // a 1 s blind approach tilts a 40 mm tag by 0.4 deg).
+  const std::optional<Transform> X_RW_t = cfg_.predict ? pose_.predict(std::max(t, pose_.last_time())) : std::nullopt;
   for (std::size_t i = 0; i < cfg_.taught.point_ids.size(); ++i) {
     const int id = cfg_.taught.point_ids[i];
     std::optional<Vec3> p_R;
     if (cfg_.predict) {
-      // Each feature as filtered at its last measurement, carried on by the part's predicted rigid motion:
-      // extrapolating every point on its own velocity would bend the part (a 0.3 mm/s velocity error over
-      // a 1 s blind approach tilts a 40 mm tag by 0.4 deg).
       const PointFilter& f = points_.at(id);
       const double tf = f.last_time();
-      const std::optional<Transform> X0 = pose_.predict(std::max(tf, pose_.last_time())), X1 = pose_.predict(std::max(t, pose_.last_time()));
-      if (f.active(meas_t_) && X0 && X1) p_R = *X1 * X0->inverse() * *f.predict(tf);
+      const std::optional<Transform> X_RW_tf = pose_.predict(std::max(tf, pose_.last_time()));
+      if (f.active(meas_t_) && X_RW_tf && X_RW_t) p_R = *X_RW_t * X_RW_tf->inverse() * *f.predict(tf);
     } else if (auto it = meas_p_R_.find(id); it != meas_p_R_.end()) {
       p_R = it->second;
     }
     if (!p_R) continue;
     g.p_C1.push_back(cfg_.taught.p_C1[i]);
-    p_C1p.push_back(X_RC1p.inverse() * *p_R);
+    p_C1p.push_back(X_C1pR * *p_R);
   }
   if (p_C1p.size() < 3) return std::nullopt;
   const RelativeGrip rg = grip_relative(g, p_C1p, X_RGp);  // eq. (15b)
@@ -199,7 +201,7 @@ void PlannerNode::enter(Step s, const std::string& why) {
     case Step::Hold: phase_ = Phase::Hold; break;
   }
   step_t_ = seconds(clock_.now_utime);
-  if (s == Step::GoLook) sent_seq_ = INT64_MAX;  // nothing sent yet for this step
+  if (s == Step::GoLook) look_stage_ = LookStage::Start;
 }
 
 void PlannerNode::start_part() {
@@ -219,32 +221,31 @@ void PlannerNode::on_status(const arm_status_t& m) {
   const bool at_rest = m.mode == arm_command_t::MODE_HOLD && m.command_seq >= sent_seq_;
   switch (step_) {
     case Step::GoLook:
-      if (sent_seq_ == INT64_MAX) {  // first sample of this step
-        if (m.mode != arm_command_t::MODE_HOLD) {
-          ArmCommand stop;
-          stop.mode = ArmMode::Stop;
-          send(stop);
-          sent_seq_ = INT64_MAX - 1;  // stopping first
-        } else {
-          ArmCommand ptp;
-          ptp.mode = ArmMode::Ptp;
-          ptp.joint_target = true;
-          ptp.q = cfg_.taught.q_look;
-          ptp.speed_fraction = cfg_.ptp_speed_fraction;
-          send(ptp);
+      if (look_stage_ == LookStage::Start && m.mode != arm_command_t::MODE_HOLD) {  // PTP needs the arm at rest
+        ArmCommand stop;
+        stop.mode = ArmMode::Stop;
+        send(stop);
+        look_stage_ = LookStage::Stopping;
+      } else if (look_stage_ == LookStage::Start || (look_stage_ == LookStage::Stopping && at_rest)) {
+        ArmCommand ptp;
+        ptp.mode = ArmMode::Ptp;
+        ptp.joint_target = true;
+        ptp.q = cfg_.taught.q_look;
+        ptp.speed_fraction = cfg_.ptp_speed_fraction;
+        send(ptp);
+        look_stage_ = LookStage::Moving;
+      } else if (look_stage_ == LookStage::Moving) {
+        if (ptp_done(m, cfg_.taught.q_look)) {
+          pose_.reset();
+          for (auto& [id, f] : points_) f.reset();
+          meas_p_R_.clear();
+          have_meas_ = false;
+          good_in_row_ = 0;
+          enter(Step::Search, "at Look, searching");
+        } else if (at_rest) {
+          ++refused_;
+          enter(Step::Hold, "the arm did not reach Look (PTP refused?)");
         }
-      } else if (sent_seq_ == INT64_MAX - 1) {
-        if (m.mode == arm_command_t::MODE_HOLD) sent_seq_ = INT64_MAX;  // at rest: now the PTP
-      } else if (ptp_done(m, cfg_.taught.q_look)) {
-        pose_.reset();
-        for (auto& [id, f] : points_) f.reset();
-        meas_p_R_.clear();
-        have_meas_ = false;
-        good_in_row_ = 0;
-        enter(Step::Search, "at Look, searching");
-      } else if (m.command_seq >= sent_seq_ && m.mode == arm_command_t::MODE_HOLD) {
-        ++refused_;
-        enter(Step::Hold, "the arm did not reach Look (PTP refused?)");
       }
       break;
     case Step::Search:

@@ -144,6 +144,9 @@ class PlannerNode {
                last_grip_status_utime_ = INT64_MIN;
   double last_features_t_ = -1e9, grip_start_t_ = 0;
   std::int64_t sent_seq_ = -1;  // seq of the last one-shot command (PTP, STOP, HOLD)
+  // GoLook: STOP first if the arm moves, then PTP to Look. A new planner takes the arm as already sent there:
+  // if it stands at Look at rest, the search starts at once.
+  enum class LookStage { Start, Stopping, Moving } look_stage_ = LookStage::Moving;
   double last_horizon_ = 0;
   Transform last_target_ = Transform::Identity();
   std::vector<GraspEvent> grasps_;
