@@ -311,15 +311,6 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   int next_frame = 0;
   double last_report_t = 0;
 
-  const auto nearest_part = [&](const Vec3& p) {
-    int best = -1;
-    double d = 1e300;
-    for (int i = 0; i < sim.world().part_count(); ++i) {
-      const double di = (sim.world().part_pose(i).translation() - p).norm();
-      if (di < d) d = di, best = i;
-    }
-    return best;
-  };
   const auto done = [&] {
     if (sim.world().part_count() < cfg.parts) return false;
     for (int i = 0; i < cfg.parts; ++i) {
@@ -345,7 +336,7 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
     const std::optional<Transform> pred = planner ? planner->predicted_X_RW(t) : std::nullopt;
     if (following && pred) {
       if (last_phase != ph && ph == Phase::Track && tracked < 0) approach.clear();
-      tracked = nearest_part(pred->translation());
+      tracked = sim.world().nearest_part(pred->translation());
       approach.push_back({t, sim.world().X_RF() * sc.world.X_FG, sim.world().part_pose(tracked)});
       if (sim.steps() % 10 == 0) {
         t_pred.push_back(t);

@@ -6,6 +6,10 @@
 
 namespace vgrip::sim {
 
+namespace {
+const Vec3 kPartSize(0.10, 0.08, 0.06);  // the cell's box part, metres
+}  // namespace
+
 SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
     : lcm_(lcm),
       cfg_(cfg),
@@ -26,19 +30,19 @@ void SimNode::spawn(int i, double along_m) {
       yaw(-cfg_.spawn_yaw_rad, cfg_.spawn_yaw_rad);
   const BeltConfig& b = cfg_.world.belt;
   const Vec3 d = b.direction.normalized(), s = Vec3::UnitZ().cross(d);
-  part_models_.push_back(BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), cfg_.identical_parts ? 0 : 6 * i, cfg_.tag_fill));
   Transform X = Transform::Identity();
   X.linear() = Eigen::AngleAxisd(yaw(rng_), Vec3::UnitZ()).toRotationMatrix();
-  X.translation() = b.centre - d * (0.5 * b.length - along_m) + s * off(rng_) +
-                    Vec3(0, 0, 0.5 * part_models_.back().size.z() + 0.002);
-  world_.add_part({part_models_.back().size, 1.0, 0.8}, X);
+  X.translation() = b.centre - d * (0.5 * b.length - along_m) + s * off(rng_) + Vec3(0, 0, 0.5 * kPartSize.z() + 0.002);
+  place_part(i, X);
   ++spawned_;
 }
 
-int SimNode::add_part(const Transform& X_RW) {
-  part_models_.push_back(BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), cfg_.identical_parts ? 0 : 6 * world_.part_count(), cfg_.tag_fill));
-  return world_.add_part({part_models_.back().size, 1.0, 0.8}, X_RW);
+int SimNode::place_part(int index, const Transform& X_RW) {
+  part_models_.push_back(BoxPartModel::with_tags(kPartSize, cfg_.identical_parts ? 0 : 6 * index, cfg_.tag_fill));
+  return world_.add_part({kPartSize, 1.0, 0.8}, X_RW);
 }
+
+int SimNode::add_part(const Transform& X_RW) { return place_part(world_.part_count(), X_RW); }
 
 std::int64_t SimNode::utime() const { return static_cast<std::int64_t>(std::llround(world_.time() * 1e6)); }
 
@@ -53,10 +57,7 @@ void SimNode::on_command(const arm_command_t& m) {
     c.features_utime = m.features_utime;
     c.part = world_.close_gripper();
     c.held = c.part >= 0;
-    for (int i = 0; !c.held && i < world_.part_count(); ++i)
-      if (c.part < 0 || (world_.part_pose(i).translation() - c.X_RG.translation()).norm() <
-                            (world_.part_pose(c.part).translation() - c.X_RG.translation()).norm())
-        c.part = i;
+    if (!c.held) c.part = world_.nearest_part(c.X_RG.translation());
     if (c.part >= 0) c.X_RW = world_.part_pose(c.part);
     closes_.push_back(c);
   }

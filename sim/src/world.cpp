@@ -272,6 +272,14 @@ void World::set_belt_speed(double mps) {
 
 double World::belt_speed() const { return impl_->belt.speed; }
 
+int World::nearest_part(const Vec3& p_R) const {
+  int best = -1;
+  double d_best = INFINITY;
+  for (int i = 0; i < part_count(); ++i)
+    if (const double d = (part_pose(i).translation() - p_R).norm(); d < d_best) d_best = d, best = i;
+  return best;
+}
+
 int World::close_gripper() {
   if (impl_->held >= 0) return impl_->held;
   const Transform X_RG = X_RF() * impl_->cfg.X_FG;

@@ -63,6 +63,7 @@ class SimNode {
  private:
   void on_command(const arm_command_t& m);
   void spawn(int i, double along_m);
+  int place_part(int index, const Transform& X_RW);  ///< a part with the tags of part `index`
   void publish_status();
   void publish_images();
   lcm::LCM& lcm_;

@@ -63,6 +63,8 @@ class World {
   int part_count() const;
   Transform part_pose(int id) const;
   Vec3 part_velocity(int id) const;
+  /// The part whose centre is nearest p_R, -1 without parts.
+  int nearest_part(const Vec3& p_R) const;
   void set_belt_speed(double mps);
   double belt_speed() const;
 
