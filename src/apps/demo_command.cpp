@@ -1,18 +1,16 @@
 #include "demo_command.hpp"
 
-#include <csignal>
 #include <cstdio>
 #include <stdexcept>
 #include <memory>
 
 #include "report_errors.hpp"
+#include "stop_signal.hpp"
 #include "vgrip/sim/conveyor_demo.hpp"
 
 namespace vgrip::apps {
 
 namespace {
-volatile std::sig_atomic_t g_stop = 0;
-
 struct DemoArgs {
   sim::ConveyorDemoConfig cfg;
   std::string method = "15a", node = "all";
@@ -28,9 +26,8 @@ int run_demo(DemoArgs& a) {
                : a.node == "tracker" ? sim::DemoNode::Tracker
                : a.node == "planner" ? sim::DemoNode::Planner
                                      : sim::DemoNode::All;
-  std::signal(SIGINT, [](int) { g_stop = 1; });
-  std::signal(SIGTERM, [](int) { g_stop = 1; });
-  a.cfg.should_stop = [] { return g_stop != 0; };
+  catch_stop_signals();
+  a.cfg.should_stop = stop_requested;
   if (a.cfg.node != sim::DemoNode::All && a.cfg.lcm_url == "memq://")
     throw std::invalid_argument("--node " + a.node + " talks to other processes: give --lcm-url (e.g. udpm://239.255.76.67:7667?ttl=0)");
   const sim::ConveyorDemoReport r = sim::run_conveyor_demo(a.cfg);

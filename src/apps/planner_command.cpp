@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -12,14 +11,13 @@
 #include <thread>
 
 #include "report_errors.hpp"
+#include "stop_signal.hpp"
 #include "vgrip/nodes/planner_node.hpp"
 #include "vgrip/nodes/teach_recorder.hpp"
 
 namespace vgrip::apps {
 
 namespace {
-volatile std::sig_atomic_t g_stop = 0;
-
 struct PlannerArgs {
   std::string lcm_url, prefix, taught, out, hand_eye, X_FC1, tool = "1 0 0 0 0 1 0 0 0 0 1 0.2 0 0 0 1";
   std::string method = "15a", place_deg = "-60 -80 100 0 70 0";
@@ -50,11 +48,6 @@ Transform hand_eye_from_file(const std::string& path) {
   return transform_from_row_major(m, "X_FC1");
 }
 
-void install_signals() {
-  std::signal(SIGINT, [](int) { g_stop = 1; });
-  std::signal(SIGTERM, [](int) { g_stop = 1; });
-}
-
 int run_teach(const PlannerArgs& a) {
   if (a.hand_eye.empty() == a.X_FC1.empty()) throw std::invalid_argument("give either --hand-eye calib.yaml or --X-FC1");
   const Transform X_FC1 = a.hand_eye.empty() ? parse16(a.X_FC1, "X_FC1") : hand_eye_from_file(a.hand_eye);
@@ -63,7 +56,7 @@ int run_teach(const PlannerArgs& a) {
   msgs::Channels ch;
   ch.prefix = a.prefix;
   nodes::TeachRecorder rec(lcm, ch, X_FC1, parse16(a.tool, "--tool"), a.frames);
-  install_signals();
+  catch_stop_signals();
   std::atomic<int> enters{0};
   std::thread([&enters] {
     std::string line;
@@ -75,7 +68,7 @@ int run_teach(const PlannerArgs& a) {
   // 0: waiting for Enter at Look; 1: measuring at Look; 2: waiting at Gb; 3: waiting at Ga; 4: done.
   int step = 0, seen = 0;
   std::fprintf(stderr, "planner teach: %s\n", prompts[0]);
-  while (!g_stop && step < 4) {
+  while (!stop_requested() && step < 4) {
     lcm.handleTimeout(50);
     if (enters.load() > seen) {
       ++seen;
@@ -125,10 +118,10 @@ int run_planner(const PlannerArgs& a) {
   lcm::LCM lcm(a.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
   nodes::PlannerNode node(lcm, cfg);
-  install_signals();
+  catch_stop_signals();
   const auto t0 = std::chrono::steady_clock::now();
   double next = 1;
-  while (!g_stop) {
+  while (!stop_requested()) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (a.duration > 0 && wall >= a.duration) break;
     lcm.handleTimeout(50);

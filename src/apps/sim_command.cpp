@@ -1,10 +1,10 @@
 #include "sim_command.hpp"
 #include "report_errors.hpp"
+#include "stop_signal.hpp"
 
 #include <yaml-cpp/yaml.h>
 
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -15,8 +15,6 @@
 namespace vgrip::apps {
 
 namespace {
-
-volatile std::sig_atomic_t g_stop = 0;
 
 struct SimArgs {
   std::string config, lcm_url, prefix;
@@ -65,12 +63,11 @@ int run_sim(const SimArgs& a) {
   cfg.channels.prefix = a.prefix;
   lcm::LCM lcm(a.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
-  std::signal(SIGINT, [](int) { g_stop = 1; });
-  std::signal(SIGTERM, [](int) { g_stop = 1; });
+  catch_stop_signals();
   sim::SimNode node(lcm, cfg);
   const auto start = std::chrono::steady_clock::now();
   long next_report = 1;
-  while (!g_stop && node.time() < a.duration) {
+  while (!stop_requested() && node.time() < a.duration) {
     node.step();
     while (lcm.handleTimeout(0) > 0) {
     }
