@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <lcm/lcm-cpp.hpp>
+#include <functional>
 #include <memory>
 
 #include "vgrip/msgs/convert.hpp"
@@ -20,6 +21,39 @@ void pump(lcm::LCM& lcm) {
   while (lcm.handleTimeout(0) > 0) {
   }
 }
+
+/// One part of the demo cell fed just before Look, and its three nodes over memq. Tests change the taught
+/// cell or the planner's config, then start the nodes.
+struct Cell {
+  ConveyorDemoConfig cfg;
+  DemoTeaching teaching;
+  SimNodeConfig sc;
+  lcm::LCM lcm{"memq://"};
+  std::unique_ptr<SimNode> sim;
+  std::unique_ptr<nodes::TrackerNode> tracker;
+  std::unique_ptr<nodes::PlannerNode> planner;
+
+  explicit Cell(double belt_speed) {
+    cfg.belt_speed = belt_speed;
+    cfg.parts = 1;
+    teaching = teach_demo_grip(cfg);
+    sc = demo_cell(cfg);
+    sc.spawn_along_m = 0.5;  // the part starts just before Look
+  }
+  nodes::PlannerNodeConfig planner_config() const { return demo_planner_config(cfg, teaching.cell, sc); }
+  void start(const nodes::PlannerNodeConfig& pc) {
+    sim = std::make_unique<SimNode>(lcm, sc);
+    tracker = std::make_unique<nodes::TrackerNode>(lcm, demo_tracker_config(sc));
+    planner = std::make_unique<nodes::PlannerNode>(lcm, pc);
+  }
+  /// Steps the cell, every message handled after each step, until t_max or until `stop` says so.
+  void run_until(double t_max, const std::function<bool()>& stop = [] { return false; }) {
+    while (sim->time() < t_max && !stop()) {
+      sim->step();
+      pump(lcm);
+    }
+  }
+};
 }  // namespace
 
 TEST_CASE("lockstep demo: simulator, tracker and planner grip every part at 0.1 m/s, both loop equations", "[demo]") {
@@ -55,91 +89,59 @@ TEST_CASE("lockstep demo is deterministic: the same scenario gives the same gras
 }
 
 TEST_CASE("the planner holds the arm when the tracker dies mid-approach, and resumes when it returns", "[demo]") {
-  ConveyorDemoConfig cfg;
-  cfg.belt_speed = 0.03;
-  cfg.parts = 1;
-  const DemoTeaching teaching = teach_demo_grip(cfg);
-  SimNodeConfig sc = demo_cell(cfg);
-  sc.spawn_along_m = 0.5;  // the part starts just before Look
-  lcm::LCM lcm("memq://");
-  SimNode sim(lcm, sc);
-  auto tracker = std::make_unique<nodes::TrackerNode>(lcm, demo_tracker_config(sc));
-  nodes::PlannerNode planner(lcm, demo_planner_config(cfg, teaching.cell, sc));
+  Cell c(0.03);
+  c.start(c.planner_config());
+  SimNode& sim = *c.sim;
+  nodes::PlannerNode& planner = *c.planner;
   using Phase = nodes::PlannerNode::Phase;
-  const auto run_until = [&](double t_max, const std::function<bool()>& stop) {
-    while (sim.time() < t_max && !stop()) {
-      sim.step();
-      pump(lcm);
-    }
-  };
-  run_until(10.0, [&] { return planner.phase() == Phase::Track; });
+  c.run_until(10.0, [&] { return planner.phase() == Phase::Track; });
   REQUIRE(planner.phase() == Phase::Track);
-  run_until(sim.time() + 0.3, [] { return false; });
+  c.run_until(sim.time() + 0.3);
   REQUIRE(planner.phase() == Phase::Track);
-  tracker.reset();  // the tracker process dies
+  c.tracker.reset();  // the tracker process dies
   const double t_kill = sim.time();
-  run_until(t_kill + 1.0, [&] { return planner.phase() == Phase::Hold; });
+  c.run_until(t_kill + 1.0, [&] { return planner.phase() == Phase::Hold; });
   REQUIRE(planner.phase() == Phase::Hold);
   CHECK(sim.time() - t_kill < 0.25);  // the watchdog's 150 ms plus a camera period
   CHECK(planner.watchdog_holds() == 1);
-  run_until(sim.time() + 0.6, [] { return false; });
+  c.run_until(sim.time() + 0.6);
   CHECK(sim.controller().status().mode == ArmMode::Hold);  // stopped within its limits, at rest
   const Transform X0 = sim.world().X_RF();
-  run_until(sim.time() + 0.3, [] { return false; });
+  c.run_until(sim.time() + 0.3);
   CHECK((sim.world().X_RF().translation() - X0.translation()).norm() < 1e-4);  // and staying there
   CHECK(planner.phase() == Phase::Hold);
-  tracker = std::make_unique<nodes::TrackerNode>(lcm, demo_tracker_config(sc));  // it comes back
-  run_until(sim.time() + 1.0, [&] { return planner.phase() == Phase::Track; });
+  c.tracker = std::make_unique<nodes::TrackerNode>(c.lcm, demo_tracker_config(c.sc));  // it comes back
+  c.run_until(sim.time() + 1.0, [&] { return planner.phase() == Phase::Track; });
   CHECK(planner.phase() == Phase::Track);
-  run_until(sim.time() + 8.0, [&] { return planner.phase() == Phase::Lift; });
+  c.run_until(sim.time() + 8.0, [&] { return planner.phase() == Phase::Lift; });
   REQUIRE(planner.grasps().size() == 1);
   CHECK(planner.grasps()[0].held);
   CHECK(sim.world().held_part() == 0);
 }
 
 TEST_CASE("the planner refuses a grip target out of the arm's reach and never sends it", "[demo]") {
-  ConveyorDemoConfig cfg;
-  cfg.belt_speed = 0.05;
-  cfg.parts = 1;
-  DemoTeaching teaching = teach_demo_grip(cfg);
-  teaching.cell.X_RGb.translation().x() += 2.0;  // a before-grip pose 2 m further out: beyond the 2.4 m reach
-  teaching.cell.X_RGa.translation().x() += 2.0;
-  SimNodeConfig sc = demo_cell(cfg);
-  sc.spawn_along_m = 0.5;
-  lcm::LCM lcm("memq://");
-  SimNode sim(lcm, sc);
-  nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
-  nodes::PlannerNode planner(lcm, demo_planner_config(cfg, teaching.cell, sc));
+  Cell c(0.05);
+  c.teaching.cell.X_RGb.translation().x() += 2.0;  // a before-grip pose 2 m further out: beyond the 2.4 m reach
+  c.teaching.cell.X_RGa.translation().x() += 2.0;
+  c.start(c.planner_config());
   bool ever_tracked = false;
-  while (sim.time() < 4.0) {
-    sim.step();
-    pump(lcm);
-    ever_tracked = ever_tracked || sim.controller().status().mode == ArmMode::Track;
-  }
-  CHECK(planner.refused() >= 1);
-  CHECK_THAT(planner.last_message(), Catch::Contains("refused") || Catch::Contains("Look"));
+  c.run_until(4.0, [&] {
+    ever_tracked = ever_tracked || c.sim->controller().status().mode == ArmMode::Track;
+    return false;
+  });
+  CHECK(c.planner->refused() >= 1);
+  CHECK_THAT(c.planner->last_message(), Catch::Contains("refused") || Catch::Contains("Look"));
   CHECK_FALSE(ever_tracked);
-  CHECK(sim.health().rejected_count() == 0);  // nothing unreachable reached the arm
+  CHECK(c.sim->health().rejected_count() == 0);  // nothing unreachable reached the arm
 }
 
 TEST_CASE("the planner refuses to follow a part faster than its TRACK limit", "[demo]") {
-  ConveyorDemoConfig cfg;
-  cfg.belt_speed = 0.25;
-  cfg.parts = 1;
-  const DemoTeaching teaching = teach_demo_grip(cfg);
-  SimNodeConfig sc = demo_cell(cfg);
-  sc.spawn_along_m = 0.5;
-  lcm::LCM lcm("memq://");
-  SimNode sim(lcm, sc);
-  nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
-  nodes::PlannerNodeConfig pc = demo_planner_config(cfg, teaching.cell, sc);
+  Cell c(0.25);
+  nodes::PlannerNodeConfig pc = c.planner_config();
   pc.track.v = 0.2;  // the belt runs at 0.25 m/s
-  nodes::PlannerNode planner(lcm, pc);
-  while (sim.time() < 3.0 && planner.refused() == 0) {
-    sim.step();
-    pump(lcm);
-  }
-  CHECK(planner.refused() >= 1);
-  CHECK_THAT(planner.last_message(), Catch::Contains("beyond 90 % of the TRACK limit"));
-  CHECK(planner.grasps().empty());
+  c.start(pc);
+  c.run_until(3.0, [&] { return c.planner->refused() > 0; });
+  CHECK(c.planner->refused() >= 1);
+  CHECK_THAT(c.planner->last_message(), Catch::Contains("beyond 90 % of the TRACK limit"));
+  CHECK(c.planner->grasps().empty());
 }
