@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include "vgrip/geometry/rotation.hpp"
@@ -24,16 +25,21 @@ TaughtCell sample() {
   return c;
 }
 
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("vgrip_taught_cell_" + name)).string();
+}
+
 std::string write(const std::string& name, const std::string& text) {
-  std::ofstream(name) << text;
-  return name;
+  const std::string p = temp_path(name);
+  std::ofstream(p) << text;
+  return p;
 }
 }  // namespace
 
 TEST_CASE("taught cell: written and read back exactly, and its loop-equation view is consistent", "[nodes]") {
   const TaughtCell c = sample();
-  save_taught_cell(c, "taught_cell_test.yaml");
-  const TaughtCell r = load_taught_cell("taught_cell_test.yaml");
+  save_taught_cell(c, temp_path("test.yaml"));
+  const TaughtCell r = load_taught_cell(temp_path("test.yaml"));
   CHECK((r.q_look - c.q_look).norm() < 1e-15);
   CHECK(r.X_RGa.isApprox(c.X_RGa, 1e-15));
   CHECK(r.X_C1W.isApprox(c.X_C1W, 1e-15));
@@ -48,8 +54,8 @@ TEST_CASE("taught cell: written and read back exactly, and its loop-equation vie
 }
 
 TEST_CASE("taught cell: a malformed file is refused with the key named", "[nodes]") {
-  save_taught_cell(sample(), "taught_cell_good.yaml");
-  std::ifstream in("taught_cell_good.yaml");
+  save_taught_cell(sample(), temp_path("good.yaml"));
+  std::ifstream in(temp_path("good.yaml"));
   const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   auto replaced = [&](const std::string& from, const std::string& to) {
     std::string s = good;
