@@ -118,13 +118,13 @@ else()
 endif()
 
 vgrip_add_module(msgs
-  SOURCES src/msgs/wire.cpp src/msgs/convert.cpp ${VGRIP_GEN_HEADERS}
+  SOURCES src/msgs/wire.cpp src/msgs/convert.cpp src/msgs/log_recorder.cpp ${VGRIP_GEN_HEADERS}
   PUBLIC_DEPS vgrip::geometry vgrip::camera vgrip::robot PkgConfig::LCM)
 target_include_directories(vgrip_msgs PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
 add_dependencies(vgrip_msgs vgrip_lcm_headers)
 vgrip_add_module(nodes
   SOURCES src/nodes/health.cpp src/nodes/inbox.cpp src/nodes/tracker_node.cpp src/nodes/planner_node.cpp
-    src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp
+    src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp src/nodes/lockstep.cpp
   PUBLIC_DEPS vgrip::msgs vgrip::vision vgrip::grip vgrip::track vgrip::robot
   PRIVATE_DEPS spdlog::spdlog yaml-cpp)
 
@@ -135,7 +135,8 @@ if(VGRIP_BUILD_APPS)
   find_package(nlohmann_json 3 REQUIRED)
   add_subdirectory(bench)
   add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp
-    src/apps/sim_command.cpp src/apps/demo_command.cpp src/apps/planner_command.cpp)
+    src/apps/sim_command.cpp src/apps/demo_command.cpp src/apps/planner_command.cpp src/apps/yaml_config.cpp
+    src/apps/tracker_command.cpp src/apps/node_runner.cpp src/apps/cell_files.cpp)
   target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::sim vgrip::demo vgrip_bench CLI11::CLI11
     nlohmann_json::nlohmann_json yaml-cpp)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -163,7 +163,7 @@ void run_lcm_bench(const LcmBenchOptions& opt) {
 void add_lcm_bench(CLI::App& bench, int& exit_code) {
   auto opt = std::make_shared<LcmBenchOptions>();
   CLI::App* c = bench.add_subcommand("lcm", "LCM latency and throughput of features_t and stereo images");
-  c->add_option("--url", opt->url, "memq:// (default) or a udpm URL; run udpm inside a private network namespace "
+  c->add_option("--lcm-url,--url", opt->url, "memq:// (default) or a udpm URL; run udpm inside a private network namespace "
                                    "(scripts/bench-lcm.sh does)");
   c->add_option("--count", opt->count, "round trips of features_t (a tenth as many images)")->check(CLI::PositiveNumber);
   c->callback([opt, &exit_code] {

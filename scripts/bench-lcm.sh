@@ -5,7 +5,7 @@
 set -euo pipefail
 vgrip=${1:-build/release/vgrip}
 count=${2:-2000}
-"$vgrip" bench lcm --url memq:// --count "$count"
+"$vgrip" bench lcm --lcm-url memq:// --count "$count"
 unshare --net bash -c "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo && \
   sysctl -qw net.core.rmem_max=16777216 net.core.rmem_default=16777216 2>/dev/null; \
-  '$vgrip' bench lcm --url 'udpm://239.255.76.67:7667?ttl=0&recv_buf_size=16777216' --count $count"
+  '$vgrip' bench lcm --lcm-url 'udpm://239.255.76.67:7667?ttl=0&recv_buf_size=16777216' --count $count"

@@ -16,5 +16,5 @@ add_library(vgrip_demo src/conveyor_demo.cpp src/demo_drawing.cpp)
 add_library(vgrip::demo ALIAS vgrip_demo)
 set_target_properties(vgrip_demo PROPERTIES EXPORT_NAME demo)
 target_link_libraries(vgrip_demo PUBLIC vgrip::sim PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
-  nlohmann_json::nlohmann_json)
+  nlohmann_json::nlohmann_json yaml-cpp)
 install(TARGETS vgrip_demo EXPORT vgripTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -30,7 +30,7 @@ vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp DEPS vgrip::robot)
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
-vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp DEPS vgrip::nodes)
+vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/lockstep_test.cpp DEPS vgrip::nodes)
 vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp DEPS vgrip::msgs vgrip::nodes)
 find_package(CLI11 REQUIRED)
@@ -109,6 +109,19 @@ set_tests_properties("package: install and find_package(vgrip)" PROPERTIES TIMEO
 vgrip_add_test(demo SOURCES demo/conveyor_test.cpp DEPS vgrip::demo ${VISP_LIBRARIES} TIMEOUT 400)
 if(CMAKE_CXX_FLAGS MATCHES "sanitize")
   target_compile_definitions(test_demo PRIVATE VGRIP_SANITIZED)
+endif()
+if(VGRIP_BUILD_APPS)
+  add_executable(log_diff msgs/log_diff.cpp)
+  target_link_libraries(log_diff PRIVATE vgrip::msgs)
+  add_test(NAME "demo: a recorded run replayed through vgrip tracker and vgrip planner run gives the same outputs"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/record_replay.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:log_diff>)
+  set_tests_properties("demo: a recorded run replayed through vgrip tracker and vgrip planner run gives the same outputs"
+    PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS")
+  # Lockstep needs no pace, so this one runs under the sanitizers too.
+  add_test(NAME "demo: three processes in lockstep over UDP multicast repeat the one-process run exactly"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/lockstep_multiprocess.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:log_diff>)
+  set_tests_properties("demo: three processes in lockstep over UDP multicast repeat the one-process run exactly"
+    PROPERTIES TIMEOUT 400 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 endif()
 # Real time across processes: under the sanitizers the simulator cannot keep pace with the clock, so
 # this one runs in the release build only (the lockstep scenario tests above run under both).

@@ -10,6 +10,7 @@
 #include <memory>
 #include <set>
 #include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -18,7 +19,9 @@
 #include <tuple>
 
 #include "demo_drawing.hpp"
+#include "vgrip/camera/camera_io.hpp"
 #include "vgrip/geometry/rotation.hpp"
+#include "vgrip/msgs/log_recorder.hpp"
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/nodes/teach_recorder.hpp"
 #include "vgrip/nodes/tracker_node.hpp"
@@ -107,6 +110,7 @@ SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
   c.spawn_yaw_rad = M_PI;
   c.identical_parts = true;
   c.seed = cfg.seed;
+  c.channels.prefix = cfg.channel_prefix;
   const ArmModel model(c.world.geometry, c.world.limits);
   const IkResult ik = model.inverse(look_flange(c), ArmModel::home());
   if (!ik.ok()) throw std::logic_error("demo cell: Look is out of reach: " + ik.message);
@@ -178,50 +182,73 @@ std::string ConveyorDemoReport::to_json() const {
   return j.dump(2);
 }
 
-namespace {
-/// A tracker or planner process of the demo cell: its node on the LCM URL until told to stop.
-void run_single_node(const ConveyorDemoConfig& cfg, const std::function<void(const std::string&)>& say) {
+std::vector<std::string> write_node_configs(const std::string& dir, const ConveyorDemoConfig& cfg,
+                                            const nodes::TaughtCell& taught) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  const auto path = [&](const std::string& name) { return fs::absolute(fs::path(dir) / name).string(); };
   const SimNodeConfig sc = demo_cell(cfg);
-  lcm::LCM lcm(cfg.lcm_url);
-  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + cfg.lcm_url + "'");
-  std::unique_ptr<nodes::TrackerNode> tracker;
-  std::unique_ptr<nodes::PlannerNode> planner;
-  if (cfg.node == DemoNode::Tracker) {
-    tracker = std::make_unique<nodes::TrackerNode>(lcm, demo_tracker_config(sc));
-  } else {
-    say("planner: teaching the grip in a cell of its own ...");
-    planner = std::make_unique<nodes::PlannerNode>(lcm, demo_planner_config(cfg, teach_demo_grip(cfg).cell, sc));
-  }
-  say(std::string(cfg.node == DemoNode::Tracker ? "tracker" : "planner") + " running on " + cfg.lcm_url);
-  const auto t0 = Clock::now();
-  double next = 5;
-  for (;;) {
-    const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
-    if ((cfg.should_stop && cfg.should_stop()) || (cfg.duration_s > 0 && wall >= cfg.duration_s)) break;
-    lcm.handleTimeout(50);
-    if (wall >= next) {
-      next += 5;
-      const nodes::Health& h = tracker ? tracker->health() : planner->health();
-      say((tracker ? "tracker: " : "planner: ") + std::to_string(h.received_count()) + " messages, " +
-          std::to_string(h.rejected_count()) + " rejected" + (planner ? std::string(", ") + nodes::to_string(planner->phase()) + ": " + planner->last_message() : ""));
-    }
-  }
+  const nodes::TrackerNodeConfig tc = demo_tracker_config(sc);
+  const nodes::PlannerNodeConfig pc = demo_planner_config(cfg, taught, sc);
+  save_camera_opencv(sc.rig.c1, path("camera1.yaml"));
+  save_camera_opencv(sc.rig.c2, path("camera2.yaml"));
+  nodes::save_taught_cell(taught, path("taught_cell.yaml"));
+  const auto save = [&](const std::string& name, const YAML::Emitter& e) {
+    std::ofstream f(path(name));
+    f << e.c_str() << "\n";
+    if (!f) throw std::runtime_error("cannot write " + path(name));
+  };
+  const auto seq = [](YAML::Emitter& e, const double* v, int n) {
+    e << YAML::Flow << YAML::BeginSeq;
+    for (int i = 0; i < n; ++i) e << v[i];
+    e << YAML::EndSeq;
+  };
+  YAML::Emitter he;
+  he.SetDoublePrecision(17);
+  he << YAML::BeginMap << YAML::Key << "method" << YAML::Value << "simulator (the rig's true frames)";
+  double m[16];
+  transform_to_row_major(sc.rig.X_FC1, m);
+  he << YAML::Key << "X_FC1" << YAML::Value;
+  seq(he, m, 16);
+  transform_to_row_major(sc.rig.X_FC2, m);
+  he << YAML::Key << "X_FC2" << YAML::Value;
+  seq(he, m, 16);
+  he << YAML::EndMap;
+  save("hand_eye.yaml", he);
+  YAML::Emitter t;
+  t.SetDoublePrecision(17);
+  t << YAML::Comment("vgrip tracker --config tracker.yaml: the demo cell's tracker") << YAML::BeginMap;
+  t << YAML::Key << "camera1" << YAML::Value << path("camera1.yaml") << YAML::Key << "camera2" << YAML::Value
+    << path("camera2.yaml") << YAML::Key << "hand-eye" << YAML::Value << path("hand_eye.yaml");
+  t << YAML::Key << "part-size" << YAML::Value;
+  seq(t, kPartSize.data(), 3);
+  t << YAML::Key << "tag-fill" << YAML::Value << sc.tag_fill << YAML::Key << "first-tag-id" << YAML::Value
+    << tc.part.tags.front().id << YAML::Key << "quad-decimate" << YAML::Value << tc.detector.quad_decimate;
+  if (!cfg.channel_prefix.empty()) t << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
+  t << YAML::EndMap;
+  save("tracker.yaml", t);
+  YAML::Emitter p;
+  p.SetDoublePrecision(17);
+  p << YAML::Comment("vgrip planner run --config planner.yaml: the demo cell's planner") << YAML::BeginMap;
+  p << YAML::Key << "taught" << YAML::Value << path("taught_cell.yaml") << YAML::Key << "method" << YAML::Value
+    << nodes::to_string(pc.method) << YAML::Key << "no-predict" << YAML::Value << !pc.predict;
+  p << YAML::Key << "place-rad" << YAML::Value;
+  seq(p, pc.q_place.data(), 6);
+  if (!cfg.channel_prefix.empty()) p << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
+  p << YAML::EndMap;
+  save("planner.yaml", p);
+  return {"taught_cell.yaml", "camera1.yaml", "camera2.yaml", "hand_eye.yaml", "tracker.yaml", "planner.yaml"};
 }
-}  // namespace
 
 ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   const auto wall0 = Clock::now();
   ConveyorDemoConfig cfg = cfg_in;
-  if (cfg.node == DemoNode::Sim) cfg.realtime = true;
+  if (cfg.node == DemoNode::Sim) cfg.realtime = !cfg.lockstep;
   const auto say = [&](const std::string& s) {
     if (cfg.progress) cfg.progress(s);
   };
   ConveyorDemoReport rep;
   rep.config = cfg;
-  if (cfg.node == DemoNode::Tracker || cfg.node == DemoNode::Planner) {
-    run_single_node(cfg, say);
-    return rep;
-  }
   namespace fs = std::filesystem;
   const bool write = !cfg.out.empty();
   if (write) fs::create_directories(cfg.out);
@@ -235,7 +262,8 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   const nodes::TaughtCell& taught = teaching.cell;
   // The taught grip relative to the part's true pose (the planner only knows it relative to the measured one).
   const Transform X_WGa_true = teaching.X_RW_true.inverse() * taught.X_RGa;
-  if (write) nodes::save_taught_cell(taught, file("taught_cell.yaml"));
+  if (write)
+    for (const std::string& f : write_node_configs(cfg.out, cfg, taught)) rep.files.push_back(f);
 
   const SimNodeConfig sc = demo_cell(cfg);
   lcm::LCM lcm(cfg.lcm_url);
@@ -247,6 +275,14 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   if (cfg.node == DemoNode::All) {
     tracker = std::make_unique<nodes::TrackerNode>(lcm, demo_tracker_config(sc));
     planner = std::make_unique<nodes::PlannerNode>(lcm, demo_planner_config(cfg, taught, sc));
+  }
+  std::unique_ptr<msgs::LogRecorder> recorder;
+  if (!cfg.record.empty()) recorder = std::make_unique<msgs::LogRecorder>(lcm, cfg.record, std::vector<std::string>{".*"});
+  std::unique_ptr<nodes::LockstepGate> gate;
+  if (cfg.node == DemoNode::Sim && cfg.lockstep) {
+    gate = std::make_unique<nodes::LockstepGate>(lcm, sc.channels, nodes::cell_lockstep_peers(sc.channels), cfg.lockstep_timeout_s);
+    say("lockstep: waiting for vgrip tracker and vgrip planner run, started with --lockstep ...");
+    if (!gate->wait_for_peers(60, cfg.should_stop)) throw std::runtime_error("lockstep: the tracker or planner is not there");
   }
   using Phase = nodes::PlannerNode::Phase;
   const auto phase = [&] { return planner ? planner->phase() : Phase::Search; };
@@ -325,9 +361,13 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   say("running: " + std::to_string(cfg.parts) + " parts at " + std::to_string(cfg.belt_speed).substr(0, 4) + " m/s, method " +
       nodes::to_string(cfg.method) + (cfg.predict ? "" : ", predictor off"));
   const auto loop_start = Clock::now();
-  while (sim.time() < t_end && !done()) {
-    sim.step();
-    pump(lcm);
+  while (sim.time() < t_end && !done() && !(cfg.should_stop && cfg.should_stop())) {
+    if (gate) {
+      step_in_lockstep(sim, *gate, cfg.should_stop);
+    } else {
+      sim.step();
+      pump(lcm);
+    }
     const double t = sim.time();
     if (cfg.realtime)  // other processes keep pace with the clock, not with this loop
       std::this_thread::sleep_until(loop_start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t)));

@@ -131,4 +131,13 @@ void SimNode::publish_images() {
   msgs::publish(lcm_, cfg_.channels.sim_truth(), t);
 }
 
+bool step_in_lockstep(SimNode& sim, nodes::LockstepGate& gate, const std::function<bool()>& stop) {
+  const std::int64_t status = sim.status_published(), images = sim.images_published();
+  sim.step();
+  const msgs::Channels& ch = sim.channels();
+  if (sim.status_published() > status) gate.expect(ch.arm_status(), status);
+  if (sim.images_published() > images) gate.expect(ch.stereo(), images);
+  return gate.wait(stop);
+}
+
 }  // namespace vgrip::sim

@@ -22,16 +22,14 @@ int run_demo(DemoArgs& a) {
   a.cfg.predict = !a.no_predict;
   a.cfg.video = !a.no_video;
   a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };
-  a.cfg.node = a.node == "sim"       ? sim::DemoNode::Sim
-               : a.node == "tracker" ? sim::DemoNode::Tracker
-               : a.node == "planner" ? sim::DemoNode::Planner
-                                     : sim::DemoNode::All;
+  a.cfg.node = a.node == "sim" ? sim::DemoNode::Sim : sim::DemoNode::All;
   catch_stop_signals();
   a.cfg.should_stop = stop_requested;
   if (a.cfg.node != sim::DemoNode::All && a.cfg.lcm_url == "memq://")
     throw std::invalid_argument("--node " + a.node + " talks to other processes: give --lcm-url (e.g. udpm://239.255.76.67:7667?ttl=0)");
+  if (a.cfg.lockstep && a.cfg.node != sim::DemoNode::Sim)
+    throw std::invalid_argument("--lockstep is for --node sim (all nodes in one process always run in lockstep)");
   const sim::ConveyorDemoReport r = sim::run_conveyor_demo(a.cfg);
-  if (a.cfg.node == sim::DemoNode::Tracker || a.cfg.node == sim::DemoNode::Planner) return 0;
   std::printf("gripped %d of %d parts (%.0f %%) at %.2f m/s, method %s%s\n", r.grasped, r.parts, 100 * r.success_rate,
               a.cfg.belt_speed, a.method.c_str(), a.cfg.predict ? "" : ", predictor off");
   std::printf("grasp error: median %.2f mm / %.2f deg, p95 %.2f mm / %.2f deg, max %.2f mm / %.2f deg\n",
@@ -56,19 +54,21 @@ void add_demo_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"15a", "15b"}));
   c->add_option("--baseline", a->cfg.baseline, "stereo baseline, m")->check(CLI::Range(0.1, 0.5));
   c->add_option("--period", a->cfg.spawn_period_s, "seconds between parts")->check(CLI::Range(3.0, 60.0));
-  c->add_option("--out", a->cfg.out, "folder for report.json, pictures and overview.mp4 (not for --node tracker|planner)");
+  c->add_option("--out", a->cfg.out, "folder for report.json, pictures, overview.mp4 and the nodes' config files");
   c->add_option("--lcm-url", a->cfg.lcm_url, "LCM URL the nodes talk over (default memq://: one process, lockstep)");
+  c->add_option("--channel-prefix", a->cfg.channel_prefix, "prefix of every channel");
   c->add_flag("--no-predict", a->no_predict, "planner uses each measurement as it is (prediction horizon 0)");
   c->add_flag("--no-video", a->no_video, "skip overview.mp4");
-  c->add_option("--node", a->node, "run all nodes (default), or only the simulator, tracker or planner of this cell; "
-                                   "the others run as processes on the same --lcm-url")
-      ->check(CLI::IsMember({"all", "sim", "tracker", "planner"}));
-  c->add_flag("--realtime", a->cfg.realtime, "pace the simulation against the clock (always with --node sim)");
-  c->add_option("--duration", a->cfg.duration_s, "--node tracker|planner: wall seconds to run (default: until SIGTERM)");
+  c->add_option("--node", a->node, "run all nodes (default), or only the simulator: the tracker and planner are then "
+                                   "`vgrip tracker --config OUT/tracker.yaml` and `vgrip planner run --config OUT/planner.yaml` "
+                                   "processes on the same --lcm-url")
+      ->check(CLI::IsMember({"all", "sim"}));
+  c->add_flag("--realtime", a->cfg.realtime, "pace the simulation against the clock (always with --node sim, unless --lockstep)");
+  c->add_flag("--lockstep", a->cfg.lockstep, "--node sim: step only when the tracker and planner (run with --lockstep) have answered");
+  c->add_option("--record", a->cfg.record, "write every message of the run to this LCM log (lcm-logplayer, file:// URLs)");
   c->callback([a, &exit_code] {
     exit_code = report_errors("demo", [&] {
-      if (a->cfg.out.empty() && (a->node == "all" || a->node == "sim"))
-        throw std::invalid_argument("--out DIR is required (the report and pictures go there)");
+      if (a->cfg.out.empty()) throw std::invalid_argument("--out DIR is required (the report and pictures go there)");
       return run_demo(*a);
     });
   });

@@ -1,7 +1,5 @@
 #include "planner_command.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -10,6 +8,8 @@
 #include <sstream>
 #include <thread>
 
+#include "cell_files.hpp"
+#include "node_runner.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
 #include "vgrip/nodes/planner_node.hpp"
@@ -20,37 +20,17 @@ namespace vgrip::apps {
 namespace {
 struct PlannerArgs {
   std::string lcm_url, prefix, taught, out, hand_eye, X_FC1, tool = "1 0 0 0 0 1 0 0 0 0 1 0.2 0 0 0 1";
-  std::string method = "15a", place_deg = "-60 -80 100 0 70 0";
-  bool no_predict = false;
+  std::string method = "15a", replay_out;
+  std::vector<double> place_deg{-60, -80, 100, 0, 70, 0}, place_rad;
+  bool no_predict = false, lockstep = false;
+  const CLI::Option* place_deg_option = nullptr;
   double duration = 0;
   int frames = 10;
 };
 
-Transform parse16(const std::string& text, const char* what) {
-  std::istringstream in(text);
-  double m[16];
-  for (double& x : m)
-    if (!(in >> x)) throw std::invalid_argument(std::string(what) + ": 16 numbers expected (row-major 4x4, metres)");
-  return transform_from_row_major(m, what);
-}
-
-Transform hand_eye_from_file(const std::string& path) {
-  YAML::Node n;
-  try {
-    n = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ": " + e.what());
-  }
-  if (!n["X_FC1"] || !n["X_FC1"].IsSequence() || n["X_FC1"].size() != 16)
-    throw std::runtime_error(path + ": no X_FC1 with 16 numbers (the output of vgrip calibrate hand-eye)");
-  double m[16];
-  for (int i = 0; i < 16; ++i) m[i] = n["X_FC1"][i].as<double>();
-  return transform_from_row_major(m, "X_FC1");
-}
-
 int run_teach(const PlannerArgs& a) {
   if (a.hand_eye.empty() == a.X_FC1.empty()) throw std::invalid_argument("give either --hand-eye calib.yaml or --X-FC1");
-  const Transform X_FC1 = a.hand_eye.empty() ? parse16(a.X_FC1, "X_FC1") : hand_eye_from_file(a.hand_eye);
+  const Transform X_FC1 = a.hand_eye.empty() ? parse16(a.X_FC1, "X_FC1") : hand_eye_from_file(a.hand_eye, "X_FC1");
   lcm::LCM lcm(a.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
   msgs::Channels ch;
@@ -107,32 +87,31 @@ int run_planner(const PlannerArgs& a) {
   cfg.method = a.method == "15b" ? nodes::GripMethod::Relative15b : nodes::GripMethod::Exterior15a;
   cfg.predict = !a.no_predict;
   cfg.channels.prefix = a.prefix;
-  std::istringstream in(a.place_deg);
-  for (int i = 0; i < 6; ++i) {
-    double d = 0;
-    if (!(in >> d)) throw std::invalid_argument("--place-deg: 6 joint angles in degrees");
-    cfg.q_place[i] = d * M_PI / 180;
-  }
+  if (!a.place_rad.empty() && a.place_deg_option->count() > 0)
+    throw std::invalid_argument("give --place-deg or --place-rad, not both");
+  if (a.place_deg.size() != 6 || !(a.place_rad.empty() || a.place_rad.size() == 6))
+    throw std::invalid_argument("the place position: 6 joint angles, A1 .. A6");
+  for (int i = 0; i < 6; ++i) cfg.q_place[i] = a.place_rad.empty() ? a.place_deg[i] * M_PI / 180 : a.place_rad[i];
   const std::string lim = cfg.limits.violation(cfg.q_place);
-  if (!lim.empty()) throw std::invalid_argument("--place-deg: " + lim);
-  lcm::LCM lcm(a.lcm_url);
-  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
-  nodes::PlannerNode node(lcm, cfg);
-  catch_stop_signals();
-  const auto t0 = std::chrono::steady_clock::now();
-  double next = 1;
-  while (!stop_requested()) {
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (a.duration > 0 && wall >= a.duration) break;
-    lcm.handleTimeout(50);
-    if (wall >= next) {
-      next += 5;
-      std::fprintf(stderr, "planner: %s: %s (grasps %zu, refused %d, watchdog holds %d, rejected %lld)\n",
-                   nodes::to_string(node.phase()), node.last_message().c_str(), node.grasps().size(), node.refused(),
-                   node.watchdog_holds(), static_cast<long long>(node.health().rejected_count()));
-    }
-  }
-  return 0;
+  if (!lim.empty()) throw std::invalid_argument("place position: " + lim);
+  NodeRun r;
+  r.name = "planner";
+  r.lcm_url = a.lcm_url;
+  r.replay_out = a.replay_out;
+  r.duration = a.duration;
+  r.lockstep = a.lockstep;
+  r.channels = cfg.channels;
+  r.stepping_channel = cfg.channels.arm_status();
+  r.outputs = {cfg.channels.arm_command(), cfg.channels.grip_status(), cfg.channels.health()};
+  return run_node(r, [&](lcm::LCM& lcm) {
+    auto node = std::make_shared<nodes::PlannerNode>(lcm, cfg);
+    return [node] {
+      const nodes::PlannerNode& n = *node;
+      return std::string(nodes::to_string(n.phase())) + ": " + n.last_message() + " (grasps " + std::to_string(n.grasps().size()) +
+             ", refused " + std::to_string(n.refused()) + ", watchdog holds " + std::to_string(n.watchdog_holds()) +
+             ", rejected " + std::to_string(n.health().rejected_count()) + ")";
+    };
+  });
 }
 }  // namespace
 
@@ -156,8 +135,15 @@ void add_planner_command(CLI::App& app, int& exit_code) {
   run->add_option("--taught", a->taught, "taught cell YAML (vgrip planner teach, or a demo's taught_cell.yaml)")->required();
   run->add_option("--method", a->method, "15a (exterior orientation) or 15b (relative orientation)")->check(CLI::IsMember({"15a", "15b"}));
   run->add_flag("--no-predict", a->no_predict, "use each measurement as it is (horizon 0)");
-  run->add_option("--place-deg", a->place_deg, "joints A1..A6 of the place position, degrees");
+  a->place_deg_option = run->add_option("--place-deg", a->place_deg, "joints A1..A6 of the place position, degrees (\"A1 .. A6\")")
+                             ->expected(1, 6)
+                             ->delimiter(' ');
+  run->add_option("--place-rad", a->place_rad, "joints A1..A6 of the place position, radians (\"A1 .. A6\")")
+      ->expected(1, 6)
+      ->delimiter(' ');
   run->add_option("--duration", a->duration, "wall seconds to run (default: until SIGTERM)");
+  run->add_flag("--lockstep", a->lockstep, "answer each arm status on VGRIP_LOCKSTEP (for vgrip sim --lockstep)");
+  run->add_option("--replay-out", a->replay_out, "with a file:// --lcm-url: LCM log the replayed planner's outputs go to");
   run->callback([a, &exit_code] { exit_code = report_errors("planner run", [&] { return run_planner(*a); }); });
 }
 

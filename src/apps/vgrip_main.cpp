@@ -7,15 +7,19 @@
 #include "frame_command.hpp"
 #include "planner_command.hpp"
 #include "sim_command.hpp"
+#include "tracker_command.hpp"
 #include "vgrip/bench/math_bench.hpp"
+#include "yaml_config.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"vgrip: see, follow and grip moving parts with a stereo rig on a 6-DOF arm"};
   app.require_subcommand(1);
   int exit_code = 0;
+  vgrip::apps::add_yaml_config(app);
   vgrip::apps::add_frame_command(app, exit_code);
   vgrip::apps::add_calibrate_command(app, exit_code);
   vgrip::apps::add_sim_command(app, exit_code);
+  vgrip::apps::add_tracker_command(app, exit_code);
   vgrip::apps::add_demo_command(app, exit_code);
   vgrip::apps::add_planner_command(app, exit_code);
   vgrip::bench::add_bench_command(app, exit_code);

@@ -205,6 +205,17 @@ Reject check_wire<health_t>(const void* buf, int len, const WireLimits& lim) {
 }
 
 template <>
+Reject check_wire<step_ack_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(step_ack_t::getHash());
+  w.skip(2 * kI64);
+  w.string();
+  w.string();
+  w.skip(kI64);
+  return w.finish();
+}
+
+template <>
 Reject check_wire<sim_truth_t>(const void* buf, int len, const WireLimits& lim) {
   Walker w(buf, len, lim);
   w.fingerprint(sim_truth_t::getHash());
@@ -284,6 +295,11 @@ std::string validate(const grip_status_t& m, Reject* why) {
 
 std::string validate(const health_t& m, Reject* why) {
   if (m.received < 0 || m.rejected < 0 || m.late < 0) return bad(why, Reject::Invalid, "negative counters");
+  return "";
+}
+
+std::string validate(const step_ack_t& m, Reject* why) {
+  if (m.node.empty() || m.channel.empty()) return bad(why, Reject::Invalid, "no node or channel named");
   return "";
 }
 

@@ -1,20 +1,21 @@
 #!/usr/bin/env bash
-# The conveyor cell as three real processes — simulator, tracker, and the plant-side `vgrip planner run`
-# with a taught cell file — over LCM's default UDP multicast inside a private network namespace whose
-# only interface is lo: one part is gripped.
+# The conveyor cell as three real processes, against the clock — the demo's simulator, `vgrip tracker`
+# (its defaults are the demo cell) and the plant-side `vgrip planner run` with the taught cell file the
+# simulator process writes — over LCM's UDP multicast inside a private network namespace whose only
+# interface is lo: one part is gripped.
 # Usage: multiprocess_demo.sh VGRIP_BINARY
 set -euo pipefail
 vgrip=$1
 source "$(dirname "$0")/../support/netns.sh"
-# Stereo images are 600 kB a message: give the sockets room (per namespace; ignored where not allowed).
-sysctl -qw net.core.rmem_max=16777216 net.core.rmem_default=16777216 2>/dev/null || true
+# Stereo images are 600 kB a message: give the receiving sockets room (per namespace; ignored where not allowed).
+sysctl -qw net.core.rmem_max=4194304 2>/dev/null || true
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -40 "$f"; done; exit 1; }
-url="udpm://239.255.76.67:7667?ttl=0"
+url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$url")
 
-"$vgrip" demo conveyor "${cell[@]}" --node tracker > "$work/tracker.log" 2>&1 & tracker=$!
+"$vgrip" tracker --lcm-url "$url" > "$work/tracker.log" 2>&1 & tracker=$!
 # The simulator process teaches the cell first and writes taught_cell.yaml; the plant-side planner
 # command then runs with that file (its place position: A1 swung away from the belt).
 "$vgrip" demo conveyor "${cell[@]}" --node sim --no-video --out "$work/out" > "$work/sim.log" 2>&1 & sim=$!

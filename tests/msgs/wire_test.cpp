@@ -129,6 +129,16 @@ sim_truth_t sim_truth() {
   return t;
 }
 
+step_ack_t step_ack() {
+  step_ack_t a{};
+  a.utime = 29;
+  a.seq = 3;
+  a.node = "tracker";
+  a.channel = "VGRIP_STEREO";
+  a.acked_seq = 41;
+  return a;
+}
+
 // Every message type: its encoding passes the wire check and decodes back to the same bytes; every
 // truncation and every trailing byte is refused without crashing.
 template <class T>
@@ -168,6 +178,7 @@ TEST_CASE("every message type round-trips and survives truncation, trailing byte
   round_trip(grip_status());
   round_trip(health());
   round_trip(sim_truth());
+  round_trip(step_ack());
 }
 
 TEST_CASE("hostile lengths are refused before anything is allocated", "[msgs]") {

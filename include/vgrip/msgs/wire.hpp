@@ -12,6 +12,7 @@
 #include "vgrip/grip_status_t.hpp"
 #include "vgrip/health_t.hpp"
 #include "vgrip/sim_truth_t.hpp"
+#include "vgrip/step_ack_t.hpp"
 #include "vgrip/stereo_image_t.hpp"
 
 namespace vgrip::msgs {
@@ -57,6 +58,7 @@ std::string validate(const features_t& m, Reject* why);
 std::string validate(const grip_status_t& m, Reject* why);
 std::string validate(const health_t& m, Reject* why);
 std::string validate(const sim_truth_t& m, Reject* why);
+std::string validate(const step_ack_t& m, Reject* why);
 
 /// check_wire, then LCM's decoder, then validate. On failure *detail says what, and out is unspecified.
 template <class T>

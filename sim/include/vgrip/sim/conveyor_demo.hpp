@@ -14,15 +14,18 @@
 
 namespace vgrip::sim {
 
-/// Which nodes this process runs: all three (lockstep over memq by default), or one of them, the others
-/// being other processes on the same LCM URL (the simulator then keeps pace with the wall clock).
-enum class DemoNode { All, Sim, Tracker, Planner };
+/// Which nodes this process runs: all three (lockstep over memq by default), or only the simulator, the
+/// tracker and planner being `vgrip tracker` and `vgrip planner run` processes on the same LCM URL (the
+/// simulator then keeps pace with the wall clock, or waits for their answers in lockstep).
+enum class DemoNode { All, Sim };
 
 struct ConveyorDemoConfig {
   DemoNode node = DemoNode::All;
-  bool realtime = false;      ///< pace the simulation against the wall clock (always with node = Sim)
-  double duration_s = 0;      ///< tracker and planner processes: wall seconds to run, 0 = until should_stop
-  std::function<bool()> should_stop;  ///< polled by the tracker and planner processes (signals)
+  bool realtime = false;      ///< pace the simulation against the wall clock (node = Sim: unless lockstep)
+  bool lockstep = false;      ///< node = Sim: step only when the tracker and planner processes have answered
+  double lockstep_timeout_s = 5;
+  std::string record;         ///< an LCM log of every message of the run ("" = none)
+  std::function<bool()> should_stop;  ///< polled every step: true ends the run (with its report)
   double belt_speed = 0.25;   ///< m/s
   int parts = 5;
   unsigned seed = 1;
@@ -31,6 +34,7 @@ struct ConveyorDemoConfig {
   double baseline = 0.22;     ///< stereo baseline, m
   double spawn_period_s = 7;  ///< a part is fed every this many seconds
   std::string lcm_url = "memq://";
+  std::string channel_prefix;  ///< before every channel name (two cells on one network)
   std::string out;            ///< folder for the report and pictures; empty: nothing written
   bool pictures = true, video = true;
   std::function<void(const std::string&)> progress;  ///< a line per event (part gripped, missed, ...)
@@ -78,6 +82,14 @@ DemoTeaching teach_demo_grip(const ConveyorDemoConfig& cfg);
 nodes::TrackerNodeConfig demo_tracker_config(const SimNodeConfig& cell);
 nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, const nodes::TaughtCell& taught,
                                              const SimNodeConfig& cell);
+
+/// Files in dir that run the demo cell's tracker and planner as processes: tracker.yaml and planner.yaml
+/// (`--config` files of `vgrip tracker` and `vgrip planner run`), with camera1.yaml, camera2.yaml
+/// (OpenCV), hand_eye.yaml (X_FC1, X_FC2 as `vgrip calibrate hand-eye` writes them) and the taught cell
+/// (taught_cell.yaml) they name; returns the file names. Every number is written in full, so the
+/// processes compute what the demo's own nodes do.
+std::vector<std::string> write_node_configs(const std::string& dir, const ConveyorDemoConfig& cfg,
+                                            const nodes::TaughtCell& taught);
 
 ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg);
 

@@ -5,11 +5,13 @@
 #pragma once
 
 #include <lcm/lcm-cpp.hpp>
+#include <functional>
 #include <memory>
 #include <random>
 
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/nodes/inbox.hpp"
+#include "vgrip/nodes/lockstep.hpp"
 #include "vgrip/sim/arm_controller.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
 
@@ -51,9 +53,12 @@ class SimNode {
   double time() const { return world_.time(); }
   std::int64_t utime() const;
   std::int64_t steps() const { return steps_; }
+  std::int64_t status_published() const { return status_seq_; }  ///< arm_status_t so far (the next one's seq)
+  std::int64_t images_published() const { return image_seq_; }   ///< stereo_image_t so far (the next one's seq)
   const World& world() const { return world_; }
   World& world() { return world_; }
   const nodes::Health& health() const { return health_; }
+  const msgs::Channels& channels() const { return cfg_.channels; }
   const ArmController& controller() const { return ctl_; }
   /// Puts a part (with its tags, rendered) at X_RW now; returns its id.
   int add_part(const Transform& X_RW);
@@ -82,5 +87,9 @@ class SimNode {
   std::int64_t steps_ = 0, status_seq_ = 0, image_seq_ = 0, health_seq_ = 0, last_command_seq_ = -1;
   double last_track_command_t_ = 0;
 };
+
+/// One step in lockstep: the step, then the gate's peers' answers to what it published (false: one
+/// did not answer in time, or stop()).
+bool step_in_lockstep(SimNode& sim, nodes::LockstepGate& gate, const std::function<bool()>& stop);
 
 }  // namespace vgrip::sim

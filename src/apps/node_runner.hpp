@@ -1,0 +1,30 @@
+// How a node process runs (`vgrip tracker`, `vgrip planner run`): live on an LCM URL until stopped,
+// optionally answering the simulator's lockstep; or fed from a recorded log (a file:// URL), every
+// recorded message in order over memq:// and as fast as the node goes, its outputs written to a log.
+#pragma once
+
+#include <functional>
+#include <lcm/lcm-cpp.hpp>
+#include <string>
+#include <vector>
+
+#include "vgrip/msgs/channels.hpp"
+
+namespace vgrip::apps {
+
+struct NodeRun {
+  std::string name;                  ///< for messages, and as it answers in lockstep
+  std::string lcm_url;               ///< a file:// URL (not mode=w): replay that log
+  std::string replay_out;            ///< replay: the node's outputs go to this LCM log
+  double duration = 0;               ///< live: wall seconds, 0 = until SIGINT/SIGTERM
+  bool lockstep = false;             ///< live: answer the channel below in step_ack_t
+  std::string stepping_channel;      ///< the input that paces the node (stereo for the tracker, arm status for the planner)
+  std::vector<std::string> outputs;  ///< the channels the node publishes: not fed back to it on replay
+  msgs::Channels channels;
+};
+
+/// `make` builds the node on the LCM it is given and returns a one-line status for the progress log; the
+/// status function owns the node (it ends before the LCM it runs on).
+int run_node(const NodeRun& r, const std::function<std::function<std::string()>(lcm::LCM&)>& make);
+
+}  // namespace vgrip::apps

@@ -1,0 +1,75 @@
+#include "tracker_command.hpp"
+
+#include <memory>
+
+#include "cell_files.hpp"
+#include "node_runner.hpp"
+#include "report_errors.hpp"
+#include "vgrip/camera/camera_io.hpp"
+#include "vgrip/nodes/tracker_node.hpp"
+#include "vgrip/sim/conveyor_demo.hpp"
+
+namespace vgrip::apps {
+
+namespace {
+struct TrackerArgs {
+  std::string lcm_url, prefix, replay_out, camera1, camera2, hand_eye;
+  std::vector<double> part_size{0.10, 0.08, 0.06};
+  double tag_fill = 0.5;
+  int first_tag_id = 0;
+  float quad_decimate = 3.0f;
+  double duration = 0;
+  bool lockstep = false;
+};
+
+int run_tracker(const TrackerArgs& a) {
+  // Without files, the demo cell's rig and part (what `vgrip demo conveyor --node sim` renders).
+  nodes::TrackerNodeConfig cfg = sim::demo_tracker_config(sim::demo_cell(sim::ConveyorDemoConfig{}));
+  if (!a.camera1.empty()) cfg.rig.c1 = load_camera(a.camera1);
+  if (!a.camera2.empty()) cfg.rig.c2 = load_camera(a.camera2);
+  if (!a.hand_eye.empty())
+    cfg.rig.X_C1C2 = hand_eye_from_file(a.hand_eye, "X_FC1").inverse() * hand_eye_from_file(a.hand_eye, "X_FC2");
+  cfg.part = BoxPartModel::with_tags(Vec3(a.part_size[0], a.part_size[1], a.part_size[2]), a.first_tag_id, a.tag_fill);
+  cfg.detector.quad_decimate = a.quad_decimate;
+  cfg.channels.prefix = a.prefix;
+  NodeRun r;
+  r.name = "tracker";
+  r.lcm_url = a.lcm_url;
+  r.replay_out = a.replay_out;
+  r.duration = a.duration;
+  r.lockstep = a.lockstep;
+  r.channels = cfg.channels;
+  r.stepping_channel = cfg.channels.stereo();
+  r.outputs = {cfg.channels.features(), cfg.channels.health()};
+  return run_node(r, [&](lcm::LCM& lcm) {
+    auto node = std::make_shared<nodes::TrackerNode>(lcm, cfg);
+    return [node] {
+      const nodes::TrackerNode& n = *node;
+      return std::to_string(n.health().received_count()) + " stereo pairs, " + std::to_string(n.published()) +
+             " features published, " + std::to_string(n.health().rejected_count()) + " rejected";
+    };
+  });
+}
+}  // namespace
+
+void add_tracker_command(CLI::App& app, int& exit_code) {
+  auto a = std::make_shared<TrackerArgs>();
+  CLI::App* c = app.add_subcommand("tracker", "The tracker node: AprilTags in both images, the part's pose by stereo, "
+                                              "features_t for each stereo pair");
+  c->add_option("--lcm-url", a->lcm_url, "LCM URL (default: LCM's own, UDP multicast with ttl=0); file://LOG replays a log");
+  c->add_option("--channel-prefix", a->prefix, "prefix of every channel");
+  c->add_option("--camera1", a->camera1, "camera 1 intrinsics: OpenCV or ROS camera YAML (default: the demo cell's)");
+  c->add_option("--camera2", a->camera2, "camera 2 intrinsics (default: the demo cell's)");
+  c->add_option("--hand-eye", a->hand_eye, "calib.yaml with X_FC1 and X_FC2 (vgrip calibrate hand-eye; default: the demo cell's)");
+  c->add_option("--part-size", a->part_size, "the box's edges along its x, y, z, m")->expected(3)->check(CLI::Range(0.01, 2.0));
+  c->add_option("--tag-fill", a->tag_fill, "tag side over each face's shorter side")->check(CLI::Range(0.1, 0.95));
+  c->add_option("--first-tag-id", a->first_tag_id, "AprilTag 36h11 ids of the faces +x -x +y -y +z -z: this and the next five")
+      ->check(CLI::Range(0, 581));
+  c->add_option("--quad-decimate", a->quad_decimate, "AprilTag quad search on an image this much smaller")->check(CLI::Range(1.0, 4.0));
+  c->add_option("--duration", a->duration, "wall seconds to run (default: until SIGTERM)");
+  c->add_flag("--lockstep", a->lockstep, "answer each stereo pair on VGRIP_LOCKSTEP (for vgrip sim --lockstep)");
+  c->add_option("--replay-out", a->replay_out, "with a file:// --lcm-url: LCM log the replayed tracker's outputs go to");
+  c->callback([a, &exit_code] { exit_code = report_errors("tracker", [&] { return run_tracker(*a); }); });
+}
+
+}  // namespace vgrip::apps

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Lockstep across processes: `vgrip tracker --lockstep` and `vgrip planner run --lockstep` (with the config
+# files the demo writes) and the demo's simulator with --node sim --lockstep, over LCM's UDP multicast in
+# a private network namespace, grip the part exactly as the one-process demo over memq:// does: the
+# ground truth of the two runs (flange and part poses, every 4 ms) is identical, byte for byte, until the
+# simulator process stops (it cannot see the planner's phase, so it stops once the part is placed;
+# the one-process run waits until the planner is back at Look). lcm-logger records the run; the
+# tracker and planner replayed from its log publish what they did live.
+# Usage: lockstep_multiprocess.sh VGRIP_BINARY LOG_DIFF_BINARY
+set -euo pipefail
+vgrip=$1
+log_diff=$2
+source "$(dirname "$0")/../support/netns.sh"
+sysctl -qw net.core.rmem_max=4194304 2>/dev/null || true
+work=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -30 "$f"; done; exit 1; }
+# Receivers need room for a whole 600 kB stereo pair while they are busy (the kernel default, 208 kB, drops
+# fragments when the simulator publishes faster than real time).
+url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+cell=(--parts 1 --speed 0.25 --seed 5 --no-video)
+
+"$vgrip" demo conveyor "${cell[@]}" --out "$work/ref" > "$work/ref.log" 2>&1 || fail "the one-process run"
+lcm-logger --lcm-url="$url" --quiet "$work/wire.lcmlog" > "$work/logger.log" 2>&1 & logger=$!
+"$vgrip" tracker --config "$work/ref/tracker.yaml" --lcm-url "$url" --lockstep > "$work/tracker.log" 2>&1 & tracker=$!
+"$vgrip" planner run --config "$work/ref/planner.yaml" --lcm-url "$url" --lockstep > "$work/planner.log" 2>&1 & planner=$!
+"$vgrip" demo conveyor "${cell[@]}" --out "$work/steps" --node sim --lockstep --lcm-url "$url" > "$work/sim.log" 2>&1 \
+  || fail "the simulator process"
+kill -TERM $tracker $planner
+wait $tracker || fail "tracker did not exit cleanly"
+wait $planner || fail "planner did not exit cleanly"
+kill -INT $logger
+wait $logger || true
+grep -q "gripped 1 of 1" "$work/sim.log" || fail "the part was not gripped across processes"
+grep "grasp error" "$work/ref.log" "$work/sim.log"
+if grep -q "did not answer" "$work/sim.log"; then fail "a lockstep answer was missing"; fi
+rows=$(wc -l < "$work/steps/truth.csv")
+[ "$rows" -gt 2000 ] || fail "the lockstep run's truth has only $rows rows"
+head -n "$rows" "$work/ref/truth.csv" | cmp - "$work/steps/truth.csv" || fail "the runs differ"
+echo "truth.csv: $rows rows ($(tail -1 "$work/steps/truth.csv" | cut -d, -f1) s), identical"
+"$vgrip" tracker --config "$work/ref/tracker.yaml" --lcm-url "file://$work/wire.lcmlog" --replay-out "$work/tracker.lcmlog"
+"$vgrip" planner run --config "$work/ref/planner.yaml" --lcm-url "file://$work/wire.lcmlog" --replay-out "$work/planner.lcmlog"
+"$log_diff" "$work/wire.lcmlog" "$work/tracker.lcmlog" VGRIP_FEATURES || fail "the tracker replayed from lcm-logger's log differs"
+"$log_diff" "$work/wire.lcmlog" "$work/planner.lcmlog" VGRIP_ARM_COMMAND || fail "the planner replayed from lcm-logger's log differs"
+echo PASS

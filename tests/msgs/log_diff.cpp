@@ -1,0 +1,56 @@
+// Test helper: do two LCM logs hold the same messages, in the same order, on the given channels?
+// features_t are compared without processing_ms (a wall-clock time). Exit 0 when they do, 1 with the
+// first difference when not, 2 on bad arguments.
+// Usage: log_diff A.log B.log CHANNEL [CHANNEL ...]
+#include <lcm/lcm-cpp.hpp>
+
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "vgrip/msgs/convert.hpp"
+
+namespace {
+using Bytes = std::vector<std::uint8_t>;
+
+Bytes comparable(const std::uint8_t* data, int len) {
+  vgrip::features_t f;
+  if (vgrip::msgs::decode(data, len, f, vgrip::msgs::WireLimits{}) == vgrip::msgs::Reject::None) {
+    f.processing_ms = 0;
+    return vgrip::msgs::encode(f);
+  }
+  return Bytes(data, data + len);
+}
+
+bool read(const char* path, const std::vector<std::string>& channels, std::map<std::string, std::vector<Bytes>>& out) {
+  lcm::LogFile log(path, "r");
+  if (!log.good()) return std::fprintf(stderr, "log_diff: cannot read %s\n", path), false;
+  for (const std::string& c : channels) out[c];
+  while (const lcm::LogEvent* ev = log.readNextEvent())
+    if (out.count(ev->channel)) out[ev->channel].push_back(comparable(static_cast<const std::uint8_t*>(ev->data), ev->datalen));
+  return true;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 4) return std::fprintf(stderr, "usage: log_diff A.log B.log CHANNEL [CHANNEL ...]\n"), 2;
+  const std::vector<std::string> channels(argv + 3, argv + argc);
+  std::map<std::string, std::vector<Bytes>> a, b;
+  if (!read(argv[1], channels, a) || !read(argv[2], channels, b)) return 2;
+  int status = 0;
+  for (const std::string& c : channels) {
+    const std::vector<Bytes>&ma = a[c], &mb = b[c];
+    std::size_t same = 0;
+    while (same < ma.size() && same < mb.size() && ma[same] == mb[same]) ++same;
+    if (ma.size() == mb.size() && same == ma.size()) {
+      std::printf("%s: %zu messages, identical\n", c.c_str(), ma.size());
+      if (ma.empty()) status = 1;  // nothing compared is no evidence
+    } else {
+      std::printf("%s: %zu vs %zu messages, the first %zu identical, then they differ\n", c.c_str(), ma.size(), mb.size(), same);
+      status = 1;
+    }
+  }
+  return status;
+}
