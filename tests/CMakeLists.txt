@@ -82,6 +82,21 @@ if(VGRIP_BUILD_APPS)
   add_test(NAME "apps: demo conveyor refuses --node sim without --lcm-url"
     COMMAND vgrip demo conveyor --node sim --out demo-x)
   set_tests_properties("apps: demo conveyor refuses --node sim without --lcm-url" PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME "apps: --config: the command line wins over the file"
+    COMMAND sh -c "printf 'duration: 300\nlcm_url: memq://\n' > cli-config.yaml && $<TARGET_FILE:vgrip> sim --config cli-config.yaml --duration 1.2")
+  set_tests_properties("apps: --config: the command line wins over the file" PROPERTIES
+    PASS_REGULAR_EXPRESSION "sim: t =   1.0 s" TIMEOUT 30)
+  add_test(NAME "apps: --config refuses a key that is not an option"
+    COMMAND sh -c "printf 'belt_sped: 0.3\n' > typo-config.yaml && $<TARGET_FILE:vgrip> sim --config typo-config.yaml --lcm-url memq:// --duration 1")
+  set_tests_properties("apps: --config refuses a key that is not an option" PROPERTIES
+    PASS_REGULAR_EXPRESSION "'belt_sped' is not an option of vgrip sim")
+  add_test(NAME "apps: tracker refuses --replay-out without a log to replay"
+    COMMAND vgrip tracker --lcm-url memq:// --replay-out x.lcmlog)
+  set_tests_properties("apps: tracker refuses --replay-out without a log to replay" PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME "apps: planner run refuses a place position of five joints"
+    COMMAND vgrip planner run --taught does-not-matter.yaml --place-deg "0 0 0 0 0" --lcm-url memq://)
+  set_tests_properties("apps: planner run refuses a place position of five joints" PROPERTIES
+    PASS_REGULAR_EXPRESSION "6 joint angles")
   add_test(NAME "apps: sim refuses a bad scenario"
     COMMAND sh -c "printf 'belt_speed: fast\\n' > bad-scenario.yaml && $<TARGET_FILE:vgrip> sim --config bad-scenario.yaml --lcm-url memq:// --duration 1")
   set_tests_properties("apps: sim refuses a bad scenario" PROPERTIES WILL_FAIL TRUE)

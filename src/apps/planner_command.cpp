@@ -83,7 +83,6 @@ int run_teach(const PlannerArgs& a) {
 
 int run_planner(const PlannerArgs& a) {
   nodes::PlannerNodeConfig cfg;
-  cfg.taught = nodes::load_taught_cell(a.taught);
   cfg.method = a.method == "15b" ? nodes::GripMethod::Relative15b : nodes::GripMethod::Exterior15a;
   cfg.predict = !a.no_predict;
   cfg.channels.prefix = a.prefix;
@@ -94,6 +93,7 @@ int run_planner(const PlannerArgs& a) {
   for (int i = 0; i < 6; ++i) cfg.q_place[i] = a.place_rad.empty() ? a.place_deg[i] * M_PI / 180 : a.place_rad[i];
   const std::string lim = cfg.limits.violation(cfg.q_place);
   if (!lim.empty()) throw std::invalid_argument("place position: " + lim);
+  cfg.taught = nodes::load_taught_cell(a.taught);
   NodeRun r;
   r.name = "planner";
   r.lcm_url = a.lcm_url;
