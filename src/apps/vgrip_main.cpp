@@ -8,6 +8,7 @@
 #include "planner_command.hpp"
 #include "sim_command.hpp"
 #include "tracker_command.hpp"
+#include "verify_command.hpp"
 #include "vgrip/bench/math_bench.hpp"
 #include "yaml_config.hpp"
 
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
   vgrip::apps::add_tracker_command(app, exit_code);
   vgrip::apps::add_demo_command(app, exit_code);
   vgrip::apps::add_planner_command(app, exit_code);
+  vgrip::apps::add_verify_command(app, exit_code);
   vgrip::bench::add_bench_command(app, exit_code);
   CLI11_PARSE(app, argc, argv);
   return exit_code;

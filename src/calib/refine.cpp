@@ -161,29 +161,27 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
 
 namespace {
 
-// Eq. (19) for given hand-eye frames, over stations that both cameras saw.
+// Eq. (19) for given hand-eye frames, over the stations of the views.
 class RepeatabilityCriterion {
  public:
-  explicit RepeatabilityCriterion(const CalibDataset& d) : d_(d) {
-    for (std::size_t k = 0; k < d.stations.size(); ++k) {
-      const CalibStation& s = d.stations[k];
-      if (!s.pixels.count("C1") || !s.pixels.count("C2")) continue;
+  explicit RepeatabilityCriterion(const StereoViews& v) : c1_(v.c1), c2_(v.c2) {
+    for (std::size_t k = 0; k < v.X_RF.size() && k < v.pixels.size(); ++k) {
       std::vector<std::pair<Vec2, Vec2>> xn;
-      for (std::size_t i = 0; i < s.pixels.at("C1").size(); ++i) {
-        const auto a = d.cameras.at("C1").undistort(s.pixels.at("C1")[i]);
-        const auto b = d.cameras.at("C2").undistort(s.pixels.at("C2")[i]);
+      for (const auto& [p1, p2] : v.pixels[k]) {
+        const auto a = c1_.undistort(p1);
+        const auto b = c2_.undistort(p2);
         if (!a || !b) break;
         xn.emplace_back(*a, *b);
       }
-      if (xn.size() != s.pixels.at("C1").size()) continue;
-      X_RF_.push_back(s.X_RF);
+      if (xn.size() != v.pixels[k].size() || (!xn_.empty() && xn.size() != xn_[0].size())) continue;
+      X_RF_.push_back(v.X_RF[k]);
       xn_.push_back(std::move(xn));
     }
   }
   std::size_t stations() const { return xn_.size(); }
 
   double operator()(const Transform& X_FC1, const Transform& X_FC2) const {
-    StereoRig rig{d_.cameras.at("C1"), d_.cameras.at("C2"), X_FC1.inverse() * X_FC2};
+    StereoRig rig{c1_, c2_, X_FC1.inverse() * X_FC2};
     const StereoTriangulator tri(rig);
     TriangulationOptions o;
     o.method = TriangulationMethod::Linear;  // eq. (14), as the chapter measured
@@ -205,7 +203,7 @@ class RepeatabilityCriterion {
   }
 
  private:
-  const CalibDataset& d_;
+  PinholeCamera c1_, c2_;
   std::vector<Transform> X_RF_;
   std::vector<std::vector<std::pair<Vec2, Vec2>>> xn_;
 };
@@ -232,7 +230,28 @@ int bits_for(double range, double precision) {
 
 }  // namespace
 
+StereoViews stereo_views(const CalibDataset& d) {
+  StereoViews v;
+  if (!d.cameras.count("C1") || !d.cameras.count("C2")) return v;
+  v.c1 = d.cameras.at("C1");
+  v.c2 = d.cameras.at("C2");
+  for (const CalibStation& s : d.stations) {
+    if (!s.pixels.count("C1") || !s.pixels.count("C2") || s.pixels.at("C1").size() != s.pixels.at("C2").size()) continue;
+    std::vector<std::pair<Vec2, Vec2>> px;
+    for (std::size_t i = 0; i < s.pixels.at("C1").size(); ++i) px.emplace_back(s.pixels.at("C1")[i], s.pixels.at("C2")[i]);
+    v.X_RF.push_back(s.X_RF);
+    v.pixels.push_back(std::move(px));
+  }
+  return v;
+}
+
 GaResult refine_ga(const CalibDataset& d, const RigCalibration& init, const GaOptions& opt) {
+  GaResult out = refine_ga(stereo_views(d), init, opt);
+  if (out.ok) out.calib.X_target = estimate_target(d, out.calib);
+  return out;
+}
+
+GaResult refine_ga(const StereoViews& views, const RigCalibration& init, const GaOptions& opt) {
   GaResult out;
   out.calib = init;
   out.calib.method = init.method + "+ga";
@@ -244,7 +263,7 @@ GaResult refine_ga(const CalibDataset& d, const RigCalibration& init, const GaOp
     out.message = "GA: population must exceed elite + 1 and generations be >= 1";
     return out;
   }
-  const RepeatabilityCriterion crit(d);
+  const RepeatabilityCriterion crit(views);
   if (crit.stations() < 2) {
     out.message = "GA needs at least 2 stations seen by both cameras";
     return out;
@@ -330,7 +349,6 @@ GaResult refine_ga(const CalibDataset& d, const RigCalibration& init, const GaOp
   out.f_final_m = f[best];
   out.calib.X_hand["C1"] = corrected(f1, out.corrections);
   out.calib.X_hand["C2"] = corrected(f2, out.corrections + 6);
-  out.calib.X_target = estimate_target(d, out.calib);
   out.ok = true;
   return out;
 }

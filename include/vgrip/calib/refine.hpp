@@ -4,6 +4,8 @@
 
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "vgrip/calib/rig_calibration.hpp"
 
@@ -46,5 +48,17 @@ struct GaResult {
   int bits = 0;
 };
 GaResult refine_ga(const CalibDataset& d, const RigCalibration& init, const GaOptions& opt = {});
+
+/// What eq. (19) measures: the same fixed points seen by both cameras from several stations (the
+/// chapter's GA ran on N = 3 object features from K = 10 vantage points, not on the chessboard).
+struct StereoViews {
+  PinholeCamera c1, c2;
+  std::vector<Transform> X_RF;
+  std::vector<std::vector<std::pair<Vec2, Vec2>>> pixels;  ///< per station, per point: (C1, C2) as measured
+};
+/// The stations of a dataset that both cameras saw, as views of the target's corners.
+StereoViews stereo_views(const CalibDataset& d);
+/// The GA on such views; X_target of the result is left as init's.
+GaResult refine_ga(const StereoViews& views, const RigCalibration& init, const GaOptions& opt = {});
 
 }  // namespace vgrip
