@@ -22,6 +22,7 @@ struct VerifyArgs {
   int object_positions = 3, vantage_points = 10, ga_generations = 300;
   double noise_px = 0.5, robot_noise_mm = 0, robot_noise_deg = 0, feature_size = 0.12;
   unsigned seed = 1;
+  bool images = false;
   std::string method = "tsai", out;
 };
 
@@ -152,6 +153,7 @@ int run_verify(const VerifyArgs& a) {
   o.baselines = a.baselines;
   o.object_positions = a.object_positions;
   o.feature_size = a.feature_size;
+  o.images = a.images;
   o.vantage_points = a.vantage_points;
   o.noise_px = a.noise_px;
   o.robot_noise_mm = a.robot_noise_mm;
@@ -169,9 +171,10 @@ int run_verify(const VerifyArgs& a) {
                   {"noise_px", a.noise_px}, {"robot_noise_mm", a.robot_noise_mm}, {"robot_noise_deg", a.robot_noise_deg},
                   {"method", a.method}, {"ga_generations", a.ga_generations}, {"seed", a.seed}, {"focus_m", o.focus},
                   {"distance_m", {o.min_distance, o.max_distance}}, {"yaw_deg", {o.min_yaw_deg, o.max_yaw_deg}},
-                  {"pitch_deg", {o.min_pitch_deg, o.max_pitch_deg}}, {"triangulation", "eq. (14), linear"}};
+                  {"pitch_deg", {o.min_pitch_deg, o.max_pitch_deg}}, {"triangulation", "eq. (14), linear"},
+                  {"features", a.images ? "rendered images, AprilTag centres" : "camera model with pixel noise"}};
   nlohmann::json feats = nlohmann::json::array();
-  for (const Vec3& f : experiment_features_O(a.feature_size)) feats.push_back({f.x() * 1e3, f.y() * 1e3, f.z() * 1e3});
+  for (const Vec3& f : r.features_O) feats.push_back({f.x() * 1e3, f.y() * 1e3, f.z() * 1e3});
   j["features_O_mm"] = feats;
   j["what"] = {{"repeatability", "per coordinate, |pose_k - pose_1| over the vantage points k >= 2 of an object position (the chapter's measure); worst over the object positions"},
                {"iso9283_rp", "RP = mean + 3 s of the distances to the barycentre (mm); 3 s of each angle (deg, the largest of A, B, C)"},
@@ -181,7 +184,9 @@ int run_verify(const VerifyArgs& a) {
   std::ostringstream summary;
   char line[256];
   summary << "vgrip verify: object pose from 3 stereo features, " << a.object_positions << " object positions x " << a.vantage_points
-          << " vantage points per baseline, " << a.noise_px << " px noise\n";
+          << " vantage points per baseline, "
+          << (a.images ? std::string("features from rendered images (AprilTag centres)") : std::to_string(a.noise_px).substr(0, 4) + " px noise")
+          << "\n";
   bool all_goals = true;
   for (const BaselineResult& br : r.baselines) {
     nlohmann::json jb;
@@ -262,6 +267,8 @@ void add_verify_command(CLI::App& app, int& exit_code) {
   c->add_option("--method", a->method, "closed-form hand-eye before the GA")->check(CLI::IsMember({"tsai", "park", "daniilidis"}));
   c->add_option("--ga-generations", a->ga_generations, "GA generations (the chapter: 300)")->check(CLI::Range(1, 10000));
   c->add_option("--seed", a->seed, "seed of the scene and the noise");
+  c->add_flag("--images", a->images, "features from rendered images through the AprilTag detector (the centres of three "
+                                     "small tags) instead of the camera model with --noise-px");
   c->add_option("--out", a->out, "folder for report.json, fig11.png, fig12.png, summary.txt")->required();
   c->callback([a, &exit_code] { exit_code = report_errors("verify", [&] { return run_verify(*a); }); });
 }

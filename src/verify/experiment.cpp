@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -14,6 +16,9 @@
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/pose/multiview.hpp"
 #include "vgrip/stereo/triangulator.hpp"
+#include "vgrip/vision/part_model.hpp"
+#include "vgrip/vision/render.hpp"
+#include "vgrip/vision/tag_detector.hpp"
 
 namespace vgrip {
 
@@ -153,8 +158,25 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
   };
   ExperimentResult res;
   res.options = opt;
+  // With images: a box whose top face carries a small AprilTag centred on each feature (ids 0, 1, 2); a
+  // feature's pixel is its tag's centre, found by the tag detector in the rendered images.
   const std::array<Vec3, 3> feat = experiment_features_O(opt.feature_size);
+  const double k = opt.feature_size / 0.12, tag_size = 0.025 * k;
+  BoxPartModel part = BoxPartModel::with_tags(k * Vec3(0.18, 0.15, 0.05), 0, 0.5);
+  const Transform X_WO = make_transform(Mat3::Identity(), Vec3(0, 0, 0.5 * part.size.z()));  // O on the top face
+  part.tags.clear();
+  for (int i = 0; i < 3; ++i) {
+    TagPlacement t;
+    t.id = i;
+    t.texture = apriltag_36h11_texture(i, 10);
+    t.size = tag_size;
+    t.X_WT = X_WO * make_transform(Vec3(1, -1, -1).asDiagonal().toDenseMatrix(), feat[i]);  // x right, y down, z into the part
+    part.tags.push_back(t);
+  }
   const Vec3 centre_O = (feat[0] + feat[1] + feat[2]) / 3.0;
+  res.features_O = feat;
+  TagDetector detector;
+  std::mt19937 image_rng(opt.seed + 7);
   std::mt19937 rng(opt.seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::normal_distribution<double> pxn(0.0, 1.0);
@@ -177,6 +199,9 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
     so.seed = opt.seed + static_cast<unsigned>(std::lround(baseline * 1e3));
     const SynthDataset synth = make_synth_dataset(so);
     const PinholeCamera c1 = synth.data.cameras.at("C1"), c2 = synth.data.cameras.at("C2");
+    std::unique_ptr<CameraRenderer> r1, r2;
+    if (opt.images) r1 = std::make_unique<CameraRenderer>(c1), r2 = std::make_unique<CameraRenderer>(c2);
+    int undetected = 0;
     const ClosedFormRig cf = calibrate_closed_form(synth.data, opt.method);
     if (!cf.ok()) throw std::runtime_error(head + "closed-form hand-eye failed: " + cf.message);
     LsqOptions lo;
@@ -209,16 +234,46 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
         const Transform X_RC2 = X_RC1 * X_C1C2_true;
         Vp vp;
         bool seen = true;
+        // With images a whole tag, white border included, must be in both views around each feature.
+        const double margin = 10 + (opt.images ? 0.8 * tag_size * c1.intr.fx / std::max(0.1, d) : 0.0);
         for (int i = 0; i < 3 && seen; ++i) {
           const auto a = c1.project(X_RC1.inverse() * (X_RO[j] * feat[i]));
           const auto b = c2.project(X_RC2.inverse() * (X_RO[j] * feat[i]));
-          seen = a && b && c1.in_image(*a, 10) && c2.in_image(*b, 10);
+          seen = a && b && c1.in_image(*a, margin) && c2.in_image(*b, margin);
           if (seen) {
             vp.px1[i] = *a + opt.noise_px * Vec2(pxn(rng), pxn(rng));
             vp.px2[i] = *b + opt.noise_px * Vec2(pxn(rng), pxn(rng));
           }
         }
         if (!seen) continue;
+        if (opt.images) {  // the same view rendered, the features found by the tag detector
+          const Transform X_RW = X_RO[j] * X_WO.inverse();
+          // A tag's centre: where its diagonals cross, in undistorted coordinates, put back through the lens.
+          const auto centres = [&](const CameraRenderer& r, const Transform& X_RC, std::array<Vec2, 3>& px) {
+            const GrayImage img = r.render(part.quads(X_RC.inverse() * X_RW), 160, opt.noise_gray, image_rng);
+            int found = 0;
+            for (const TagDetection& t : detector.detect(img)) {
+              if (t.id < 0 || t.id > 2) continue;
+              std::array<Vec2, 4> xn;
+              for (int c = 0; c < 4; ++c) {
+                const auto u = r.camera().undistort(t.corners[c]);
+                if (!u) return false;
+                xn[c] = *u;
+              }
+              const Eigen::Vector3d l1 = xn[0].homogeneous().cross(xn[2].homogeneous());
+              const Eigen::Vector3d l2 = xn[1].homogeneous().cross(xn[3].homogeneous());
+              const Eigen::Vector3d x = l1.cross(l2);
+              if (std::abs(x.z()) < 1e-12) return false;
+              px[t.id] = r.camera().pixel_from_normalized(x.head<2>() / x.z());
+              found |= 1 << t.id;
+            }
+            return found == 7;
+          };
+          if (!centres(*r1, X_RC1, vp.px1) || !centres(*r2, X_RC2, vp.px2)) {
+            ++undetected;
+            continue;
+          }
+        }
         vp.X_RF = X_RC1 * synth.X_FC1.inverse();
         vp.distance_mm = (X_RC1.translation() - X_RO[j].translation()).norm() * 1e3;
         vp.yaw_deg = yaw / kDeg;
@@ -227,6 +282,7 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
       }
     }
 
+    if (undetected > 0) say(head + std::to_string(undetected) + " rendered vantage points without the tag in both images drawn again");
     // The chapter's GA on the first object position's stereo views only.
     StereoViews views;
     views.c1 = c1;

@@ -105,3 +105,23 @@ TEST_CASE("the experiment refuses options it cannot run", "[verify]") {
   o.baselines = {2.0};
   CHECK_THROWS_AS(run_experiment(o), std::invalid_argument);
 }
+
+TEST_CASE("the experiment with rendered images: tag centres through the detector measure the pose", "[verify]") {
+  ExperimentOptions o;
+  o.baselines = {0.33};
+  o.object_positions = 1;
+  o.vantage_points = 3;
+  o.ga_generations = 20;
+  o.images = true;
+  o.feature_size = 0.06;
+  const ExperimentResult r = run_experiment(o);
+  const BaselineResult& b = r.baselines.at(0);
+  REQUIRE(b.ops.at(0).vps.size() == 3);
+  // With the true calibration, what is left is the detector's corner error: well under the chapter's +-1 mm / +-1 deg.
+  const int tv = static_cast<int>(Variant::TrueVgrip);
+  CHECK(b.worst_repeat_mm[tv] < 0.3);
+  CHECK(b.worst_repeat_deg[tv] < 0.3);
+  CHECK(b.worst_ap_mm[tv] < 0.3);
+  // The features are the tag centres on the object's top face: the triangle of the camera-model runs.
+  for (int i = 0; i < 3; ++i) CHECK((r.features_O[i] - experiment_features_O(0.06)[i]).norm() < 1e-12);
+}

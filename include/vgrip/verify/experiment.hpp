@@ -20,9 +20,12 @@ struct ExperimentOptions {
   std::vector<double> baselines{0.45, 0.33, 0.22};  ///< m, the chapter's Baselines 1, 2, 3
   int object_positions = 3;
   double feature_size = 0.12;        ///< m, the features' triangle (experiment_features_O); it must fit the
-                                     ///< view of both cameras at the vantage points
+                                     ///< view of both cameras at the vantage points. With images a tag
+                                     ///< (25 mm at 0.12) is centred on each feature
   int vantage_points = 10;
-  double noise_px = 0.5;
+  double noise_px = 0.5;             ///< features from the camera model: pixel noise (sigma)
+  bool images = false;               ///< features from rendered images through the tag detector instead
+  double noise_gray = 2.0;           ///< images: grey-level noise (sigma)
   double focus = 0.40;               ///< m, where the cameras converge (the chapter focused at 400 mm)
   double min_distance = 0.25, max_distance = 0.60;  ///< camera 1 to the object, m
   double min_yaw_deg = -50, max_yaw_deg = 100;      ///< camera yaw (KUKA A) at the vantage points
@@ -108,6 +111,7 @@ struct BaselineResult {
 
 struct ExperimentResult {
   ExperimentOptions options;
+  std::array<Vec3, 3> features_O;  ///< the object's features as measured (the triangle, or the tag's corners)
   std::vector<BaselineResult> baselines;
   double seconds = 0;
 };
