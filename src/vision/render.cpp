@@ -173,13 +173,16 @@ GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::ui
     }
     vpImage<unsigned char> tex(static_cast<unsigned>(t.height), static_cast<unsigned>(t.width));
     std::copy(t.pixels.begin(), t.pixels.end(), tex.bitmap);
-    // vpImageSimulator pins the quad's corners to the centres of the corner texels: move them half a
-    // texel inwards so the texture's edges land on the quad's edges.
+    // vpImageSimulator pins the quad's corners to the centres of the corner texels and paints only
+    // inside them: move them half a texel inwards so the texture's content lands where it belongs (a
+    // tag's black square). A uniform texture (a face's paint) has no content to place: it keeps the
+    // quad's own corners, or a 4x4 paint would cover only 3/4 of its face.
     auto at = [&](double a, double b) {
       return (1 - a) * (1 - b) * q->corners_C[0] + a * (1 - b) * q->corners_C[1] + a * b * q->corners_C[2] +
              (1 - a) * b * q->corners_C[3];
     };
-    const double ea = 0.5 / t.width, eb = 0.5 / t.height;
+    const bool uniform = std::all_of(t.pixels.begin(), t.pixels.end(), [&](std::uint8_t p) { return p == t.pixels.front(); });
+    const double ea = uniform ? 0.0 : 0.5 / t.width, eb = uniform ? 0.0 : 0.5 / t.height;
     const Vec3 inset[4] = {at(ea, eb), at(1 - ea, eb), at(1 - ea, 1 - eb), at(ea, 1 - eb)};
     std::vector<vpPoint> X;
     for (const Vec3& p : inset) X.emplace_back(p.x(), p.y(), p.z());

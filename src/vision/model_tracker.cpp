@@ -1,0 +1,214 @@
+#include "vgrip/vision/model_tracker.hpp"
+
+#include <visp3/core/vpCameraParameters.h>
+#include <visp3/core/vpHomogeneousMatrix.h>
+#include <visp3/core/vpImage.h>
+#include <visp3/mbt/vpMbGenericTracker.h>
+#include <visp3/me/vpMe.h>
+
+#include <array>
+#include <cstdint>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <unistd.h>
+#include <vector>
+
+namespace vgrip {
+
+namespace {
+
+vpHomogeneousMatrix to_visp(const Transform& X) {
+  vpHomogeneousMatrix M;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) M[r][c] = X(r, c);
+  return M;
+}
+
+Transform from_visp(const vpHomogeneousMatrix& M) {
+  Mat3 R;
+  Vec3 t;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) R(r, c) = M[r][c];
+    t[r] = M[r][3];
+  }
+  return make_transform(nearest_rotation(R), t);
+}
+
+/// The box as a ViSP .cao model: 8 corners, 6 faces wound counter-clockwise seen from outside.
+std::string box_cao(const Vec3& size) {
+  std::array<Vec3, 8> v;
+  for (int i = 0; i < 8; ++i)
+    v[i] = 0.5 * Vec3((i & 1) ? size.x() : -size.x(), (i & 2) ? size.y() : -size.y(), (i & 4) ? size.z() : -size.z());
+  // Each face: its outward normal axis and the 4 corners on it, put in order around the face.
+  std::string faces;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sign : {-1, 1}) {
+      std::vector<int> f;
+      for (int i = 0; i < 8; ++i)
+        if ((v[i][axis] > 0) == (sign > 0)) f.push_back(i);
+      const Vec3 n = static_cast<double>(sign) * Vec3::Unit(axis);
+      const Vec3 c = 0.25 * (v[f[0]] + v[f[1]] + v[f[2]] + v[f[3]]);
+      const Vec3 e1 = (v[f[0]] - c).normalized(), e2 = n.cross(e1);
+      std::sort(f.begin(), f.end(), [&](int a, int b) {
+        return std::atan2((v[a] - c).dot(e2), (v[a] - c).dot(e1)) < std::atan2((v[b] - c).dot(e2), (v[b] - c).dot(e1));
+      });  // counter-clockwise about the outward normal
+      faces += "4 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) + " " +
+               std::to_string(f[3]) + "\n";
+    }
+  std::string s = "V1\n# 3D points\n8\n";
+  for (const Vec3& p : v) s += std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
+  s += "# 3D lines\n0\n# Faces from 3D lines\n0\n# Faces from 3D points\n6\n" + faces;
+  s += "# 3D cylinders\n0\n# 3D circles\n0\n";
+  return s;
+}
+
+}  // namespace
+
+struct ModelTracker::Impl {
+  StereoRig rig;
+  ModelTrackerConfig cfg;
+  vpMbGenericTracker tracker{2, vpMbGenericTracker::EDGE_TRACKER};
+  // The undistortion warp of each camera: for every pixel of the ideal image (the camera's K, no
+  // distortion, no skew), the top-left source pixel (-1: outside) and bilinear weights in 1/256.
+  std::array<std::vector<std::int32_t>, 2> idx;
+  std::array<std::vector<std::uint8_t>, 2> wx, wy;
+  std::array<vpImage<unsigned char>, 2> ideal;
+  bool tracking = false;
+  std::string error;
+
+  void warp(int k, const GrayImage& in) {
+    const PinholeCamera& cam = k == 0 ? rig.c1 : rig.c2;
+    if (in.width != cam.width || in.height != cam.height || in.pixels.size() != static_cast<std::size_t>(in.width) * in.height)
+      throw std::invalid_argument("model tracker: an image of " + std::to_string(in.width) + "x" + std::to_string(in.height) +
+                                  " for a " + std::to_string(cam.width) + "x" + std::to_string(cam.height) + " camera");
+    unsigned char* out = ideal[k].bitmap;
+    const std::uint8_t* src = in.pixels.data();
+    const std::size_t n = idx[k].size(), w = static_cast<std::size_t>(in.width);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t j = idx[k][i];
+      if (j < 0) {
+        out[i] = 0;
+        continue;
+      }
+      const int ax = wx[k][i], ay = wy[k][i];
+      const int top = src[j] * (256 - ax) + src[j + 1] * ax, bottom = src[j + w] * (256 - ax) + src[j + w + 1] * ax;
+      out[i] = static_cast<unsigned char>((top * (256 - ay) + bottom * ay + 32768) >> 16);
+    }
+  }
+};
+
+ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const ModelTrackerConfig& cfg)
+    : impl_(std::make_unique<Impl>()) {
+  rig.c1.validate();
+  rig.c2.validate();
+  if (!(box_size.minCoeff() > 0) || !box_size.allFinite()) throw std::invalid_argument("model tracker: the box needs a positive size");
+  Impl& m = *impl_;
+  m.rig = rig;
+  m.cfg = cfg;
+  vpCameraParameters K[2];
+  for (int k = 0; k < 2; ++k) {
+    const PinholeCamera& cam = k == 0 ? rig.c1 : rig.c2;
+    K[k].initPersProjWithoutDistortion(cam.intr.fx, cam.intr.fy, cam.intr.cx, cam.intr.cy);
+    const std::size_t n = static_cast<std::size_t>(cam.width) * cam.height;
+    m.idx[k].assign(n, -1);
+    m.wx[k].assign(n, 0);
+    m.wy[k].assign(n, 0);
+    for (int v = 0, i = 0; v < cam.height; ++v)
+      for (int u = 0; u < cam.width; ++u, ++i) {
+        const Vec2 px = cam.pixel_from_normalized(Vec2((u - cam.intr.cx) / cam.intr.fx, (v - cam.intr.cy) / cam.intr.fy));
+        const double x0 = std::floor(px.x()), y0 = std::floor(px.y());
+        if (!(x0 >= 0 && y0 >= 0 && x0 + 1 < cam.width && y0 + 1 < cam.height)) continue;
+        m.idx[k][i] = static_cast<std::int32_t>(y0) * cam.width + static_cast<std::int32_t>(x0);
+        m.wx[k][i] = static_cast<std::uint8_t>(std::min(255.0, std::round((px.x() - x0) * 256)));
+        m.wy[k][i] = static_cast<std::uint8_t>(std::min(255.0, std::round((px.y() - y0) * 256)));
+      }
+    m.ideal[k].resize(static_cast<unsigned>(cam.height), static_cast<unsigned>(cam.width), 0);
+  }
+  // ViSP reads its models from files only: write this box's once, to a private temporary file.
+  static std::atomic<int> counter{0};
+  const std::filesystem::path cao = std::filesystem::temp_directory_path() /
+                                    ("vgrip_box_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".cao");
+  std::ofstream(cao) << box_cao(box_size);
+  // loadModel prints the model's summary to std::cout even when not verbose: keep it off the output.
+  std::ostringstream quiet;
+  std::streambuf* out = std::cout.rdbuf(quiet.rdbuf());
+  try {
+    m.tracker.loadModel(cao.string(), cao.string(), false);
+  } catch (...) {
+    std::cout.rdbuf(out);
+    std::filesystem::remove(cao);
+    throw;
+  }
+  std::cout.rdbuf(out);
+  std::filesystem::remove(cao);
+  m.tracker.setCameraParameters(K[0], K[1]);
+  std::map<std::string, vpHomogeneousMatrix> X;
+  X["Camera1"] = vpHomogeneousMatrix();
+  X["Camera2"] = to_visp(rig.X_C1C2.inverse());
+  m.tracker.setCameraTransformationMatrix(X);
+  vpMe me;
+  me.setMaskSize(5);
+  me.setMaskNumber(180);
+  me.setRange(static_cast<unsigned>(cfg.edge_range_px));
+  me.setThreshold(10000);
+  me.setMu1(0.5);
+  me.setMu2(0.5);
+  me.setSampleStep(cfg.edge_step_px);
+  m.tracker.setMovingEdge(me);
+  m.tracker.setAngleAppear(vpMath::rad(70));
+  m.tracker.setAngleDisappear(vpMath::rad(80));
+  m.tracker.setNearClippingDistance(0.05);
+  m.tracker.setFarClippingDistance(5.0);
+  m.tracker.setClipping(vpPolygon3D::NEAR_CLIPPING | vpPolygon3D::FAR_CLIPPING);
+  m.tracker.setProjectionErrorComputation(true);
+}
+
+ModelTracker::~ModelTracker() = default;
+
+void ModelTracker::init(const GrayImage& c1, const GrayImage& c2, const Transform& X_C1W) {
+  Impl& m = *impl_;
+  m.warp(0, c1);
+  m.warp(1, c2);
+  m.tracker.initFromPose(m.ideal[0], m.ideal[1], to_visp(X_C1W), to_visp(m.rig.X_C1C2.inverse() * X_C1W));
+  m.tracking = true;
+  m.error.clear();
+}
+
+std::optional<ModelTrack> ModelTracker::track(const GrayImage& c1, const GrayImage& c2, const std::optional<Transform>& seed) {
+  Impl& m = *impl_;
+  if (!m.tracking) {
+    m.error = "not tracking: init() from a tag pose first";
+    return std::nullopt;
+  }
+  try {
+    m.warp(0, c1);
+    m.warp(1, c2);
+    if (seed) m.tracker.setPose(m.ideal[0], m.ideal[1], to_visp(*seed), to_visp(m.rig.X_C1C2.inverse() * *seed));
+    m.tracker.track(m.ideal[0], m.ideal[1]);
+  } catch (const std::exception& e) {  // ViSP throws when too few moving edges remain
+    m.tracking = false;
+    m.error = std::string("lost: ") + e.what();
+    return std::nullopt;
+  }
+  vpHomogeneousMatrix c1Mo, c2Mo;
+  m.tracker.getPose(c1Mo, c2Mo);
+  ModelTrack t;
+  t.X_C1W = from_visp(c1Mo);
+  t.projection_error_deg = m.tracker.getProjectionError();
+  if (!t.X_C1W.matrix().allFinite() || !(t.projection_error_deg <= m.cfg.max_projection_error_deg)) {
+    m.tracking = false;
+    m.error = "lost: projection error " + std::to_string(t.projection_error_deg) + " deg";
+    return std::nullopt;
+  }
+  return t;
+}
+
+bool ModelTracker::tracking() const { return impl_->tracking; }
+const std::string& ModelTracker::last_error() const { return impl_->error; }
+
+}  // namespace vgrip

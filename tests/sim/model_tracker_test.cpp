@@ -1,0 +1,109 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "vgrip/geometry/rotation.hpp"
+#include "vgrip/sim/stereo_camera.hpp"
+#include "vgrip/vision/model_tracker.hpp"
+#include "vgrip/vision/tag_pose.hpp"
+
+using namespace vgrip;
+using namespace vgrip::sim;
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+struct Scene {
+  BoxPartModel part = BoxPartModel::with_tags(Vec3(0.06, 0.05, 0.04), 0, 0.5);
+  StereoRigConfig rc = StereoRigConfig::chapter(0.22, 0.45);
+  StereoRig rig{rc.c1, rc.c2, rc.X_FC1.inverse() * rc.X_FC2};
+  StereoCamera cams{rc};
+  Transform X_RC1 = [] {
+    Transform X = Transform::Identity();
+    X.linear() = rotation_from_euler_zyx({0.1, 0.05, M_PI + 0.03});
+    X.translation() = Vec3(1.5, 0.0, 0.5 + 0.02 + 0.45);
+    return X;
+  }();
+  std::mt19937 rng{11};
+  /// The part at x (m along the base's x, relative to under the camera), turned a little.
+  Transform X_RW(double x) const { return make_transform(rotation_from_euler_zyx({0.3, 0, 0}), Vec3(1.5 + x, 0.0, 0.5)); }
+  std::pair<GrayImage, GrayImage> images(double x) { return cams.render(X_RC1 * rc.X_FC1.inverse(), {{&part, X_RW(x)}}, nullptr, rng); }
+  Transform truth(double x) const { return X_RC1.inverse() * X_RW(x); }
+};
+
+double err_mm(const Transform& a, const Transform& b) { return (a.translation() - b.translation()).norm() * 1e3; }
+double err_deg(const Transform& a, const Transform& b) { return rotation_distance(a.linear(), b.linear()) / kDeg; }
+}  // namespace
+
+TEST_CASE("model tracker: started 3 mm / 1 deg off, the stereo edge tracker settles on the part at rest", "[sim]") {
+  Scene s;
+  ModelTracker mt(s.rig, s.part.size);
+  const Transform off = s.truth(0) * make_transform(rotation_exp(Vec3(0.01, -0.01, 0.012)), Vec3(0.002, -0.002, 0.001));
+  auto [a, b] = s.images(0);
+  mt.init(a, b, off);
+  std::optional<ModelTrack> t;
+  for (int i = 0; i < 6; ++i) {
+    auto [c1, c2] = s.images(0);
+    t = mt.track(c1, c2, std::nullopt);
+    INFO("frame " << i << ": " << mt.last_error());
+    REQUIRE(t);
+  }
+  INFO("error " << err_mm(t->X_C1W, s.truth(0)) << " mm " << err_deg(t->X_C1W, s.truth(0)) << " deg, projection error "
+                << t->projection_error_deg << " deg");
+  CHECK(err_mm(t->X_C1W, s.truth(0)) < 1.0);
+  CHECK(err_deg(t->X_C1W, s.truth(0)) < 0.5);
+  CHECK(t->projection_error_deg < 15);
+}
+
+TEST_CASE("model tracker: a part at 0.5 m/s stays tracked with the prediction seed, is lost without it and re-acquired from tags",
+          "[sim]") {
+  const double v = 0.5, dt = 1.0 / 30;  // 16.7 mm a frame: ~80 px at 450 mm, ten times the edge search range
+  TagDetector det;
+  for (bool seeded : {true, false}) {
+    Scene s;
+    const TagPoseEstimator est(s.rig, s.part);
+    ModelTracker mt(s.rig, s.part.size);
+    // Frames 0 and 1 from the tags: the pose, and a velocity for the seed.
+    std::vector<Transform> poses;
+    for (int k = 0; k < 2; ++k) {
+      auto [a, b] = s.images(-0.07 + v * dt * k);
+      const TagPoseResult r = est.estimate(det.detect(a), det.detect(b));
+      REQUIRE(r.has_pose);
+      poses.push_back(r.X_C1W);
+      if (k == 1) mt.init(a, b, r.X_C1W);
+    }
+    int tracked = 0;
+    bool lost = false;
+    for (int k = 2; k < 6; ++k) {
+      const double x = -0.07 + v * dt * k;
+      auto [a, b] = s.images(x);
+      // The seed: constant velocity from the last two poses (what the planner's predictor gives).
+      const Transform& p1 = poses[poses.size() - 1];
+      const Transform& p0 = poses[poses.size() - 2];
+      const Transform seed = p1 * (p0.inverse() * p1);
+      const std::optional<ModelTrack> t = mt.track(a, b, seeded ? std::optional<Transform>(seed) : std::nullopt);
+      if (!t) {
+        lost = true;
+        INFO(mt.last_error());
+        CHECK_FALSE(mt.tracking());
+        // Re-acquired from the tags of this very frame.
+        const TagPoseResult r = est.estimate(det.detect(a), det.detect(b));
+        REQUIRE(r.has_pose);
+        mt.init(a, b, r.X_C1W);
+        CHECK(mt.tracking());
+        break;
+      }
+      INFO("frame " << k << ": " << err_mm(t->X_C1W, s.truth(x)) << " mm, " << err_deg(t->X_C1W, s.truth(x)) << " deg");
+      CHECK(err_mm(t->X_C1W, s.truth(x)) < 1.5);
+      CHECK(err_deg(t->X_C1W, s.truth(x)) < 1.0);
+      poses.push_back(t->X_C1W);
+      ++tracked;
+    }
+    if (seeded) {
+      CHECK(tracked == 4);
+      CHECK_FALSE(lost);
+    } else {
+      CHECK(lost);
+    }
+  }
+}
