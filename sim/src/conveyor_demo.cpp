@@ -75,6 +75,7 @@ Stats Stats::of(std::vector<double> v) {
 nodes::TrackerNodeConfig demo_tracker_config(const SimNodeConfig& sc) {
   nodes::TrackerNodeConfig tc;
   tc.rig = StereoRig{sc.rig.c1, sc.rig.c2, sc.rig.X_FC1.inverse() * sc.rig.X_FC2};
+  tc.X_FC1 = sc.rig.X_FC1;
   tc.part = BoxPartModel::with_tags(kPartSize, 0, sc.tag_fill);
   tc.channels = sc.channels;
   return tc;

@@ -19,7 +19,7 @@ struct TrackerArgs {
   int first_tag_id = 0;
   float quad_decimate = 3.0f;
   double duration = 0;
-  bool lockstep = false;
+  bool lockstep = false, no_model = false;
 };
 
 int run_tracker(const TrackerArgs& a) {
@@ -27,8 +27,11 @@ int run_tracker(const TrackerArgs& a) {
   nodes::TrackerNodeConfig cfg = sim::demo_tracker_config(sim::demo_cell(sim::ConveyorDemoConfig{}));
   if (!a.camera1.empty()) cfg.rig.c1 = load_camera(a.camera1);
   if (!a.camera2.empty()) cfg.rig.c2 = load_camera(a.camera2);
-  if (!a.hand_eye.empty())
-    cfg.rig.X_C1C2 = hand_eye_from_file(a.hand_eye, "X_FC1").inverse() * hand_eye_from_file(a.hand_eye, "X_FC2");
+  if (!a.hand_eye.empty()) {
+    cfg.X_FC1 = hand_eye_from_file(a.hand_eye, "X_FC1");
+    cfg.rig.X_C1C2 = cfg.X_FC1.inverse() * hand_eye_from_file(a.hand_eye, "X_FC2");
+  }
+  cfg.model_tracking = !a.no_model;
   cfg.part = BoxPartModel::with_tags(Vec3(a.part_size[0], a.part_size[1], a.part_size[2]), a.first_tag_id, a.tag_fill);
   cfg.detector.quad_decimate = a.quad_decimate;
   cfg.channels.prefix = a.prefix;
@@ -46,7 +49,8 @@ int run_tracker(const TrackerArgs& a) {
     return [node] {
       const nodes::TrackerNode& n = *node;
       return std::to_string(n.health().received_count()) + " stereo pairs, " + std::to_string(n.published()) +
-             " features published, " + std::to_string(n.health().rejected_count()) + " rejected";
+             " features published (" + std::to_string(n.model_poses()) + " poses by edge tracking), " +
+             std::to_string(n.health().rejected_count()) + " rejected";
     };
   });
 }
@@ -66,6 +70,7 @@ void add_tracker_command(CLI::App& app, int& exit_code) {
   c->add_option("--first-tag-id", a->first_tag_id, "AprilTag 36h11 ids of the faces +x -x +y -y +z -z: this and the next five")
       ->check(CLI::Range(0, 581));
   c->add_option("--quad-decimate", a->quad_decimate, "AprilTag quad search on an image this much smaller")->check(CLI::Range(1.0, 4.0));
+  c->add_flag("--no-model-tracking", a->no_model, "publish tag poses only (no edge tracking where the tags fail)");
   c->add_option("--duration", a->duration, "wall seconds to run (default: until SIGTERM)");
   c->add_flag("--lockstep", a->lockstep, "answer each stereo pair on VGRIP_LOCKSTEP (for vgrip sim --lockstep)");
   c->add_option("--replay-out", a->replay_out, "with a file:// --lcm-url: LCM log the replayed tracker's outputs go to");

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <future>
 
+#include "vgrip/geometry/se3.hpp"
 #include "vgrip/msgs/convert.hpp"
 
 namespace vgrip::nodes {
@@ -17,6 +18,7 @@ TrackerNode::TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg)
   InboxConfig ic;
   ic.max_age_us = cfg.max_image_age_us;
   ic.accept_restarts = true;  // a camera driver that restarts is taken back
+  if (cfg.model_tracking) model_ = std::make_unique<ModelTracker>(cfg.rig, cfg.part.size, cfg.model);
   images_ = std::make_unique<Inbox<stereo_image_t>>(lcm, cfg.channels.stereo(), health_, clock_,
                                                     [this](const stereo_image_t& m) { on_images(m); }, ic);
 }
@@ -27,16 +29,52 @@ void TrackerNode::on_images(const stereo_image_t& m) {
       m.c2.height != cfg_.rig.c2.height)
     return health_.reject(msgs::Reject::Invalid, cfg_.channels.stereo(), "image size does not match the calibration");
   // The two images are independent until matching: camera 2's tags are found on a second thread.
+  const GrayImage i1 = msgs::from_lcm(m.c1), i2 = msgs::from_lcm(m.c2);
   std::vector<TagDetection> d2;
   std::future<void> second;
-  if (cfg_.parallel_cameras)
-    second = std::async(std::launch::async, [&] { d2 = det2_.detect(msgs::from_lcm(m.c2)); });
-  const std::vector<TagDetection> d1 = det1_.detect(msgs::from_lcm(m.c1));
+  if (cfg_.parallel_cameras) second = std::async(std::launch::async, [&] { d2 = det2_.detect(i2); });
+  const std::vector<TagDetection> d1 = det1_.detect(i1);
   if (cfg_.parallel_cameras)
     second.get();
   else
-    d2 = det2_.detect(msgs::from_lcm(m.c2));
-  const TagPoseResult r = estimator_.estimate(d1, d2, &monitor_);
+    d2 = det2_.detect(i2);
+  TagPoseResult r = estimator_.estimate(d1, d2, &monitor_);
+  const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.X_FC1;
+  bool from_model = false;
+  double model_quality = 0;
+  if (r.has_pose) {
+    last_tag_cov_ = r.covariance;
+  } else if (model_ && past_.size() == 2 && m.utime - past_[1].utime <= cfg_.model_max_gap_us && past_[1].utime > past_[0].utime) {
+    // No tag pose: the edges, searched around the pose predicted at constant velocity in the base.
+    const double s = static_cast<double>(m.utime - past_[0].utime) / static_cast<double>(past_[1].utime - past_[0].utime);
+    const Transform X_C1W_pred = X_RC1.inverse() * interpolate_screw(past_[0].X_RW, past_[1].X_RW, s);
+    if (!model_->tracking()) model_->init(i1, i2, X_C1W_pred);
+    const std::optional<ModelTrack> t = model_->track(i1, i2, X_C1W_pred);
+    // Only a part wholly in both views: at the image's edge the edges pin the pose down too weakly.
+    bool whole = t.has_value();
+    for (int k = 0; k < 8 && whole; ++k) {
+      const Vec3 p_W = 0.5 * Vec3((k & 1) ? cfg_.part.size.x() : -cfg_.part.size.x(), (k & 2) ? cfg_.part.size.y() : -cfg_.part.size.y(),
+                                  (k & 4) ? cfg_.part.size.z() : -cfg_.part.size.z());
+      const Vec3 p1 = t->X_C1W * p_W, p2 = cfg_.rig.X_C1C2.inverse() * p1;
+      const auto u1 = cfg_.rig.c1.project(p1), u2 = cfg_.rig.c2.project(p2);
+      whole = u1 && u2 && cfg_.rig.c1.in_image(*u1, 2) && cfg_.rig.c2.in_image(*u2, 2);
+    }
+    if (!whole && t) model_->stop();
+    if (whole) {
+      r.has_pose = true;
+      r.X_C1W = t->X_C1W;
+      // ViSP's own covariance under-reports: the last tag pose's, four times wider.
+      r.covariance = 4.0 * last_tag_cov_;
+      from_model = true;
+      model_quality = cfg_.model_quality * std::clamp(1.0 - t->projection_error_deg / cfg_.model.max_projection_error_deg, 0.0, 1.0);
+      ++model_poses_;
+    }
+  }
+  if (r.has_pose) {
+    past_.push_back({m.utime, X_RC1 * r.X_C1W});
+    if (past_.size() > 2) past_.erase(past_.begin());
+  }
+  if (!from_model && model_ && model_->tracking()) model_->stop();  // the tags are back (or the part is gone)
   features_t f{};
   f.utime = m.utime;  // the exposure, not now
   f.seq = seq_++;
@@ -60,7 +98,7 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   msgs::to_lcm(r.has_pose ? r.X_C1W : Transform::Identity(), f.X_C1W);
   std::copy_n(m.X_RF, 16, f.X_RF);  // where the cameras were: the planner needs it to put the part in R
   for (int i = 0; i < 36; ++i) f.cov_X_C1W[i] = r.covariance(i / 6, i % 6);
-  f.quality = r.has_pose ? std::clamp(1.0 - r.rms_px / cfg_.pose.max_rms_px, 0.0, 1.0) : 0.0;
+  f.quality = from_model ? model_quality : r.has_pose ? std::clamp(1.0 - r.rms_px / cfg_.pose.max_rms_px, 0.0, 1.0) : 0.0;
   f.status = r.has_pose ? features_t::STATUS_OK : r.features.empty() ? features_t::STATUS_NO_OBJECT : features_t::STATUS_LOST;
   f.processing_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   msgs::publish(lcm_, cfg_.channels.features(), f);

@@ -208,6 +208,7 @@ std::optional<ModelTrack> ModelTracker::track(const GrayImage& c1, const GrayIma
   return t;
 }
 
+void ModelTracker::stop() { impl_->tracking = false; }
 bool ModelTracker::tracking() const { return impl_->tracking; }
 const std::string& ModelTracker::last_error() const { return impl_->error; }
 

@@ -5,6 +5,8 @@
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
 #include "vgrip/vision/model_tracker.hpp"
+#include "vgrip/msgs/convert.hpp"
+#include "vgrip/nodes/tracker_node.hpp"
 #include "vgrip/vision/tag_pose.hpp"
 
 using namespace vgrip;
@@ -105,5 +107,57 @@ TEST_CASE("model tracker: a part at 0.5 m/s stays tracked with the prediction se
     } else {
       CHECK(lost);
     }
+  }
+}
+
+TEST_CASE("tracker node: where the tags are hidden, the part's edges keep the pose coming; without model tracking, nothing",
+          "[sim]") {
+  for (bool model : {true, false}) {
+    Scene s;
+    lcm::LCM lcm("memq://");
+    nodes::TrackerNodeConfig tc;
+    tc.rig = s.rig;
+    tc.part = s.part;
+    tc.X_FC1 = s.rc.X_FC1;
+    tc.model_tracking = model;
+    tc.parallel_cameras = false;
+    nodes::TrackerNode tracker(lcm, tc);
+    nodes::Health h("test");
+    nodes::MessageClock clock;
+    std::vector<features_t> out;
+    nodes::Inbox<features_t> in(lcm, tc.channels.features(), h, clock, [&](const features_t& f) { out.push_back(f); });
+    BoxPartModel hidden = s.part;
+    hidden.tags.clear();  // the same box, its tags covered
+    const double v = 0.25, dt = 1.0 / 30;
+    const Transform X_RF = s.X_RC1 * s.rc.X_FC1.inverse();
+    for (int k = 0; k < 8; ++k) {
+      const double x = -0.065 + v * dt * k;
+      const auto [a, b] = s.cams.render(X_RF, {{k < 3 ? &s.part : &hidden, s.X_RW(x)}}, nullptr, s.rng);
+      stereo_image_t m;
+      m.utime = 1000000 + static_cast<std::int64_t>(std::lround(k * dt * 1e6));
+      m.seq = k;
+      msgs::to_lcm(X_RF, m.X_RF);
+      m.c1 = msgs::to_lcm(a, m.utime, m.seq);
+      m.c2 = msgs::to_lcm(b, m.utime, m.seq);
+      msgs::publish(lcm, tc.channels.stereo(), m);
+      while (lcm.handleTimeout(0) > 0) {
+      }
+    }
+    REQUIRE(out.size() == 8);
+    for (int k = 0; k < 8; ++k) {
+      const features_t& f = out[static_cast<std::size_t>(k)];
+      INFO("model tracking " << model << ", frame " << k);
+      if (k < 3 || model) {
+        REQUIRE(f.has_pose);
+        const Transform X = msgs::from_lcm(f.X_C1W, "X_C1W"), T = s.truth(-0.065 + v * dt * k);
+        // Tag poses within 1 mm / 0.5 deg; the edges alone pin the part down less tightly.
+        CHECK(err_mm(X, T) < (k < 3 ? 1.0 : 1.5));
+        CHECK(err_deg(X, T) < (k < 3 ? 0.5 : 1.0));
+        CHECK(f.quality >= (k < 3 ? 0.5 : 0.2));
+      } else {
+        CHECK_FALSE(f.has_pose);
+      }
+    }
+    CHECK(tracker.model_poses() == (model ? 5 : 0));
   }
 }

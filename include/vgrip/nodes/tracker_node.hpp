@@ -1,6 +1,7 @@
 // The tracker as an LCM node: on each stereo_image_t, AprilTags in both images, the part's pose and
 // features by stereo, published as features_t stamped with the exposure time of the images (not the
-// processing time). Publishes nothing rather than a wrong pose; health once a second of message time.
+// processing time). Where the tags fail, the part's edges are tracked around the predicted pose.
+// Publishes nothing rather than a wrong pose; health once a second of message time.
 #pragma once
 
 #include <lcm/lcm-cpp.hpp>
@@ -8,6 +9,7 @@
 
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/nodes/inbox.hpp"
+#include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/tag_pose.hpp"
 
 namespace vgrip::nodes {
@@ -28,6 +30,14 @@ struct TrackerNodeConfig {
   msgs::Channels channels;
   std::int64_t max_image_age_us = 200000;  ///< older images than this behind the newest are dropped
   bool parallel_cameras = true;            ///< detect in the two images on two threads
+  /// When the tags give no pose (occluded, blurred, out of view), the part's edges are tracked
+  /// (vpMbGenericTracker) around the pose predicted from the last two, for at most `model_max_gap_us`
+  /// after the last pose. Needs X_FC1: the prediction runs in the robot base, as the cameras move.
+  bool model_tracking = true;
+  Transform X_FC1 = Transform::Identity();  ///< camera 1 on the flange (the hand-eye calibration)
+  std::int64_t model_max_gap_us = 250000;
+  ModelTrackerConfig model;
+  double model_quality = 0.5;  ///< quality of a model-based pose (tag poses: 1 - rms / max_rms)
 };
 
 class TrackerNode {
@@ -36,6 +46,7 @@ class TrackerNode {
   const Health& health() const { return health_; }
   const EpipolarMonitor& epipolar() const { return monitor_; }
   std::int64_t published() const { return seq_; }
+  std::int64_t model_poses() const { return model_poses_; }  ///< poses published from the model-based tracker
 
  private:
   void on_images(const stereo_image_t& m);
@@ -47,7 +58,14 @@ class TrackerNode {
   TagPoseEstimator estimator_;
   EpipolarMonitor monitor_;
   std::unique_ptr<Inbox<stereo_image_t>> images_;
-  std::int64_t seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN;
+  std::unique_ptr<ModelTracker> model_;
+  struct PastPose {
+    std::int64_t utime;
+    Transform X_RW;
+  };
+  std::vector<PastPose> past_;                         ///< the last two poses published, in the robot base
+  Eigen::Matrix<double, 6, 6> last_tag_cov_ = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
+  std::int64_t seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN, model_poses_ = 0;
 };
 
 }  // namespace vgrip::nodes

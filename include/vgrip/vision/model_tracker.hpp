@@ -39,6 +39,8 @@ class ModelTracker {
   /// One stereo pair: the edges are searched around `seed` (the predicted pose) or, without one, around
   /// the last pose. nullopt, and not tracking any more, when the track is lost; last_error() says why.
   std::optional<ModelTrack> track(const GrayImage& c1, const GrayImage& c2, const std::optional<Transform>& seed);
+  /// Ends the track (the next one starts with init()).
+  void stop();
   bool tracking() const;
   const std::string& last_error() const;
 
