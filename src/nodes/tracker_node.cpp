@@ -38,16 +38,21 @@ void TrackerNode::on_images(const stereo_image_t& m) {
     second.get();
   else
     d2 = det2_.detect(i2);
-  TagPoseResult r = estimator_.estimate(d1, d2, &monitor_);
+  // The pose expected now: constant velocity in the base from the last two, seen from where the cameras are.
   const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.X_FC1;
+  std::optional<Transform> predicted;
+  if (past_.size() == 2 && m.utime - past_[1].utime <= cfg_.model_max_gap_us && past_[1].utime > past_[0].utime) {
+    const double s = static_cast<double>(m.utime - past_[0].utime) / static_cast<double>(past_[1].utime - past_[0].utime);
+    predicted = X_RC1.inverse() * interpolate_screw(past_[0].X_RW, past_[1].X_RW, s);
+  }
+  TagPoseResult r = estimator_.estimate(d1, d2, &monitor_, predicted);
   bool from_model = false;
   double model_quality = 0;
   if (r.has_pose) {
     last_tag_cov_ = r.covariance;
-  } else if (model_ && past_.size() == 2 && m.utime - past_[1].utime <= cfg_.model_max_gap_us && past_[1].utime > past_[0].utime) {
-    // No tag pose: the edges, searched around the pose predicted at constant velocity in the base.
-    const double s = static_cast<double>(m.utime - past_[0].utime) / static_cast<double>(past_[1].utime - past_[0].utime);
-    const Transform X_C1W_pred = X_RC1.inverse() * interpolate_screw(past_[0].X_RW, past_[1].X_RW, s);
+  } else if (model_ && predicted) {
+    // No tag pose: the edges, searched around the predicted pose.
+    const Transform& X_C1W_pred = *predicted;
     if (!model_->tracking()) model_->init(i1, i2, X_C1W_pred);
     const std::optional<ModelTrack> t = model_->track(i1, i2, X_C1W_pred);
     // Only a part wholly in both views: at the image's edge the edges pin the pose down too weakly.

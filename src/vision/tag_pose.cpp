@@ -11,7 +11,7 @@ TagPoseEstimator::TagPoseEstimator(const StereoRig& rig, const BoxPartModel& mod
 
 
 TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, const std::vector<TagDetection>& c2,
-                                         EpipolarMonitor* monitor) const {
+                                         EpipolarMonitor* monitor, const std::optional<Transform>& prior) const {
   TagPoseResult out;
   std::map<int, const TagPlacement*> tags;
   for (const TagPlacement& t : model_.tags) tags[t.id] = &t;
@@ -77,6 +77,13 @@ TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, co
     }
     X0 = use1 ? r.fit.X : rig_.X_C1C2 * r.fit.X;
     out.mono = v1.p_W.empty() || v2.p_W.empty();
+    if (prior && out.mono) {
+      // A planar tag seen head on has two poses that fit almost equally: take the one near the prior
+      // unless it fits clearly worse (1.5x the RMS of PnP's, plus the assumed corner noise).
+      const Transform X_CW_prior = use1 ? *prior : rig_.X_C1C2.inverse() * *prior;
+      const PnpResult q = refine_pnp(*v.camera, v.p_W, v.px, X_CW_prior, cfg_.pixel_sigma);
+      if (q.fit.ok() && q.fit.rms <= 1.5 * r.fit.rms + cfg_.pixel_sigma) X0 = use1 ? q.fit.X : rig_.X_C1C2 * q.fit.X;
+    }
   }
   std::vector<PoseView> views;
   if (!v1.p_W.empty()) views.push_back(v1);

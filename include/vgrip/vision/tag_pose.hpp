@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <optional>
 #include <vector>
 
 #include "vgrip/pose/multiview.hpp"
@@ -47,9 +48,11 @@ class TagPoseEstimator {
  public:
   TagPoseEstimator(const StereoRig& rig, const BoxPartModel& model, const TagPoseConfig& cfg = {});
   /// Detections of camera 1 and camera 2 (tags not on the model are ignored). The monitor, if given,
-  /// receives the epipolar error of every corner match.
+  /// receives the epipolar error of every corner match. `prior` (the pose expected now, from the last
+  /// ones) settles the planar-tag ambiguity when only one camera sees the part: of PnP's best solution
+  /// and the one refined from the prior, the prior's is kept when it fits the pixels as well.
   TagPoseResult estimate(const std::vector<TagDetection>& c1, const std::vector<TagDetection>& c2,
-                         EpipolarMonitor* monitor = nullptr) const;
+                         EpipolarMonitor* monitor = nullptr, const std::optional<Transform>& prior = std::nullopt) const;
 
  private:
   StereoRig rig_;

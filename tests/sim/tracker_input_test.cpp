@@ -1,0 +1,254 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "vgrip/geometry/rotation.hpp"
+#include "vgrip/msgs/convert.hpp"
+#include "vgrip/nodes/tracker_node.hpp"
+#include "vgrip/sim/stereo_camera.hpp"
+
+using namespace vgrip;
+using namespace vgrip::sim;
+
+namespace {
+struct Cell {
+  StereoRigConfig rc = StereoRigConfig::chapter(0.22, 0.45);
+  StereoCamera cams{rc};
+  BoxPartModel part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0, 0.5);
+  Transform X_RF = [this] {
+    Transform X_RC1 = Transform::Identity();
+    X_RC1.linear() = rotation_from_euler_zyx({0.2, 0.02, M_PI + 0.02});
+    X_RC1.translation() = Vec3(1.5, 0.0, 0.53 + 0.45);
+    return X_RC1 * rc.X_FC1.inverse();
+  }();
+  Transform X_RW = make_transform(rotation_from_euler_zyx({0.4, 0, 0}), Vec3(1.5, 0.0, 0.5));
+  std::mt19937 rng{4};
+  lcm::LCM lcm{"memq://"};
+  nodes::TrackerNodeConfig config() const {
+    nodes::TrackerNodeConfig tc;
+    tc.rig = StereoRig{rc.c1, rc.c2, rc.X_FC1.inverse() * rc.X_FC2};
+    tc.part = part;
+    tc.X_FC1 = rc.X_FC1;
+    return tc;
+  }
+  stereo_image_t message(const GrayImage& a, const GrayImage& b, std::int64_t seq) const {
+    stereo_image_t m;
+    m.utime = 1000000 + 33333 * seq;
+    m.seq = seq;
+    msgs::to_lcm(X_RF, m.X_RF);
+    m.c1 = msgs::to_lcm(a, m.utime, m.seq);
+    m.c2 = msgs::to_lcm(b, m.utime, m.seq);
+    return m;
+  }
+  void pump() {
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  }
+};
+}  // namespace
+
+TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and counted; the next good one is measured", "[sim]") {
+  Cell c;
+  nodes::TrackerNode tracker(c.lcm, c.config());
+  nodes::Health h("test");
+  nodes::MessageClock clock;
+  std::vector<features_t> out;
+  nodes::Inbox<features_t> in(c.lcm, "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); });
+  const auto [a, b] = c.cams.render(c.X_RF, {{&c.part, c.X_RW}}, nullptr, c.rng);
+  // Half-size images (a camera in another mode): not the calibrated ones.
+  GrayImage small(320, 240, 100);
+  msgs::publish(c.lcm, "VGRIP_STEREO", c.message(small, small, 1));
+  c.pump();
+  CHECK(tracker.health().count(msgs::Reject::Invalid) == 1);
+  // A NaN in the flange pose at exposure.
+  stereo_image_t nan = c.message(a, b, 2);
+  nan.X_RF[3] = std::nan("");
+  msgs::publish(c.lcm, "VGRIP_STEREO", nan);
+  c.pump();
+  CHECK(tracker.health().count(msgs::Reject::NotFinite) == 1);
+  // A frame cut short in transit.
+  const std::vector<std::uint8_t> bytes = msgs::encode(c.message(a, b, 3));
+  c.lcm.publish("VGRIP_STEREO", bytes.data(), static_cast<unsigned>(bytes.size() / 2));
+  c.pump();
+  CHECK(tracker.health().count(msgs::Reject::Truncated) == 1);
+  CHECK(out.empty());  // nothing published for any of them
+  msgs::publish(c.lcm, "VGRIP_STEREO", c.message(a, b, 4));
+  c.pump();
+  REQUIRE(out.size() == 1);
+  CHECK(out[0].has_pose);
+  CHECK(out[0].images_seq == 4);
+  CHECK(tracker.health().rejected_count() == 3);
+}
+
+TEST_CASE("tracker node: random textures, half-covered tags and tags of another part give no features", "[sim]") {
+  Cell c;
+  nodes::TrackerNodeConfig cfg = c.config();
+  nodes::TrackerNode tracker(c.lcm, cfg);
+  nodes::Health h("test");
+  nodes::MessageClock clock;
+  std::vector<features_t> out;
+  nodes::Inbox<features_t> in(c.lcm, "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); });
+  std::int64_t seq = 0;
+  const auto send = [&](const GrayImage& a, const GrayImage& b) {
+    msgs::publish(c.lcm, "VGRIP_STEREO", c.message(a, b, seq++));
+    c.pump();
+  };
+  // Random textures: pixel noise, and random black-and-white blocks the size of tag bits.
+  std::uniform_int_distribution<int> u(0, 255);
+  for (int trial = 0; trial < 10; ++trial) {
+    GrayImage a(640, 480), b(640, 480);
+    const int block = trial < 3 ? 1 : 4 + 4 * trial;
+    for (GrayImage* img : {&a, &b})
+      for (int y = 0; y < 480; ++y)
+        for (int x = 0; x < 640; ++x) {
+          std::mt19937 cell(static_cast<unsigned>((y / block) * 1000 + x / block + 7919 * trial + (img == &b)));
+          img->at(x, y) = static_cast<std::uint8_t>(block == 1 ? u(c.rng) : (cell() & 1) * 255);
+        }
+    send(a, b);
+  }
+  // The part with each tag half covered by a grey patch (a sticker, a finger).
+  BoxPartModel covered = c.part;
+  auto patch = std::make_shared<GrayImage>(4, 4, 120);
+  for (const TagPlacement& t : c.part.tags) {
+    TagPlacement p;
+    p.id = -1;
+    p.texture = patch;
+    p.size = t.size * 0.6;
+    p.X_WT = t.X_WT * make_transform(Mat3::Identity(), Vec3(0.25 * t.size, 0, -2e-4));
+    covered.tags.push_back(p);
+  }
+  {
+    const auto [a, b] = c.cams.render(c.X_RF, {{&covered, c.X_RW}}, nullptr, c.rng);
+    send(a, b);
+  }
+  // Another product: the same box with tags 20..25, which this part's model does not have.
+  const BoxPartModel other = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 20, 0.5);
+  {
+    const auto [a, b] = c.cams.render(c.X_RF, {{&other, c.X_RW}}, nullptr, c.rng);
+    send(a, b);
+  }
+  REQUIRE(out.size() == 12);
+  for (const features_t& f : out) {
+    INFO("frame " << f.images_seq);
+    CHECK(f.num_features == 0);
+    CHECK_FALSE(f.has_pose);
+    CHECK(static_cast<int>(f.status) == static_cast<int>(features_t::STATUS_NO_OBJECT));
+  }
+  // ... and the uncovered part is found (the test can fail).
+  const auto [a, b] = c.cams.render(c.X_RF, {{&c.part, c.X_RW}}, nullptr, c.rng);
+  send(a, b);
+  REQUIRE(out.size() == 13);
+  CHECK(out.back().has_pose);
+  CHECK(out.back().num_features >= 4);
+}
+
+TEST_CASE("the planar-tag ambiguity: one small tag seen nearly head on never flips the pose", "[sim]") {
+  Cell c;
+  // A plate with a single 20 mm tag on top: the case where a planar tag's two PnP solutions are closest.
+  BoxPartModel plate = BoxPartModel::with_tags(Vec3(0.04, 0.04, 0.01), 0, 0.5);
+  plate.tags = {plate.tags[4]};
+  const StereoRig rig{c.rc.c1, c.rc.c2, c.rc.X_FC1.inverse() * c.rc.X_FC2};
+  const TagPoseEstimator est(rig, plate);
+  TagDetector det;
+  std::uniform_real_distribution<double> tilt(-4.0, 4.0);
+  int stereo_flips = 0, mono_flips = 0, mono_poses = 0, blind_flips = 0;
+  double worst_stereo = 0, worst_mono = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const double ax = tilt(c.rng) * M_PI / 180, ay = tilt(c.rng) * M_PI / 180;
+    const Transform X_RW = make_transform(rotation_from_euler_zyx({0.3 * trial, ay, ax}), Vec3(1.5, 0.0, 0.5));
+    Transform X_RC1 = Transform::Identity();
+    X_RC1.linear() = rotation_from_euler_zyx({0.0, 0.0, M_PI});
+    X_RC1.translation() = Vec3(1.5, 0.0, 0.505 + 0.45);
+    const Transform X_RF = X_RC1 * c.rc.X_FC1.inverse();
+    const auto [a, b] = c.cams.render(X_RF, {{&plate, X_RW}}, nullptr, c.rng);
+    const auto d1 = det.detect(a), d2 = det.detect(b);
+    const Transform truth = X_RC1.inverse() * X_RW;
+    const TagPoseResult s = est.estimate(d1, d2);
+    REQUIRE(s.has_pose);
+    const double es = rotation_distance(s.X_C1W.linear(), truth.linear()) * 180 / M_PI;
+    worst_stereo = std::max(worst_stereo, es);
+    stereo_flips += es > 2.0;
+    // Camera 2 blind: PnP in camera 1 alone, with the pose of the frame before (1 deg, 1 mm away) as
+    // the prior the tracker node gives it. Without one PnP takes whichever solution fits best.
+    const Transform prior = truth * make_transform(rotation_exp(Vec3(0.01, -0.01, 0.01)), Vec3(0.001, 0, 0));
+    // A flip mirrors the tilt (an error near twice the tilt); a 20 mm tag seen by one camera also has
+    // up to ~3.5 deg of plain noise in its tilt, which is not a flip.
+    const double flip_deg = std::max(2.5, 1.5 * std::hypot(ax, ay) * 180 / M_PI);
+    const TagPoseResult blind = est.estimate(d1, {});
+    if (blind.has_pose) blind_flips += rotation_distance(blind.X_C1W.linear(), truth.linear()) * 180 / M_PI > flip_deg;
+    const TagPoseResult m = est.estimate(d1, {}, nullptr, prior);
+    if (!m.has_pose) continue;
+    ++mono_poses;
+    const double em = rotation_distance(m.X_C1W.linear(), truth.linear()) * 180 / M_PI;
+    worst_mono = std::max(worst_mono, em);
+    mono_flips += em > flip_deg;
+  }
+  INFO("worst stereo " << worst_stereo << " deg, worst mono " << worst_mono << " deg over " << mono_poses
+                         << " mono poses; without the prior " << blind_flips << " flips");
+  CHECK(stereo_flips == 0);
+  CHECK(mono_poses >= 35);
+  CHECK(mono_flips == 0);
+  CHECK(blind_flips > 0);  // the case is a real one: PnP alone flips
+}
+
+TEST_CASE("tracker accuracy over 250-600 mm for each chapter baseline, with and without distortion", "[sim]") {
+  // A small part (24 mm tags) so that it fits both views from 250 mm on; placed half way between the
+  // two optical axes at each distance (the rig converges at 450 mm).
+  const BoxPartModel part = BoxPartModel::with_tags(Vec3(0.05, 0.04, 0.03), 0, 0.6);
+  TagDetector det;
+  std::mt19937 rng(8);
+  for (double baseline : {0.22, 0.33, 0.45})
+    for (bool distortion : {true, false}) {
+      StereoRigConfig rc = StereoRigConfig::chapter(baseline, 0.45);
+      if (!distortion) rc.c1.dist = rc.c2.dist = Distortion{};
+      const StereoCamera cams(rc);
+      const StereoRig rig{rc.c1, rc.c2, rc.X_FC1.inverse() * rc.X_FC2};
+      const TagPoseEstimator est(rig, part);
+      int measured = 0;
+      for (double d : {0.25, 0.30, 0.35, 0.45, 0.55, 0.60}) {
+        const Vec3 t = rig.X_C1C2.translation(), r = rig.X_C1C2.linear().col(2);
+        const Vec3 aim = 0.5 * (Vec3(0, 0, d) + t + (d - t.z()) / r.z() * r);  // between the axes at depth d
+        const Transform X_C1W = make_transform(rotation_from_euler_zyx({0.3, 0.05, M_PI - 0.04}), aim + Vec3(0, 0, 0.015));
+        Transform X_RC1 = Transform::Identity();
+        X_RC1.translation() = Vec3(1.5, 0, 1.0);
+        X_RC1.linear() = rotation_from_euler_zyx({0, 0, M_PI});
+        const auto [a, b] = cams.render(X_RC1 * rc.X_FC1.inverse(), {{&part, X_RC1 * X_C1W}}, nullptr, rng);
+        const auto d1 = det.detect(a), d2 = det.detect(b);
+        const TagPoseResult res = est.estimate(d1, d2);
+        if (!res.has_pose || res.mono) continue;  // the part out of one view at this distance
+        ++measured;
+        // Corner pixel error against the true projection; 3D error of the triangulated corners.
+        double px2 = 0, p2 = 0, floor2 = 0;
+        int npx = 0, np = 0;
+        std::map<int, Vec3> truth_C1;
+        for (const TagPlacement& tp : part.tags)
+          for (int k = 0; k < 4; ++k) truth_C1[4 * tp.id + k] = X_C1W * tp.corners_W()[k];
+        for (const TagFeature& f : res.features) {
+          if (!truth_C1.count(f.id)) continue;
+          const Vec3& P = truth_C1[f.id];
+          if (f.seen_c1) px2 += (*rig.c1.project(P) - f.px_c1).squaredNorm(), ++npx;
+          if (f.seen_c2) px2 += (*rig.c2.project(rig.X_C1C2.inverse() * P) - f.px_c2).squaredNorm(), ++npx;
+          if (f.triangulated) {
+            p2 += (f.p_C1 - P).squaredNorm();
+            ++np;
+          }
+        }
+        REQUIRE(np >= 4);
+        const double corner_rms = std::sqrt(px2 / (2 * npx));  // per coordinate
+        for (const TagFeature& f : res.features)
+          if (f.triangulated && truth_C1.count(f.id)) floor2 += triangulation_covariance(rig, truth_C1[f.id], corner_rms).trace();
+        const double point_rms = std::sqrt(p2 / np), floor_rms = std::sqrt(floor2 / np);
+        INFO("baseline " << baseline << " distortion " << distortion << " at " << d << " m: corner " << corner_rms
+                         << " px, point " << point_rms * 1e3 << " mm, floor " << floor_rms * 1e3 << " mm");
+        CHECK(corner_rms < 0.5);
+        CHECK(point_rms <= 1.5 * floor_rms);
+        if (std::abs(d - 0.45) < 1e-9) {
+          CHECK((res.X_C1W.translation() - X_C1W.translation()).norm() < 1e-3);
+          CHECK(rotation_distance(res.X_C1W.linear(), X_C1W.linear()) < 0.2 * M_PI / 180);
+        }
+      }
+      INFO("baseline " << baseline << " distortion " << distortion);
+      CHECK(measured >= 4);
+    }
+}
