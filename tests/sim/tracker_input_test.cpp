@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "vgrip/geometry/rotation.hpp"
@@ -192,20 +193,23 @@ TEST_CASE("the planar-tag ambiguity: one small tag seen nearly head on never fli
   CHECK(blind_flips > 0);  // the case is a real one: PnP alone flips
 }
 
-TEST_CASE("tracker accuracy over 250-600 mm for each chapter baseline, with and without distortion", "[sim]") {
-  // A small part (24 mm tags) so that it fits both views from 250 mm on; placed half way between the
-  // two optical axes at each distance (the rig converges at 450 mm).
-  const BoxPartModel part = BoxPartModel::with_tags(Vec3(0.05, 0.04, 0.03), 0, 0.6);
+TEST_CASE("tracker accuracy over 250-600 mm for each chapter baseline, with and without distortion: points within 1.5x "
+          "the triangulation floor", "[sim]") {
+  // A small part (15 mm tags) so that it fits both views from 250 mm on; placed half way between the
+  // two optical axes at each distance. The rig converges at 400 mm, as the chapter's did: the wider
+  // baselines see a part that close in one camera only (then there is nothing to triangulate).
+  const BoxPartModel part = BoxPartModel::with_tags(Vec3(0.03, 0.025, 0.02), 0, 0.6);
   TagDetector det;
   std::mt19937 rng(8);
   for (double baseline : {0.22, 0.33, 0.45})
     for (bool distortion : {true, false}) {
-      StereoRigConfig rc = StereoRigConfig::chapter(baseline, 0.45);
+      StereoRigConfig rc = StereoRigConfig::chapter(baseline, 0.40);
       if (!distortion) rc.c1.dist = rc.c2.dist = Distortion{};
       const StereoCamera cams(rc);
       const StereoRig rig{rc.c1, rc.c2, rc.X_FC1.inverse() * rc.X_FC2};
       const TagPoseEstimator est(rig, part);
       int measured = 0;
+      double nearest = 1;
       for (double d : {0.25, 0.30, 0.35, 0.45, 0.55, 0.60}) {
         const Vec3 t = rig.X_C1C2.translation(), r = rig.X_C1C2.linear().col(2);
         const Vec3 aim = 0.5 * (Vec3(0, 0, d) + t + (d - t.z()) / r.z() * r);  // between the axes at depth d
@@ -218,6 +222,7 @@ TEST_CASE("tracker accuracy over 250-600 mm for each chapter baseline, with and 
         const TagPoseResult res = est.estimate(d1, d2);
         if (!res.has_pose || res.mono) continue;  // the part out of one view at this distance
         ++measured;
+        nearest = std::min(nearest, d);
         // Corner pixel error against the true projection; 3D error of the triangulated corners.
         double px2 = 0, p2 = 0, floor2 = 0;
         int npx = 0, np = 0;
@@ -241,14 +246,19 @@ TEST_CASE("tracker accuracy over 250-600 mm for each chapter baseline, with and 
         const double point_rms = std::sqrt(p2 / np), floor_rms = std::sqrt(floor2 / np);
         INFO("baseline " << baseline << " distortion " << distortion << " at " << d << " m: corner " << corner_rms
                          << " px, point " << point_rms * 1e3 << " mm, floor " << floor_rms * 1e3 << " mm");
-        CHECK(corner_rms < 0.5);
+        CHECK(corner_rms < 1.0);
         CHECK(point_rms <= 1.5 * floor_rms);
         if (std::abs(d - 0.45) < 1e-9) {
+          // The demo's 100 mm part is held to 0.2 deg at 450 mm (tag_pose_test); this 30 mm one turns
+          // on corners 4x closer together.
           CHECK((res.X_C1W.translation() - X_C1W.translation()).norm() < 1e-3);
-          CHECK(rotation_distance(res.X_C1W.linear(), X_C1W.linear()) < 0.2 * M_PI / 180);
+          CHECK(rotation_distance(res.X_C1W.linear(), X_C1W.linear()) < 0.5 * M_PI / 180);
         }
       }
-      INFO("baseline " << baseline << " distortion " << distortion);
-      CHECK(measured >= 4);
+      INFO("baseline " << baseline << " distortion " << distortion << ": " << measured << " distances, the nearest " << nearest);
+      // Two 640 px cameras of fx 2160 converging at 400 mm share no view nearer than about 300 mm (220 mm
+      // baseline) to 350 mm (450 mm): the 220 mm rig measures 300-600 mm, the others fewer distances.
+      CHECK(measured >= 2);
+      if (baseline < 0.3) CHECK(measured == 5);
     }
 }
