@@ -90,6 +90,28 @@ int live(const NodeRun& r, const std::function<std::function<std::string()>(lcm:
 }
 }  // namespace
 
+void NodeArgs::add_to(CLI::App* c, const std::string& stepping_what) {
+  c->add_option("--lcm-url", lcm_url, "LCM URL (default: LCM's own, UDP multicast with ttl=0); file://LOG replays a log");
+  c->add_option("--channel-prefix", prefix, "prefix of every channel");
+  c->add_option("--duration", duration, "wall seconds to run (default: until SIGTERM)");
+  c->add_flag("--lockstep", lockstep, "answer each " + stepping_what + " on VGRIP_LOCKSTEP (for vgrip sim --lockstep)");
+  c->add_option("--replay-out", replay_out, "with a file:// --lcm-url: the LCM log the replayed node's outputs go to");
+}
+
+NodeRun NodeArgs::run(const std::string& name, const msgs::Channels& channels, const std::string& stepping_channel,
+                      std::vector<std::string> outputs) const {
+  NodeRun r;
+  r.name = name;
+  r.lcm_url = lcm_url;
+  r.replay_out = replay_out;
+  r.duration = duration;
+  r.lockstep = lockstep;
+  r.channels = channels;
+  r.stepping_channel = stepping_channel;
+  r.outputs = std::move(outputs);
+  return r;
+}
+
 int run_node(const NodeRun& r, const std::function<std::function<std::string()>(lcm::LCM&)>& make) {
   catch_stop_signals();
   const std::string path = replay_path(r.lcm_url);

@@ -3,6 +3,8 @@
 // recorded message in order over memq:// and as fast as the node goes, its outputs written to a log.
 #pragma once
 
+#include <CLI/CLI.hpp>
+
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <string>
@@ -21,6 +23,17 @@ struct NodeRun {
   std::string stepping_channel;      ///< the input that paces the node (stereo for the tracker, arm status for the planner)
   std::vector<std::string> outputs;  ///< the channels the node publishes: not fed back to it on replay
   msgs::Channels channels;
+};
+
+/// The options every node command takes, and the NodeRun they make.
+struct NodeArgs {
+  std::string lcm_url, prefix, replay_out;
+  double duration = 0;
+  bool lockstep = false;
+  /// --lcm-url, --channel-prefix, --duration, --lockstep (answering `stepping_what`), --replay-out.
+  void add_to(CLI::App* c, const std::string& stepping_what);
+  NodeRun run(const std::string& name, const msgs::Channels& channels, const std::string& stepping_channel,
+              std::vector<std::string> outputs) const;
 };
 
 /// `make` builds the node on the LCM it is given and returns a one-line status for the progress log; the

@@ -19,22 +19,22 @@ namespace vgrip::apps {
 
 namespace {
 struct PlannerArgs {
-  std::string lcm_url, prefix, taught, out, hand_eye, X_FC1, tool = "1 0 0 0 0 1 0 0 0 0 1 0.2 0 0 0 1";
-  std::string method = "15a", replay_out;
+  NodeArgs node;
+  std::string taught, out, hand_eye, X_FC1, tool = "1 0 0 0 0 1 0 0 0 0 1 0.2 0 0 0 1";
+  std::string method = "15a";
   std::vector<double> place_deg{-60, -80, 100, 0, 70, 0}, place_rad;
-  bool no_predict = false, lockstep = false;
+  bool no_predict = false;
   const CLI::Option* place_deg_option = nullptr;
-  double duration = 0;
   int frames = 10;
 };
 
 int run_teach(const PlannerArgs& a) {
   if (a.hand_eye.empty() == a.X_FC1.empty()) throw std::invalid_argument("give either --hand-eye calib.yaml or --X-FC1");
   const Transform X_FC1 = a.hand_eye.empty() ? parse16(a.X_FC1, "X_FC1") : hand_eye_from_file(a.hand_eye, "X_FC1");
-  lcm::LCM lcm(a.lcm_url);
-  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
+  lcm::LCM lcm(a.node.lcm_url);
+  if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.node.lcm_url + "'");
   msgs::Channels ch;
-  ch.prefix = a.prefix;
+  ch.prefix = a.node.prefix;
   nodes::TeachRecorder rec(lcm, ch, X_FC1, parse16(a.tool, "--tool"), a.frames);
   catch_stop_signals();
   std::atomic<int> enters{0};
@@ -85,7 +85,7 @@ int run_planner(const PlannerArgs& a) {
   nodes::PlannerNodeConfig cfg;
   cfg.method = a.method == "15b" ? nodes::GripMethod::Relative15b : nodes::GripMethod::Exterior15a;
   cfg.predict = !a.no_predict;
-  cfg.channels.prefix = a.prefix;
+  cfg.channels.prefix = a.node.prefix;
   if (!a.place_rad.empty() && a.place_deg_option->count() > 0)
     throw std::invalid_argument("give --place-deg or --place-rad, not both");
   if (a.place_deg.size() != 6 || !(a.place_rad.empty() || a.place_rad.size() == 6))
@@ -94,15 +94,8 @@ int run_planner(const PlannerArgs& a) {
   const std::string lim = cfg.limits.violation(cfg.q_place);
   if (!lim.empty()) throw std::invalid_argument("place position: " + lim);
   cfg.taught = nodes::load_taught_cell(a.taught);
-  NodeRun r;
-  r.name = "planner";
-  r.lcm_url = a.lcm_url;
-  r.replay_out = a.replay_out;
-  r.duration = a.duration;
-  r.lockstep = a.lockstep;
-  r.channels = cfg.channels;
-  r.stepping_channel = cfg.channels.arm_status();
-  r.outputs = {cfg.channels.arm_command(), cfg.channels.grip_status(), cfg.channels.health()};
+  const NodeRun r = a.node.run("planner", cfg.channels, cfg.channels.arm_status(),
+                               {cfg.channels.arm_command(), cfg.channels.grip_status(), cfg.channels.health()});
   return run_node(r, [&](lcm::LCM& lcm) {
     auto node = std::make_shared<nodes::PlannerNode>(lcm, cfg);
     return [node] {
@@ -119,19 +112,17 @@ void add_planner_command(CLI::App& app, int& exit_code) {
   CLI::App* p = app.add_subcommand("planner", "The planner node: teach a grip, then grip moving parts with it");
   p->require_subcommand(1);
   auto a = std::make_shared<PlannerArgs>();
-  for (CLI::App* c : {p->add_subcommand("teach", "Record Look, Gb and Ga from a live cell (arm status and tracker) into a YAML file"),
-                      p->add_subcommand("run", "Run the planner with a taught cell")}) {
-    c->add_option("--lcm-url", a->lcm_url, "LCM URL (default: LCM's own, UDP multicast with ttl=0)");
-    c->add_option("--channel-prefix", a->prefix, "prefix of every channel");
-  }
-  CLI::App* teach = p->get_subcommand("teach");
+  CLI::App* teach = p->add_subcommand("teach", "Record Look, Gb and Ga from a live cell (arm status and tracker) into a YAML file");
+  teach->add_option("--lcm-url", a->node.lcm_url, "LCM URL (default: LCM's own, UDP multicast with ttl=0)");
+  teach->add_option("--channel-prefix", a->node.prefix, "prefix of every channel");
   teach->add_option("--out", a->out, "taught cell YAML to write")->required();
   teach->add_option("--hand-eye", a->hand_eye, "calib.yaml from vgrip calibrate hand-eye (its X_FC1)");
   teach->add_option("--X-FC1", a->X_FC1, "camera 1 on the flange: 16 numbers, row-major, metres");
   teach->add_option("--tool", a->tool, "TCP on the flange X_FG: 16 numbers, row-major, metres (default 0.2 m along z)");
   teach->add_option("--frames", a->frames, "tracker measurements averaged at Look")->check(CLI::Range(1, 300));
   teach->callback([a, &exit_code] { exit_code = report_errors("planner teach", [&] { return run_teach(*a); }); });
-  CLI::App* run = p->get_subcommand("run");
+  CLI::App* run = p->add_subcommand("run", "Run the planner with a taught cell");
+  a->node.add_to(run, "arm status");
   run->add_option("--taught", a->taught, "taught cell YAML (vgrip planner teach, or a demo's taught_cell.yaml)")->required();
   run->add_option("--method", a->method, "15a (exterior orientation) or 15b (relative orientation)")->check(CLI::IsMember({"15a", "15b"}));
   run->add_flag("--no-predict", a->no_predict, "use each measurement as it is (horizon 0)");
@@ -141,9 +132,7 @@ void add_planner_command(CLI::App& app, int& exit_code) {
   run->add_option("--place-rad", a->place_rad, "joints A1..A6 of the place position, radians (\"A1 .. A6\")")
       ->expected(1, 6)
       ->delimiter(' ');
-  run->add_option("--duration", a->duration, "wall seconds to run (default: until SIGTERM)");
-  run->add_flag("--lockstep", a->lockstep, "answer each arm status on VGRIP_LOCKSTEP (for vgrip sim --lockstep)");
-  run->add_option("--replay-out", a->replay_out, "with a file:// --lcm-url: LCM log the replayed planner's outputs go to");
+
   run->callback([a, &exit_code] { exit_code = report_errors("planner run", [&] { return run_planner(*a); }); });
 }
 

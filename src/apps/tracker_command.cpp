@@ -13,13 +13,13 @@ namespace vgrip::apps {
 
 namespace {
 struct TrackerArgs {
-  std::string lcm_url, prefix, replay_out, camera1, camera2, hand_eye;
+  NodeArgs node;
+  std::string camera1, camera2, hand_eye;
   std::vector<double> part_size{0.10, 0.08, 0.06};
   double tag_fill = 0.5;
   int first_tag_id = 0;
   float quad_decimate = 3.0f;
-  double duration = 0;
-  bool lockstep = false, no_model = false;
+  bool no_model = false;
 };
 
 int run_tracker(const TrackerArgs& a) {
@@ -34,16 +34,8 @@ int run_tracker(const TrackerArgs& a) {
   cfg.model_tracking = !a.no_model;
   cfg.part = BoxPartModel::with_tags(Vec3(a.part_size[0], a.part_size[1], a.part_size[2]), a.first_tag_id, a.tag_fill);
   cfg.detector.quad_decimate = a.quad_decimate;
-  cfg.channels.prefix = a.prefix;
-  NodeRun r;
-  r.name = "tracker";
-  r.lcm_url = a.lcm_url;
-  r.replay_out = a.replay_out;
-  r.duration = a.duration;
-  r.lockstep = a.lockstep;
-  r.channels = cfg.channels;
-  r.stepping_channel = cfg.channels.stereo();
-  r.outputs = {cfg.channels.features(), cfg.channels.health()};
+  cfg.channels.prefix = a.node.prefix;
+  const NodeRun r = a.node.run("tracker", cfg.channels, cfg.channels.stereo(), {cfg.channels.features(), cfg.channels.health()});
   return run_node(r, [&](lcm::LCM& lcm) {
     auto node = std::make_shared<nodes::TrackerNode>(lcm, cfg);
     return [node] {
@@ -60,8 +52,7 @@ void add_tracker_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<TrackerArgs>();
   CLI::App* c = app.add_subcommand("tracker", "The tracker node: AprilTags in both images, the part's pose by stereo, "
                                               "features_t for each stereo pair");
-  c->add_option("--lcm-url", a->lcm_url, "LCM URL (default: LCM's own, UDP multicast with ttl=0); file://LOG replays a log");
-  c->add_option("--channel-prefix", a->prefix, "prefix of every channel");
+  a->node.add_to(c, "stereo pair");
   c->add_option("--camera1", a->camera1, "camera 1 intrinsics: OpenCV or ROS camera YAML (default: the demo cell's)");
   c->add_option("--camera2", a->camera2, "camera 2 intrinsics (default: the demo cell's)");
   c->add_option("--hand-eye", a->hand_eye, "calib.yaml with X_FC1 and X_FC2 (vgrip calibrate hand-eye; default: the demo cell's)");
@@ -71,9 +62,6 @@ void add_tracker_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0, 581));
   c->add_option("--quad-decimate", a->quad_decimate, "AprilTag quad search on an image this much smaller")->check(CLI::Range(1.0, 4.0));
   c->add_flag("--no-model-tracking", a->no_model, "publish tag poses only (no edge tracking where the tags fail)");
-  c->add_option("--duration", a->duration, "wall seconds to run (default: until SIGTERM)");
-  c->add_flag("--lockstep", a->lockstep, "answer each stereo pair on VGRIP_LOCKSTEP (for vgrip sim --lockstep)");
-  c->add_option("--replay-out", a->replay_out, "with a file:// --lcm-url: LCM log the replayed tracker's outputs go to");
   c->callback([a, &exit_code] { exit_code = report_errors("tracker", [&] { return run_tracker(*a); }); });
 }
 

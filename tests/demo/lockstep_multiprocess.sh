@@ -11,13 +11,7 @@ set -euo pipefail
 vgrip=$1
 log_diff=$2
 source "$(dirname "$0")/../support/netns.sh"
-sysctl -qw net.core.rmem_max=4194304 2>/dev/null || true
-work=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -30 "$f"; done; exit 1; }
-# Receivers need room for a whole 600 kB stereo pair while they are busy (the kernel default, 208 kB, drops
-# fragments when the simulator publishes faster than real time).
-url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+source "$(dirname "$0")/../support/cell_procs.sh"
 cell=(--parts 1 --speed 0.25 --seed 5 --no-video)
 
 "$vgrip" demo conveyor "${cell[@]}" --out "$work/ref" > "$work/ref.log" 2>&1 || fail "the one-process run"

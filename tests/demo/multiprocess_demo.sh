@@ -7,12 +7,7 @@
 set -euo pipefail
 vgrip=$1
 source "$(dirname "$0")/../support/netns.sh"
-# Stereo images are 600 kB a message: give the receiving sockets room (per namespace; ignored where not allowed).
-sysctl -qw net.core.rmem_max=4194304 2>/dev/null || true
-work=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -40 "$f"; done; exit 1; }
-url="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+source "$(dirname "$0")/../support/cell_procs.sh"
 cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$url")
 
 "$vgrip" tracker --lcm-url "$url" > "$work/tracker.log" 2>&1 & tracker=$!
