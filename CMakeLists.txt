@@ -71,7 +71,7 @@ vgrip_add_module(track
 vgrip_add_module(robot
   SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp src/robot/arm_command.cpp
   PUBLIC_DEPS vgrip::geometry)
-find_package(VISP REQUIRED visp_core visp_robot visp_detection visp_mbt)
+find_package(VISP REQUIRED visp_core visp_robot visp_detection visp_mbt visp_klt)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision
   SOURCES src/vision/render.cpp src/vision/part_model.cpp src/vision/tag_detector.cpp src/vision/tag_pose.cpp

@@ -19,7 +19,7 @@ struct TrackerArgs {
   double tag_fill = 0.5;
   int first_tag_id = 0;
   float quad_decimate = 3.0f;
-  bool no_model = false;
+  bool no_model = false, klt = false;
 };
 
 int run_tracker(const TrackerArgs& a) {
@@ -32,6 +32,7 @@ int run_tracker(const TrackerArgs& a) {
     cfg.rig.X_C1C2 = cfg.X_FC1.inverse() * hand_eye_from_file(a.hand_eye, "X_FC2");
   }
   cfg.model_tracking = !a.no_model;
+  cfg.model.klt = a.klt;
   cfg.part = BoxPartModel::with_tags(Vec3(a.part_size[0], a.part_size[1], a.part_size[2]), a.first_tag_id, a.tag_fill);
   cfg.detector.quad_decimate = a.quad_decimate;
   cfg.channels.prefix = a.node.prefix;
@@ -62,6 +63,7 @@ void add_tracker_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0, 581));
   c->add_option("--quad-decimate", a->quad_decimate, "AprilTag quad search on an image this much smaller")->check(CLI::Range(1.0, 4.0));
   c->add_flag("--no-model-tracking", a->no_model, "publish tag poses only (no edge tracking where the tags fail)");
+  c->add_flag("--model-klt", a->klt, "the model-based tracker also follows KLT points on textured faces (slow parts only)");
   c->callback([a, &exit_code] { exit_code = report_errors("tracker", [&] { return run_tracker(*a); }); });
 }
 

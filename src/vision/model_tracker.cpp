@@ -4,6 +4,7 @@
 #include <visp3/core/vpHomogeneousMatrix.h>
 #include <visp3/core/vpImage.h>
 #include <visp3/mbt/vpMbGenericTracker.h>
+#include <visp3/klt/vpKltOpencv.h>
 #include <visp3/me/vpMe.h>
 
 #include <array>
@@ -72,7 +73,7 @@ std::string box_cao(const Vec3& size) {
 struct ModelTracker::Impl {
   StereoRig rig;
   ModelTrackerConfig cfg;
-  vpMbGenericTracker tracker{2, vpMbGenericTracker::EDGE_TRACKER};
+  std::unique_ptr<vpMbGenericTracker> owned;  // made with the tracker types the config asks for
   // The undistortion warp of each camera: for every pixel of the ideal image (the camera's K, no
   // distortion, no skew), the top-left source pixel (-1: outside) and bilinear weights in 1/256.
   std::array<std::vector<std::int32_t>, 2> idx;
@@ -110,6 +111,9 @@ ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const Mod
   Impl& m = *impl_;
   m.rig = rig;
   m.cfg = cfg;
+  m.owned = std::make_unique<vpMbGenericTracker>(
+      2, cfg.klt ? (vpMbGenericTracker::EDGE_TRACKER | vpMbGenericTracker::KLT_TRACKER) : vpMbGenericTracker::EDGE_TRACKER);
+  vpMbGenericTracker& tracker = *m.owned;
   vpCameraParameters K[2];
   for (int k = 0; k < 2; ++k) {
     const PinholeCamera& cam = k == 0 ? rig.c1 : rig.c2;
@@ -138,7 +142,7 @@ ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const Mod
   std::ostringstream quiet;
   std::streambuf* out = std::cout.rdbuf(quiet.rdbuf());
   try {
-    m.tracker.loadModel(cao.string(), cao.string(), false);
+    tracker.loadModel(cao.string(), cao.string(), false);
   } catch (...) {
     std::cout.rdbuf(out);
     std::filesystem::remove(cao);
@@ -146,11 +150,11 @@ ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const Mod
   }
   std::cout.rdbuf(out);
   std::filesystem::remove(cao);
-  m.tracker.setCameraParameters(K[0], K[1]);
+  tracker.setCameraParameters(K[0], K[1]);
   std::map<std::string, vpHomogeneousMatrix> X;
   X["Camera1"] = vpHomogeneousMatrix();
   X["Camera2"] = to_visp(rig.X_C1C2.inverse());
-  m.tracker.setCameraTransformationMatrix(X);
+  tracker.setCameraTransformationMatrix(X);
   vpMe me;
   me.setMaskSize(5);
   me.setMaskNumber(180);
@@ -159,13 +163,25 @@ ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const Mod
   me.setMu1(0.5);
   me.setMu2(0.5);
   me.setSampleStep(cfg.edge_step_px);
-  m.tracker.setMovingEdge(me);
-  m.tracker.setAngleAppear(vpMath::rad(70));
-  m.tracker.setAngleDisappear(vpMath::rad(80));
-  m.tracker.setNearClippingDistance(0.05);
-  m.tracker.setFarClippingDistance(5.0);
-  m.tracker.setClipping(vpPolygon3D::NEAR_CLIPPING | vpPolygon3D::FAR_CLIPPING);
-  m.tracker.setProjectionErrorComputation(true);
+  tracker.setMovingEdge(me);
+  if (cfg.klt) {
+    vpKltOpencv klt;
+    klt.setMaxFeatures(300);
+    klt.setWindowSize(5);
+    klt.setQuality(0.015);
+    klt.setMinDistance(8);
+    klt.setHarrisFreeParameter(0.01);
+    klt.setBlockSize(3);
+    klt.setPyramidLevels(3);
+    tracker.setKltOpencv(klt);
+    tracker.setKltMaskBorder(5);
+  }
+  tracker.setAngleAppear(vpMath::rad(70));
+  tracker.setAngleDisappear(vpMath::rad(80));
+  tracker.setNearClippingDistance(0.05);
+  tracker.setFarClippingDistance(5.0);
+  tracker.setClipping(vpPolygon3D::NEAR_CLIPPING | vpPolygon3D::FAR_CLIPPING);
+  tracker.setProjectionErrorComputation(true);
 }
 
 ModelTracker::~ModelTracker() = default;
@@ -174,7 +190,7 @@ void ModelTracker::init(const GrayImage& c1, const GrayImage& c2, const Transfor
   Impl& m = *impl_;
   m.warp(0, c1);
   m.warp(1, c2);
-  m.tracker.initFromPose(m.ideal[0], m.ideal[1], to_visp(X_C1W), to_visp(m.rig.X_C1C2.inverse() * X_C1W));
+  m.owned->initFromPose(m.ideal[0], m.ideal[1], to_visp(X_C1W), to_visp(m.rig.X_C1C2.inverse() * X_C1W));
   m.tracking = true;
   m.error.clear();
 }
@@ -188,18 +204,18 @@ std::optional<ModelTrack> ModelTracker::track(const GrayImage& c1, const GrayIma
   try {
     m.warp(0, c1);
     m.warp(1, c2);
-    if (seed) m.tracker.setPose(m.ideal[0], m.ideal[1], to_visp(*seed), to_visp(m.rig.X_C1C2.inverse() * *seed));
-    m.tracker.track(m.ideal[0], m.ideal[1]);
+    if (seed) m.owned->setPose(m.ideal[0], m.ideal[1], to_visp(*seed), to_visp(m.rig.X_C1C2.inverse() * *seed));
+    m.owned->track(m.ideal[0], m.ideal[1]);
   } catch (const std::exception& e) {  // ViSP throws when too few moving edges remain
     m.tracking = false;
     m.error = std::string("lost: ") + e.what();
     return std::nullopt;
   }
   vpHomogeneousMatrix c1Mo, c2Mo;
-  m.tracker.getPose(c1Mo, c2Mo);
+  m.owned->getPose(c1Mo, c2Mo);
   ModelTrack t;
   t.X_C1W = from_visp(c1Mo);
-  t.projection_error_deg = m.tracker.getProjectionError();
+  t.projection_error_deg = m.owned->getProjectionError();
   if (!t.X_C1W.matrix().allFinite() || !(t.projection_error_deg <= m.cfg.max_projection_error_deg)) {
     m.tracking = false;
     m.error = "lost: projection error " + std::to_string(t.projection_error_deg) + " deg";

@@ -48,7 +48,7 @@ BoxPartModel BoxPartModel::with_tags(const Vec3& size, int first_id, double fill
 
 std::vector<TexturedQuad> BoxPartModel::quads(const Transform& X_CW) const {
   std::vector<TexturedQuad> out;
-  auto paint = std::make_shared<GrayImage>(4, 4, face_gray);
+  std::shared_ptr<const GrayImage> paint = face_texture ? face_texture : std::make_shared<GrayImage>(4, 4, face_gray);
   for (const Face& f : faces(size)) {
     TexturedQuad q;
     q.texture = paint;

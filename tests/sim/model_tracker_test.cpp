@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdlib>
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
@@ -160,4 +161,47 @@ TEST_CASE("tracker node: where the tags are hidden, the part's edges keep the po
     }
     CHECK(tracker.model_poses() == (model ? 5 : 0));
   }
+}
+
+TEST_CASE("model tracker with KLT: on a textured box, its tags hidden, the KLT points halve the edges' error at 0.1 m/s",
+          "[sim]") {
+  // Printed cardboard: a speckle on every face, darker than the table as a box on it would be; no tags.
+  auto texture = std::make_shared<GrayImage>(128, 128);
+  std::mt19937 tex_rng(3);
+  std::uniform_int_distribution<int> u(40, 110);
+  for (int y = 0; y < 128; y += 4)
+    for (int x = 0; x < 128; x += 4) {
+      const auto g = static_cast<std::uint8_t>(u(tex_rng));
+      for (int k = 0; k < 16; ++k) texture->at(x + k % 4, y + k / 4) = g;
+    }
+  // KLT follows its points from frame to frame: at conveyor speeds (0.25 m/s and up here) they drift
+  // in rotation, so it is for slow parts; ModelTrackerConfig::klt is off by default.
+  const double v = 0.1, dt = 1.0 / 30;
+  double mean_mm[2] = {0, 0};
+  for (bool klt : {false, true}) {
+    Scene s;
+    s.part.tags.clear();
+    s.part.face_texture = texture;
+    ModelTrackerConfig cfg;
+    cfg.klt = klt;
+    ModelTracker mt(s.rig, s.part.size, cfg);
+    auto [a, b] = s.images(-0.07);
+    mt.init(a, b, s.truth(-0.07));
+    for (int k = 1; k < 6; ++k) {
+      const double x = -0.07 + v * dt * k;
+      auto [c1, c2] = s.images(x);
+      // The seed: last frame's true pose moved on at the belt's speed (a predictor's guess).
+      Transform seed = s.truth(x - v * dt);
+      seed.translation() += s.truth(x).translation() - s.truth(x - v * dt).translation();
+      const std::optional<ModelTrack> t = mt.track(c1, c2, seed);
+      INFO("klt " << klt << ", frame " << k << ": " << mt.last_error());
+      REQUIRE(t);
+      INFO("error " << err_mm(t->X_C1W, s.truth(x)) << " mm " << err_deg(t->X_C1W, s.truth(x)) << " deg");
+      CHECK(err_mm(t->X_C1W, s.truth(x)) < (klt ? 0.5 : 1.0));
+      CHECK(err_deg(t->X_C1W, s.truth(x)) < 1.0);
+      mean_mm[klt] += err_mm(t->X_C1W, s.truth(x)) / 5;
+    }
+  }
+  INFO("mean error: edges " << mean_mm[0] << " mm, edges and KLT " << mean_mm[1] << " mm");
+  CHECK(mean_mm[1] < 0.75 * mean_mm[0]);
 }

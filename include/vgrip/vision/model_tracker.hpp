@@ -1,5 +1,5 @@
 // Model-based tracking of the box part in both cameras at once: ViSP's vpMbGenericTracker (moving
-// edges, two cameras tied by the rig's X_C1C2), on images undistorted through vgrip's 5-coefficient
+// edges, and KLT points on textured faces if asked; two cameras tied by the rig's X_C1C2), on images undistorted through vgrip's 5-coefficient
 // lens model (ViSP's own is radial only). Started from a tag pose; at conveyor speeds the part moves
 // farther in a frame than the edge search reaches, so each frame is seeded with a predicted pose. The
 // track is declared lost on its projection error (ViSP's covariance under-reports), never silently kept.
@@ -18,6 +18,7 @@ struct ModelTrackerConfig {
   int edge_range_px = 8;                  ///< how far each moving edge is searched along its normal
   int edge_step_px = 4;                   ///< between moving-edge sites along the model's edges
   double max_projection_error_deg = 30;  ///< above it (ViSP's measure, 0-90 deg) the track is lost
+  bool klt = false;                       ///< also KLT points on the faces, where they carry texture
 };
 
 struct ModelTrack {

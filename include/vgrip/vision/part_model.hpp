@@ -26,6 +26,7 @@ struct TagPlacement {
 struct BoxPartModel {
   Vec3 size = Vec3(0.10, 0.08, 0.06);  ///< edges along W's x, y, z; W at the box centre
   std::uint8_t face_gray = 70;          ///< the box's paint
+  std::shared_ptr<const GrayImage> face_texture;  ///< printed on every face instead of the paint (optional)
   std::vector<TagPlacement> tags;
 
   /// A box with one tag per face, ids first_id .. first_id + 5 (+x, -x, +y, -y, +z, -z), each tag's black
