@@ -20,7 +20,7 @@ TEST_CASE("X * X^-1 = I and compositions cancel inner frames", "[geometry]") {
   }
 }
 
-TEST_CASE("row-major 16 numbers round trip; non-rigid matrices are refused", "[geometry]") {
+TEST_CASE("row-major 16 numbers round trip, and non-rigid matrices are refused", "[geometry]") {
   std::mt19937 rng(2);
   const Transform X = random_transform(rng);
   double m[16];

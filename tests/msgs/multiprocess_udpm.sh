@@ -30,11 +30,13 @@ read -r _ _ received _ last _ gaps _ ordered _ relay_rej _ <<<"$line"
 grep -q "relay accepted 300 rejected 6" "$work/relay1.log" || fail "relay counts"
 
 echo "== 2: the relay is killed and restarted mid-stream; source and sink keep running"
-"$peer" --role sink --count 400 --timeout 5 > "$work/sink2.log" 2>&1 & sink=$!
+"$peer" --role sink --count 800 --timeout 5 > "$work/sink2.log" 2>&1 & sink=$!
 "$peer" --role relay > "$work/relay2.log" 2>&1 & relay=$!
 ready "$work/relay2.log"
 sleep 0.2
-"$peer" --role source --count 400 --rate 200 > "$work/source2.log" 2>&1 & source=$!
+# 4 s of traffic: the relay is down from 0.6 s until its restart has subscribed (about 0.5 s, longer
+# under the sanitizers on a busy machine), and most of the stream comes after.
+"$peer" --role source --count 800 --rate 200 > "$work/source2.log" 2>&1 & source=$!
 sleep 0.6
 kill -KILL $relay; wait $relay 2>/dev/null || true
 sleep 0.3
@@ -46,8 +48,8 @@ kill -TERM $relay; wait $relay || true
 line=$(grep '^sink received' "$work/sink2.log")
 echo "$line"
 read -r _ _ received _ last _ gaps _ ordered _ <<<"$line"
-[ "$last" -eq 399 ] || fail "sink did not resynchronise to the end of the stream (last $last)"
+[ "$last" -eq 799 ] || fail "sink did not resynchronise to the end of the stream (last $last)"
 [ "$ordered" -eq 1 ] || fail "disorder after restart"
-[ "$gaps" -ge 1 ] && [ "$received" -lt 400 ] || fail "expected a gap while the relay was down"
-[ "$received" -ge 250 ] || fail "too little delivered around the restart: $received"
+[ "$gaps" -ge 1 ] && [ "$received" -lt 800 ] || fail "expected a gap while the relay was down"
+[ "$received" -ge 500 ] || fail "too little delivered around the restart: $received"
 echo "PASS"

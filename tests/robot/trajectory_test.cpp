@@ -83,7 +83,7 @@ TEST_CASE("LIN: the flange stays on the straight line, within speed limits, and 
   CHECK(rotation_distance(end.linear(), X1.linear()) < 1e-6);
 }
 
-TEST_CASE("LIN refuses a line that leaves the workspace; TRACK follows with bounded speed", "[robot]") {
+TEST_CASE("LIN refuses a line that leaves the workspace, and TRACK follows with bounded speed", "[robot]") {
   const ArmModel arm;
   const Joints q0 = ArmModel::home();
   Transform far = arm.forward(q0);

@@ -83,7 +83,7 @@ TEST_CASE("commands out of reach or through joint limits are refused and the arm
   CHECK((c.tcp().translation() - before.translation()).norm() < 1e-4);  // it never moved
 }
 
-TEST_CASE("STOP decelerates within the limits; TRACK follows a moving target", "[sim]") {
+TEST_CASE("STOP decelerates within the limits, and TRACK follows a moving target", "[sim]") {
   Cell c;
   ArmCommand ptp;
   ptp.mode = ArmMode::Ptp;

@@ -111,7 +111,7 @@ TEST_CASE("model tracker: a part at 0.5 m/s stays tracked with the prediction se
   }
 }
 
-TEST_CASE("tracker node: where the tags are hidden, the part's edges keep the pose coming; without model tracking, nothing",
+TEST_CASE("tracker node: where the tags are hidden, the part's edges keep the pose coming (and without model tracking, nothing)",
           "[sim]") {
   for (bool model : {true, false}) {
     Scene s;

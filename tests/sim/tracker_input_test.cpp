@@ -49,7 +49,7 @@ struct Cell {
 };
 }  // namespace
 
-TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and counted; the next good one is measured", "[sim]") {
+TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and counted, and the next good one is measured", "[sim]") {
   Cell c;
   nodes::TrackerNode tracker(c.lcm, c.config());
   nodes::Health h("test");
@@ -193,7 +193,7 @@ TEST_CASE("the planar-tag ambiguity: one small tag seen nearly head on never fli
   CHECK(blind_flips > 0);  // the case is a real one: PnP alone flips
 }
 
-TEST_CASE("tracker accuracy over 250-600 mm for each chapter baseline, with and without distortion: points within 1.5x "
+TEST_CASE("tracker accuracy over 300-600 mm for each chapter baseline, with and without distortion: points within 1.5x "
           "the triangulation floor", "[sim]") {
   // A small part (15 mm tags) so that it fits both views from 250 mm on; placed half way between the
   // two optical axes at each distance. The rig converges at 400 mm, as the chapter's did: the wider

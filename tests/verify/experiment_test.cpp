@@ -31,7 +31,7 @@ TEST_CASE("ISO 9283: RP and AP on hand-made poses", "[verify]") {
   CHECK(q.rp_mm == Approx(1.5 + 3 * std::sqrt(5.0 / 3.0)).margin(1e-12));
 }
 
-TEST_CASE("object pose from 3 points: eq. (16) frame and NLSF recover the pose; NLSF fits the points better", "[verify]") {
+TEST_CASE("object pose from 3 points: eq. (16) frame and NLSF recover the pose, and NLSF fits the points better", "[verify]") {
   const std::array<Vec3, 3> f = experiment_features_O(0.12);
   const KukaFrame truth{1200.5, -30.2, 25.0, 33.0, 4.0, -7.0};
   const Transform X = transform_from_kuka(truth);
