@@ -13,6 +13,8 @@ struct TagDetector::Impl {
 TagDetector::TagDetector(const TagDetectorConfig& cfg) : impl_(std::make_unique<Impl>()), cfg_(cfg) {
   impl_->det.setAprilTagQuadDecimate(cfg.quad_decimate);
   impl_->det.setAprilTagNbThreads(cfg.threads);
+  impl_->det.setAprilTagRefineEdges(cfg.refine_edges);
+  impl_->det.setAprilTagDecodeSharpening(cfg.decode_sharpening);
 }
 
 TagDetector::~TagDetector() = default;

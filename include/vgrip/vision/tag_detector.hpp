@@ -24,6 +24,8 @@ struct TagDetection {
 struct TagDetectorConfig {
   float quad_decimate = 1.0f;  ///< 2 halves the detection time at 640x480 (and the corner precision)
   int threads = 1;
+  bool refine_edges = true;       ///< fit the quad's edges on the full image (what keeps decimation precise)
+  double decode_sharpening = 0.25;  ///< AprilTag's sharpening before decoding (its default)
   double min_side_px = 12;     ///< smaller quads are too unreliable to use
   double border_margin_px = 4; ///< a tag with a corner this close to the image edge is cut off: dropped
 };
