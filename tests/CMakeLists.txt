@@ -29,7 +29,7 @@ vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.
   DEPS vgrip::calib opencv_core opencv_calib3d)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp DEPS vgrip::robot)
-vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
+vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
 vgrip_add_test(verify SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
 vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/lockstep_test.cpp DEPS vgrip::nodes)
 vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp sim/model_tracker_test.cpp sim/tracker_input_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})

@@ -192,6 +192,11 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   const nodes::TrackerNodeConfig tc = demo_tracker_config(sc);
   const nodes::PlannerNodeConfig pc = demo_planner_config(cfg, taught, sc);
   save_camera_opencv(sc.rig.c1, path("camera1.yaml"));
+  {
+    std::ofstream cao(path("part.cao"));
+    cao << tc.part.cao();
+    if (!cao) throw std::runtime_error("cannot write " + path("part.cao"));
+  }
   save_camera_opencv(sc.rig.c2, path("camera2.yaml"));
   nodes::save_taught_cell(taught, path("taught_cell.yaml"));
   const auto save = [&](const std::string& name, const YAML::Emitter& e) {
@@ -238,7 +243,7 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   if (!cfg.channel_prefix.empty()) p << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
   p << YAML::EndMap;
   save("planner.yaml", p);
-  return {"taught_cell.yaml", "camera1.yaml", "camera2.yaml", "hand_eye.yaml", "tracker.yaml", "planner.yaml"};
+  return {"taught_cell.yaml", "camera1.yaml", "camera2.yaml", "hand_eye.yaml", "tracker.yaml", "planner.yaml", "part.cao"};
 }
 
 ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {

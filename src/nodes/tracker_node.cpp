@@ -57,9 +57,8 @@ void TrackerNode::on_images(const stereo_image_t& m) {
     const std::optional<ModelTrack> t = model_->track(i1, i2, X_C1W_pred);
     // Only a part wholly in both views: at the image's edge the edges pin the pose down too weakly.
     bool whole = t.has_value();
-    for (int k = 0; k < 8 && whole; ++k) {
-      const Vec3 p_W = 0.5 * Vec3((k & 1) ? cfg_.part.size.x() : -cfg_.part.size.x(), (k & 2) ? cfg_.part.size.y() : -cfg_.part.size.y(),
-                                  (k & 4) ? cfg_.part.size.z() : -cfg_.part.size.z());
+    for (const Vec3& p_W : cfg_.part.corners()) {
+      if (!whole) break;
       const Vec3 p1 = t->X_C1W * p_W, p2 = cfg_.rig.X_C1C2.inverse() * p1;
       const auto u1 = cfg_.rig.c1.project(p1), u2 = cfg_.rig.c2.project(p2);
       whole = u1 && u2 && cfg_.rig.c1.in_image(*u1, 2) && cfg_.rig.c2.in_image(*u2, 2);

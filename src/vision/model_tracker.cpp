@@ -1,5 +1,7 @@
 #include "vgrip/vision/model_tracker.hpp"
 
+#include "vgrip/vision/part_model.hpp"
+
 #include <visp3/core/vpCameraParameters.h>
 #include <visp3/core/vpHomogeneousMatrix.h>
 #include <visp3/core/vpImage.h>
@@ -38,34 +40,6 @@ Transform from_visp(const vpHomogeneousMatrix& M) {
     t[r] = M[r][3];
   }
   return make_transform(nearest_rotation(R), t);
-}
-
-/// The box as a ViSP .cao model: 8 corners, 6 faces wound counter-clockwise seen from outside.
-std::string box_cao(const Vec3& size) {
-  std::array<Vec3, 8> v;
-  for (int i = 0; i < 8; ++i)
-    v[i] = 0.5 * Vec3((i & 1) ? size.x() : -size.x(), (i & 2) ? size.y() : -size.y(), (i & 4) ? size.z() : -size.z());
-  // Each face: its outward normal axis and the 4 corners on it, put in order around the face.
-  std::string faces;
-  for (int axis = 0; axis < 3; ++axis)
-    for (int sign : {-1, 1}) {
-      std::vector<int> f;
-      for (int i = 0; i < 8; ++i)
-        if ((v[i][axis] > 0) == (sign > 0)) f.push_back(i);
-      const Vec3 n = static_cast<double>(sign) * Vec3::Unit(axis);
-      const Vec3 c = 0.25 * (v[f[0]] + v[f[1]] + v[f[2]] + v[f[3]]);
-      const Vec3 e1 = (v[f[0]] - c).normalized(), e2 = n.cross(e1);
-      std::sort(f.begin(), f.end(), [&](int a, int b) {
-        return std::atan2((v[a] - c).dot(e2), (v[a] - c).dot(e1)) < std::atan2((v[b] - c).dot(e2), (v[b] - c).dot(e1));
-      });  // counter-clockwise about the outward normal
-      faces += "4 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) + " " +
-               std::to_string(f[3]) + "\n";
-    }
-  std::string s = "V1\n# 3D points\n8\n";
-  for (const Vec3& p : v) s += std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
-  s += "# 3D lines\n0\n# Faces from 3D lines\n0\n# Faces from 3D points\n6\n" + faces;
-  s += "# 3D cylinders\n0\n# 3D circles\n0\n";
-  return s;
 }
 
 }  // namespace
@@ -137,7 +111,9 @@ ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const Mod
   static std::atomic<int> counter{0};
   const std::filesystem::path cao = std::filesystem::temp_directory_path() /
                                     ("vgrip_box_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".cao");
-  std::ofstream(cao) << box_cao(box_size);
+  BoxPartModel box;
+  box.size = box_size;
+  std::ofstream(cao) << box.cao();
   // loadModel prints the model's summary to std::cout even when not verbose: keep it off the output.
   std::ostringstream quiet;
   std::streambuf* out = std::cout.rdbuf(quiet.rdbuf());

@@ -1,6 +1,8 @@
 #include "vgrip/vision/part_model.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <sstream>
 
 namespace vgrip {
 
@@ -66,6 +68,36 @@ std::vector<TexturedQuad> BoxPartModel::quads(const Transform& X_CW) const {
     out.push_back(q);
   }
   return out;
+}
+
+std::array<Vec3, 8> BoxPartModel::corners() const {
+  std::array<Vec3, 8> v;
+  for (int i = 0; i < 8; ++i)
+    v[i] = 0.5 * Vec3((i & 1) ? size.x() : -size.x(), (i & 2) ? size.y() : -size.y(), (i & 4) ? size.z() : -size.z());
+  return v;
+}
+
+std::string BoxPartModel::cao() const {
+  const std::array<Vec3, 8> v = corners();
+  std::ostringstream out;
+  out.precision(9);
+  out << "V1\n# 3D points\n8\n";
+  for (const Vec3& p : v) out << p.x() << " " << p.y() << " " << p.z() << "\n";
+  out << "# 3D lines\n0\n# Faces from 3D lines\n0\n# Faces from 3D points\n6\n";
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sign : {-1, 1}) {
+      std::vector<int> f;  // the 4 corners on this face, then put in order around its outward normal
+      for (int i = 0; i < 8; ++i)
+        if ((v[i][axis] > 0) == (sign > 0)) f.push_back(i);
+      const Vec3 n = static_cast<double>(sign) * Vec3::Unit(axis);
+      const Vec3 c = 0.25 * (v[f[0]] + v[f[1]] + v[f[2]] + v[f[3]]);
+      const Vec3 e1 = (v[f[0]] - c).normalized(), e2 = n.cross(e1);
+      const auto angle = [&](int i) { return std::atan2((v[i] - c).dot(e2), (v[i] - c).dot(e1)); };
+      std::sort(f.begin(), f.end(), [&](int a, int b) { return angle(a) < angle(b); });
+      out << "4 " << f[0] << " " << f[1] << " " << f[2] << " " << f[3] << "\n";
+    }
+  out << "# 3D cylinders\n0\n# 3D circles\n0\n";
+  return out.str();
 }
 
 }  // namespace vgrip

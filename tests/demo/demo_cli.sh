@@ -6,7 +6,7 @@ vgrip=$1 out=$2
 rm -rf "$out"
 "$vgrip" demo conveyor --parts 1 --speed 0.25 --out "$out"
 grep -q '"grasped": 1' "$out/report.json"
-for f in overview.mp4 views_part0.png grip_error.png predictor_error.png taught_cell.yaml truth.csv; do
+for f in overview.mp4 views_part0.png grip_error.png predictor_error.png taught_cell.yaml truth.csv tracker.yaml planner.yaml part.cao; do
   test -s "$out/$f" || { echo "FAIL: $f missing or empty"; exit 1; }
 done
 head -1 "$out/truth.csv" | grep -q '^t_s,body,x_m'

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "vgrip/camera/image.hpp"
@@ -34,6 +35,11 @@ struct BoxPartModel {
   static BoxPartModel with_tags(const Vec3& size, int first_id, double fill = 0.6);
   /// Quads for a renderer: six faces and the tags on them, in the camera frame given X_CW.
   std::vector<TexturedQuad> quads(const Transform& X_CW) const;
+  /// The 8 corners in W; corner i has +x if i & 1, +y if i & 2, +z if i & 4.
+  std::array<Vec3, 8> corners() const;
+  /// The box as a ViSP .cao model (metres, frame W): 8 points, 6 faces wound counter-clockwise seen
+  /// from outside (else ViSP takes hidden faces for visible ones), for vpMbGenericTracker.
+  std::string cao() const;
 };
 
 }  // namespace vgrip

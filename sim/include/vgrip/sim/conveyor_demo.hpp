@@ -86,7 +86,7 @@ nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, cons
 /// Files in dir that run the demo cell's tracker and planner as processes: tracker.yaml and planner.yaml
 /// (`--config` files of `vgrip tracker` and `vgrip planner run`), with camera1.yaml, camera2.yaml
 /// (OpenCV), hand_eye.yaml (X_FC1, X_FC2 as `vgrip calibrate hand-eye` writes them) and the taught cell
-/// (taught_cell.yaml) they name; returns the file names. Every number is written in full, so the
+/// (taught_cell.yaml) they name, and the part's ViSP model (part.cao); returns the file names. Every number is written in full, so the
 /// processes compute what the demo's own nodes do.
 std::vector<std::string> write_node_configs(const std::string& dir, const ConveyorDemoConfig& cfg,
                                             const nodes::TaughtCell& taught);
