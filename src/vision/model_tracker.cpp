@@ -3,6 +3,7 @@
 #include "vgrip/vision/part_model.hpp"
 
 #include <visp3/core/vpCameraParameters.h>
+#include <visp3/core/vpException.h>
 #include <visp3/core/vpHomogeneousMatrix.h>
 #include <visp3/core/vpImage.h>
 #include <visp3/mbt/vpMbGenericTracker.h>
@@ -114,18 +115,22 @@ ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const Mod
   BoxPartModel box;
   box.size = box_size;
   std::ofstream(cao) << box.cao();
-  // loadModel prints the model's summary to std::cout even when not verbose: keep it off the output.
-  std::ostringstream quiet;
-  std::streambuf* out = std::cout.rdbuf(quiet.rdbuf());
-  try {
+  {
+    // loadModel prints the model's summary to std::cout even when not verbose: keep it off the output.
+    // The file goes and std::cout comes back however loadModel ends.
+    struct Restore {
+      std::filesystem::path file;
+      std::streambuf* out;
+      ~Restore() {
+        std::cout.rdbuf(out);
+        std::error_code ec;
+        std::filesystem::remove(file, ec);
+      }
+    };
+    std::ostringstream quiet;
+    const Restore restore{cao, std::cout.rdbuf(quiet.rdbuf())};
     tracker.loadModel(cao.string(), cao.string(), false);
-  } catch (...) {
-    std::cout.rdbuf(out);
-    std::filesystem::remove(cao);
-    throw;
   }
-  std::cout.rdbuf(out);
-  std::filesystem::remove(cao);
   tracker.setCameraParameters(K[0], K[1]);
   std::map<std::string, vpHomogeneousMatrix> X;
   X["Camera1"] = vpHomogeneousMatrix();
@@ -177,12 +182,12 @@ std::optional<ModelTrack> ModelTracker::track(const GrayImage& c1, const GrayIma
     m.error = "not tracking: init() from a tag pose first";
     return std::nullopt;
   }
+  m.warp(0, c1);  // a wrong image is the caller's mistake: it throws std::invalid_argument
+  m.warp(1, c2);
   try {
-    m.warp(0, c1);
-    m.warp(1, c2);
     if (seed) m.owned->setPose(m.ideal[0], m.ideal[1], to_visp(*seed), to_visp(m.rig.X_C1C2.inverse() * *seed));
     m.owned->track(m.ideal[0], m.ideal[1]);
-  } catch (const std::exception& e) {  // ViSP throws when too few moving edges remain
+  } catch (const vpException& e) {  // ViSP's way of saying the track is lost (too few moving edges remain)
     m.tracking = false;
     m.error = std::string("lost: ") + e.what();
     return std::nullopt;

@@ -39,6 +39,7 @@ class ModelTracker {
   void init(const GrayImage& c1, const GrayImage& c2, const Transform& X_C1W);
   /// One stereo pair: the edges are searched around `seed` (the predicted pose) or, without one, around
   /// the last pose. nullopt, and not tracking any more, when the track is lost; last_error() says why.
+  /// Images of another size than the rig's cameras throw std::invalid_argument.
   std::optional<ModelTrack> track(const GrayImage& c1, const GrayImage& c2, const std::optional<Transform>& seed);
   /// Ends the track (the next one starts with init()).
   void stop();
