@@ -325,6 +325,12 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
     };
     TriangulationOptions to;
     to.method = TriangulationMethod::Linear;  // eq. (14), as the chapter measured
+    std::vector<StereoTriangulator> tri;  // each variant's rig: its cameras (with or without distortion), X_C1C2
+    for (int v = 0; v < kVariants; ++v) {
+      PinholeCamera k1 = c1, k2 = c2;
+      if (!calib[v].distortion) k1.dist = k2.dist = Distortion{};
+      tri.emplace_back(StereoRig{k1, k2, calib[v].X_FC1.inverse() * calib[v].X_FC2});
+    }
     for (int v = 0; v < kVariants; ++v) {
       br.hand_eye_err_mm[v][0] = pose_err_mm(calib[v].X_FC1, synth.X_FC1);
       br.hand_eye_err_mm[v][1] = pose_err_mm(calib[v].X_FC2, synth.X_FC2);
@@ -340,13 +346,11 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
         m.yaw_deg = vp.yaw_deg;
         m.pitch_deg = vp.pitch_deg;
         for (int v = 0; v < kVariants; ++v) {
-          PinholeCamera k1 = c1, k2 = c2;
-          if (!calib[v].distortion) k1.dist = k2.dist = Distortion{};
-          const StereoTriangulator tri(StereoRig{k1, k2, calib[v].X_FC1.inverse() * calib[v].X_FC2});
+          const StereoRig& rig = tri[v].rig();
           std::array<Vec3, 3> P;
           bool ok = true;
           for (int i = 0; i < 3; ++i) {
-            const Triangulation t = tri.from_pixels(vp.px1[i], vp.px2[i], to);
+            const Triangulation t = tri[v].from_pixels(vp.px1[i], vp.px2[i], to);
             ok = ok && t.ok();
             P[i] = vp.X_RF * calib[v].X_FC1 * t.p_C1;
           }
@@ -359,9 +363,9 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
                               m.pose[v].nlsf.v[3], m.pose[v].nlsf.v[4], m.pose[v].nlsf.v[5]};
             const Transform X_C1O0 = X_RC1.inverse() * transform_from_kuka(k);
             std::vector<PoseView> views2(2);
-            views2[0].camera = &k1;
-            views2[1].camera = &k2;
-            views2[1].X_CR = (calib[v].X_FC1.inverse() * calib[v].X_FC2).inverse();
+            views2[0].camera = &rig.c1;
+            views2[1].camera = &rig.c2;
+            views2[1].X_CR = rig.X_C1C2.inverse();
             for (int i = 0; i < 3; ++i) {
               views2[0].p_W.push_back(feat[i]);
               views2[0].px.push_back(vp.px1[i]);
