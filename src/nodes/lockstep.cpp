@@ -132,9 +132,8 @@ bool LockstepGate::wait(const std::function<bool()>& stop) {
     }
     lcm_.handleTimeout(static_cast<int>(std::min<long long>(left, 50)));
   }
-  // What the answers were about (commands, features) arrived before them: handle it before the next step.
-  while (lcm_.handleTimeout(0) > 0) {
-  }
+  // What the answers were about (commands, features) came before them from the same sender, so it has
+  // been handled already.
   pending_.clear();
   return true;
 }

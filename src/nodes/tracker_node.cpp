@@ -63,7 +63,6 @@ void TrackerNode::on_images(const stereo_image_t& m) {
       const auto u1 = cfg_.rig.c1.project(p1), u2 = cfg_.rig.c2.project(p2);
       whole = u1 && u2 && cfg_.rig.c1.in_image(*u1, 2) && cfg_.rig.c2.in_image(*u2, 2);
     }
-    if (!whole && t) model_->stop();
     if (whole) {
       r.has_pose = true;
       r.X_C1W = t->X_C1W;
