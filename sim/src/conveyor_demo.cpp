@@ -192,11 +192,6 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   const nodes::TrackerNodeConfig tc = demo_tracker_config(sc);
   const nodes::PlannerNodeConfig pc = demo_planner_config(cfg, taught, sc);
   save_camera_opencv(sc.rig.c1, path("camera1.yaml"));
-  {
-    std::ofstream cao(path("part.cao"));
-    cao << tc.part.cao();
-    if (!cao) throw std::runtime_error("cannot write " + path("part.cao"));
-  }
   save_camera_opencv(sc.rig.c2, path("camera2.yaml"));
   nodes::save_taught_cell(taught, path("taught_cell.yaml"));
   const auto save = [&](const std::string& name, const YAML::Emitter& e) {
@@ -212,13 +207,12 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   YAML::Emitter he;
   he.SetDoublePrecision(17);
   he << YAML::BeginMap << YAML::Key << "method" << YAML::Value << "simulator (the rig's true frames)";
-  double m[16];
-  transform_to_row_major(sc.rig.X_FC1, m);
-  he << YAML::Key << "X_FC1" << YAML::Value;
-  seq(he, m, 16);
-  transform_to_row_major(sc.rig.X_FC2, m);
-  he << YAML::Key << "X_FC2" << YAML::Value;
-  seq(he, m, 16);
+  for (const auto& [key, X] : {std::pair{"X_FC1", sc.rig.X_FC1}, std::pair{"X_FC2", sc.rig.X_FC2}}) {
+    double m[16];
+    transform_to_row_major(X, m);
+    he << YAML::Key << key << YAML::Value;
+    seq(he, m, 16);
+  }
   he << YAML::EndMap;
   save("hand_eye.yaml", he);
   YAML::Emitter t;
@@ -243,6 +237,9 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   if (!cfg.channel_prefix.empty()) p << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
   p << YAML::EndMap;
   save("planner.yaml", p);
+  std::ofstream cao(path("part.cao"));
+  cao << tc.part.cao();
+  if (!cao) throw std::runtime_error("cannot write " + path("part.cao"));
   return {"taught_cell.yaml", "camera1.yaml", "camera2.yaml", "hand_eye.yaml", "tracker.yaml", "planner.yaml", "part.cao"};
 }
 

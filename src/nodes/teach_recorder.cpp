@@ -57,22 +57,20 @@ void TeachRecorder::on_features(const features_t& m) {
   }
 }
 
-void TeachRecorder::mark_gb() {
+std::optional<Transform> TeachRecorder::tcp_now() const {
   if (!have_status_) {
     error_ = "no arm status yet";
-    return;
+    return std::nullopt;
   }
-  cell_.X_RGb = msgs::from_lcm(status_.X_RF, "X_RF") * cell_.X_FG;
-  have_gb_ = true;
+  return msgs::from_lcm(status_.X_RF, "X_RF") * cell_.X_FG;
+}
+
+void TeachRecorder::mark_gb() {
+  if (const auto X = tcp_now()) mark_gb(*X);
 }
 
 void TeachRecorder::mark_ga() {
-  if (!have_status_) {
-    error_ = "no arm status yet";
-    return;
-  }
-  cell_.X_RGa = msgs::from_lcm(status_.X_RF, "X_RF") * cell_.X_FG;
-  have_ga_ = true;
+  if (const auto X = tcp_now()) mark_ga(*X);
 }
 
 void TeachRecorder::mark_gb(const Transform& X_RGb) {

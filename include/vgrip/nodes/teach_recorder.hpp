@@ -36,6 +36,7 @@ class TeachRecorder {
   const Health& health() const { return health_; }
 
  private:
+  std::optional<Transform> tcp_now() const;  ///< X_RF * X_FG from the newest arm status
   void on_features(const features_t& m);
   TaughtCell cell_;
   int frames_;
