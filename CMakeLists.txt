@@ -25,6 +25,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgcodecs imgproc videoio
 find_package(yaml-cpp REQUIRED)
 find_package(Ceres 2 REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_program(LCM_GEN lcm-gen REQUIRED)
@@ -123,13 +124,14 @@ else()
 endif()
 
 vgrip_add_module(msgs
-  SOURCES src/msgs/wire.cpp src/msgs/convert.cpp src/msgs/log_recorder.cpp ${VGRIP_GEN_HEADERS}
-  PUBLIC_DEPS vgrip::geometry vgrip::camera vgrip::robot PkgConfig::LCM)
+  SOURCES src/msgs/wire.cpp src/msgs/convert.cpp src/msgs/log_recorder.cpp src/msgs/auth.cpp ${VGRIP_GEN_HEADERS}
+  PUBLIC_DEPS vgrip::geometry vgrip::camera vgrip::robot PkgConfig::LCM
+  PRIVATE_DEPS OpenSSL::Crypto)
 target_include_directories(vgrip_msgs PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
 add_dependencies(vgrip_msgs vgrip_lcm_headers)
 vgrip_add_module(nodes
   SOURCES src/nodes/health.cpp src/nodes/inbox.cpp src/nodes/tracker_node.cpp src/nodes/planner_node.cpp
-    src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp src/nodes/lockstep.cpp
+    src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp src/nodes/lockstep.cpp src/nodes/command_guard.cpp
   PUBLIC_DEPS vgrip::msgs vgrip::vision vgrip::grip vgrip::track vgrip::robot
   PRIVATE_DEPS spdlog::spdlog yaml-cpp)
 
@@ -141,7 +143,8 @@ if(VGRIP_BUILD_APPS)
   add_subdirectory(bench)
   add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp
     src/apps/sim_command.cpp src/apps/demo_command.cpp src/apps/planner_command.cpp src/apps/yaml_config.cpp
-    src/apps/tracker_command.cpp src/apps/node_runner.cpp src/apps/cell_files.cpp src/apps/verify_command.cpp)
+    src/apps/tracker_command.cpp src/apps/node_runner.cpp src/apps/cell_files.cpp src/apps/verify_command.cpp
+    src/apps/command_key_args.cpp)
   target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::verify vgrip::sim vgrip::demo vgrip_bench CLI11::CLI11
     nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -14,6 +14,8 @@ PACKAGES=(
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   # tests and benchmarks
   catch2 libbenchmark-dev
+  # command authentication (HMAC-SHA256); fuzzing (clang with libFuzzer)
+  libssl-dev clang libclang-rt-14-dev
 )
 
 SUDO=""

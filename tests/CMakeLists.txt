@@ -33,7 +33,7 @@ vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cp
 vgrip_add_test(verify SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
 vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/lockstep_test.cpp DEPS vgrip::nodes)
 vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp sim/model_tracker_test.cpp sim/tracker_input_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
-vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp DEPS vgrip::msgs vgrip::nodes)
+vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp msgs/auth_test.cpp DEPS vgrip::msgs vgrip::nodes)
 find_package(CLI11 REQUIRED)
 add_executable(lcm_peer msgs/lcm_peer.cpp)
 target_link_libraries(lcm_peer PRIVATE vgrip::nodes CLI11::CLI11)
@@ -73,7 +73,7 @@ if(VGRIP_BUILD_APPS)
     COMMAND vgrip calibrate hand-eye does-not-exist.yaml --out x.yaml)
   set_tests_properties("apps: calibrate hand-eye refuses a missing dataset" PROPERTIES WILL_FAIL TRUE)
   add_test(NAME "apps: sim runs a scenario over memq and reports progress"
-    COMMAND sh -c "printf 'belt_speed: 0.3\\nparts: 2\\nseed: 4\\n' > sim-scenario.yaml && $<TARGET_FILE:vgrip> sim --config sim-scenario.yaml --lcm-url memq:// --duration 1.5 --fast")
+    COMMAND sh -c "printf 'belt_speed: 0.3\\nparts: 2\\nseed: 4\\n' > sim-scenario.yaml && $<TARGET_FILE:vgrip> sim --config sim-scenario.yaml --lcm-url memq:// --duration 1.5 --fast --insecure")
   set_tests_properties("apps: sim runs a scenario over memq and reports progress" PROPERTIES
     PASS_REGULAR_EXPRESSION "sim: t =   1.0 s" TIMEOUT 120)
   add_test(NAME "apps: demo conveyor grips a part and writes report, pictures, video and truth"
@@ -81,14 +81,14 @@ if(VGRIP_BUILD_APPS)
   set_tests_properties("apps: demo conveyor grips a part and writes report, pictures, video and truth" PROPERTIES
     TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS")
   add_test(NAME "apps: demo conveyor refuses --node sim without --lcm-url"
-    COMMAND vgrip demo conveyor --node sim --out demo-x)
-  set_tests_properties("apps: demo conveyor refuses --node sim without --lcm-url" PROPERTIES WILL_FAIL TRUE)
+    COMMAND vgrip demo conveyor --node sim --out demo-x --insecure)
+  set_tests_properties("apps: demo conveyor refuses --node sim without --lcm-url" PROPERTIES PASS_REGULAR_EXPRESSION "give --lcm-url")
   add_test(NAME "apps: --config: the command line wins over the file"
-    COMMAND sh -c "printf 'duration: 300\nlcm_url: memq://\n' > cli-config.yaml && $<TARGET_FILE:vgrip> sim --config cli-config.yaml --duration 1.2")
+    COMMAND sh -c "printf 'duration: 300\nlcm_url: memq://\n' > cli-config.yaml && $<TARGET_FILE:vgrip> sim --config cli-config.yaml --duration 1.2 --insecure")
   set_tests_properties("apps: --config: the command line wins over the file" PROPERTIES
     PASS_REGULAR_EXPRESSION "sim: t =   1.0 s" TIMEOUT 30)
   add_test(NAME "apps: --config refuses a key that is not an option"
-    COMMAND sh -c "printf 'belt_sped: 0.3\n' > typo-config.yaml && $<TARGET_FILE:vgrip> sim --config typo-config.yaml --lcm-url memq:// --duration 1")
+    COMMAND sh -c "printf 'belt_sped: 0.3\n' > typo-config.yaml && $<TARGET_FILE:vgrip> sim --config typo-config.yaml --lcm-url memq:// --duration 1 --insecure")
   set_tests_properties("apps: --config refuses a key that is not an option" PROPERTIES
     PASS_REGULAR_EXPRESSION "'belt_sped' is not an option of vgrip sim")
   add_test(NAME "apps: tracker refuses --replay-out without a log to replay"
@@ -99,8 +99,23 @@ if(VGRIP_BUILD_APPS)
   set_tests_properties("apps: planner run refuses a place position of five joints" PROPERTIES
     PASS_REGULAR_EXPRESSION "6 joint angles")
   add_test(NAME "apps: sim refuses a bad scenario"
-    COMMAND sh -c "printf 'belt_speed: fast\\n' > bad-scenario.yaml && $<TARGET_FILE:vgrip> sim --config bad-scenario.yaml --lcm-url memq:// --duration 1")
-  set_tests_properties("apps: sim refuses a bad scenario" PROPERTIES WILL_FAIL TRUE)
+    COMMAND sh -c "printf 'belt_speed: fast\\n' > bad-scenario.yaml && $<TARGET_FILE:vgrip> sim --config bad-scenario.yaml --lcm-url memq:// --duration 1 --insecure")
+  set_tests_properties("apps: sim refuses a bad scenario" PROPERTIES PASS_REGULAR_EXPRESSION "belt.speed" FAIL_REGULAR_EXPRESSION "sim: t =")
+  add_test(NAME "apps: sim refuses to run without --key-file or --insecure"
+    COMMAND vgrip sim --lcm-url memq:// --duration 1)
+  set_tests_properties("apps: sim refuses to run without --key-file or --insecure" PROPERTIES
+    PASS_REGULAR_EXPRESSION "give --key-file FILE" FAIL_REGULAR_EXPRESSION "sim: t =")
+  add_test(NAME "apps: sim refuses a key file others may read"
+    COMMAND sh -c "head -c 32 /dev/urandom > open-key && chmod 644 open-key && $<TARGET_FILE:vgrip> sim --key-file open-key --lcm-url memq:// --duration 1")
+  set_tests_properties("apps: sim refuses a key file others may read" PROPERTIES
+    PASS_REGULAR_EXPRESSION "mode 0644" FAIL_REGULAR_EXPRESSION "sim: t =")
+  add_test(NAME "apps: keygen writes a 0600 key that the simulator takes"
+    COMMAND sh -c "rm -f cell-key && $<TARGET_FILE:vgrip> keygen cell-key && test \"$(stat -c %a cell-key)\" = 600 && test \"$(stat -c %s cell-key)\" = 32 && ! $<TARGET_FILE:vgrip> keygen cell-key && $<TARGET_FILE:vgrip> sim --key-file cell-key --lcm-url memq:// --duration 1.2 --fast")
+  set_tests_properties("apps: keygen writes a 0600 key that the simulator takes" PROPERTIES
+    PASS_REGULAR_EXPRESSION "sim: t =   1.0 s" FAIL_REGULAR_EXPRESSION "WARNING")
+  add_test(NAME "apps: sim --insecure warns"
+    COMMAND vgrip sim --lcm-url memq:// --duration 1.2 --fast --insecure)
+  set_tests_properties("apps: sim --insecure warns" PROPERTIES PASS_REGULAR_EXPRESSION "WARNING: running --insecure")
   add_test(NAME "apps: verify writes the report, Fig. 11 and 12 and the summary"
     COMMAND sh -c "rm -rf verify-cli && $<TARGET_FILE:vgrip> verify --baselines 0.22,0.45 --object-positions 2 --vantage-points 4 --ga-generations 50 --out verify-cli; test -s verify-cli/fig11.png && test -s verify-cli/fig12.png && grep -q iso9283 verify-cli/report.json && grep -q 'true calibration' verify-cli/summary.txt && echo VERIFY-OK")
   set_tests_properties("apps: verify writes the report, Fig. 11 and 12 and the summary" PROPERTIES

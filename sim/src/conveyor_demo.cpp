@@ -268,7 +268,11 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   if (write)
     for (const std::string& f : write_node_configs(cfg.out, cfg, taught)) rep.files.push_back(f);
 
-  const SimNodeConfig sc = demo_cell(cfg);
+  SimNodeConfig sc = demo_cell(cfg);
+  if (!cfg.command_key && cfg.node == DemoNode::All) cfg.command_key = msgs::CommandKey::random();
+  if (!cfg.command_key && !cfg.insecure)
+    throw std::invalid_argument("the simulator alone needs the cell's command key (or insecure, to take unsigned commands)");
+  sc.command_guard.key = cfg.command_key;
   lcm::LCM lcm(cfg.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + cfg.lcm_url + "'");
   SimNode sim(lcm, sc);
@@ -277,7 +281,9 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   std::unique_ptr<nodes::PlannerNode> planner;
   if (cfg.node == DemoNode::All) {
     tracker = std::make_unique<nodes::TrackerNode>(lcm, demo_tracker_config(sc));
-    planner = std::make_unique<nodes::PlannerNode>(lcm, demo_planner_config(cfg, taught, sc));
+    nodes::PlannerNodeConfig pc = demo_planner_config(cfg, taught, sc);
+    pc.command_key = cfg.command_key;
+    planner = std::make_unique<nodes::PlannerNode>(lcm, pc);
   }
   std::unique_ptr<msgs::LogRecorder> recorder;
   if (!cfg.record.empty()) recorder = std::make_unique<msgs::LogRecorder>(lcm, cfg.record, std::vector<std::string>{".*"});

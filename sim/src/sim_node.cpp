@@ -22,7 +22,9 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
   if (cfg.spawn_period_s <= 0)
     for (int i = 0; i < cfg.parts; ++i) spawn(i, cfg.spawn_along_m + i * cfg.part_spacing);
   commands_ = std::make_unique<nodes::Inbox<arm_command_t>>(lcm, cfg.channels.arm_command(), health_, clock_,
-                                                            [this](const arm_command_t& m) { on_command(m); });
+                                                            [this](const arm_command_t& m) { on_command(m); },
+                                                            nodes::InboxConfig{},
+                                                            nodes::command_guard(cfg.command_guard, [this] { return utime(); }));
 }
 
 void SimNode::spawn(int i, double along_m) {

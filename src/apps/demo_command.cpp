@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <memory>
 
+#include "command_key_args.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
 #include "vgrip/sim/conveyor_demo.hpp"
@@ -15,6 +16,7 @@ struct DemoArgs {
   sim::ConveyorDemoConfig cfg;
   std::string method = "15a", node = "all";
   bool no_predict = false, no_video = false;
+  CommandKeyArgs key;
 };
 
 int run_demo(DemoArgs& a) {
@@ -24,7 +26,18 @@ int run_demo(DemoArgs& a) {
   a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };
   a.cfg.node = a.node == "sim" ? sim::DemoNode::Sim : sim::DemoNode::All;
   catch_stop_signals();
-  a.cfg.should_stop = stop_requested;
+  if (a.cfg.node == sim::DemoNode::Sim) {
+    a.cfg.command_key = a.key.load("demo (simulator)");
+    a.cfg.insecure = !a.cfg.command_key;
+  } else {
+    if (a.key.insecure) throw std::invalid_argument("--insecure is for --node sim (one process signs with a fresh key of its own)");
+    if (!a.key.key_file.empty()) a.cfg.command_key = msgs::CommandKey::from_file(a.key.key_file);
+  }
+  auto warn = std::make_shared<InsecureWarning>("demo", a.cfg.insecure);
+  a.cfg.should_stop = [warn] {
+    warn->tick();
+    return stop_requested();
+  };
   if (a.cfg.node != sim::DemoNode::All && a.cfg.lcm_url == "memq://")
     throw std::invalid_argument("--node " + a.node + " talks to other processes: give --lcm-url (e.g. udpm://239.255.76.67:7667?ttl=0)");
   if (a.cfg.lockstep && a.cfg.node != sim::DemoNode::Sim)
@@ -65,6 +78,7 @@ void add_demo_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"all", "sim"}));
   c->add_flag("--realtime", a->cfg.realtime, "pace the simulation against the clock (always with --node sim, unless --lockstep)");
   c->add_flag("--lockstep", a->cfg.lockstep, "--node sim: step only when the tracker and planner (run with --lockstep) have answered");
+  a->key.add_to(c);
   c->add_option("--record", a->cfg.record, "write every message of the run to this LCM log (lcm-logplayer, file:// URLs)");
   c->callback([a, &exit_code] {
     exit_code = report_errors("demo", [&] {

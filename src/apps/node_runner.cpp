@@ -7,6 +7,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "command_key_args.hpp"
 #include "stop_signal.hpp"
 #include "vgrip/msgs/log_recorder.hpp"
 #include "vgrip/nodes/lockstep.hpp"
@@ -77,9 +78,11 @@ int live(const NodeRun& r, const std::function<std::function<std::string()>(lcm:
                r.lockstep ? ", answering the simulator's lockstep" : "");
   const auto t0 = Clock::now();
   double next = 5;
+  InsecureWarning warn(r.name, r.insecure);
   while (!stop_requested() && (r.duration <= 0 || since(t0) < r.duration)) {
     lcm.handleTimeout(50);
     if (acker) acker->idle();
+    warn.tick();
     if (since(t0) >= next) {
       next += 5;
       std::fprintf(stderr, "%s: %s\n", r.name.c_str(), status().c_str());

@@ -20,6 +20,7 @@ struct NodeRun {
   std::string replay_out;            ///< replay: the node's outputs go to this LCM log
   double duration = 0;               ///< live: wall seconds, 0 = until SIGINT/SIGTERM
   bool lockstep = false;             ///< live: answer the channel below in step_ack_t
+  bool insecure = false;             ///< live: warn every second that arm commands go unauthenticated
   std::string stepping_channel;      ///< the input that paces the node (stereo for the tracker, arm status for the planner)
   std::vector<std::string> outputs;  ///< the channels the node publishes: not fed back to it on replay
   msgs::Channels channels;
@@ -32,6 +33,7 @@ struct NodeArgs {
   bool lockstep = false;
   /// --lcm-url, --channel-prefix, --duration, --lockstep (answering `stepping_what`), --replay-out.
   void add_to(CLI::App* c, const std::string& stepping_what);
+  bool replaying() const { return lcm_url.rfind("file://", 0) == 0; }  ///< fed from a log (see run_node)
   NodeRun run(const std::string& name, const msgs::Channels& channels, const std::string& stepping_channel,
               std::vector<std::string> outputs) const;
 };

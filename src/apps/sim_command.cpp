@@ -1,4 +1,5 @@
 #include "sim_command.hpp"
+#include "command_key_args.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
 
@@ -20,6 +21,8 @@ struct SimArgs {
   bool fast = false, lockstep = false;
   double lockstep_timeout = 5;
   sim::SimNodeConfig cfg;
+  CommandKeyArgs key;
+  double command_window = 0.25;
   double baseline = 0.22, focus = 0.45;
 };
 
@@ -29,6 +32,9 @@ int run_sim(const SimArgs& a) {
   cfg.rig = sim::StereoRigConfig::chapter(a.baseline, a.focus);
   cfg.rig.noise_gray = noise;
   cfg.channels.prefix = a.prefix;
+  cfg.command_guard.key = a.key.load("sim");
+  cfg.command_guard.window_s = a.command_window;
+  InsecureWarning warn("sim", !cfg.command_guard.key);
   lcm::LCM lcm(a.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
   catch_stop_signals();
@@ -42,6 +48,7 @@ int run_sim(const SimArgs& a) {
   const auto start = std::chrono::steady_clock::now();
   long next_report = 1;
   while (!stop_requested() && node.time() < a.duration) {
+    warn.tick();
     if (gate) {
       sim::step_in_lockstep(node, *gate, stop_requested);
     } else {
@@ -81,6 +88,10 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   c->add_option("--lcm-url", a->lcm_url, "LCM URL (default: LCM's own, UDP multicast with ttl=0)");
   c->add_option("--channel-prefix", a->prefix, "prefix of every channel");
   c->add_option("--duration", a->duration, "simulated seconds")->check(CLI::PositiveNumber);
+  a->key.add_to(c);
+  c->add_option("--command-window", a->command_window, "an arm command is executed only if its utime is within this many seconds of the arm's clock")
+      ->check(CLI::Range(0.001, 10.0));
+  c->add_option("--track-timeout", s.track_timeout_s, "TRACK: no fresh command for this long stops the arm, s")->check(CLI::Range(0.01, 5.0));
   c->add_flag("--fast", a->fast, "as fast as possible instead of against the clock");
   c->add_flag("--lockstep", a->lockstep, "step only when the tracker and planner (run with --lockstep) have answered the previous step");
   c->add_option("--lockstep-timeout", a->lockstep_timeout, "seconds to wait for an answer before going on without it")

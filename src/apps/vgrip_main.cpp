@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "calibrate_command.hpp"
+#include "command_key_args.hpp"
 #include "demo_command.hpp"
 #include "frame_command.hpp"
 #include "planner_command.hpp"
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   vgrip::apps::add_demo_command(app, exit_code);
   vgrip::apps::add_planner_command(app, exit_code);
   vgrip::apps::add_verify_command(app, exit_code);
+  vgrip::apps::add_keygen_command(app, exit_code);
   vgrip::bench::add_bench_command(app, exit_code);
   CLI11_PARSE(app, argc, argv);
   return exit_code;

@@ -21,6 +21,7 @@ const char* to_string(Reject r) {
     case Reject::Duplicate: return "duplicate";
     case Reject::OutOfOrder: return "out_of_order";
     case Reject::Stale: return "stale";
+    case Reject::Unauthenticated: return "unauthenticated";
     case Reject::Handler: return "handler_error";
   }
   return "?";

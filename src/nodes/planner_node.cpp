@@ -174,6 +174,7 @@ void PlannerNode::send(ArmCommand c, std::int8_t gripper) {
   m.features_seq = meas_seq_;
   m.features_utime = have_meas_ ? static_cast<std::int64_t>(std::llround(meas_t_ * 1e6)) : 0;
   m.horizon_s = last_horizon_;
+  if (cfg_.command_key) msgs::sign(m, *cfg_.command_key);
   msgs::publish(lcm_, cfg_.channels.arm_command(), m);
   if (c.mode != ArmMode::Track) sent_seq_ = m.seq;
 }

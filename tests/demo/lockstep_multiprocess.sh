@@ -5,7 +5,8 @@
 # ground truth of the two runs (flange and part poses, every 4 ms) is identical, byte for byte, until the
 # simulator process stops (it cannot see the planner's phase, so it stops once the part is placed;
 # the one-process run waits until the planner is back at Look). lcm-logger records the run; the
-# tracker and planner replayed from its log publish what they did live.
+# tracker and planner replayed from its log publish what they did live. Planner and simulator share a
+# key file (signed commands); the one-process run signs with a key of its own.
 # Usage: lockstep_multiprocess.sh VGRIP_BINARY LOG_DIFF_BINARY
 set -euo pipefail
 vgrip=$1
@@ -15,10 +16,11 @@ source "$(dirname "$0")/../support/cell_procs.sh"
 cell=(--parts 1 --speed 0.25 --seed 5 --no-video)
 
 "$vgrip" demo conveyor "${cell[@]}" --out "$work/ref" > "$work/ref.log" 2>&1 || fail "the one-process run"
+"$vgrip" keygen "$work/cell.key" > /dev/null
 lcm-logger --lcm-url="$url" --quiet "$work/wire.lcmlog" > "$work/logger.log" 2>&1 & logger=$!
 "$vgrip" tracker --config "$work/ref/tracker.yaml" --lcm-url "$url" --lockstep > "$work/tracker.log" 2>&1 & tracker=$!
-"$vgrip" planner run --config "$work/ref/planner.yaml" --lcm-url "$url" --lockstep > "$work/planner.log" 2>&1 & planner=$!
-"$vgrip" demo conveyor "${cell[@]}" --out "$work/steps" --node sim --lockstep --lcm-url "$url" > "$work/sim.log" 2>&1 \
+"$vgrip" planner run --config "$work/ref/planner.yaml" --lcm-url "$url" --lockstep --key-file "$work/cell.key" > "$work/planner.log" 2>&1 & planner=$!
+"$vgrip" demo conveyor "${cell[@]}" --out "$work/steps" --node sim --lockstep --lcm-url "$url" --key-file "$work/cell.key" > "$work/sim.log" 2>&1 \
   || fail "the simulator process"
 kill -TERM $tracker $planner
 wait $tracker || fail "tracker did not exit cleanly"

@@ -10,17 +10,18 @@ source "$(dirname "$0")/../support/netns.sh"
 source "$(dirname "$0")/../support/cell_procs.sh"
 cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$url")
 
+"$vgrip" keygen "$work/cell.key" > /dev/null
 "$vgrip" tracker --lcm-url "$url" > "$work/tracker.log" 2>&1 & tracker=$!
 # The simulator process teaches the cell first and writes taught_cell.yaml; the plant-side planner
 # command then runs with that file (its place position: A1 swung away from the belt).
-"$vgrip" demo conveyor "${cell[@]}" --node sim --no-video --out "$work/out" > "$work/sim.log" 2>&1 & sim=$!
+"$vgrip" demo conveyor "${cell[@]}" --node sim --no-video --out "$work/out" --key-file "$work/cell.key" > "$work/sim.log" 2>&1 & sim=$!
 for _ in $(seq 100); do
   [ -s "$work/out/taught_cell.yaml" ] && grep -q "tracker running" "$work/tracker.log" && break
   sleep 0.1
 done
 [ -s "$work/out/taught_cell.yaml" ] || fail "no taught cell from the simulator"
 "$vgrip" planner run --taught "$work/out/taught_cell.yaml" --lcm-url "$url" --place-deg "-100 -80 100 0 70 0" \
-  > "$work/planner.log" 2>&1 & planner=$!
+  --key-file "$work/cell.key" > "$work/planner.log" 2>&1 & planner=$!
 wait $sim || true
 kill -TERM $tracker $planner
 wait $tracker || fail "tracker did not exit cleanly"

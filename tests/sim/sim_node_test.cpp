@@ -76,3 +76,90 @@ TEST_CASE("the simulator node over memq: status, images, commands, refusals and 
   CHECK(sim.controller().status().mode == ArmMode::Hold);
   CHECK(sim.health().count(msgs::Reject::Stale) == 1);
 }
+
+TEST_CASE("signed commands: forged, tampered, unsigned, replayed, reordered and stale ones change nothing", "[sim]") {
+  lcm::LCM lcm("memq://");
+  REQUIRE(lcm.good());
+  const msgs::CommandKey key(std::vector<std::uint8_t>(32, 0x5a)), wrong(std::vector<std::uint8_t>(32, 0xa5));
+  SimNodeConfig cfg;
+  cfg.parts = 0;
+  cfg.command_guard.key = key;
+  cfg.command_guard.window_s = 0.25;
+  SimNode sim(lcm, cfg);
+  const msgs::Channels& ch = cfg.channels;
+  nodes::Health h("test");
+  nodes::MessageClock clock;
+  arm_status_t last{};
+  nodes::Inbox<arm_status_t> in_status(lcm, ch.arm_status(), h, clock, [&](const arm_status_t& m) { last = m; });
+  auto run = [&](double seconds) {
+    for (double t = 0; t < seconds; t += cfg.world.dt) {
+      sim.step();
+      while (lcm.handleTimeout(0) > 0) {
+      }
+    }
+  };
+  const auto tcp = [&]() -> Vec3 { return (msgs::from_lcm(last.X_RF, "X_RF") * cfg.world.X_FG).translation(); };
+  run(0.2);
+  const Vec3 p0 = tcp();
+  const auto ptp_to = [&](const Vec3& d, std::int64_t seq, std::int64_t utime, const msgs::CommandKey* k) {
+    ArmCommand c;
+    c.mode = ArmMode::Ptp;
+    c.X_RG = msgs::from_lcm(last.X_RF, "X_RF") * cfg.world.X_FG;
+    c.X_RG.translation() = p0 + d;
+    arm_command_t m = msgs::to_lcm(c, utime, seq);
+    if (k) msgs::sign(m, *k);
+    return m;
+  };
+  const auto send = [&](const arm_command_t& m) { REQUIRE(msgs::publish(lcm, ch.arm_command(), m) == 0); };
+  const auto unmoved = [&] {
+    run(0.3);
+    CHECK(last.command_seq == -1);
+    CHECK((tcp() - p0).norm() < 1e-6);
+  };
+  const Vec3 a(0, 0.1, -0.1), b(0, -0.1, -0.1), evil(0.3, 0.3, 0.3);
+
+  // A forged tag (another key), a command with a huge seq among them so that it would shut out the rest.
+  send(ptp_to(evil, 1000000, sim.utime(), &wrong));
+  // A valid command altered on the way.
+  arm_command_t tampered = ptp_to(a, 3, sim.utime(), &key);
+  tampered.X_RG[3] += 0.3;
+  send(tampered);
+  // Unsigned.
+  send(ptp_to(evil, 4, sim.utime(), nullptr));
+  unmoved();
+  CHECK(sim.health().count(msgs::Reject::Unauthenticated) == 3);
+  // Signed but stale (1 s behind the arm's clock) or from the future.
+  send(ptp_to(evil, 5, sim.utime() - 1000000, &key));
+  send(ptp_to(evil, 6, sim.utime() + 1000000, &key));
+  unmoved();
+  CHECK(sim.health().count(msgs::Reject::Stale) == 2);
+
+  // A valid one moves the arm (the forged seq 1000000 did not raise the bar).
+  const arm_command_t good = ptp_to(a, 10, sim.utime(), &key);
+  send(good);
+  run(0.05);
+  CHECK(last.command_seq == 10);
+  // Replayed at once (inside the window: caught by its seq) and an older command after it (reordered).
+  send(good);
+  send(ptp_to(evil, 9, sim.utime(), &key));
+  run(3.0);
+  CHECK(sim.health().count(msgs::Reject::Duplicate) == 1);
+  CHECK(sim.health().count(msgs::Reject::OutOfOrder) == 1);
+  CHECK(last.command_seq == 10);
+  CHECK((tcp() - (p0 + a)).norm() < 1e-4);
+  // Replayed much later: outside the window.
+  send(good);
+  run(0.1);
+  CHECK(sim.health().count(msgs::Reject::Stale) == 3);
+  // The next valid command is still taken.
+  send(ptp_to(b, 11, sim.utime(), &key));
+  run(3.0);
+  CHECK(last.command_seq == 11);
+  CHECK((tcp() - (p0 + b)).norm() < 1e-4);
+  CHECK(sim.health().count(msgs::Reject::Unauthenticated) == 3);
+  // What health_t reports.
+  const health_t hm = sim.health().to_lcm(sim.utime(), 0);
+  bool listed = false;
+  for (int i = 0; i < hm.num_reasons; ++i) listed = listed || (hm.reasons[i] == "unauthenticated" && hm.reason_counts[i] == 3);
+  CHECK(listed);
+}

@@ -39,7 +39,8 @@ enum class Reject {
   Invalid,      ///< values that cannot be right: a non-rigid transform, size != stride * height, ...
   Duplicate,    ///< seq seen already
   OutOfOrder,   ///< seq or utime older than one already accepted
-  Stale,        ///< utime too far behind the node's message clock
+  Stale,        ///< utime too far behind the node's message clock (or, for arm commands, outside the arm's window)
+  Unauthenticated,  ///< an arm command without a valid authentication tag (msgs/auth.hpp)
   Handler,      ///< the handler itself failed on it
 };
 const char* to_string(Reject r);

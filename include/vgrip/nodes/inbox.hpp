@@ -1,6 +1,7 @@
-// A guarded LCM subscription: every message is structurally checked, decoded, validated and ordered
-// (duplicate, out-of-order and stale messages are dropped) before the handler sees it; whatever
-// goes wrong, including the handler throwing, is counted in Health and the node keeps running.
+// A guarded LCM subscription: every message is structurally checked, decoded, validated, admitted
+// (an optional check such as an arm command's authentication) and ordered (duplicate, out-of-order and
+// stale messages are dropped) before the handler sees it; whatever goes wrong, including the handler
+// throwing, is counted in Health and the node keeps running.
 #pragma once
 
 #include <cstdint>
@@ -37,11 +38,15 @@ template <class T>
 class Inbox {
  public:
   using Handler = std::function<void(const T&)>;
+  /// Runs on every valid message before its seq and utime are looked at (so that a message it turns away,
+  /// a forged one with a huge seq say, cannot shut out the ones after it): Reject::None to go on, else the
+  /// reason, and *detail what was wrong.
+  using Admit = std::function<msgs::Reject(const T&, std::string* detail)>;
 
   Inbox(lcm::LCM& lcm, const std::string& channel, Health& health, MessageClock& clock, Handler handler,
-        InboxConfig cfg = {})
+        InboxConfig cfg = {}, Admit admit = {})
       : lcm_(lcm.getUnderlyingLCM()), channel_(channel), health_(health), clock_(clock), handler_(std::move(handler)),
-        cfg_(cfg) {
+        cfg_(cfg), admit_(std::move(admit)) {
     // LCM's C API directly: LCM 1.3's C++ untyped subscription misroutes its callback under UBSan, and
     // this way the subscription ends with the inbox instead of outliving it inside lcm::LCM.
     sub_ = lcm_subscribe(lcm_, channel.c_str(), &Inbox::on_c_message, this);
@@ -66,6 +71,10 @@ class Inbox {
     std::string detail;
     const msgs::Reject r = msgs::decode(data, size, msg, cfg_.limits, &detail);
     if (r != msgs::Reject::None) return health_.reject(r, channel_, detail);
+    if (admit_) {
+      const msgs::Reject a = admit_(msg, &detail);
+      if (a != msgs::Reject::None) return health_.reject(a, channel_, detail);
+    }
     if (have_ && msg.seq == last_seq_)
       return health_.reject(msgs::Reject::Duplicate, channel_, "seq " + std::to_string(msg.seq) + " again");
     // A lower seq with a newer utime is a sender that restarted (its seq began again), not a reordering.
@@ -93,6 +102,7 @@ class Inbox {
   MessageClock& clock_;
   Handler handler_;
   InboxConfig cfg_;
+  Admit admit_;
   lcm_subscription_t* sub_ = nullptr;
   bool have_ = false;
   std::int64_t last_seq_ = 0, last_utime_ = 0, accepted_ = 0, restarts_ = 0;

@@ -16,6 +16,7 @@
 #include "vgrip/arm_status_t.hpp"
 #include "vgrip/features_t.hpp"
 #include "vgrip/grip_status_t.hpp"
+#include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/nodes/inbox.hpp"
 #include "vgrip/nodes/taught_cell.hpp"
@@ -34,6 +35,7 @@ struct PlannerNodeConfig {
   JointLimits limits = JointLimits::kr60_3();
   Joints q_place = Joints::Zero();      ///< where gripped parts are put down (joint target)
   msgs::Channels channels;
+  std::optional<msgs::CommandKey> command_key;  ///< signs every arm command; none: sent unsigned
 
   bool predict = true;                  ///< false: use the newest measurement as it is (horizon 0, no feed-forward)
   /// Predict this far past the arm status a command answers: the command's transport delay to the arm

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,10 @@ struct ConveyorDemoConfig {
   bool lockstep = false;      ///< node = Sim: step only when the tracker and planner processes have answered
   double lockstep_timeout_s = 5;
   std::string record;         ///< an LCM log of every message of the run ("" = none)
+  /// The key arm commands are signed with and checked against. None: node = All makes a fresh random one
+  /// for the run (its planner and simulator share the process); node = Sim needs one, or insecure.
+  std::optional<msgs::CommandKey> command_key;
+  bool insecure = false;      ///< node = Sim without a key: the simulator takes unsigned commands
   std::function<bool()> should_stop;  ///< polled every step: true ends the run (with its report)
   double belt_speed = 0.25;   ///< m/s
   int parts = 5;

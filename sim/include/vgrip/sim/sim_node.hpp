@@ -10,6 +10,7 @@
 #include <random>
 
 #include "vgrip/msgs/channels.hpp"
+#include "vgrip/nodes/command_guard.hpp"
 #include "vgrip/nodes/inbox.hpp"
 #include "vgrip/nodes/lockstep.hpp"
 #include "vgrip/sim/arm_controller.hpp"
@@ -33,6 +34,8 @@ struct SimNodeConfig {
   double tag_fill = 0.6;               ///< tag side over the face's shorter side (BoxPartModel::with_tags)
   unsigned seed = 1;
   double track_timeout_s = 0.1;  ///< TRACK with no fresh command for this long: the arm stops
+  /// Which commands move the arm: the cell's key (none: unauthenticated, --insecure) and the utime window.
+  nodes::CommandGuardConfig command_guard;
 };
 
 /// The jaws closing on a command, as the cell saw it (for judging grasps against the truth).
