@@ -11,6 +11,7 @@ endif()
 
 option(VGRIP_BUILD_TESTS "Build the Catch2 tests" ON)
 option(VGRIP_BUILD_APPS "Build the vgrip command" ON)
+option(VGRIP_FUZZ "Build the libFuzzer targets (tests/fuzz, clang) instead of the tests and the command" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
@@ -31,6 +32,16 @@ pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_program(LCM_GEN lcm-gen REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(VGRIP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VGRIP_FUZZ needs clang (libFuzzer): configure with the fuzz preset or CMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Every library instrumented for coverage and sanitizers; only the fuzz targets link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  set(VGRIP_BUILD_TESTS OFF)
+  set(VGRIP_BUILD_APPS OFF)
+endif()
 
 # vgrip_add_module(NAME SOURCES ... PUBLIC_DEPS ... PRIVATE_DEPS ...): one library per module,
 # exported as vgrip::NAME, headers under include/vgrip/NAME.
@@ -161,4 +172,8 @@ install(FILES ${PROJECT_BINARY_DIR}/vgripConfig.cmake ${PROJECT_BINARY_DIR}/vgri
 if(VGRIP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(VGRIP_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

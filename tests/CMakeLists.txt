@@ -35,6 +35,9 @@ vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_tes
 vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp sim/model_tracker_test.cpp sim/tracker_input_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp msgs/auth_test.cpp DEPS vgrip::msgs vgrip::nodes)
 find_package(CLI11 REQUIRED)
+add_executable(make_seeds fuzz/make_seeds.cpp)
+target_link_libraries(make_seeds PRIVATE vgrip::msgs)
+add_test(NAME "fuzz: the seed corpus of every message type decodes" COMMAND make_seeds --check ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus)
 add_executable(lcm_peer msgs/lcm_peer.cpp)
 target_link_libraries(lcm_peer PRIVATE vgrip::nodes CLI11::CLI11)
 add_test(NAME "msgs: three processes over UDP multicast in a private network namespace"

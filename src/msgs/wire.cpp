@@ -75,6 +75,8 @@ class Walker {
     if (n > lim_.max_string) return fail(Reject::Oversized);
     if (n > len_ - pos_) return fail(Reject::Truncated);
     if (p_[pos_ + n - 1] != 0) return fail(Reject::BadLength);
+    // A NUL inside: LCM would decode the whole length but encode only up to the NUL (found by fuzzing).
+    if (std::memchr(p_ + pos_, 0, static_cast<std::size_t>(n - 1)) != nullptr) return fail(Reject::BadLength);
     pos_ += n;
   }
   void fingerprint(std::int64_t hash) {
@@ -230,7 +232,7 @@ std::string validate(const image_t& m, Reject* why) {
   if (m.width <= 0 || m.height <= 0) return bad(why, Reject::Invalid, "image size must be positive");
   const int channels = m.pixel_format == image_t::PIXEL_MONO8 ? 1 : m.pixel_format == image_t::PIXEL_RGB8 ? 3 : 0;
   if (channels == 0) return bad(why, Reject::Invalid, "unknown pixel_format " + std::to_string(m.pixel_format));
-  if (m.stride < m.width * channels) return bad(why, Reject::Invalid, "stride shorter than a row");
+  if (m.stride < static_cast<long>(m.width) * channels) return bad(why, Reject::Invalid, "stride shorter than a row");
   if (static_cast<long>(m.stride) * m.height != m.size) return bad(why, Reject::Invalid, "size != stride * height");
   return "";
 }

@@ -5,139 +5,14 @@
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "../support/sample_messages.hpp"
 
 using namespace vgrip;
 using namespace vgrip::msgs;
 
 namespace {
 
-void identity16(double* m) {
-  for (int i = 0; i < 16; ++i) m[i] = (i % 5 == 0) ? 1.0 : 0.0;
-}
-
-image_t image(int w, int h, int seq) {
-  image_t im;
-  im.utime = 1000 + seq;
-  im.seq = seq;
-  im.width = w;
-  im.height = h;
-  im.stride = w;
-  im.pixel_format = image_t::PIXEL_MONO8;
-  im.size = w * h;
-  im.data.assign(static_cast<std::size_t>(im.size), 0);
-  for (int i = 0; i < im.size; ++i) im.data[static_cast<std::size_t>(i)] = static_cast<uint8_t>(i * 7);
-  return im;
-}
-
-stereo_image_t stereo() {
-  stereo_image_t s;
-  s.utime = 5;
-  s.seq = 1;
-  to_lcm(make_transform(rotation_from_euler_zyx({0.1, 0.2, 0.3}), Vec3(1.2, 0, 0.8)), s.X_RF);
-  s.c1 = image(32, 24, 1);
-  s.c2 = image(32, 24, 2);
-  return s;
-}
-
-arm_status_t arm_status() {
-  arm_status_t a{};
-  a.utime = 7;
-  a.seq = 3;
-  for (int i = 0; i < 6; ++i) a.q[i] = 0.1 * i, a.qd[i] = -0.01 * i;
-  identity16(a.X_RF);
-  a.gripper_opening_m = 0.05;
-  a.mode = arm_command_t::MODE_TRACK;
-  a.command_seq = 9;
-  return a;
-}
-
-arm_command_t arm_command() {
-  arm_command_t c{};
-  c.utime = 11;
-  c.seq = 4;
-  c.mode = arm_command_t::MODE_LIN;
-  c.target_kind = arm_command_t::TARGET_POSE;
-  to_lcm(make_transform(rotation_from_euler_zyx({0.0, M_PI, 0.0}), Vec3(1.0, 0.2, 0.3)), c.X_RG);
-  c.max_speed_mps = 0.5;
-  c.max_angular_speed_rps = 1.0;
-  c.max_joint_speed_frac = 0.8;
-  c.gripper = arm_command_t::GRIPPER_CLOSE;
-  c.features_seq = 17;
-  c.features_utime = 10;
-  c.horizon_s = 0.08;
-  c.auth_size = 32;
-  c.auth.assign(32, 0xab);
-  return c;
-}
-
-features_t features(int n) {
-  features_t f{};
-  f.utime = 13;
-  f.seq = 5;
-  f.images_seq = 1;
-  for (int i = 0; i < n; ++i) {
-    feature_t x{};
-    x.id = i;
-    x.seen_c1 = x.seen_c2 = true;
-    x.px_c1[0] = 100 + i;
-    x.p_C1[2] = 0.4;
-    x.cov_C1[0] = x.cov_C1[4] = x.cov_C1[8] = 1e-8;
-    f.features.push_back(x);
-  }
-  f.num_features = n;
-  f.has_pose = true;
-  identity16(f.X_C1W);
-  identity16(f.X_RF);
-  f.quality = 0.9;
-  f.status = features_t::STATUS_OK;
-  return f;
-}
-
-grip_status_t grip_status() {
-  grip_status_t g{};
-  g.utime = 17;
-  g.seq = 6;
-  g.phase = grip_status_t::PHASE_TRACK;
-  identity16(g.X_RW_pred);
-  identity16(g.X_GpGb);
-  g.message = "tracking";
-  return g;
-}
-
-health_t health() {
-  health_t h{};
-  h.utime = 19;
-  h.seq = 7;
-  h.node = "planner";
-  h.received = 10;
-  h.reasons = {"nan", "stale"};
-  h.reason_counts = {1, 2};
-  h.num_reasons = 2;
-  h.last_error = "x";
-  return h;
-}
-
-sim_truth_t sim_truth() {
-  sim_truth_t t{};
-  t.utime = 23;
-  t.seq = 8;
-  identity16(t.X_RF);
-  t.num_parts = 2;
-  t.part_ids = {4, 5};
-  t.X_RW.assign(2, std::vector<double>(16, 0.0));
-  for (auto& X : t.X_RW) identity16(X.data());
-  return t;
-}
-
-step_ack_t step_ack() {
-  step_ack_t a{};
-  a.utime = 29;
-  a.seq = 3;
-  a.node = "tracker";
-  a.channel = "VGRIP_STEREO";
-  a.acked_seq = 41;
-  return a;
-}
+using namespace vgrip::samples;
 
 // Every message type: its encoding passes the wire check and decodes back to the same bytes; every
 // truncation and every trailing byte is refused without crashing.
@@ -213,6 +88,17 @@ TEST_CASE("hostile lengths are refused before anything is allocated", "[msgs]") 
   std::vector<uint8_t> nonul = h;
   nonul[24 + 4 + 7] = 'x';  // "planner\0": overwrite the NUL
   CHECK(decode(nonul.data(), static_cast<int>(nonul.size()), ho, lim) == Reject::BadLength);
+  // Found by fuzzing: a NUL inside a string ("plan\0er"), which LCM decodes whole but encodes only up to
+  // the NUL, so the message could not be re-encoded (relayed, logged).
+  std::vector<uint8_t> inner = h;
+  inner[24 + 4 + 4] = 0;
+  CHECK(decode(inner.data(), static_cast<int>(inner.size()), ho, lim) == Reject::BadLength);
+  // Found by fuzzing: width * channels overflowed int in the image check (undefined behaviour).
+  image_t wide = image(16, 8, 1);
+  wide.width = 788553728;
+  wide.pixel_format = image_t::PIXEL_RGB8;
+  std::vector<uint8_t> wb = encode(wide);
+  CHECK(decode(wb.data(), static_cast<int>(wb.size()), imo, lim) == Reject::Invalid);
   // Random bytes never crash and are never accepted as a message.
   std::mt19937 rng(1);
   for (int trial = 0; trial < 2000; ++trial) {

@@ -32,7 +32,7 @@ enum class Reject {
   None,
   Truncated,    ///< shorter than its fields
   Fingerprint,  ///< not this type (or another version of it)
-  BadLength,    ///< a negative length, a zero string length, a string without its NUL
+  BadLength,    ///< a negative length, a zero string length, a string without its NUL or with one inside
   Oversized,    ///< a length above its cap
   Trailing,     ///< bytes after the message
   NotFinite,    ///< NaN or infinity in a number
