@@ -81,7 +81,7 @@ vgrip_add_module(track
   SOURCES src/track/point_filter.cpp src/track/pose_filter.cpp
   PUBLIC_DEPS vgrip::geometry)
 vgrip_add_module(robot
-  SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp src/robot/arm_command.cpp
+  SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp src/robot/arm_command.cpp src/robot/envelope.cpp
   PUBLIC_DEPS vgrip::geometry)
 find_package(VISP REQUIRED visp_core visp_robot visp_detection visp_mbt visp_klt)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
@@ -135,7 +135,7 @@ else()
 endif()
 
 vgrip_add_module(msgs
-  SOURCES src/msgs/wire.cpp src/msgs/convert.cpp src/msgs/log_recorder.cpp src/msgs/auth.cpp ${VGRIP_GEN_HEADERS}
+  SOURCES src/msgs/wire.cpp src/msgs/convert.cpp src/msgs/log_recorder.cpp src/msgs/auth.cpp src/msgs/relay.cpp ${VGRIP_GEN_HEADERS}
   PUBLIC_DEPS vgrip::geometry vgrip::camera vgrip::robot PkgConfig::LCM
   PRIVATE_DEPS OpenSSL::Crypto)
 target_include_directories(vgrip_msgs PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
@@ -155,7 +155,7 @@ if(VGRIP_BUILD_APPS)
   add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp
     src/apps/sim_command.cpp src/apps/demo_command.cpp src/apps/planner_command.cpp src/apps/yaml_config.cpp
     src/apps/tracker_command.cpp src/apps/node_runner.cpp src/apps/cell_files.cpp src/apps/verify_command.cpp
-    src/apps/command_key_args.cpp)
+    src/apps/command_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp)
   target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::verify vgrip::sim vgrip::demo vgrip_bench CLI11::CLI11
     nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

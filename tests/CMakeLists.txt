@@ -28,12 +28,12 @@ vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
 vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp
   DEPS vgrip::calib opencv_core opencv_calib3d)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
-vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp DEPS vgrip::robot)
+vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp robot/envelope_test.cpp DEPS vgrip::robot)
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
 vgrip_add_test(verify SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
 vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/lockstep_test.cpp DEPS vgrip::nodes)
 vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp sim/model_tracker_test.cpp sim/tracker_input_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
-vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp msgs/auth_test.cpp DEPS vgrip::msgs vgrip::nodes)
+vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp msgs/auth_test.cpp msgs/relay_test.cpp DEPS vgrip::msgs vgrip::nodes)
 find_package(CLI11 REQUIRED)
 add_executable(make_seeds fuzz/make_seeds.cpp)
 target_link_libraries(make_seeds PRIVATE vgrip::msgs)
@@ -83,6 +83,10 @@ if(VGRIP_BUILD_APPS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/demo_cli.sh $<TARGET_FILE:vgrip> ${CMAKE_CURRENT_BINARY_DIR}/demo-cli)
   set_tests_properties("apps: demo conveyor grips a part and writes report, pictures, video and truth" PROPERTIES
     TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS")
+  add_test(NAME "demo: faults injected - loss, spikes, duplicates, reordering, a status outage, node restarts - hold the arm safe"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/fault_scenarios.sh $<TARGET_FILE:vgrip> ${CMAKE_CURRENT_BINARY_DIR}/fault-scenarios)
+  set_tests_properties("demo: faults injected - loss, spikes, duplicates, reordering, a status outage, node restarts - hold the arm safe"
+    PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
   add_test(NAME "apps: demo conveyor refuses --node sim without --lcm-url"
     COMMAND vgrip demo conveyor --node sim --out demo-x --insecure)
   set_tests_properties("apps: demo conveyor refuses --node sim without --lcm-url" PROPERTIES PASS_REGULAR_EXPRESSION "give --lcm-url")

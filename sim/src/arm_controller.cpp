@@ -7,8 +7,9 @@
 
 namespace vgrip::sim {
 
-ArmController::ArmController(const ArmModel& model, const Transform& X_FG, double dt)
-    : model_(model), X_FG_(X_FG), dt_(dt) {
+ArmController::ArmController(const ArmModel& model, const Transform& X_FG, double dt, const Envelope& envelope)
+    : model_(model), X_FG_(X_FG), dt_(dt), envelope_(envelope) {
+  envelope_.validate();
   current_.q = ArmModel::home();
   current_.qd.setZero();
 }
@@ -33,6 +34,13 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
   status_.refused = false;
   status_.message.clear();
   const Transform X_RF = cmd.X_RG * X_FG_.inverse();
+  // After the arm's own checks (reach, joint limits): the cell's envelope, the TCP target and the speeds.
+  const auto outside = [&](const Vec3& p_RG) {
+    std::string e = envelope_.speed_violation(cmd);
+    if (e.empty()) e = envelope_.tcp_violation(p_RG);
+    if (!e.empty()) hold(std::string(to_string(cmd.mode)) + " refused: outside the envelope: " + e);
+    return !e.empty();
+  };
   switch (cmd.mode) {
     case ArmMode::Hold:
     case ArmMode::Stop:
@@ -49,6 +57,7 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
       const std::string lim = model_.limits().violation(target);
       if (!lim.empty()) return hold("PTP refused: " + lim), false;
       if (!(cmd.speed_fraction > 0 && cmd.speed_fraction <= 1)) return hold("PTP refused: speed fraction outside (0, 1]"), false;
+      if (outside((model_.forward(target) * X_FG_).translation())) return false;
       if (!current_.qd.isZero()) return hold("PTP refused: the arm is moving; STOP first"), false;
       ptp_.emplace(current_.q, target, model_.limits(), cmd.speed_fraction);
       t_ = 0;
@@ -59,6 +68,7 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
       if (!current_.qd.isZero()) return hold("LIN refused: the arm is moving; STOP first"), false;
       LinJointPath p = lin_joint_path(model_, current_.q, X_RF, cmd.lin, dt_);
       if (!p.ok) return hold("LIN refused: " + p.message), false;
+      if (outside(cmd.X_RG.translation())) return false;
       lin_ = std::move(p);
       lin_index_ = 0;
       status_.mode = ArmMode::Lin;
@@ -67,6 +77,7 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
     case ArmMode::Track: {
       const IkResult ik = model_.inverse(X_RF, current_.q);
       if (!ik.ok()) return hold(std::string("TRACK refused: ") + to_string(ik.status) + ": " + ik.message), false;
+      if (outside(cmd.X_RG.translation())) return false;
       track_ = cmd;
       track_age_ = 0;
       status_.mode = ArmMode::Track;
@@ -104,9 +115,18 @@ JointSample ArmController::step() {
       Transform X_RG = track_.X_RG;
       X_RG.translation() += track_.target_twist.head<3>() * track_age_;
       X_RG.linear() = rotation_exp(track_.target_twist.tail<3>() * track_age_) * X_RG.linear();
+      // A target carried out of the envelope is held at its boundary, without feed-forward: the arm brakes
+      // onto the boundary within its limits and stays in (stopping at the moment of crossing would let it
+      // overshoot by its lag and braking distance).
+      const std::string out = envelope_.tcp_violation(X_RG.translation());
+      const bool clamped = !out.empty();
+      if (clamped) {
+        X_RG.translation() = X_RG.translation().cwiseMax(envelope_.tcp_min).cwiseMin(envelope_.tcp_max);
+        status_.message = "TRACK target held at the envelope: " + out;
+      }
       // The flange's feed-forward: the TCP's twist moved to the flange origin.
       const Transform X_RF = X_RG * X_FG_.inverse();
-      Vec6 ff = track_.target_twist;
+      Vec6 ff = clamped ? Vec6::Zero() : Vec6(track_.target_twist);
       ff.head<3>() += ff.tail<3>().cross(X_RF.translation() - X_RG.translation());
       const TrackStep s = track_step(model_, current_.q, X_RF, track_.lin, dt_, ff);
       if (!s.ok) {

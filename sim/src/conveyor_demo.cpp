@@ -90,6 +90,7 @@ nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, cons
   pc.geometry = sc.world.geometry;
   pc.limits = sc.world.limits;
   pc.channels = sc.channels;
+  pc.envelope = sc.envelope;
   pc.q_place = taught.q_look;
   pc.q_place[0] -= 1.2;  // swing A1 away from the belt and drop the part beside the robot
   return pc;
@@ -112,6 +113,10 @@ SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
   c.identical_parts = true;
   c.seed = cfg.seed;
   c.channels.prefix = cfg.channel_prefix;
+  // The cell's envelope: within the arm's reach, and the TCP never lower than 1 cm above the belt (it
+  // grips the box at its centre, 3 cm above the belt).
+  c.envelope.tcp_min = Vec3(-2.2, -2.2, c.world.belt.centre.z() + 0.01);
+  c.envelope.tcp_max = Vec3(2.2, 2.2, 2.2);
   const ArmModel model(c.world.geometry, c.world.limits);
   const IkResult ik = model.inverse(look_flange(c), ArmModel::home());
   if (!ik.ok()) throw std::logic_error("demo cell: Look is out of reach: " + ik.message);
@@ -173,7 +178,23 @@ std::string ConveyorDemoReport::to_json() const {
   j["wall_s"] = wall_s;
   j["refused_targets"] = refused;
   j["watchdog_holds"] = watchdog_holds;
+  j["resent_commands"] = resent_commands;
   j["rejected_messages"] = rejected_messages;
+  j["collisions"] = {{"samples", collision_samples}, {"first", first_collision},
+                     {"what", "4 ms truth samples in which the gripper body touched the belt, the floor or a part it did not hold"}};
+  j["planner_kill_to_rest_s"] = planner_kill_to_rest_s;
+  if (!config.faults.empty() || !config.restarts.empty()) {
+    nlohmann::json f = nlohmann::json::array();
+    for (const auto& [pattern, s] : config.faults)
+      f.push_back({{"channel", pattern}, {"drop", s.drop}, {"delay_s", s.delay_s}, {"jitter_s", s.jitter_s}, {"spike_s", s.spike_s},
+                   {"spike_prob", s.spike_prob}, {"duplicate", s.duplicate}, {"reorder", s.reorder},
+                   {"outage_s", {s.outage_from_s, s.outage_to_s}}});
+    j["faults"] = f;
+    nlohmann::json r = nlohmann::json::array();
+    for (const auto& x : config.restarts) r.push_back({{"node", x.node}, {"t_s", x.t_s}, {"down_s", x.down_s}});
+    j["restarts"] = r;
+    j["relays"] = relay_summary;
+  }
   nlohmann::json o = nlohmann::json::array();
   for (const PartOutcome& p : outcomes)
     o.push_back({{"part", p.part}, {"grasped", p.grasped}, {"grasp_error_mm", p.grasp_error_mm},
@@ -234,6 +255,11 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
     << nodes::to_string(pc.method) << YAML::Key << "no-predict" << YAML::Value << !pc.predict;
   p << YAML::Key << "place-rad" << YAML::Value;
   seq(p, pc.q_place.data(), 6);
+  const double box[6] = {pc.envelope.tcp_min.x(), pc.envelope.tcp_min.y(), pc.envelope.tcp_min.z(),
+                         pc.envelope.tcp_max.x(), pc.envelope.tcp_max.y(), pc.envelope.tcp_max.z()};
+  p << YAML::Key << "envelope-box" << YAML::Value;
+  seq(p, box, 6);
+  p << YAML::Key << "envelope-speed" << YAML::Value << pc.envelope.max_speed_mps;
   if (!cfg.channel_prefix.empty()) p << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
   p << YAML::EndMap;
   save("planner.yaml", p);
@@ -273,18 +299,76 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   if (!cfg.command_key && !cfg.insecure)
     throw std::invalid_argument("the simulator alone needs the cell's command key (or insecure, to take unsigned commands)");
   sc.command_guard.key = cfg.command_key;
+  const bool split = !cfg.faults.empty();
+  if ((split || !cfg.restarts.empty()) && cfg.node != DemoNode::All)
+    throw std::invalid_argument("faults and restarts are injected into a one-process run (between processes: vgrip relay)");
+  for (const auto& r : cfg.restarts)
+    if ((r.node != "tracker" && r.node != "planner") || !(r.t_s >= 0) || !(r.down_s >= 0))
+      throw std::invalid_argument("restart '" + r.node + "': tracker or planner, at a time >= 0, down >= 0 s");
   lcm::LCM lcm(cfg.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + cfg.lcm_url + "'");
-  SimNode sim(lcm, sc);
+  // With faults the simulator, the tracker and the planner each talk on a memq bus of their own, and relays
+  // carry what each reads from the others: images to the tracker, arm status to the planner, features to
+  // the planner, commands to the arm. The planner's bus is `lcm`.
+  std::unique_ptr<lcm::LCM> sim_bus, tracker_bus;
+  if (split) sim_bus = std::make_unique<lcm::LCM>("memq://"), tracker_bus = std::make_unique<lcm::LCM>("memq://");
+  lcm::LCM& cell = split ? *sim_bus : lcm;
+  lcm::LCM& tbus = split ? *tracker_bus : lcm;
+  SimNode sim(cell, sc);
+  std::vector<std::unique_ptr<msgs::Relay>> relays;
+  if (split) {
+    const auto now = [&sim] { return sim.time(); };
+    const msgs::Channels& ch = sc.channels;
+    unsigned seed = cfg.seed * 7919u;
+    const auto join = [&](lcm::LCM& a, lcm::LCM& b, const std::string& channels) {
+      relays.push_back(std::make_unique<msgs::Relay>(a, b, channels, cfg.faults, seed++, now));
+    };
+    join(cell, tbus, ch.stereo());
+    join(cell, lcm, ch.arm_status() + "|" + ch.sim_truth());
+    join(tbus, lcm, ch.features());
+    join(lcm, cell, ch.arm_command());
+  }
+  const auto pump_all = [&] {
+    for (;;) {
+      int n = 0;
+      for (lcm::LCM* b : {&cell, &tbus, &lcm}) {
+        while (b->handleTimeout(0) > 0) ++n;
+        if (!split) return;
+      }
+      for (auto& r : relays) n += r->poll();
+      if (n == 0) return;
+    }
+  };
   // In one process all three nodes; with node = Sim the tracker and planner are other processes.
   std::unique_ptr<nodes::TrackerNode> tracker;
   std::unique_ptr<nodes::PlannerNode> planner;
+  nodes::PlannerNodeConfig planner_cfg = demo_planner_config(cfg, taught, sc);
+  planner_cfg.command_key = cfg.command_key;
+  const auto start_tracker = [&] { tracker = std::make_unique<nodes::TrackerNode>(tbus, demo_tracker_config(sc)); };
+  const auto start_planner = [&] { planner = std::make_unique<nodes::PlannerNode>(lcm, planner_cfg); };
   if (cfg.node == DemoNode::All) {
-    tracker = std::make_unique<nodes::TrackerNode>(lcm, demo_tracker_config(sc));
-    nodes::PlannerNodeConfig pc = demo_planner_config(cfg, taught, sc);
-    pc.command_key = cfg.command_key;
-    planner = std::make_unique<nodes::PlannerNode>(lcm, pc);
+    start_tracker();
+    start_planner();
   }
+  // What killed nodes had counted.
+  int dead_refused = 0, dead_holds = 0, dead_resent = 0;
+  std::int64_t dead_rejected = 0;
+  std::vector<double> latencies;
+  const auto kill = [&](const std::string& node) {
+    if (node == "tracker" && tracker) {
+      dead_rejected += tracker->health().rejected_count();
+      tracker.reset();
+    } else if (node == "planner" && planner) {
+      dead_refused += planner->refused();
+      dead_holds += planner->watchdog_holds();
+      dead_resent += planner->resent();
+      dead_rejected += planner->health().rejected_count();
+      latencies.insert(latencies.end(), planner->latency_ms().begin(), planner->latency_ms().end());
+      planner.reset();
+    }
+  };
+  std::vector<bool> killed(cfg.restarts.size(), false), restarted(cfg.restarts.size(), false);
+  double planner_killed_t = -1;
   std::unique_ptr<msgs::LogRecorder> recorder;
   if (!cfg.record.empty()) recorder = std::make_unique<msgs::LogRecorder>(lcm, cfg.record, std::vector<std::string>{".*"});
   std::unique_ptr<nodes::LockstepGate> gate;
@@ -304,7 +388,7 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   stereo_image_t last_images;
   features_t last_features;
   bool have_images = false;
-  nodes::Inbox<stereo_image_t> in_img(lcm, sc.channels.stereo(), rec_health, rec_clock, [&](const stereo_image_t& m) {
+  nodes::Inbox<stereo_image_t> in_img(tbus, sc.channels.stereo(), rec_health, rec_clock, [&](const stereo_image_t& m) {
     last_images = m;
     have_images = true;
   });
@@ -375,9 +459,28 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
       step_in_lockstep(sim, *gate, cfg.should_stop);
     } else {
       sim.step();
-      pump(lcm);
+      pump_all();
     }
     const double t = sim.time();
+    for (std::size_t i = 0; i < cfg.restarts.size(); ++i) {
+      const ConveyorDemoConfig::Restart& r = cfg.restarts[i];
+      if (!killed[i] && t >= r.t_s) {
+        killed[i] = true;
+        kill(r.node);
+        if (r.node == "planner") planner_killed_t = t;
+        say("  t = " + std::to_string(t).substr(0, 6) + " s  " + r.node + " killed (" + std::to_string(r.down_s).substr(0, 4) + " s down)");
+      }
+      if (killed[i] && !restarted[i] && t >= r.t_s + r.down_s) {
+        restarted[i] = true;
+        if (r.node == "tracker") start_tracker();
+        else start_planner();
+        say("  t = " + std::to_string(t).substr(0, 6) + " s  " + r.node + " started again");
+      }
+    }
+    if (planner_killed_t >= 0 && sim.controller().status().mode == ArmMode::Hold && !sim.controller().status().moving) {
+      rep.planner_kill_to_rest_s.push_back(t - planner_killed_t);
+      planner_killed_t = -1;
+    }
     if (cfg.realtime)  // other processes keep pace with the clock, not with this loop
       std::this_thread::sleep_until(loop_start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t)));
     const Phase ph = phase();
@@ -478,7 +581,18 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
                     planner_message().c_str());
       say(b);
     }
-    if (truth.is_open() && sim.steps() % 4 == 0) write_truth();
+    if (sim.steps() % 4 == 0) {
+      if (truth.is_open()) write_truth();
+      const std::vector<GripperContact> touch = sim.world().gripper_contacts();
+      if (!touch.empty()) {
+        if (rep.collision_samples == 0) {
+          rep.first_collision = "t = " + std::to_string(t).substr(0, 6) + " s: the gripper touches " + touch.front().with + " (" +
+                                std::to_string(touch.front().depth_m * 1e3).substr(0, 5) + " mm deep)";
+          say("COLLISION " + rep.first_collision);
+        }
+        ++rep.collision_samples;
+      }
+    }
     // Overview frame every 100 ms of simulated time.
     if (video && t + 1e-9 >= next_frame * 0.1) {
       ++next_frame;
@@ -529,14 +643,17 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   rep.grasp_error_deg = Stats::of(edeg);
   rep.close_error_mm = Stats::of(eall);
   rep.predictor_error_mm = Stats::of(e_pred);
-  rep.rejected_messages = sim.health().rejected_count();
+  kill("tracker");
   if (planner) {
-    rep.latency_ms = Stats::of(planner->latency_ms());
-    rep.refused = planner->refused();
-    rep.watchdog_holds = planner->watchdog_holds();
-    rep.rejected_messages += tracker->health().rejected_count() + planner->health().rejected_count();
+    kill("planner");
+    rep.latency_ms = Stats::of(latencies);
   }
-  if (write && cfg.pictures && planner) {
+  rep.refused = dead_refused;
+  rep.watchdog_holds = dead_holds;
+  rep.resent_commands = dead_resent;
+  rep.rejected_messages = sim.health().rejected_count() + dead_rejected;
+  for (auto& r : relays) rep.relay_summary += r->summary();
+  if (write && cfg.pictures && cfg.node == DemoNode::All) {
     draw::plot(file("grip_error.png"), "gripper TCP to the part's true grip pose Ga, from tracking to closing", "t [s]",
                "error [mm]", {{"|p_G - p_Ga| (truth)", cv::Scalar(200, 80, 0), t_grip, e_grip}});
     draw::plot(file("predictor_error.png"), "predictor: part position predicted for now vs truth", "t [s]", "error [mm]",

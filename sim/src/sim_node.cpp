@@ -15,7 +15,7 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
       cfg_(cfg),
       world_(cfg.world),
       model_(cfg.world.geometry, cfg.world.limits),
-      ctl_(model_, cfg.world.X_FG, cfg.world.dt),
+      ctl_(model_, cfg.world.X_FG, cfg.world.dt, cfg.envelope),
       cams_(cfg.rig),
       rng_(cfg.seed) {
   ctl_.reset(world_.joint_positions());  // hold where the arm starts, not at the model's home
@@ -52,7 +52,10 @@ void SimNode::on_command(const arm_command_t& m) {
   const ArmCommand c = msgs::from_lcm(m);
   last_command_seq_ = m.seq;
   if (c.mode == ArmMode::Track) last_track_command_t_ = world_.time();
-  if (m.gripper == arm_command_t::GRIPPER_CLOSE && world_.held_part() < 0) {
+  // The jaws close once on a CLOSE while open (on a part between them, or on nothing) and open on an
+  // OPEN; a CLOSE while closed changes nothing (a planner repeats it until the status shows the jaws shut).
+  if (m.gripper == arm_command_t::GRIPPER_CLOSE && !jaws_closed_) {
+    jaws_closed_ = true;
     GripperClose c;
     c.utime = utime();
     c.X_RG = world_.X_RF() * cfg_.world.X_FG;
@@ -63,7 +66,10 @@ void SimNode::on_command(const arm_command_t& m) {
     if (c.part >= 0) c.X_RW = world_.part_pose(c.part);
     closes_.push_back(c);
   }
-  if (m.gripper == arm_command_t::GRIPPER_OPEN) world_.open_gripper();
+  if (m.gripper == arm_command_t::GRIPPER_OPEN) {
+    world_.open_gripper();
+    jaws_closed_ = false;
+  }
   if (!ctl_.command(c, world_.joint_positions()))
     health_.reject(msgs::Reject::Invalid, cfg_.channels.arm_command(), ctl_.status().message);
 }
@@ -99,8 +105,8 @@ void SimNode::publish_status() {
   const Joints q = world_.joint_positions(), qd = world_.joint_velocities();
   for (int i = 0; i < 6; ++i) m.q[i] = q[i], m.qd[i] = qd[i];
   msgs::to_lcm(world_.X_RF(), m.X_RF);
-  m.gripper_opening_m = world_.held_part() >= 0 ? 0.0 : cfg_.world.jaw_max_opening;
-  m.gripper_closed = world_.held_part() >= 0;
+  m.gripper_opening_m = jaws_closed_ ? 0.0 : cfg_.world.jaw_max_opening;
+  m.gripper_closed = jaws_closed_;
   m.holding_part = world_.held_part() >= 0;
   m.mode = msgs::to_lcm_mode(ctl_.status().mode);
   m.command_seq = last_command_seq_;
@@ -130,6 +136,11 @@ void SimNode::publish_images() {
     msgs::to_lcm(world_.part_pose(i), X.data());
     t.X_RW.push_back(X);
   }
+  for (const GripperContact& c : world_.gripper_contacts()) {
+    t.contact_with.push_back(c.with);
+    t.contact_depth_m.push_back(c.depth_m);
+  }
+  t.num_contacts = static_cast<int>(t.contact_with.size());
   msgs::publish(lcm_, cfg_.channels.sim_truth(), t);
 }
 

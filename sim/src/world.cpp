@@ -76,6 +76,9 @@ struct World::Impl {
   std::vector<std::unique_ptr<btRigidBody>> parts;
   std::vector<PartSpec> part_specs;
   std::unique_ptr<btMultiBodyFixedConstraint> grasp;
+  std::unique_ptr<btCollisionObject> gripper_body;  ///< for contact tests only, not in the world
+  btCollisionObject* belt_object = nullptr;
+  btCollisionObject* floor_object = nullptr;
   int held = -1;
   BeltState belt;
   btTransform link6_to_flange;
@@ -90,6 +93,7 @@ struct World::Impl {
     add_ground();
     if (cfg.with_belt) add_belt();
     build_arm();
+    build_gripper_body();
   }
 
   ~Impl() {
@@ -112,6 +116,21 @@ struct World::Impl {
     o->setFriction(0.8);
     world->addCollisionObject(o);
     statics.emplace_back(o);
+    floor_object = o;
+  }
+
+  // The gripper body in the flange frame (z towards the TCP): a palm box and two open fingers.
+  void build_gripper_body() {
+    auto* body = static_cast<btCompoundShape*>(keep(new btCompoundShape()));
+    const double tcp = cfg.X_FG.translation().z();
+    const double palm_bottom = tcp - 0.06, finger_tip = tcp + 0.02, finger_x = 0.5 * cfg.jaw_max_opening + 0.01;
+    auto* palm = keep(new btBoxShape(btVector3(0.06, 0.06, 0.5 * palm_bottom)));
+    body->addChildShape(btTransform(btQuaternion::getIdentity(), btVector3(0, 0, 0.5 * palm_bottom)), palm);
+    auto* finger = keep(new btBoxShape(btVector3(0.01, 0.03, 0.5 * (finger_tip - palm_bottom))));
+    for (double sx : {-1.0, 1.0})
+      body->addChildShape(btTransform(btQuaternion::getIdentity(), btVector3(sx * finger_x, 0, 0.5 * (palm_bottom + finger_tip))), finger);
+    gripper_body = std::make_unique<btCollisionObject>();
+    gripper_body->setCollisionShape(body);
   }
 
   void add_belt() {
@@ -131,6 +150,7 @@ struct World::Impl {
     o->setCollisionFlags(o->getCollisionFlags() | btCollisionObject::CF_CUSTOM_MATERIAL_CALLBACK);
     world->addCollisionObject(o);
     statics.emplace_back(o);
+    belt_object = o;
   }
 
   // The arm as a btMultiBody with every link frame aligned with the base at q = 0, so that pivots and
@@ -312,5 +332,32 @@ void World::open_gripper() {
 }
 
 int World::held_part() const { return impl_->held; }
+
+namespace {
+struct DeepestContact : btCollisionWorld::ContactResultCallback {
+  double depth = 0;
+  btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper*, int, int, const btCollisionObjectWrapper*, int,
+                           int) override {
+    depth = std::max(depth, static_cast<double>(-cp.getDistance()));
+    return 0;
+  }
+};
+}  // namespace
+
+std::vector<GripperContact> World::gripper_contacts() const {
+  Impl& m = *impl_;
+  m.gripper_body->setWorldTransform(bt(X_RF()));
+  std::vector<GripperContact> out;
+  const auto test = [&](btCollisionObject* o, const std::string& name) {
+    DeepestContact cb;
+    m.world->contactPairTest(m.gripper_body.get(), o, cb);
+    if (cb.depth > 0) out.push_back({name, cb.depth});
+  };
+  if (m.belt_object) test(m.belt_object, "belt");
+  if (m.floor_object) test(m.floor_object, "floor");
+  for (std::size_t i = 0; i < m.parts.size(); ++i)
+    if (static_cast<int>(i) != m.held) test(m.parts[i].get(), "part" + std::to_string(i));
+  return out;
+}
 
 }  // namespace vgrip::sim

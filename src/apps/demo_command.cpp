@@ -17,7 +17,25 @@ struct DemoArgs {
   std::string method = "15a", node = "all";
   bool no_predict = false, no_video = false;
   CommandKeyArgs key;
+  std::vector<std::string> faults, restarts;
 };
+
+sim::ConveyorDemoConfig::Restart parse_restart(const std::string& s) {
+  // NODE@T[+DOWN]
+  const std::size_t at = s.find('@');
+  if (at == std::string::npos) throw std::invalid_argument("--restart '" + s + "': NODE@T[+DOWN] expected (tracker@12+1)");
+  sim::ConveyorDemoConfig::Restart r;
+  r.node = s.substr(0, at);
+  const std::string rest = s.substr(at + 1);
+  const std::size_t plus = rest.find('+');
+  try {
+    r.t_s = std::stod(rest.substr(0, plus));
+    r.down_s = plus == std::string::npos ? 1.0 : std::stod(rest.substr(plus + 1));
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--restart '" + s + "': NODE@T[+DOWN] with numbers T and DOWN in seconds");
+  }
+  return r;
+}
 
 int run_demo(DemoArgs& a) {
   a.cfg.method = a.method == "15b" ? nodes::GripMethod::Relative15b : nodes::GripMethod::Exterior15a;
@@ -33,6 +51,8 @@ int run_demo(DemoArgs& a) {
     if (a.key.insecure) throw std::invalid_argument("--insecure is for --node sim (one process signs with a fresh key of its own)");
     if (!a.key.key_file.empty()) a.cfg.command_key = msgs::CommandKey::from_file(a.key.key_file);
   }
+  for (const std::string& f : a.faults) a.cfg.faults.push_back(msgs::parse_fault(f));
+  for (const std::string& r : a.restarts) a.cfg.restarts.push_back(parse_restart(r));
   auto warn = std::make_shared<InsecureWarning>("demo", a.cfg.insecure);
   a.cfg.should_stop = [warn] {
     warn->tick();
@@ -48,6 +68,15 @@ int run_demo(DemoArgs& a) {
   std::printf("grasp error: median %.2f mm / %.2f deg, p95 %.2f mm / %.2f deg, max %.2f mm / %.2f deg\n",
               r.grasp_error_mm.median, r.grasp_error_deg.median, r.grasp_error_mm.p95, r.grasp_error_deg.p95,
               r.grasp_error_mm.max, r.grasp_error_deg.max);
+  if (!a.cfg.faults.empty() || !a.cfg.restarts.empty())
+    std::printf("faults: %d collision samples%s%s; arm at rest %s after each planner kill\n%s", r.collision_samples,
+                r.first_collision.empty() ? "" : ", first ", r.first_collision.c_str(),
+                [&] {
+                  std::string s;
+                  for (double x : r.planner_kill_to_rest_s) s += std::to_string(x).substr(0, 5) + " s ";
+                  return s.empty() ? std::string("(none)") : s;
+                }().c_str(),
+                r.relay_summary.c_str());
   std::printf("exposure-to-command compute: median %.2f ms, p95 %.2f ms; %.1f s simulated in %.1f s (%.2fx real time)\n",
               r.latency_ms.median, r.latency_ms.p95, r.sim_time_s, r.wall_s, r.realtime_factor);
   if (!a.cfg.out.empty()) std::printf("report and pictures in %s\n", a.cfg.out.c_str());
@@ -79,6 +108,9 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   c->add_flag("--realtime", a->cfg.realtime, "pace the simulation against the clock (always with --node sim, unless --lockstep)");
   c->add_flag("--lockstep", a->cfg.lockstep, "--node sim: step only when the tracker and planner (run with --lockstep) have answered");
   a->key.add_to(c);
+  c->add_option("--fault", a->faults, "inject faults between simulator and nodes: CHANNEL_REGEX:drop=0.2,delay=0.01,jitter=0.01,"
+                                       "spike=0.1,spike_prob=0.05,dup=0.1,reorder=0.1,outage=FROM-TO (repeatable)");
+  c->add_option("--restart", a->restarts, "kill a node and start it anew: tracker@T[+DOWN] or planner@T[+DOWN], seconds (repeatable)");
   c->add_option("--record", a->cfg.record, "write every message of the run to this LCM log (lcm-logplayer, file:// URLs)");
   c->callback([a, &exit_code] {
     exit_code = report_errors("demo", [&] {

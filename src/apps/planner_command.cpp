@@ -10,6 +10,7 @@
 
 #include "cell_files.hpp"
 #include "command_key_args.hpp"
+#include "envelope_args.hpp"
 #include "node_runner.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
@@ -22,6 +23,7 @@ namespace {
 struct PlannerArgs {
   NodeArgs node;
   CommandKeyArgs key;
+  EnvelopeArgs envelope;
   std::string taught, out, hand_eye, X_FC1, tool = "1 0 0 0 0 1 0 0 0 0 1 0.2 0 0 0 1";
   std::string method = "15a";
   std::vector<double> place_deg{-60, -80, 100, 0, 70, 0}, place_rad;
@@ -96,6 +98,7 @@ int run_planner(const PlannerArgs& a) {
   const std::string lim = cfg.limits.violation(cfg.q_place);
   if (!lim.empty()) throw std::invalid_argument("place position: " + lim);
   cfg.taught = nodes::load_taught_cell(a.taught);
+  cfg.envelope = a.envelope.apply(cfg.envelope);
   // A replay moves no arm: without a key its commands are written unsigned.
   if (!(a.node.replaying() && a.key.key_file.empty())) cfg.command_key = a.key.load("planner");
   NodeRun r = a.node.run("planner", cfg.channels, cfg.channels.arm_status(),
@@ -129,6 +132,7 @@ void add_planner_command(CLI::App& app, int& exit_code) {
   CLI::App* run = p->add_subcommand("run", "Run the planner with a taught cell");
   a->node.add_to(run, "arm status");
   a->key.add_to(run);
+  a->envelope.add_to(run);
   run->add_option("--taught", a->taught, "taught cell YAML (vgrip planner teach, or a demo's taught_cell.yaml)")->required();
   run->add_option("--method", a->method, "15a (exterior orientation) or 15b (relative orientation)")->check(CLI::IsMember({"15a", "15b"}));
   run->add_flag("--no-predict", a->no_predict, "use each measurement as it is (horizon 0)");

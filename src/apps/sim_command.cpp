@@ -1,5 +1,6 @@
 #include "sim_command.hpp"
 #include "command_key_args.hpp"
+#include "envelope_args.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
 
@@ -22,6 +23,7 @@ struct SimArgs {
   double lockstep_timeout = 5;
   sim::SimNodeConfig cfg;
   CommandKeyArgs key;
+  EnvelopeArgs envelope;
   double command_window = 0.25;
   double baseline = 0.22, focus = 0.45;
 };
@@ -34,6 +36,7 @@ int run_sim(const SimArgs& a) {
   cfg.channels.prefix = a.prefix;
   cfg.command_guard.key = a.key.load("sim");
   cfg.command_guard.window_s = a.command_window;
+  cfg.envelope = a.envelope.apply(cfg.envelope);
   InsecureWarning warn("sim", !cfg.command_guard.key);
   lcm::LCM lcm(a.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
@@ -89,6 +92,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   c->add_option("--channel-prefix", a->prefix, "prefix of every channel");
   c->add_option("--duration", a->duration, "simulated seconds")->check(CLI::PositiveNumber);
   a->key.add_to(c);
+  a->envelope.add_to(c);
   c->add_option("--command-window", a->command_window, "an arm command is executed only if its utime is within this many seconds of the arm's clock")
       ->check(CLI::Range(0.001, 10.0));
   c->add_option("--track-timeout", s.track_timeout_s, "TRACK: no fresh command for this long stops the arm, s")->check(CLI::Range(0.01, 5.0));

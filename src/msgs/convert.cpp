@@ -100,6 +100,8 @@ std::string length_mismatch(const sim_truth_t& m) {
   std::string e = mismatch("num_parts", m.num_parts, m.part_ids.size());
   if (e.empty()) e = mismatch("num_parts (X_RW)", m.num_parts, m.X_RW.size());
   for (std::size_t i = 0; e.empty() && i < m.X_RW.size(); ++i) e = mismatch("X_RW[i] (16)", 16, m.X_RW[i].size());
+  if (e.empty()) e = mismatch("num_contacts", m.num_contacts, m.contact_with.size());
+  if (e.empty()) e = mismatch("num_contacts (depths)", m.num_contacts, m.contact_depth_m.size());
   return e;
 }
 

@@ -225,6 +225,9 @@ Reject check_wire<sim_truth_t>(const void* buf, int len, const WireLimits& lim) 
   w.skip(2 * kI64 + 16 * kD);
   const int n = w.length(lim.max_parts);
   w.skip(n * kI32 + n * 16 * kD);
+  const int c = w.length(lim.max_parts);
+  for (int i = 0; i < c && w.ok(); ++i) w.string();
+  w.skip(c * kD);
   return w.finish();
 }
 
@@ -310,6 +313,8 @@ std::string validate(const sim_truth_t& m, Reject* why) {
   if (!rigid(m.X_RF)) return bad(why, Reject::Invalid, "X_RF is not rigid");
   for (const auto& X : m.X_RW)
     if (!rigid(X.data())) return bad(why, Reject::Invalid, "a part pose is not rigid");
+  if (!finite(m.contact_depth_m.data(), static_cast<int>(m.contact_depth_m.size())))
+    return bad(why, Reject::NotFinite, "a contact depth is not finite");
   return "";
 }
 

@@ -68,6 +68,7 @@ PlannerNode::PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg)
       X_WGb_(grip_.X_C1W.inverse() * grip_.X_C1G * grip_.X_GGb),
       arm_(cfg.geometry, cfg.limits),
       pose_(cfg.pose_filter) {
+  cfg.envelope.validate();
   if (cfg.method == GripMethod::Relative15b && cfg.taught.p_C1.size() < 3)
     throw std::invalid_argument("planner: (15b) needs at least 3 taught points, the taught cell has " +
                                 std::to_string(cfg.taught.p_C1.size()));
@@ -97,6 +98,16 @@ void PlannerNode::on_features(const features_t& m) {
   const bool listening = step_ == Step::Search || step_ == Step::Track || step_ == Step::Hold;
   const bool good = m.has_pose && m.status == features_t::STATUS_OK && m.quality >= cfg_.min_quality;
   last_features_t_ = t;  // the tracker is alive, whatever it saw
+  const bool moving = step_ == Step::Track || step_ == Step::Grip || step_ == Step::Closing || step_ == Step::Lift;
+  if (moving && t - last_status_t_ > cfg_.max_status_age_s) {
+    ArmCommand stop;
+    stop.mode = ArmMode::Stop;
+    send(stop);
+    ++watchdog_holds_;
+    enter(Step::Hold, "watchdog: no arm status for " + std::to_string(static_cast<int>((t - last_status_t_) * 1e3)) +
+                          " ms: arm told to stop, held");
+    return;
+  }
   if (!listening) return;
   if (!good) {
     good_in_row_ = 0;
@@ -169,6 +180,20 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
 }
 
 void PlannerNode::send(ArmCommand c, std::int8_t gripper) {
+  // The last check before the wire: nothing outside the envelope leaves the planner (a stop goes instead).
+  if (c.mode != ArmMode::Hold && c.mode != ArmMode::Stop) {
+    const Vec3 p_RG = c.mode == ArmMode::Ptp && c.joint_target ? Vec3((arm_.forward(c.q) * cfg_.taught.X_FG).translation())
+                                                               : Vec3(c.X_RG.translation());
+    std::string e = cfg_.envelope.speed_violation(c);
+    if (e.empty()) e = cfg_.envelope.tcp_violation(p_RG);
+    if (!e.empty()) {
+      ++refused_;
+      message_ = std::string(to_string(c.mode)) + " not sent, outside the envelope: " + e + "; arm stopped";
+      c = ArmCommand{};
+      c.mode = ArmMode::Stop;
+      gripper = arm_command_t::GRIPPER_KEEP;
+    }
+  }
   arm_command_t m = msgs::to_lcm(c, clock_.now_utime, cmd_seq_++);
   m.gripper = gripper;
   m.features_seq = meas_seq_;
@@ -177,6 +202,23 @@ void PlannerNode::send(ArmCommand c, std::int8_t gripper) {
   if (cfg_.command_key) msgs::sign(m, *cfg_.command_key);
   msgs::publish(lcm_, cfg_.channels.arm_command(), m);
   if (c.mode != ArmMode::Track) sent_seq_ = m.seq;
+  // A one-shot command (PTP, STOP, HOLD) is sent again until the arm reports it; a streamed TRACK
+  // command is followed by the next one anyway, and supersedes any one-shot before it.
+  unacked_.reset();
+  if (c.mode != ArmMode::Track) unacked_ = m, unacked_sent_utime_ = m.utime;
+}
+
+void PlannerNode::resend_unacked(const arm_status_t& m) {
+  if (!unacked_) return;
+  if (m.command_seq >= unacked_->seq) return unacked_.reset();
+  if (m.utime - unacked_sent_utime_ < kResendUs) return;
+  // The same seq (the arm drops it as a duplicate if the first one did arrive), stamped and signed anew.
+  arm_command_t again = *unacked_;
+  again.utime = clock_.now_utime;
+  if (cfg_.command_key) msgs::sign(again, *cfg_.command_key);
+  msgs::publish(lcm_, cfg_.channels.arm_command(), again);
+  unacked_sent_utime_ = m.utime;
+  ++resent_;
 }
 
 bool PlannerNode::ptp_done(const arm_status_t& m, const Joints& target) const {
@@ -215,14 +257,21 @@ void PlannerNode::start_part() {
 
 void PlannerNode::on_status(const arm_status_t& m) {
   const double t = seconds(m.utime);
+  last_status_t_ = t;
   // Command seq from the message clock at start: a restarted planner's commands stay newer than its
   // last ones, so the arm, which takes only increasing seq, accepts them (and never a replay).
   if (cmd_seq_ == 0) cmd_seq_ = std::max<std::int64_t>(1, m.utime);
+  resend_unacked(m);
   const Transform X_RF = msgs::from_lcm(m.X_RF, "X_RF");
   const bool at_rest = m.mode == arm_command_t::MODE_HOLD && m.command_seq >= sent_seq_;
   switch (step_) {
     case Step::GoLook:
-      if (look_stage_ == LookStage::Start && m.mode != arm_command_t::MODE_HOLD) {  // PTP needs the arm at rest
+      if (look_stage_ == LookStage::Start && m.holding_part) {  // (re)started with a part in the jaws: put it down first
+        ArmCommand stop;
+        stop.mode = ArmMode::Stop;
+        send(stop);
+        enter(Step::StopLift, "a part in the jaws: placing it first");
+      } else if (look_stage_ == LookStage::Start && m.mode != arm_command_t::MODE_HOLD) {  // PTP needs the arm at rest
         ArmCommand stop;
         stop.mode = ArmMode::Stop;
         send(stop);
@@ -303,7 +352,14 @@ void PlannerNode::on_status(const arm_status_t& m) {
       }
       break;
     case Step::Release:
-      if (t - step_t_ >= cfg_.release_s) enter(Step::GoLook, "back to Look");
+      // OPEN again on every sample until the arm reports its jaws open: a lost command must not leave the
+      // part in the jaws or the jaws shut for the next part.
+      if (m.gripper_closed) {
+        ArmCommand hold;
+        send(hold, arm_command_t::GRIPPER_OPEN);
+      } else if (t - step_t_ >= cfg_.release_s) {
+        enter(Step::GoLook, "back to Look");
+      }
       break;
     case Step::Hold:
       // Watchdog or refusal: the arm was stopped. Fresh features again: resume; none for long while the
@@ -390,6 +446,12 @@ void PlannerNode::track_sample(const arm_status_t& m, double t) {
     enter(Step::GoLook, std::string("target refused: ") + (ik.ok() ? lim : to_string(ik.status) + std::string(": ") + ik.message));
     return;
   }
+  const std::string out = cfg_.envelope.tcp_violation(X->translation());
+  if (!out.empty()) {  // the part rides out of the cell's envelope: the same
+    ++refused_;
+    enter(Step::GoLook, "target refused: outside the envelope: " + out);
+    return;
+  }
   last_horizon_ = t_act - meas_t_;
   last_target_ = *X;
   bool close = false;
@@ -402,7 +464,9 @@ void PlannerNode::track_sample(const arm_status_t& m, double t) {
              (pos_err < cfg_.close_tolerance_m || grip_t >= grip_T_ + cfg_.close_timeout_s)) {
     close = true;
   }
-  send(c, close ? arm_command_t::GRIPPER_CLOSE : arm_command_t::GRIPPER_KEEP);
+  // CLOSE again on every sample until the arm reports its jaws shut: one lost command must not cost the part.
+  const bool closing = close || (step_ == Step::Closing && !m.gripper_closed);
+  send(c, closing ? arm_command_t::GRIPPER_CLOSE : arm_command_t::GRIPPER_KEEP);
   if (meas_latency_open_) {
     latency_ms_.push_back(meas_compute_ms_ + ms_since(t0));
     meas_latency_open_ = false;
@@ -426,7 +490,7 @@ void PlannerNode::track_sample(const arm_status_t& m, double t) {
     g.blind_s = age;
     grasps_.push_back(g);
     enter(Step::Closing, "closing");
-  } else if (step_ == Step::Closing && t - step_t_ >= 0.05) {
+  } else if (step_ == Step::Closing && ((t - step_t_ >= 0.05 && m.gripper_closed) || t - step_t_ >= 0.5)) {
     if (m.holding_part) {
       grasps_.back().held = true;
       lift_target_ = X_RGp;
@@ -436,7 +500,7 @@ void PlannerNode::track_sample(const arm_status_t& m, double t) {
       ArmCommand stop;
       stop.mode = ArmMode::Stop;
       send(stop, arm_command_t::GRIPPER_OPEN);
-      enter(Step::GoLook, "missed: the jaws closed on nothing");
+      enter(Step::Release, "missed: the jaws closed on nothing");
     }
   }
 }

@@ -148,3 +148,65 @@ TEST_CASE("STOP decelerates within the limits, and TRACK follows a moving target
   INFO("worst following error at 0.5 m/s, 30 Hz commands with feed-forward: " << worst * 1e3 << " mm");
   CHECK(worst < 1e-3);
 }
+
+TEST_CASE("the arm refuses commands outside its envelope, and holds a TRACK target that leaves it at the boundary", "[sim]") {
+  WorldConfig wc = Cell::make_cfg();
+  World world(wc);
+  ArmModel model(wc.geometry, wc.limits);
+  const Transform X_RG0 = world.X_RF() * wc.X_FG;
+  Envelope env;
+  env.tcp_min = X_RG0.translation() - Vec3(0.3, 0.3, 0.1);  // 10 cm of room below the TCP
+  env.tcp_max = X_RG0.translation() + Vec3(0.3, 0.3, 0.3);
+  env.max_speed_mps = 1.0;
+  ArmController ctl(model, wc.X_FG, wc.dt, env);
+  ctl.reset(world.joint_positions());
+  const auto run = [&](double seconds) {
+    for (double t = 0; t < seconds; t += wc.dt) {
+      const JointSample s = ctl.step();
+      world.set_joint_targets(s.q, s.qd);
+      world.step();
+    }
+  };
+  // Into the floor of the envelope (reachable for the arm): refused, the arm holds.
+  ArmCommand lin;
+  lin.mode = ArmMode::Lin;
+  lin.X_RG = X_RG0;
+  lin.X_RG.translation().z() -= 0.2;
+  CHECK_FALSE(ctl.command(lin, world.joint_positions()));
+  CHECK_THAT(ctl.status().message, Catch::Contains("outside the envelope: TCP z"));
+  // A PTP to joints whose TCP lies outside, and a LIN asking for more speed than the envelope allows.
+  ArmCommand ptp;
+  ptp.mode = ArmMode::Ptp;
+  ptp.joint_target = true;
+  ptp.q = world.joint_positions();
+  ptp.q[1] += 20 * kDeg;
+  CHECK_FALSE(ctl.command(ptp, world.joint_positions()));
+  lin.X_RG = X_RG0;
+  lin.X_RG.translation().z() -= 0.05;
+  lin.lin.v = 1.5;
+  CHECK_FALSE(ctl.command(lin, world.joint_positions()));
+  run(0.5);
+  CHECK((world.X_RF() * wc.X_FG).translation().isApprox(X_RG0.translation(), 1e-6));
+  // Inside: executed.
+  lin.lin.v = 0.5;
+  REQUIRE(ctl.command(lin, world.joint_positions()));
+  run(1.5);
+  CHECK(((world.X_RF() * wc.X_FG).translation() - lin.X_RG.translation()).norm() < 1e-4);
+  // TRACK with a target that its own twist carries down through the floor: the arm brakes onto the floor.
+  ArmCommand tr;
+  tr.mode = ArmMode::Track;
+  tr.X_RG = world.X_RF() * wc.X_FG;
+  tr.lin.v = 0.5;
+  tr.target_twist << 0, 0, -0.4, 0, 0, 0;
+  REQUIRE(ctl.command(tr, world.joint_positions()));
+  run(0.5);  // commands stop coming; the arm extrapolates the target for at most 0.2 s (8 cm) only
+  tr.X_RG.translation().z() -= 0.04;
+  REQUIRE(ctl.command(tr, world.joint_positions()));
+  run(1.0);
+  CHECK_THAT(ctl.status().message, Catch::Contains("held at the envelope: TCP z"));
+  const double z1 = (world.X_RF() * wc.X_FG).translation().z();
+  run(0.1);
+  CHECK(std::abs((world.X_RF() * wc.X_FG).translation().z() - z1) < 1e-4);  // at rest on the boundary
+  CHECK((world.X_RF() * wc.X_FG).translation().z() > env.tcp_min.z() - 1e-3);
+  CHECK((world.X_RF() * wc.X_FG).translation().z() < env.tcp_min.z() + 5e-3);
+}

@@ -126,6 +126,9 @@ inline sim_truth_t sim_truth() {
   t.part_ids = {4, 5};
   t.X_RW.assign(2, std::vector<double>(16, 0.0));
   for (auto& X : t.X_RW) identity16(X.data());
+  t.num_contacts = 1;
+  t.contact_with = {"belt"};
+  t.contact_depth_m = {0.002};
   return t;
 }
 

@@ -21,6 +21,7 @@
 #include "vgrip/nodes/inbox.hpp"
 #include "vgrip/nodes/taught_cell.hpp"
 #include "vgrip/robot/arm_command.hpp"
+#include "vgrip/robot/envelope.hpp"
 #include "vgrip/track/pose_filter.hpp"
 
 namespace vgrip::nodes {
@@ -51,6 +52,10 @@ struct PlannerNodeConfig {
 
   // Watchdog and acquisition.
   double max_feature_age_s = 0.15;      ///< TRACK: features older than this (message time) hold the arm
+  /// While the arm moves under the planner (TRACK, GRIP, LIFT): features this much newer than the last arm
+  /// status mean the arm's status stopped coming (link or driver down): the arm is told to stop and held.
+  double max_status_age_s = 0.1;
+  Envelope envelope;                    ///< nothing outside it is sent (the arm side checks the same)
   double max_blind_s = 2.5;             ///< GRIP: the final approach may run on prediction alone this long
   double min_quality = 0.2;             ///< features_t.quality below this count as no measurement
   int acquire_samples = 2;              ///< good poses in a row before SEARCH becomes TRACK
@@ -96,6 +101,8 @@ class PlannerNode {
   /// Commands refused before sending (out of reach, joint limits) and watchdog holds.
   int refused() const { return refused_; }
   int watchdog_holds() const { return watchdog_holds_; }
+  /// One-shot commands (PTP, STOP, HOLD) sent again because the arm had not reported them.
+  int resent() const { return resent_; }
   const std::string& last_message() const { return message_; }
   /// The newest TRACK target sent (TCP in R).
   const Transform& last_target() const { return last_target_; }
@@ -112,6 +119,7 @@ class PlannerNode {
   std::optional<Transform> before_grip(double t, const Transform& X_RF_now) const;
   bool measurement_fresh(double t) const;
   void track_sample(const arm_status_t& m, double t);
+  void resend_unacked(const arm_status_t& m);
   void publish_status(const arm_status_t& m, double t);
   void start_part();
 
@@ -144,16 +152,20 @@ class PlannerNode {
   Transform lift_target_ = Transform::Identity();
   std::int64_t cmd_seq_ = 0, grip_seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN,
                last_grip_status_utime_ = INT64_MIN;
-  double last_features_t_ = -1e9, grip_start_t_ = 0;
+  double last_features_t_ = -1e9, grip_start_t_ = 0, last_status_t_ = -1e9;
   std::int64_t sent_seq_ = -1;  // seq of the last one-shot command (PTP, STOP, HOLD)
   // GoLook: STOP first if the arm moves, then PTP to Look. A new planner takes the arm as already sent there:
   // if it stands at Look at rest, the search starts at once.
-  enum class LookStage { Start, Stopping, Moving } look_stage_ = LookStage::Moving;
+  // A planner that starts (or restarts) goes to Look from wherever the arm is.
+  enum class LookStage { Start, Stopping, Moving } look_stage_ = LookStage::Start;
   double last_horizon_ = 0;
   Transform last_target_ = Transform::Identity();
   std::vector<GraspEvent> grasps_;
   std::vector<double> latency_ms_;
-  int refused_ = 0, watchdog_holds_ = 0;
+  int refused_ = 0, watchdog_holds_ = 0, resent_ = 0;
+  static constexpr std::int64_t kResendUs = 20000;  ///< a one-shot command not reported after 20 ms goes again
+  std::optional<arm_command_t> unacked_;
+  std::int64_t unacked_sent_utime_ = 0;
   std::string message_;
 };
 

@@ -1,13 +1,15 @@
 // Executes arm commands the way a robot controller does: PTP (synchronised joint profile), LIN
 // (straight TCP line), TRACK (follow a moving target with bounded speed), HOLD and STOP (decelerate
 // within the joint limits). A command the arm cannot execute — out of reach, through a joint limit,
-// through a singularity — is refused before any motion, and the arm holds.
+// through a singularity, outside the cell's envelope — is refused before any motion, and the arm holds;
+// a TRACK target carried out of the envelope by its own twist is held at the envelope's boundary.
 #pragma once
 
 #include <optional>
 #include <string>
 
 #include "vgrip/robot/arm_command.hpp"
+#include "vgrip/robot/envelope.hpp"
 
 namespace vgrip::sim {
 
@@ -20,8 +22,9 @@ struct ControllerStatus {
 
 class ArmController {
  public:
-  /// X_FG: the tool (gripper TCP) on the flange. dt: control period.
-  ArmController(const ArmModel& model, const Transform& X_FG, double dt);
+  /// X_FG: the tool (gripper TCP) on the flange. dt: control period. envelope: where and how fast
+  /// commands may move the TCP.
+  ArmController(const ArmModel& model, const Transform& X_FG, double dt, const Envelope& envelope = {});
   /// Starts executing cmd from the measured joints q. Returns false (and holds) when it is refused.
   bool command(const ArmCommand& cmd, const Joints& q_measured);
   /// Holds at q (the arm's joints when the controller starts, or after the arm was put somewhere).
@@ -36,6 +39,7 @@ class ArmController {
   const ArmModel& model_;
   Transform X_FG_;
   double dt_;
+  Envelope envelope_;
   ControllerStatus status_;
   JointSample current_;
   double t_ = 0;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "vgrip/msgs/relay.hpp"
 #include "vgrip/nodes/planner_node.hpp"
 #include "vgrip/nodes/tracker_node.hpp"
 #include "vgrip/sim/sim_node.hpp"
@@ -30,6 +31,16 @@ struct ConveyorDemoConfig {
   /// for the run (its planner and simulator share the process); node = Sim needs one, or insecure.
   std::optional<msgs::CommandKey> command_key;
   bool insecure = false;      ///< node = Sim without a key: the simulator takes unsigned commands
+  /// Faults between the simulator and the tracker and planner (node = All): the simulator gets a memq bus
+  /// of its own, joined to the nodes' by two relays on simulation time (its outputs up, commands down);
+  /// each channel takes the faults of the first pattern that matches it.
+  std::vector<std::pair<std::string, msgs::FaultSpec>> faults;
+  /// A node ("tracker" or "planner") killed at t_s and started anew (its state lost) down_s later.
+  struct Restart {
+    std::string node;
+    double t_s = 0, down_s = 0;
+  };
+  std::vector<Restart> restarts;
   std::function<bool()> should_stop;  ///< polled every step: true ends the run (with its report)
   double belt_speed = 0.25;   ///< m/s
   int parts = 5;
@@ -65,8 +76,15 @@ struct ConveyorDemoReport {
   Stats grasp_error_mm, grasp_error_deg, latency_ms, predictor_error_mm;
   Stats close_error_mm;  ///< at every closing of the jaws, gripped or not (how far off the misses were)
   double sim_time_s = 0, wall_s = 0, realtime_factor = 0;
-  int refused = 0, watchdog_holds = 0;
+  int refused = 0, watchdog_holds = 0, resent_commands = 0;
   std::int64_t rejected_messages = 0;
+  /// Truth samples (every 4 ms) in which the gripper body touched the belt, the floor or a part it did not
+  /// hold, and the first such touch.
+  int collision_samples = 0;
+  std::string first_collision;
+  /// After each kill of the planner: seconds until the arm was at rest (the arm's TRACK watchdog).
+  std::vector<double> planner_kill_to_rest_s;
+  std::string relay_summary;  ///< with faults: what the relays did per channel
   std::vector<PartOutcome> outcomes;
   std::vector<std::string> files;   ///< what was written into config.out
   std::string to_json() const;

@@ -36,6 +36,7 @@ struct SimNodeConfig {
   double track_timeout_s = 0.1;  ///< TRACK with no fresh command for this long: the arm stops
   /// Which commands move the arm: the cell's key (none: unauthenticated, --insecure) and the utime window.
   nodes::CommandGuardConfig command_guard;
+  Envelope envelope;  ///< where and how fast commands may move the TCP (refused otherwise, the arm holds)
 };
 
 /// The jaws closing on a command, as the cell saw it (for judging grasps against the truth).
@@ -89,6 +90,7 @@ class SimNode {
   std::vector<GripperClose> closes_;
   std::int64_t steps_ = 0, status_seq_ = 0, image_seq_ = 0, health_seq_ = 0, last_command_seq_ = -1;
   double last_track_command_t_ = 0;
+  bool jaws_closed_ = false;
 };
 
 /// One step in lockstep: the step, then the gate's peers' answers to what it published (false: one

@@ -31,6 +31,12 @@ struct WorldConfig {
   double jaw_max_opening = 0.15;     ///< m
 };
 
+/// A touch of the gripper body (its palm and open fingers) on something it must not touch.
+struct GripperContact {
+  std::string with;    ///< "belt", "floor" or "part<id>"
+  double depth_m = 0;  ///< penetration depth
+};
+
 struct PartSpec {
   Vec3 size = Vec3(0.10, 0.08, 0.06);  ///< box edges along the part frame's x, y, z, metres
   double mass = 1.0;
@@ -73,6 +79,10 @@ class World {
   int close_gripper();
   void open_gripper();
   int held_part() const;
+  /// Where the gripper body touches the belt, the floor or a part other than the one it holds, now (a
+  /// collision check only: the gripper body exerts no force). The palm spans the flange to 6 cm above the
+  /// TCP, the fingers stand open at +-8.5 cm along the jaw axis (x) down to 2 cm past the TCP.
+  std::vector<GripperContact> gripper_contacts() const;
 
  private:
   struct Impl;
