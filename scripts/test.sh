@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Sets up a Debian 12 machine and runs vgrip's tests: installs the packages, then configures, builds
-# (ccache, 2 jobs) and runs ctest for each preset named (default: release and asan).
+# (ccache, 2 jobs) and runs ctest for each preset named (default: release, asan, fuzz: the libFuzzer
+# targets built with clang and run VGRIP_FUZZ_SECONDS each, and tsan: the threaded tracker node's tests
+# under ThreadSanitizer).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bash scripts/install-deps.sh
 
 presets=("$@")
-[ ${#presets[@]} -gt 0 ] || presets=(release asan)
+[ ${#presets[@]} -gt 0 ] || presets=(release asan fuzz tsan)
 
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
 export CCACHE_MAXSIZE="${CCACHE_MAXSIZE:-2G}"

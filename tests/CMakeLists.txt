@@ -172,4 +172,8 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip>)
   set_tests_properties("demo: simulator, tracker and planner as three processes over UDP multicast grip a part"
     PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+  add_test(NAME "demo: the three processes through vgrip relay losing 20 % of the commands grip a part"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> relay)
+  set_tests_properties("demo: the three processes through vgrip relay losing 20 % of the commands grip a part"
+    PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 endif()

@@ -2,13 +2,22 @@
 # The conveyor cell as three real processes, against the clock — the demo's simulator, `vgrip tracker`
 # (its defaults are the demo cell) and the plant-side `vgrip planner run` with the taught cell file the
 # simulator process writes — over LCM's UDP multicast inside a private network namespace whose only
-# interface is lo: one part is gripped.
-# Usage: multiprocess_demo.sh VGRIP_BINARY
+# interface is lo: one part is gripped. With `relay`, the simulator talks on a multicast port of its own
+# and a fourth process, `vgrip relay`, carries images and arm status to the nodes and their commands back,
+# losing 20 % of the commands and delaying the images: the part is still gripped.
+# Usage: multiprocess_demo.sh VGRIP_BINARY [relay]
 set -euo pipefail
 vgrip=$1
+mode=${2:-direct}
 source "$(dirname "$0")/../support/netns.sh"
 source "$(dirname "$0")/../support/cell_procs.sh"
-cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$url")
+sim_url=$url
+if [ "$mode" = relay ]; then
+  sim_url="udpm://239.255.76.67:7668?ttl=0&recv_buf_size=4194304"
+  "$vgrip" relay --from "$sim_url" --to "$url" --channels "VGRIP_(STEREO|ARM_STATUS)" --back VGRIP_ARM_COMMAND \
+    --fault "VGRIP_ARM_COMMAND:drop=0.2" --fault "VGRIP_STEREO:delay=0.005,jitter=0.005" > "$work/relay.log" 2>&1 & relay=$!
+fi
+cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$sim_url")
 
 "$vgrip" keygen "$work/cell.key" > /dev/null
 "$vgrip" tracker --lcm-url "$url" > "$work/tracker.log" 2>&1 & tracker=$!
@@ -29,4 +38,10 @@ wait $planner || fail "planner did not exit cleanly"
 grep -q "gripped 1 of 1 parts" "$work/sim.log" || fail "the part was not gripped"
 grep -q '"grasped": 1' "$work/out/report.json" || fail "report.json does not say so"
 grep "grasp error" "$work/sim.log"
+if [ "$mode" = relay ]; then
+  kill -TERM $relay
+  wait $relay || fail "relay did not exit cleanly"
+  grep "VGRIP_ARM_COMMAND: received" "$work/relay.log" | tail -1
+  grep -q "VGRIP_ARM_COMMAND: received [0-9]*, forwarded [0-9]*, dropped [1-9]" "$work/relay.log" || fail "the relay dropped no command"
+fi
 echo "PASS"

@@ -88,7 +88,9 @@ TEST_CASE("the gripper grasps a static part and lifts it with the flange", "[sim
   const IkResult ik = model.inverse(X_RF, ArmModel::home());
   REQUIRE(ik.ok());
   CHECK(w.close_gripper() == -1);  // nothing between the jaws yet
+  CHECK(w.gripper_contacts().empty());
   run_ptp(w, ik.q);
+  CHECK(w.gripper_contacts().empty());  // the open fingers straddle the part, the palm stays above it
   CHECK(w.close_gripper() == id);
   CHECK(w.held_part() == id);
   Transform up = X_RF;
@@ -101,4 +103,18 @@ TEST_CASE("the gripper grasps a static part and lifts it with the flange", "[sim
   w.open_gripper();
   for (int k = 0; k < 500; ++k) w.step();
   CHECK(w.part_pose(id).translation().z() < z0 + 0.01);  // dropped back to the floor
+  // 4 cm too low: the fingertips go into the floor and the palm into the part (a collision check only).
+  Transform low = X_RF;
+  low.translation().z() -= 0.04;
+  const IkResult ik3 = model.inverse(low, w.joint_positions());
+  REQUIRE(ik3.ok());
+  run_ptp(w, ik3.q);
+  std::vector<std::string> with;
+  for (const GripperContact& c : w.gripper_contacts()) {
+    with.push_back(c.with);
+    CHECK(c.depth_m > 0);
+    CHECK(c.depth_m < 0.05);
+  }
+  CHECK_THAT(with, Catch::VectorContains(std::string("floor")));
+  CHECK_THAT(with, Catch::VectorContains("part" + std::to_string(id)));
 }
