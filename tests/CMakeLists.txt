@@ -120,6 +120,9 @@ if(VGRIP_BUILD_APPS)
     COMMAND sh -c "rm -f cell-key && $<TARGET_FILE:vgrip> keygen cell-key && test \"$(stat -c %a cell-key)\" = 600 && test \"$(stat -c %s cell-key)\" = 32 && ! $<TARGET_FILE:vgrip> keygen cell-key && $<TARGET_FILE:vgrip> sim --key-file cell-key --lcm-url memq:// --duration 1.2 --fast")
   set_tests_properties("apps: keygen writes a 0600 key that the simulator takes" PROPERTIES
     PASS_REGULAR_EXPRESSION "sim: t =   1.0 s" FAIL_REGULAR_EXPRESSION "WARNING")
+  add_test(NAME "apps: sim holds parts tilted in a pallet"
+    COMMAND vgrip sim --placement pallet --parts 5 --deviation-deg 5 --station "1.3 -0.3 0.6" --lcm-url memq:// --duration 1.2 --fast --insecure)
+  set_tests_properties("apps: sim holds parts tilted in a pallet" PROPERTIES PASS_REGULAR_EXPRESSION "sim: t =   1.0 s")
   add_test(NAME "apps: sim --insecure warns"
     COMMAND vgrip sim --lcm-url memq:// --duration 1.2 --fast --insecure)
   set_tests_properties("apps: sim --insecure warns" PROPERTIES PASS_REGULAR_EXPRESSION "WARNING: running --insecure")

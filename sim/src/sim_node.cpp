@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
 
 namespace vgrip::sim {
@@ -9,6 +10,15 @@ namespace vgrip::sim {
 namespace {
 const Vec3 kPartSize(0.10, 0.08, 0.06);  // the cell's box part, metres
 }  // namespace
+
+const char* to_string(Placement p) {
+  switch (p) {
+    case Placement::Belt: return "belt";
+    case Placement::Rack: return "rack";
+    case Placement::Pallet: return "pallet";
+  }
+  return "?";
+}
 
 SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
     : lcm_(lcm),
@@ -19,7 +29,9 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
       cams_(cfg.rig),
       rng_(cfg.seed) {
   ctl_.reset(world_.joint_positions());  // hold where the arm starts, not at the model's home
-  if (cfg.spawn_period_s <= 0)
+  if (cfg.placement != Placement::Belt)
+    for (int i = 0; i < cfg.parts; ++i) place_in_station(i);
+  else if (cfg.spawn_period_s <= 0)
     for (int i = 0; i < cfg.parts; ++i) spawn(i, cfg.spawn_along_m + i * cfg.part_spacing);
   commands_ = std::make_unique<nodes::Inbox<arm_command_t>>(lcm, cfg.channels.arm_command(), health_, clock_,
                                                             [this](const arm_command_t& m) { on_command(m); },
@@ -39,9 +51,24 @@ void SimNode::spawn(int i, double along_m) {
   ++spawned_;
 }
 
-int SimNode::place_part(int index, const Transform& X_RW) {
+void SimNode::place_in_station(int i) {
+  std::uniform_real_distribution<double> off(-cfg_.deviation_m, cfg_.deviation_m), tilt(-cfg_.deviation_rad, cfg_.deviation_rad),
+      yaw(-cfg_.spawn_yaw_rad, cfg_.spawn_yaw_rad);
+  const int row = cfg_.placement == Placement::Pallet ? i / 3 : 0, slot = cfg_.placement == Placement::Pallet ? i % 3 : i;
+  Transform X = Transform::Identity();
+  const double a = tilt(rng_), b = tilt(rng_), c = yaw(rng_);
+  X.linear() = rotation_from_euler_zyx({c, b, a});
+  X.translation() = cfg_.station + Vec3(0.2 * row, slot * cfg_.part_spacing, 0);
+  X.translation() += Vec3(off(rng_), off(rng_), off(rng_));
+  place_part(i, X, true);
+  ++spawned_;
+}
+
+int SimNode::place_part(int index, const Transform& X_RW, bool fixtured) {
   part_models_.push_back(BoxPartModel::with_tags(kPartSize, cfg_.identical_parts ? 0 : 6 * index, cfg_.tag_fill));
-  return world_.add_part({kPartSize, 1.0, 0.8}, X_RW);
+  PartSpec spec{kPartSize, 1.0, 0.8};
+  spec.fixtured = fixtured;
+  return world_.add_part(spec, X_RW);
 }
 
 int SimNode::add_part(const Transform& X_RW) { return place_part(world_.part_count(), X_RW); }
@@ -82,7 +109,7 @@ void SimNode::step() {
     ctl_.command(stop, world_.joint_positions());
     health_.reject(msgs::Reject::Stale, cfg_.channels.arm_command(), "TRACK commands stopped: arm stopped");
   }
-  if (cfg_.spawn_period_s > 0 && spawned_ < cfg_.parts && world_.time() + 1e-9 >= spawned_ * cfg_.spawn_period_s)
+  if (cfg_.placement == Placement::Belt && cfg_.spawn_period_s > 0 && spawned_ < cfg_.parts && world_.time() + 1e-9 >= spawned_ * cfg_.spawn_period_s)
     spawn(spawned_, cfg_.spawn_along_m);
   const JointSample s = ctl_.step();
   world_.set_joint_targets(s.q, s.qd);

@@ -269,7 +269,8 @@ int World::add_part(const PartSpec& spec, const Transform& X_RW) {
   box->calculateLocalInertia(spec.mass, inertia);
   auto* ms = new btDefaultMotionState(bt(X_RW));
   impl_->motion_states.emplace_back(ms);
-  btRigidBody::btRigidBodyConstructionInfo info(spec.mass, ms, box, inertia);
+  // A fixtured part starts as a static body (mass 0): exactly still until the gripper takes it.
+  btRigidBody::btRigidBodyConstructionInfo info(spec.fixtured ? 0.0 : spec.mass, ms, box, spec.fixtured ? btVector3(0, 0, 0) : inertia);
   info.m_friction = spec.friction;
   auto* body = new btRigidBody(info);
   body->setActivationState(DISABLE_DEACTIVATION);
@@ -311,6 +312,17 @@ int World::close_gripper() {
     if (std::abs(p.x()) < 0.5 * impl_->cfg.jaw_max_opening && 2 * ext.x() <= impl_->cfg.jaw_max_opening &&
         std::abs(p.y()) < 0.03 && std::abs(p.z()) < 0.03) {
       btRigidBody* body = impl_->parts[i].get();
+      if (impl_->part_specs[i].fixtured) {  // the fixture lets go: a free body from now on
+        impl_->world->removeRigidBody(body);
+        btVector3 inertia;
+        body->getCollisionShape()->calculateLocalInertia(impl_->part_specs[i].mass, inertia);
+        body->setMassProps(impl_->part_specs[i].mass, inertia);
+        body->setCollisionFlags(body->getCollisionFlags() & ~btCollisionObject::CF_STATIC_OBJECT);
+        body->updateInertiaTensor();
+        body->setActivationState(DISABLE_DEACTIVATION);
+        impl_->world->addRigidBody(body);
+        impl_->part_specs[i].fixtured = false;
+      }
       const btTransform link6 = impl_->arm->getLink(5).m_cachedWorldTransform;
       const btTransform rel = link6.inverse() * body->getWorldTransform();
       impl_->grasp = std::make_unique<btMultiBodyFixedConstraint>(impl_->arm.get(), 5, body, rel.getOrigin(),

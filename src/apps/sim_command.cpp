@@ -25,6 +25,9 @@ struct SimArgs {
   CommandKeyArgs key;
   EnvelopeArgs envelope;
   double command_window = 0.25;
+  std::string placement = "belt";
+  std::vector<double> station;
+  double deviation_mm = 10, deviation_deg = 3;
   double baseline = 0.22, focus = 0.45;
 };
 
@@ -34,6 +37,13 @@ int run_sim(const SimArgs& a) {
   cfg.rig = sim::StereoRigConfig::chapter(a.baseline, a.focus);
   cfg.rig.noise_gray = noise;
   cfg.channels.prefix = a.prefix;
+  cfg.placement = a.placement == "rack" ? sim::Placement::Rack : a.placement == "pallet" ? sim::Placement::Pallet : sim::Placement::Belt;
+  if (!a.station.empty()) {
+    if (a.station.size() != 3) throw std::invalid_argument("--station: 3 numbers, x y z in m");
+    cfg.station = Vec3(a.station[0], a.station[1], a.station[2]);
+  }
+  cfg.deviation_m = a.deviation_mm * 1e-3;
+  cfg.deviation_rad = a.deviation_deg * M_PI / 180;
   cfg.command_guard.key = a.key.load("sim");
   cfg.command_guard.window_s = a.command_window;
   cfg.envelope = a.envelope.apply(cfg.envelope);
@@ -93,6 +103,12 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   c->add_option("--duration", a->duration, "simulated seconds")->check(CLI::PositiveNumber);
   a->key.add_to(c);
   a->envelope.add_to(c);
+  c->add_option("--placement", a->placement, "parts on the belt, or held still in a rack (a row) or a pallet (rows of three)")
+      ->check(CLI::IsMember({"belt", "rack", "pallet"}));
+  c->add_option("--station", a->station, "rack or pallet: the first slot's centre \"x y z\", m")->expected(1, 3)->delimiter(' ');
+  c->add_option("--deviation-mm", a->deviation_mm, "rack or pallet: each part off its slot by up to this along x, y, z")
+      ->check(CLI::Range(0.0, 50.0));
+  c->add_option("--deviation-deg", a->deviation_deg, "rack or pallet: and tilted by up to this about x and y")->check(CLI::Range(0.0, 30.0));
   c->add_option("--command-window", a->command_window, "an arm command is executed only if its utime is within this many seconds of the arm's clock")
       ->check(CLI::Range(0.001, 10.0));
   c->add_option("--track-timeout", s.track_timeout_s, "TRACK: no fresh command for this long stops the arm, s")->check(CLI::Range(0.01, 5.0));

@@ -98,8 +98,9 @@ void PlannerNode::on_features(const features_t& m) {
   const bool listening = step_ == Step::Search || step_ == Step::Track || step_ == Step::Hold;
   const bool good = m.has_pose && m.status == features_t::STATUS_OK && m.quality >= cfg_.min_quality;
   last_features_t_ = t;  // the tracker is alive, whatever it saw
-  const bool moving = step_ == Step::Track || step_ == Step::Grip || step_ == Step::Closing || step_ == Step::Lift;
-  if (moving && t - last_status_t_ > cfg_.max_status_age_s) {
+  // (In LIFT the planner streams nothing without arm status, and the arm's own TRACK watchdog stops it.)
+  const bool following = step_ == Step::Track || step_ == Step::Grip || step_ == Step::Closing;
+  if (following && t - last_status_t_ > cfg_.max_status_age_s) {
     ArmCommand stop;
     stop.mode = ArmMode::Stop;
     send(stop);

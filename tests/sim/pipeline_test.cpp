@@ -76,3 +76,65 @@ TEST_CASE("simulator and tracker nodes over memq: features of a part on the movi
   CHECK(worst_mm < 1.0);
   CHECK(tracker.health().rejected_count() == 0);
 }
+
+TEST_CASE("parts held tilted in a rack: still where their fixtures hold them, their tilt measured by the tracker", "[sim]") {
+  lcm::LCM lcm("memq://");
+  SimNodeConfig sc;
+  sc.parts = 3;
+  sc.placement = Placement::Rack;
+  sc.station = Vec3(1.3, -0.2, 0.6);
+  sc.part_spacing = 0.2;
+  sc.deviation_m = 0.005;
+  sc.deviation_rad = 8 * M_PI / 180;
+  sc.spawn_yaw_rad = 0.3;
+  sc.seed = 4;
+  SimNode sim(lcm, sc);
+  REQUIRE(sim.world().part_count() == 3);
+  std::vector<Transform> placed;
+  double most_tilt = 0;
+  for (int i = 0; i < 3; ++i) {
+    placed.push_back(sim.world().part_pose(i));
+    const Vec3 nominal = sc.station + Vec3(0, i * sc.part_spacing, 0);
+    CHECK((placed[i].translation() - nominal).cwiseAbs().maxCoeff() <= sc.deviation_m + 1e-12);
+    const double tilt = std::acos(std::clamp(placed[i].linear()(2, 2), -1.0, 1.0));
+    CHECK(tilt <= std::sqrt(2.0) * sc.deviation_rad + 1e-9);
+    most_tilt = std::max(most_tilt, tilt);
+  }
+  CHECK(most_tilt > 2 * M_PI / 180);  // the deviations are there
+  nodes::TrackerNodeConfig tc;
+  tc.rig = StereoRig{sc.rig.c1, sc.rig.c2, sc.rig.X_FC1.inverse() * sc.rig.X_FC2};
+  tc.part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 6);  // the sim's part 1 (tags 6..11)
+  nodes::TrackerNode tracker(lcm, tc);
+  nodes::Health h("test");
+  nodes::MessageClock clock;
+  std::vector<features_t> feats;
+  nodes::Inbox<features_t> in_f(lcm, sc.channels.features(), h, clock, [&](const features_t& m) { feats.push_back(m); });
+  // The middle part where the cameras' axes meet, 0.45 m below camera 1, looking down.
+  Transform X_RC1 = Transform::Identity();
+  X_RC1.linear() = rotation_from_euler_zyx({0.0, 0.0, M_PI});
+  X_RC1.translation() = placed[1].translation() + Vec3(0, 0, 0.03 + 0.45);
+  const ArmModel model(sc.world.geometry, sc.world.limits);
+  const IkResult ik = model.inverse(X_RC1 * sc.rig.X_FC1.inverse(), sim.world().joint_positions());
+  REQUIRE(ik.ok());
+  sim.world().reset_joints(ik.q);
+  ArmCommand hold;
+  hold.mode = ArmMode::Ptp;
+  hold.joint_target = true;
+  hold.q = ik.q;
+  msgs::publish(lcm, sc.channels.arm_command(), msgs::to_lcm(hold, sim.utime(), 1));
+  for (double t = 0; t < 0.7; t += sc.world.dt) {
+    sim.step();
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  }
+  for (int i = 0; i < 3; ++i) CHECK(sim.world().part_pose(i).isApprox(placed[i], 1e-12));
+  int with_pose = 0;
+  for (const features_t& f : feats) {
+    if (!f.has_pose) continue;
+    ++with_pose;
+    const Transform X_RW = msgs::from_lcm(f.X_RF, "X_RF") * sc.rig.X_FC1 * msgs::from_lcm(f.X_C1W, "X_C1W");
+    CHECK((X_RW.translation() - placed[1].translation()).norm() < 1e-3);
+    CHECK(rotation_distance(X_RW.linear(), placed[1].linear()) < 0.3 * M_PI / 180);
+  }
+  CHECK(with_pose >= 15);
+}

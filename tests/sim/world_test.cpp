@@ -118,3 +118,37 @@ TEST_CASE("the gripper grasps a static part and lifts it with the flange", "[sim
   CHECK_THAT(with, Catch::VectorContains(std::string("floor")));
   CHECK_THAT(with, Catch::VectorContains("part" + std::to_string(id)));
 }
+
+TEST_CASE("a tilted part in a fixture stays exactly where it was put, until the gripper takes it", "[sim]") {
+  WorldConfig cfg;
+  cfg.with_belt = false;
+  World w(cfg);
+  const ArmModel model(cfg.geometry, cfg.limits);
+  // 25 cm above the floor, tilted 10 deg about x and 5 deg about y: gravity would topple it without the fixture.
+  Transform X_RW = Transform::Identity();
+  X_RW.linear() = rotation_from_euler_zyx({0.3, 5 * M_PI / 180, 10 * M_PI / 180});
+  X_RW.translation() = Vec3(1.4, 0.2, 0.25);
+  PartSpec spec;
+  spec.fixtured = true;
+  const int id = w.add_part(spec, X_RW);
+  for (int k = 0; k < 1000; ++k) w.step();
+  CHECK(w.part_pose(id).isApprox(X_RW, 1e-12));
+  // The gripper comes along the part's own -z, jaws along its x: the fixture lets go when the jaws close.
+  Transform X_RG = X_RW;
+  X_RG.linear() = X_RW.linear() * rotation_from_euler_zyx({0, M_PI, 0});
+  const IkResult ik = model.inverse(X_RG * cfg.X_FG.inverse(), ArmModel::home());
+  REQUIRE(ik.ok());
+  run_ptp(w, ik.q);
+  CHECK(w.gripper_contacts().empty());
+  CHECK(w.part_pose(id).isApprox(X_RW, 1e-12));
+  REQUIRE(w.close_gripper() == id);
+  Transform up = X_RG * cfg.X_FG.inverse();
+  up.translation().z() += 0.1;
+  const IkResult ik2 = model.inverse(up, w.joint_positions());
+  REQUIRE(ik2.ok());
+  run_ptp(w, ik2.q);
+  CHECK(w.part_pose(id).translation().z() - X_RW.translation().z() == Approx(0.1).margin(1e-3));
+  w.open_gripper();
+  for (int k = 0; k < 1000; ++k) w.step();
+  CHECK(w.part_pose(id).translation().z() < 0.06);  // a free body now: it fell to the floor
+}

@@ -52,7 +52,7 @@ struct PlannerNodeConfig {
 
   // Watchdog and acquisition.
   double max_feature_age_s = 0.15;      ///< TRACK: features older than this (message time) hold the arm
-  /// While the arm moves under the planner (TRACK, GRIP, LIFT): features this much newer than the last arm
+  /// While the arm follows the part (TRACK, GRIP): features this much newer than the last arm
   /// status mean the arm's status stopped coming (link or driver down): the arm is told to stop and held.
   double max_status_age_s = 0.1;
   Envelope envelope;                    ///< nothing outside it is sent (the arm side checks the same)

@@ -18,6 +18,11 @@
 
 namespace vgrip::sim {
 
+/// Where the scenario puts its parts: carried by the belt, or held still by fixtures, in a row of rack
+/// slots or a grid of pallet nests, each with its own 6-DOF deviation (the chapter's tilted parts).
+enum class Placement { Belt, Rack, Pallet };
+const char* to_string(Placement p);
+
 struct SimNodeConfig {
   WorldConfig world;
   StereoRigConfig rig = StereoRigConfig::chapter();
@@ -32,6 +37,12 @@ struct SimNodeConfig {
   double spawn_yaw_rad = M_PI;         ///< yaw, uniform in +-this
   bool identical_parts = false;        ///< every part carries tags 0..5 (one product), else part i 6i..6i+5
   double tag_fill = 0.6;               ///< tag side over the face's shorter side (BoxPartModel::with_tags)
+  Placement placement = Placement::Belt;
+  /// Rack and pallet: the first slot's centre (the part's nominal centre), slots along +y (rack: one row;
+  /// pallet: rows of three along +y, rows 0.2 m apart along +x) part_spacing apart.
+  Vec3 station = Vec3(1.4, -0.6, 0.6);
+  double deviation_m = 0.01;     ///< rack and pallet: each part off its slot by a uniform +-this along x, y, z
+  double deviation_rad = 0.05;   ///< and turned by a uniform +-this about x and y (tilt), +-spawn_yaw_rad about z
   unsigned seed = 1;
   double track_timeout_s = 0.1;  ///< TRACK with no fresh command for this long: the arm stops
   /// Which commands move the arm: the cell's key (none: unauthenticated, --insecure) and the utime window.
@@ -72,7 +83,8 @@ class SimNode {
  private:
   void on_command(const arm_command_t& m);
   void spawn(int i, double along_m);
-  int place_part(int index, const Transform& X_RW);  ///< a part with the tags of part `index`
+  void place_in_station(int i);  ///< part i in its rack slot or pallet nest, with its deviation
+  int place_part(int index, const Transform& X_RW, bool fixtured = false);  ///< a part with the tags of part `index`
   void publish_status();
   void publish_images();
   lcm::LCM& lcm_;

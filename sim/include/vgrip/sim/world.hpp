@@ -41,6 +41,9 @@ struct PartSpec {
   Vec3 size = Vec3(0.10, 0.08, 0.06);  ///< box edges along the part frame's x, y, z, metres
   double mass = 1.0;
   double friction = 0.8;
+  /// Held where it is put by a fixture (a rack slot, a pallet nest: still, tilted as placed, whatever
+  /// gravity says) until the jaws close on it; then it is a free body in the gripper.
+  bool fixtured = false;
 };
 
 class World {
