@@ -15,7 +15,7 @@ PACKAGES=(
   # tests and benchmarks
   catch2 libbenchmark-dev
   # command authentication (HMAC-SHA256); fuzzing (clang with libFuzzer)
-  libssl-dev clang libclang-rt-14-dev
+  libssl-dev clang libclang-rt-14-dev libomp-dev  # (libomp-dev: ViSP puts -fopenmp on every target; clang needs its omp.h)
 )
 
 SUDO=""
