@@ -644,10 +644,8 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   rep.close_error_mm = Stats::of(eall);
   rep.predictor_error_mm = Stats::of(e_pred);
   kill("tracker");
-  if (planner) {
-    kill("planner");
-    rep.latency_ms = Stats::of(latencies);
-  }
+  kill("planner");
+  rep.latency_ms = Stats::of(latencies);
   rep.refused = dead_refused;
   rep.watchdog_holds = dead_holds;
   rep.resent_commands = dead_resent;
