@@ -1,6 +1,7 @@
 #include "vgrip/nodes/command_guard.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace vgrip::nodes {
 
