@@ -31,9 +31,10 @@ struct ConveyorDemoConfig {
   /// for the run (its planner and simulator share the process); node = Sim needs one, or insecure.
   std::optional<msgs::CommandKey> command_key;
   bool insecure = false;      ///< node = Sim without a key: the simulator takes unsigned commands
-  /// Faults between the simulator and the tracker and planner (node = All): the simulator gets a memq bus
-  /// of its own, joined to the nodes' by two relays on simulation time (its outputs up, commands down);
-  /// each channel takes the faults of the first pattern that matches it.
+  /// Faults between the nodes (node = All): simulator, tracker and planner each get a memq bus of their own,
+  /// joined by four relays on simulation time (images to the tracker, arm status and features to the
+  /// planner, commands to the arm); each channel takes the faults of the first pattern that matches it.
+  /// With faults, --record writes what the planner's bus carries.
   std::vector<std::pair<std::string, msgs::FaultSpec>> faults;
   /// A node ("tracker" or "planner") killed at t_s and started anew (its state lost) down_s later.
   struct Restart {
