@@ -35,9 +35,8 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
   status_.message.clear();
   const Transform X_RF = cmd.X_RG * X_FG_.inverse();
   // After the arm's own checks (reach, joint limits): the cell's envelope, the TCP target and the speeds.
-  const auto outside = [&](const Vec3& p_RG) {
-    std::string e = envelope_.speed_violation(cmd);
-    if (e.empty()) e = envelope_.tcp_violation(p_RG);
+  const auto outside = [&] {
+    const std::string e = envelope_.violation(cmd, model_, X_FG_);
     if (!e.empty()) hold(std::string(to_string(cmd.mode)) + " refused: outside the envelope: " + e);
     return !e.empty();
   };
@@ -57,7 +56,7 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
       const std::string lim = model_.limits().violation(target);
       if (!lim.empty()) return hold("PTP refused: " + lim), false;
       if (!(cmd.speed_fraction > 0 && cmd.speed_fraction <= 1)) return hold("PTP refused: speed fraction outside (0, 1]"), false;
-      if (outside((model_.forward(target) * X_FG_).translation())) return false;
+      if (outside()) return false;
       if (!current_.qd.isZero()) return hold("PTP refused: the arm is moving; STOP first"), false;
       ptp_.emplace(current_.q, target, model_.limits(), cmd.speed_fraction);
       t_ = 0;
@@ -68,7 +67,7 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
       if (!current_.qd.isZero()) return hold("LIN refused: the arm is moving; STOP first"), false;
       LinJointPath p = lin_joint_path(model_, current_.q, X_RF, cmd.lin, dt_);
       if (!p.ok) return hold("LIN refused: " + p.message), false;
-      if (outside(cmd.X_RG.translation())) return false;
+      if (outside()) return false;
       lin_ = std::move(p);
       lin_index_ = 0;
       status_.mode = ArmMode::Lin;
@@ -77,7 +76,7 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
     case ArmMode::Track: {
       const IkResult ik = model_.inverse(X_RF, current_.q);
       if (!ik.ok()) return hold(std::string("TRACK refused: ") + to_string(ik.status) + ": " + ik.message), false;
-      if (outside(cmd.X_RG.translation())) return false;
+      if (outside()) return false;
       track_ = cmd;
       track_age_ = 0;
       status_.mode = ArmMode::Track;

@@ -18,6 +18,7 @@
 #include <thread>
 #include <tuple>
 
+#include "demo_buses.hpp"
 #include "demo_drawing.hpp"
 #include "vgrip/camera/camera_io.hpp"
 #include "vgrip/geometry/rotation.hpp"
@@ -299,46 +300,18 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   if (!cfg.command_key && !cfg.insecure)
     throw std::invalid_argument("the simulator alone needs the cell's command key (or insecure, to take unsigned commands)");
   sc.command_guard.key = cfg.command_key;
-  const bool split = !cfg.faults.empty();
-  if ((split || !cfg.restarts.empty()) && cfg.node != DemoNode::All)
+  if ((!cfg.faults.empty() || !cfg.restarts.empty()) && cfg.node != DemoNode::All)
     throw std::invalid_argument("faults and restarts are injected into a one-process run (between processes: vgrip relay)");
   for (const auto& r : cfg.restarts)
     if ((r.node != "tracker" && r.node != "planner") || !(r.t_s >= 0) || !(r.down_s >= 0))
       throw std::invalid_argument("restart '" + r.node + "': tracker or planner, at a time >= 0, down >= 0 s");
   lcm::LCM lcm(cfg.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + cfg.lcm_url + "'");
-  // With faults the simulator, the tracker and the planner each talk on a memq bus of their own, and relays
-  // carry what each reads from the others: images to the tracker, arm status to the planner, features to
-  // the planner, commands to the arm. The planner's bus is `lcm`.
-  std::unique_ptr<lcm::LCM> sim_bus, tracker_bus;
-  if (split) sim_bus = std::make_unique<lcm::LCM>("memq://"), tracker_bus = std::make_unique<lcm::LCM>("memq://");
-  lcm::LCM& cell = split ? *sim_bus : lcm;
-  lcm::LCM& tbus = split ? *tracker_bus : lcm;
-  SimNode sim(cell, sc);
-  std::vector<std::unique_ptr<msgs::Relay>> relays;
-  if (split) {
-    const auto now = [&sim] { return sim.time(); };
-    const msgs::Channels& ch = sc.channels;
-    unsigned seed = cfg.seed * 7919u;
-    const auto join = [&](lcm::LCM& a, lcm::LCM& b, const std::string& channels) {
-      relays.push_back(std::make_unique<msgs::Relay>(a, b, channels, cfg.faults, seed++, now));
-    };
-    join(cell, tbus, ch.stereo());
-    join(cell, lcm, ch.arm_status() + "|" + ch.sim_truth());
-    join(tbus, lcm, ch.features());
-    join(lcm, cell, ch.arm_command());
-  }
-  const auto pump_all = [&] {
-    for (;;) {
-      int n = 0;
-      for (lcm::LCM* b : {&cell, &tbus, &lcm}) {
-        while (b->handleTimeout(0) > 0) ++n;
-        if (!split) return;
-      }
-      for (auto& r : relays) n += r->poll();
-      if (n == 0) return;
-    }
-  };
+  // With faults every node has a bus of its own (the planner's is `lcm`), joined by relays on simulation time.
+  DemoBuses buses(lcm, cfg.faults);
+  lcm::LCM& tbus = buses.tracker();
+  SimNode sim(buses.sim(), sc);
+  buses.join(sc.channels, cfg.seed * 7919u, [&sim] { return sim.time(); });
   // In one process all three nodes; with node = Sim the tracker and planner are other processes.
   std::unique_ptr<nodes::TrackerNode> tracker;
   std::unique_ptr<nodes::PlannerNode> planner;
@@ -459,7 +432,7 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
       step_in_lockstep(sim, *gate, cfg.should_stop);
     } else {
       sim.step();
-      pump_all();
+      buses.pump();
     }
     const double t = sim.time();
     for (std::size_t i = 0; i < cfg.restarts.size(); ++i) {
@@ -650,7 +623,7 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   rep.watchdog_holds = dead_holds;
   rep.resent_commands = dead_resent;
   rep.rejected_messages = sim.health().rejected_count() + dead_rejected;
-  for (auto& r : relays) rep.relay_summary += r->summary();
+  rep.relay_summary = buses.summary();
   if (write && cfg.pictures && cfg.node == DemoNode::All) {
     draw::plot(file("grip_error.png"), "gripper TCP to the part's true grip pose Ga, from tracking to closing", "t [s]",
                "error [mm]", {{"|p_G - p_Ga| (truth)", cv::Scalar(200, 80, 0), t_grip, e_grip}});

@@ -17,9 +17,7 @@ std::optional<msgs::CommandKey> CommandKeyArgs::load(const std::string& who) con
   if (!insecure)
     throw std::invalid_argument(who + " sends or executes arm commands: give --key-file FILE (the cell's key, mode 0600; "
                                       "vgrip keygen FILE makes one), or --insecure to run without authentication");
-  std::fprintf(stderr, "%s: WARNING: --insecure: arm commands are neither signed nor checked; any packet on the bus can move the arm\n",
-               who.c_str());
-  return std::nullopt;
+  return std::nullopt;  // the node warns while it runs (InsecureWarning)
 }
 
 void InsecureWarning::tick() {
@@ -27,7 +25,8 @@ void InsecureWarning::tick() {
   const auto now = std::chrono::steady_clock::now();
   if (now < next_) return;
   next_ = now + std::chrono::seconds(1);
-  std::fprintf(stderr, "%s: WARNING: running --insecure (arm commands not authenticated)\n", who_.c_str());
+  std::fprintf(stderr, "%s: WARNING: running --insecure: arm commands are neither signed nor checked, any packet on the bus can move the arm\n",
+               who_.c_str());
 }
 
 void add_keygen_command(CLI::App& app, int& exit_code) {

@@ -101,13 +101,8 @@ void PlannerNode::on_features(const features_t& m) {
   // (In LIFT the planner streams nothing without arm status, and the arm's own TRACK watchdog stops it.)
   const bool following = step_ == Step::Track || step_ == Step::Grip || step_ == Step::Closing;
   if (following && t - last_status_t_ > cfg_.max_status_age_s) {
-    ArmCommand stop;
-    stop.mode = ArmMode::Stop;
-    send(stop);
-    ++watchdog_holds_;
-    enter(Step::Hold, "watchdog: no arm status for " + std::to_string(static_cast<int>((t - last_status_t_) * 1e3)) +
-                          " ms: arm told to stop, held");
-    return;
+    return watchdog_hold("watchdog: no arm status for " + std::to_string(static_cast<int>((t - last_status_t_) * 1e3)) +
+                         " ms: arm told to stop, held");
   }
   if (!listening) return;
   if (!good) {
@@ -182,18 +177,12 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
 
 void PlannerNode::send(ArmCommand c, std::int8_t gripper) {
   // The last check before the wire: nothing outside the envelope leaves the planner (a stop goes instead).
-  if (c.mode != ArmMode::Hold && c.mode != ArmMode::Stop) {
-    const Vec3 p_RG = c.mode == ArmMode::Ptp && c.joint_target ? Vec3((arm_.forward(c.q) * cfg_.taught.X_FG).translation())
-                                                               : Vec3(c.X_RG.translation());
-    std::string e = cfg_.envelope.speed_violation(c);
-    if (e.empty()) e = cfg_.envelope.tcp_violation(p_RG);
-    if (!e.empty()) {
-      ++refused_;
-      message_ = std::string(to_string(c.mode)) + " not sent, outside the envelope: " + e + "; arm stopped";
-      c = ArmCommand{};
-      c.mode = ArmMode::Stop;
-      gripper = arm_command_t::GRIPPER_KEEP;
-    }
+  if (const std::string e = cfg_.envelope.violation(c, arm_, cfg_.taught.X_FG); !e.empty()) {
+    ++refused_;
+    message_ = std::string(to_string(c.mode)) + " not sent, outside the envelope: " + e + "; arm stopped";
+    c = ArmCommand{};
+    c.mode = ArmMode::Stop;
+    gripper = arm_command_t::GRIPPER_KEEP;
   }
   arm_command_t m = msgs::to_lcm(c, clock_.now_utime, cmd_seq_++);
   m.gripper = gripper;
@@ -207,6 +196,14 @@ void PlannerNode::send(ArmCommand c, std::int8_t gripper) {
   // command is followed by the next one anyway, and supersedes any one-shot before it.
   unacked_.reset();
   if (c.mode != ArmMode::Track) unacked_ = m, unacked_sent_utime_ = m.utime;
+}
+
+void PlannerNode::watchdog_hold(const std::string& why) {
+  ArmCommand stop;
+  stop.mode = ArmMode::Stop;
+  send(stop);
+  ++watchdog_holds_;
+  enter(Step::Hold, why);
 }
 
 void PlannerNode::resend_unacked(const arm_status_t& m) {
@@ -390,12 +387,7 @@ void PlannerNode::track_sample(const arm_status_t& m, double t) {
   const double age = t - meas_t_;
   const double limit = step_ == Step::Track ? cfg_.max_feature_age_s : cfg_.max_blind_s;
   if (!have_meas_ || age > limit) {
-    ArmCommand stop;
-    stop.mode = ArmMode::Stop;
-    send(stop);
-    ++watchdog_holds_;
-    enter(Step::Hold, "watchdog: features " + std::to_string(static_cast<int>(age * 1e3)) + " ms old: arm held");
-    return;
+    return watchdog_hold("watchdog: features " + std::to_string(static_cast<int>(age * 1e3)) + " ms old: arm held");
   }
   // Alignment turn and the grip's progress.
   const double phi_rate = phi_ == phi_goal_ ? 0.0 : std::copysign(cfg_.align_rad_s, phi_goal_ - phi_);
@@ -413,12 +405,7 @@ void PlannerNode::track_sample(const arm_status_t& m, double t) {
   };
   const std::optional<Transform> X = target(t_act, phi_, s);
   if (!X) {
-    ArmCommand stop;
-    stop.mode = ArmMode::Stop;
-    send(stop);
-    ++watchdog_holds_;
-    enter(Step::Hold, "too few features for the loop equation: arm held");
-    return;
+    return watchdog_hold("too few features for the loop equation: arm held");
   }
   ArmCommand c;
   c.mode = ArmMode::Track;

@@ -55,4 +55,12 @@ std::string Envelope::speed_violation(const ArmCommand& c) const {
   return "unknown mode";
 }
 
+std::string Envelope::violation(const ArmCommand& c, const ArmModel& arm, const Transform& X_FG) const {
+  if (c.mode == ArmMode::Hold || c.mode == ArmMode::Stop) return "";
+  const std::string e = speed_violation(c);
+  if (!e.empty()) return e;
+  const bool joints = c.mode == ArmMode::Ptp && c.joint_target;
+  return tcp_violation(joints ? Vec3((arm.forward(c.q) * X_FG).translation()) : Vec3(c.X_RG.translation()));
+}
+
 }  // namespace vgrip

@@ -120,6 +120,7 @@ class PlannerNode {
   bool measurement_fresh(double t) const;
   void track_sample(const arm_status_t& m, double t);
   void resend_unacked(const arm_status_t& m);
+  void watchdog_hold(const std::string& why);  ///< STOP sent, counted, HOLD entered
   void publish_status(const arm_status_t& m, double t);
   void start_part();
 

@@ -23,6 +23,9 @@ struct Envelope {
   std::string tcp_violation(const Vec3& p_RG) const;
   /// "" when the command's speed limits (and a TRACK target's twist) are within the envelope.
   std::string speed_violation(const ArmCommand& c) const;
+  /// Both checks for a command: its speeds, and its TCP target (a joint target's through arm's forward
+  /// kinematics and the tool X_FG); "" for HOLD and STOP, and for a command within the envelope.
+  std::string violation(const ArmCommand& c, const ArmModel& arm, const Transform& X_FG) const;
 };
 
 }  // namespace vgrip
