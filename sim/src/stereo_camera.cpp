@@ -43,23 +43,18 @@ std::pair<GrayImage, GrayImage> StereoCamera::render(const Transform& X_RF, cons
     const Transform X_CR = (X_RF * X_FC).inverse();
     std::vector<TexturedQuad> quads;
     if (belt) {
-      // The belt in tiles: the renderer drops quads that reach behind the camera, so a single 4 m quad
-      // would vanish whenever the camera tilts along it.
+      // One plane, its texture repeated in tiles of about kTile (the renderer clips it at the camera plane).
       const Vec3 d = belt->direction.normalized(), s = Vec3::UnitZ().cross(d);
-      const int nx = std::max(1, static_cast<int>(std::ceil(belt->length / kTile)));
-      const int ny = std::max(1, static_cast<int>(std::ceil(belt->width / kTile)));
-      const double tx = belt->length / nx, ty = belt->width / ny;
-      const Vec3 origin = belt->centre - 0.5 * belt->length * d + 0.5 * belt->width * s;
-      for (int i = 0; i < nx; ++i)
-        for (int j = 0; j < ny; ++j) {
-          TexturedQuad q;
-          q.texture = belt_texture_;
-          q.background = true;
-          // Seen from above: texture x along the belt, y across it, front face up.
-          const Vec3 c0 = origin + i * tx * d - j * ty * s;
-          q.corners_C = {X_CR * c0, X_CR * (c0 + tx * d), X_CR * (c0 + tx * d - ty * s), X_CR * (c0 - ty * s)};
-          quads.push_back(q);
-        }
+      TexturedQuad q;
+      q.texture = belt_texture_;
+      q.background = true;
+      q.repeat_x = std::max(1, static_cast<int>(std::ceil(belt->length / kTile)));
+      q.repeat_y = std::max(1, static_cast<int>(std::ceil(belt->width / kTile)));
+      // Seen from above: texture x along the belt, y across it, front face up.
+      const Vec3 c0 = belt->centre - 0.5 * belt->length * d + 0.5 * belt->width * s;
+      const Vec3 ex = belt->length * d, ey = -belt->width * s;
+      q.corners_C = {X_CR * c0, X_CR * (c0 + ex), X_CR * (c0 + ex + ey), X_CR * (c0 + ey)};
+      quads.push_back(q);
     }
     for (const SceneObject& o : objects)
       for (TexturedQuad& q : o.model->quads(X_CR * o.X_RW)) quads.push_back(std::move(q));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <stdexcept>
 #include <visp3/core/vpCameraParameters.h>
 #include <visp3/core/vpImage.h>
@@ -38,8 +39,19 @@ std::shared_ptr<const GrayImage> apriltag_36h11_texture(int id, int px_per_bit) 
 double apriltag_36h11_black_fraction() { return 8.0 / 10.0; }
 
 namespace {
+// The x interval [lo, hi] of a row where g0 + x gs >= 0 (lo > hi: none).
+void clip_linear(double g0, double gs, double& lo, double& hi) {
+  if (gs > 0) lo = std::max(lo, -g0 / gs);
+  else if (gs < 0) hi = std::min(hi, -g0 / gs);
+  else if (g0 < 0) hi = lo - 1;
+}
+
 // Paints a planar quad through the homography from ideal pixels to texture coordinates (nearest texel).
+// Each row is clipped to the quad exactly (the four edge conditions are linear in x along a row), and
+// the texture coordinates are exact every kSpan pixels and linear in between (16.16 fixed point): over
+// 32 pixels the perspective bends them by a few thousandths of a texel at 30 deg of tilt.
 void fill_plane(vpImage<unsigned char>& I, const vpCameraParameters& K, const TexturedQuad& q) {
+  constexpr int kSpan = 32;
   const GrayImage& t = *q.texture;
   // Plane point P(a, b) = c0 + a (c1 - c0) + b (c3 - c0), a, b in [0, 1] (a parallelogram).
   const Vec3 c0 = q.corners_C[0], ea = q.corners_C[1] - c0, eb = q.corners_C[3] - c0;
@@ -48,22 +60,51 @@ void fill_plane(vpImage<unsigned char>& I, const vpCameraParameters& K, const Te
   M.col(1) = eb;
   M.col(2) = c0;
   const Mat3 Minv = M.inverse();
-  double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
-  for (const Vec3& p : q.corners_C) {
-    const double u = K.get_px() * p.x() / p.z() + K.get_u0(), v = K.get_py() * p.y() / p.z() + K.get_v0();
-    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+  // Rows and columns to visit: the projected corners' bounds, or the whole image for a plane that reaches
+  // behind the camera (each row is clipped at the camera plane below).
+  int x0 = 0, x1 = static_cast<int>(I.getWidth()) - 1, y0 = 0, y1 = static_cast<int>(I.getHeight()) - 1;
+  if (std::all_of(q.corners_C.begin(), q.corners_C.end(), [](const Vec3& p) { return p.z() > 1e-6; })) {
+    double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
+    for (const Vec3& p : q.corners_C) {
+      const double u = K.get_px() * p.x() / p.z() + K.get_u0(), v = K.get_py() * p.y() / p.z() + K.get_v0();
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+    x0 = std::max(x0, static_cast<int>(std::floor(u0))), x1 = std::min(x1, static_cast<int>(std::ceil(u1)));
+    y0 = std::max(y0, static_cast<int>(std::floor(v0))), y1 = std::min(y1, static_cast<int>(std::ceil(v1)));
   }
-  const int x0 = std::max(0, static_cast<int>(std::floor(u0))), x1 = std::min<int>(I.getWidth() - 1, static_cast<int>(std::ceil(u1)));
-  const int y0 = std::max(0, static_cast<int>(std::floor(v0))), y1 = std::min<int>(I.getHeight() - 1, static_cast<int>(std::ceil(v1)));
+  if (x1 < x0) return;
   const Vec3 step = Minv.col(0) / K.get_px();  // (a, b, w) is affine in x along a row
+  const int tw = t.width, th = t.height, mx = tw - 1, my = th - 1;
+  const double sa = static_cast<double>(tw) * q.repeat_x, sb = static_cast<double>(th) * q.repeat_y;  // texels across
+  const std::uint8_t* __restrict tex = t.pixels.data();
   for (int y = y0; y <= y1; ++y) {
-    Vec3 abw = Minv * Vec3((x0 - K.get_u0()) / K.get_px(), (y - K.get_v0()) / K.get_py(), 1.0);
-    unsigned char* row = I[y];
-    for (int x = x0; x <= x1; ++x, abw += step) {
-      if (abw.z() <= 0) continue;
-      const double iw = 1.0 / abw.z(), a = abw.x() * iw, b = abw.y() * iw;
-      if (a < 0 || a >= 1 || b < 0 || b >= 1) continue;
-      row[x] = t.pixels[static_cast<std::size_t>(static_cast<int>(b * t.height) * t.width + static_cast<int>(a * t.width))];
+    const Vec3 abw0 = Minv * Vec3(-K.get_u0() / K.get_px(), (y - K.get_v0()) / K.get_py(), 1.0);  // at x = 0
+    // Inside: w > 0, 0 <= a w <= w, 0 <= b w <= w.
+    double lo = x0, hi = x1;
+    clip_linear(abw0.z(), step.z(), lo, hi);
+    clip_linear(abw0.x(), step.x(), lo, hi);
+    clip_linear(abw0.z() - abw0.x(), step.z() - step.x(), lo, hi);
+    clip_linear(abw0.y(), step.y(), lo, hi);
+    clip_linear(abw0.z() - abw0.y(), step.z() - step.y(), lo, hi);
+    if (!(lo <= hi)) continue;  // (before converting: an empty row's bounds may be far outside int)
+    const int xs = static_cast<int>(std::ceil(lo)), xe = static_cast<int>(std::floor(hi));
+    if (xe < xs) continue;
+    // Texel coordinates at x in 1/65536 texel, inside the quad (so all between two of them are too); the
+    // power-of-two texture repeats by masking.
+    const auto texel = [&](int x) {
+      const Vec3 abw = abw0 + x * step;
+      const double fa = std::clamp(abw.x() / abw.z() * sa, 0.0, sa - 1e-6), fb = std::clamp(abw.y() / abw.z() * sb, 0.0, sb - 1e-6);
+      return std::pair<std::int32_t, std::int32_t>(static_cast<std::int32_t>(fa * 65536), static_cast<std::int32_t>(fb * 65536));
+    };
+    unsigned char* __restrict row = I[y];
+    auto [ta, tb] = texel(xs);
+    for (int x = xs; x <= xe; x += kSpan) {
+      const int n = std::min(kSpan, xe - x + 1);
+      const auto [ua, ub] = texel(x + n - 1);
+      const std::int32_t da = n > 1 ? (ua - ta) / (n - 1) : 0, db = n > 1 ? (ub - tb) / (n - 1) : 0;
+      std::int32_t fa = ta, fb = tb;
+      for (int i = 0; i < n; ++i, fa += da, fb += db) row[x + i] = tex[((fb >> 16) & my) * tw + ((fa >> 16) & mx)];
+      if (x + n <= xe) std::tie(ta, tb) = texel(x + n);
     }
   }
 }
@@ -77,8 +118,12 @@ struct CameraRenderer::Impl {
   // The warp, ready to apply: top-left ideal pixel index (-1: outside) and bilinear weights in 1/256.
   std::vector<std::int32_t> idx;
   std::vector<std::uint8_t> wx, wy;
-  // Gaussian noise of unit sigma in units of 1/1024, drawn once; each frame reads it from a random offset.
+  // Gaussian noise of unit sigma in units of 1/1024, drawn once; each frame reads it from a random offset,
+  // scaled to the frame's sigma in 1/256 grey levels (kept for the last sigma asked for).
   std::vector<std::int16_t> noise;
+  mutable std::vector<std::int16_t> noise_scaled;
+  mutable double noise_scaled_sigma = -1;
+  mutable std::vector<std::uint16_t> top, bottom;  // each pixel's 2x2 source neighbourhood (render's scratch)
   mutable vpImage<unsigned char> ideal;  // reused between frames (render is not reentrant per renderer)
   mutable vpMatrix zbuffer;               // depth of what is painted in `ideal`
 };
@@ -118,8 +163,9 @@ CameraRenderer::CameraRenderer(const PinholeCamera& cam) : impl_(std::make_uniqu
     const int x0 = static_cast<int>(m.mx[k]), y0 = static_cast<int>(m.my[k]);
     if (x0 < 0 || y0 < 0 || x0 + 1 >= m.iw || y0 + 1 >= m.ih) continue;
     m.idx[k] = y0 * m.iw + x0;
-    m.wx[k] = static_cast<std::uint8_t>(std::lround((m.mx[k] - x0) * 255));
-    m.wy[k] = static_cast<std::uint8_t>(std::lround((m.my[k] - y0) * 255));
+    // Weights in 1/256 (the far pixel's; the near one gets 256 minus it), so no division per pixel.
+    m.wx[k] = static_cast<std::uint8_t>(std::min(255L, std::lround((m.mx[k] - x0) * 256)));
+    m.wy[k] = static_cast<std::uint8_t>(std::min(255L, std::lround((m.my[k] - y0) * 256)));
   }
   std::mt19937 rng(12345);
   std::normal_distribution<double> g(0.0, 1024.0);
@@ -141,28 +187,41 @@ GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::ui
   // Faces meet at edges, where a painter's order by centroid fails: vpImageSimulator's z-buffer decides.
   if (m.zbuffer.getRows() != static_cast<unsigned>(m.ih) || m.zbuffer.getCols() != static_cast<unsigned>(m.iw))
     m.zbuffer.resize(static_cast<unsigned>(m.ih), static_cast<unsigned>(m.iw), false);
-  std::fill(m.zbuffer.data, m.zbuffer.data + m.zbuffer.size(), 1e9);
   const vpCameraParameters K0(m.cam.intr.fx, m.cam.intr.fy, m.cam.intr.cx + m.ox, m.cam.intr.cy + m.oy);
-  // Front faces entirely in front of the camera, far to near.
+  // Background planes first, then front faces entirely in front of the camera, far to near.
   std::vector<std::pair<double, const TexturedQuad*>> order;
+  double zu0 = INFINITY, zu1 = -INFINITY, zv0 = INFINITY, zv1 = -INFINITY;  // canvas bounds of the parts' quads
   for (const TexturedQuad& q : quads) {
     if (!q.texture || q.texture->width < 2 || q.texture->height < 2) continue;
-    bool front = true;
+    if (q.background) {
+      const auto pow2 = [](int v) { return (v & (v - 1)) == 0; };
+      if (q.repeat_x < 1 || q.repeat_y < 1 || ((q.repeat_x > 1 || q.repeat_y > 1) && !(pow2(q.texture->width) && pow2(q.texture->height))) ||
+          static_cast<double>(q.texture->width) * q.repeat_x >= 32768 || static_cast<double>(q.texture->height) * q.repeat_y >= 32768)
+        throw std::invalid_argument("renderer: a repeated background texture needs power-of-two sides and under 32768 texels across");
+    }
+    int in_front = 0;
     Vec3 c = Vec3::Zero();
     for (const Vec3& p : q.corners_C) {
-      front = front && p.z() > 0.01;
+      in_front += p.z() > 0.01;
       c += 0.25 * p;
     }
     const Vec3 n = (q.corners_C[1] - q.corners_C[0]).cross(q.corners_C[3] - q.corners_C[0]);
-    if (!front || n.dot(c) <= 0) continue;
+    if (n.dot(c) <= 0 || in_front == 0 || (in_front < 4 && !q.background)) continue;
     // Off-canvas quads cost vpImageSimulator a full set-up each: skip them on their projected bounds.
     double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
     for (const Vec3& p : q.corners_C) {
       const double u = m.cam.intr.fx * p.x() / p.z() + m.cam.intr.cx + m.ox, v = m.cam.intr.fy * p.y() / p.z() + m.cam.intr.cy + m.oy;
       u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
     }
-    if (u1 < 0 || v1 < 0 || u0 > m.iw || v0 > m.ih) continue;
-    order.emplace_back(c.norm(), &q);
+    if (in_front == 4 && (u1 < 0 || v1 < 0 || u0 > m.iw || v0 > m.ih)) continue;
+    order.emplace_back(q.background ? INFINITY : c.norm(), &q);
+    if (!q.background) zu0 = std::min(zu0, u0), zu1 = std::max(zu1, u1), zv0 = std::min(zv0, v0), zv1 = std::max(zv1, v1);
+  }
+  // The z-buffer matters only where vpImageSimulator draws (the parts, not the belt): reset it there.
+  if (zu0 <= zu1) {
+    const int c0 = std::max(0, static_cast<int>(std::floor(zu0)) - 2), c1 = std::min(m.iw - 1, static_cast<int>(std::ceil(zu1)) + 2);
+    const int r0 = std::max(0, static_cast<int>(std::floor(zv0)) - 2), r1 = std::min(m.ih - 1, static_cast<int>(std::ceil(zv1)) + 2);
+    for (int r = r0; r <= r1; ++r) std::fill(m.zbuffer[r] + c0, m.zbuffer[r] + c1 + 1, 1e9);
   }
   std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
   for (const auto& [depth, q] : order) {
@@ -193,20 +252,48 @@ GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::ui
     sim.getImage(ideal, K0, m.zbuffer);
   }
   GrayImage out(m.cam.width, m.cam.height, background);
-  const unsigned char* src = ideal.bitmap;
-  const std::size_t n = out.pixels.size();
-  const std::size_t offset = std::uniform_int_distribution<std::size_t>(0, m.noise.size() - n - 1)(rng);
-  const int sigma256 = static_cast<int>(std::lround(noise_sigma * 256));  // sigma in 1/256 grey levels
-  for (std::size_t k = 0; k < n; ++k) {
-    int val = background * 256;  // 1/256 grey levels
-    if (m.idx[k] >= 0) {
-      const unsigned char* p = src + m.idx[k];
-      const int ax = m.wx[k], ay = m.wy[k];
-      const int top = (255 - ax) * p[0] + ax * p[1], bottom = (255 - ax) * p[m.iw] + ax * p[m.iw + 1];
-      val = ((255 - ay) * top + ay * bottom) / 254;  // (255 * 255) / 256, rounded to 1/256 grey levels
+  const int n = static_cast<int>(out.pixels.size());
+  const std::size_t offset = std::uniform_int_distribution<std::size_t>(0, m.noise.size() - out.pixels.size() - 1)(rng);
+  if (noise_sigma != m.noise_scaled_sigma) {
+    // In 1/256 grey levels, clamped to +-128 grey levels (int16; the image is 0..255 anyway).
+    const double scale = noise_sigma * 256.0 / 1024.0;
+    m.noise_scaled.resize(m.noise.size());
+    for (std::size_t k = 0; k < m.noise.size(); ++k)
+      m.noise_scaled[k] = static_cast<std::int16_t>(std::clamp(std::lround(m.noise[k] * scale), -32767L, 32767L));
+    m.noise_scaled_sigma = noise_sigma;
+  }
+  // Two passes: the 2x2 neighbourhood of every pixel's source point as two byte pairs, then the bilinear
+  // blend and noise on contiguous arrays (which the compiler vectorises): twice as fast as one pass. Plain
+  // pointers, since uint8_t output may alias anything and would make the compiler reload every vector's
+  // data pointer on each pixel.
+  m.top.resize(out.pixels.size());
+  m.bottom.resize(out.pixels.size());
+  const unsigned char* __restrict src = ideal.bitmap;
+  const std::int32_t* __restrict idx = m.idx.data();
+  std::uint16_t* __restrict top = m.top.data();
+  std::uint16_t* __restrict bottom = m.bottom.data();
+  const int iw = m.iw;
+  static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "a pair's low byte must be its left pixel");
+  const std::uint16_t bg2 = static_cast<std::uint16_t>(background * 257);
+  for (int k = 0; k < n; ++k) {
+    if (idx[k] >= 0) {
+      std::memcpy(top + k, src + idx[k], 2);
+      std::memcpy(bottom + k, src + idx[k] + iw, 2);
+    } else {
+      top[k] = bottom[k] = bg2;
     }
-    if (sigma256 > 0) val += (m.noise[offset + k] * sigma256) >> 10;
-    out.pixels[k] = static_cast<std::uint8_t>(std::clamp((val + 128) >> 8, 0, 255));
+  }
+  const std::uint8_t* __restrict wx = m.wx.data();
+  const std::uint8_t* __restrict wy = m.wy.data();
+  const std::int16_t* __restrict noise = m.noise_scaled.data() + offset;
+  std::uint8_t* __restrict dst = out.pixels.data();
+  for (int k = 0; k < n; ++k) {
+    const int p0 = top[k] & 255, p1 = top[k] >> 8, p2 = bottom[k] & 255, p3 = bottom[k] >> 8;
+    const int ax = wx[k], ay = wy[k];
+    // (256 - ax) p0 + ax p1 = 256 p0 + ax (p1 - p0), in 1/256 grey levels.
+    const int t = (p0 << 8) + ax * (p1 - p0), b = (p2 << 8) + ax * (p3 - p2);
+    const int val = ((((t << 8) + ay * (b - t)) >> 8) + 128 + noise[k]) >> 8;
+    dst[k] = static_cast<std::uint8_t>(val < 0 ? 0 : val > 255 ? 255 : val);
   }
   return out;
 }

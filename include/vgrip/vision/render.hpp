@@ -20,8 +20,12 @@ struct TexturedQuad {
   std::array<Vec3, 4> corners_C;
   std::shared_ptr<const GrayImage> texture;
   /// Draw with vgrip's own homography fill instead of vpImageSimulator: for large background planes
-  /// (the belt), where ViSP's per-pixel triangle tests would dominate the frame time.
+  /// (the belt), where ViSP's per-pixel triangle tests would dominate the frame time. Background quads are
+  /// drawn before all others, and may reach behind the camera (clipped exactly at its plane).
   bool background = false;
+  /// Background quads: the texture repeats this many times along its width and height over the quad
+  /// (its sides must then be powers of two).
+  int repeat_x = 1, repeat_y = 1;
 };
 
 /// Texture of AprilTag 36h11 number `id`, with its white quiet border: (10 bits) x px_per_bit pixels
