@@ -1,4 +1,6 @@
 // The vgrip command: one executable, one subcommand per job.
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 #include <iostream>
 
@@ -15,6 +17,12 @@
 #include "yaml_config.hpp"
 
 int main(int argc, char** argv) {
+  // Every process moves images of 300 kB and more through the heap 60 times a second (render, LCM's
+  // encode and receive buffers). glibc's defaults hand such blocks back to the kernel when they are
+  // freed (mmap above 128 kB, heap trimming above 256 kB), and faulting the pages in again took a third of
+  // the simulator's render time: keep them in the heap instead, as real-time processes do.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{"vgrip: see, follow and grip moving parts with a stereo rig on a 6-DOF arm"};
   app.require_subcommand(1);
   int exit_code = 0;
