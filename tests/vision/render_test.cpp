@@ -111,3 +111,44 @@ TEST_CASE("back faces, quads behind the camera and the painter's order", "[visio
   CHECK(mean == Approx(128).margin(0.05));
   CHECK(sd == Approx(2.0).epsilon(0.05));
 }
+
+TEST_CASE("a repeated background plane reaching behind the camera is drawn exactly up to its horizon", "[vision]") {
+  const PinholeCamera cam = chapter_camera(false);
+  const CameraRenderer r(cam);
+  std::mt19937 rng(3);
+  // A 2x2 checker, repeated 4 x 2 times over a floor 0.1 m below the camera, from 1 m behind it to 5 m ahead.
+  auto checker = std::make_shared<GrayImage>(2, 2);
+  checker->at(0, 0) = checker->at(1, 1) = 30;
+  checker->at(1, 0) = checker->at(0, 1) = 220;
+  TexturedQuad floor;
+  floor.texture = checker;
+  floor.background = true;
+  floor.repeat_x = 4;
+  floor.repeat_y = 2;
+  floor.corners_C = {Vec3(-1, 0.1, 5), Vec3(1, 0.1, 5), Vec3(1, 0.1, -1), Vec3(-1, 0.1, -1)};
+  const GrayImage img = r.render({floor}, 128, 0.0, rng);
+  // The texel each pixel's ray meets, 1000 column + row (-1 above the horizon), by closed form.
+  const auto texel = [&](double u, double v) {
+    const double x = (u - cam.intr.cx) / cam.intr.fx, y = (v - cam.intr.cy) / cam.intr.fy;
+    if (y <= 0) return -1;
+    const double s = 0.1 / y, a = (s * x + 1) / 2, b = (5 - s) / 6;
+    if (a < 0 || a >= 1 || b < 0 || b >= 1) return -1;
+    return 1000 * static_cast<int>(std::floor(a * 8)) + static_cast<int>(std::floor(b * 4));
+  };
+  int checked = 0, floor_px = 0;
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u) {
+      // Away from texel edges and the horizon: the same texel a pixel and a half around.
+      const int t = texel(u, v);
+      if (texel(u - 1.5, v) != t || texel(u + 1.5, v) != t || texel(u, v - 1.5) != t || texel(u, v + 1.5) != t) continue;
+      ++checked;
+      floor_px += t >= 0;
+      const int expect = t < 0 ? 128 : (t / 1000 + t % 1000) % 2 == 0 ? 30 : 220;
+      if (img.at(u, v) != expect) FAIL("pixel (" << u << ", " << v << "): " << int(img.at(u, v)) << ", not " << expect);
+    }
+  CHECK(checked > 250000);
+  CHECK(floor_px > 100000);  // the floor fills the lower half: it was not culled for reaching behind the camera
+  // A repeated texture must have power-of-two sides.
+  floor.texture = std::make_shared<GrayImage>(3, 2, 50);
+  CHECK_THROWS_AS(r.render({floor}, 128, 0.0, rng), std::invalid_argument);
+}
