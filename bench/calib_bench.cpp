@@ -72,9 +72,10 @@ std::vector<HandEyeStation> stations_of(const SynthDataset& s, const std::string
 
 void run_calib_bench(const CalibBenchOptions& opt) {
   std::map<std::string, Errors> err;
-  const std::vector<std::string> order = {"tsai", "park", "daniilidis", "opencv tsai", "opencv park",
-                                          "opencv daniilidis", "lsq", "ga (chapter)", "lsq robot-noise+priors",
-                                          "park robot-noise"};
+  const std::vector<std::string> order = {"tsai", "park", "daniilidis", "tsai (mono poses)", "park (mono poses)",
+                                          "daniilidis (mono poses)", "opencv tsai", "opencv park", "opencv daniilidis",
+                                          "lsq", "ga (chapter)", "lsq robot-noise+priors", "park robot-noise",
+                                          "station X_C1T mono PnP", "station X_C1T stereo"};
   for (int trial = 0; trial < opt.trials; ++trial) {
     if (opt.progress && (trial % 10 == 0 || trial + 1 == opt.trials))
       std::fprintf(stderr, "bench calib: trial %d/%d\n", trial + 1, opt.trials);
@@ -89,6 +90,16 @@ void run_calib_bench(const CalibBenchOptions& opt) {
       err[to_string(m)].add(cf.calib.X_hand.at("C1"), s.X_FC1);
       err[to_string(m)].add(cf.calib.X_hand.at("C2"), s.X_FC2);
       if (m == HandEyeMethod::Park) park = cf.calib;
+      const ClosedFormRig mono = calibrate_closed_form(s.data, m, false, TargetPoses::Mono);
+      if (!mono.ok()) continue;
+      err[std::string(to_string(m)) + " (mono poses)"].add(mono.calib.X_hand.at("C1"), s.X_FC1);
+      err[std::string(to_string(m)) + " (mono poses)"].add(mono.calib.X_hand.at("C2"), s.X_FC2);
+    }
+    // The closed forms' inputs: each station's board pose in camera 1 against the truth.
+    for (auto [name, mode] : {std::pair{"station X_C1T mono PnP", TargetPoses::Mono}, {"station X_C1T stereo", TargetPoses::Stereo}}) {
+      const StationPoses sp = station_target_poses(s.data, mode);
+      for (std::size_t k = 0; k < s.data.stations.size(); ++k)
+        if (sp.X_CT.at("C1")[k]) err[name].add(*sp.X_CT.at("C1")[k], (s.X_RF_true[k] * s.X_FC1).inverse() * s.X_RT);
     }
     // OpenCV on the same target poses, camera 1.
     const CvStations cs(stations_of(s, "C1"));
@@ -133,12 +144,13 @@ void run_calib_bench(const CalibBenchOptions& opt) {
   }
   std::cout << "accuracy over " << opt.trials << " trials, " << opt.stations
             << " stations, 0.5 px, fx 2160 px, 8x6 board (errors of X_FC1 and X_FC2 pooled; OpenCV: X_FC1)\n";
-  std::cout << std::left << std::setw(26) << "method" << std::right << std::setw(8) << "n" << std::setw(12)
+  std::cout << "(closed forms on the stereo pair's bundled station poses unless 'mono poses': each camera's own PnP, as OpenCV gets)\n";
+  std::cout << std::left << std::setw(28) << "method" << std::right << std::setw(8) << "n" << std::setw(12)
             << "med deg" << std::setw(12) << "p95 deg" << std::setw(12) << "max deg" << std::setw(12) << "med mm"
             << std::setw(12) << "p95 mm" << std::setw(12) << "max mm" << "\n";
   for (const std::string& name : order) {
     const Errors& e = err[name];
-    std::cout << std::left << std::setw(26) << name << std::right << std::setw(8) << e.deg.size() << std::fixed
+    std::cout << std::left << std::setw(28) << name << std::right << std::setw(8) << e.deg.size() << std::fixed
               << std::setprecision(3) << std::setw(12) << quantile(e.deg, 0.5) << std::setw(12) << quantile(e.deg, 0.95)
               << std::setw(12) << quantile(e.deg, 1.0) << std::setw(12) << quantile(e.mm, 0.5) << std::setw(12)
               << quantile(e.mm, 0.95) << std::setw(12) << quantile(e.mm, 1.0) << "\n";
@@ -151,7 +163,7 @@ void run_calib_bench(const CalibBenchOptions& opt) {
   const std::vector<HandEyeStation> st = stations_of(s, "C1");
   const CvStations cs(st);
   std::cout << "\ntime per call at 20 stations (one camera; ms)\n";
-  std::cout << std::left << std::setw(26) << "method" << std::right << std::setw(12) << "vgrip" << std::setw(12)
+  std::cout << std::left << std::setw(28) << "method" << std::right << std::setw(12) << "vgrip" << std::setw(12)
             << "opencv" << std::setw(10) << "ratio\n";
   for (auto [m, cm] : {std::pair{HandEyeMethod::Tsai, cv::CALIB_HAND_EYE_TSAI}, {HandEyeMethod::Park, cv::CALIB_HAND_EYE_PARK},
                        {HandEyeMethod::Daniilidis, cv::CALIB_HAND_EYE_DANIILIDIS}}) {
@@ -163,18 +175,24 @@ void run_calib_bench(const CalibBenchOptions& opt) {
                            return t.at<double>(0);
                          },
                          opt.min_time_s, 3) * 1e-6;
-    std::cout << std::left << std::setw(26) << to_string(m) << std::right << std::fixed << std::setprecision(3)
+    std::cout << std::left << std::setw(28) << to_string(m) << std::right << std::fixed << std::setprecision(3)
               << std::setw(12) << a << std::setw(12) << b << std::setw(9) << std::setprecision(2) << a / b << "x\n";
   }
   const RigCalibration init = calibrate_closed_form(s.data, HandEyeMethod::Park).calib;
+  std::cout << std::left << std::setw(28) << "station poses, mono PnP" << std::right << std::setw(12) << std::setprecision(3)
+            << time_per_call_ns([&] { return station_target_poses(s.data, TargetPoses::Mono).X_CT.size(); }, opt.min_time_s, 3) * 1e-6
+            << "   (both cameras, 20 stations)\n";
+  std::cout << std::left << std::setw(28) << "station poses, stereo" << std::right << std::setw(12)
+            << time_per_call_ns([&] { return station_target_poses(s.data, TargetPoses::Stereo).X_CT.size(); }, opt.min_time_s, 3) * 1e-6
+            << "   (PnP, then the pair's bundle)\n";
   auto wall = [](const std::function<void()>& f) {
     const auto t0 = std::chrono::steady_clock::now();
     f();
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e3;
   };
-  std::cout << std::left << std::setw(26) << "lsq (2 cameras)" << std::right << std::setw(12)
+  std::cout << std::left << std::setw(28) << "lsq (2 cameras)" << std::right << std::setw(12)
             << wall([&] { refine_lsq(s.data, init); }) << "\n";
-  std::cout << std::left << std::setw(26) << "ga (2 cameras, 300 gen)" << std::right << std::setw(12)
+  std::cout << std::left << std::setw(28) << "ga (2 cameras, 300 gen)" << std::right << std::setw(12)
             << wall([&] { refine_ga(s.data, init); }) << "\n";
 }
 

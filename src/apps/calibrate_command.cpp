@@ -25,7 +25,7 @@ struct SynthArgs {
 };
 
 struct HandEyeArgs {
-  std::string dataset, method = "all", refine = "lsq", out, report;
+  std::string dataset, method = "all", refine = "lsq", out, report, poses = "stereo";
   bool eye_to_hand = false;
   double robot_sigma_mm = 0, robot_sigma_deg = 0;
   unsigned seed = 1;
@@ -93,6 +93,10 @@ int run_hand_eye(const HandEyeArgs& a) {
   std::cerr << "stations: " << div.advice << "\n";
   const std::string problem = check_dataset(d);
   if (!problem.empty()) throw std::runtime_error(a.dataset + ": " + problem);
+  const StationPoses poses = station_target_poses(d, a.poses == "mono" ? TargetPoses::Mono : TargetPoses::Stereo);
+  report["station_poses"] = poses.X_C1C2 ? "stereo" : "mono";
+  if (poses.X_C1C2) report["X_C1C2"] = row_major(*poses.X_C1C2);
+  std::cerr << "station poses: " << (poses.X_C1C2 ? "one bundle over the pair C1-C2" : "each camera's PnP") << "\n";
 
   std::vector<HandEyeMethod> methods;
   if (a.method == "all")
@@ -102,7 +106,7 @@ int run_hand_eye(const HandEyeArgs& a) {
   std::optional<RigCalibration> best;
   double best_rms = INFINITY;
   for (HandEyeMethod m : methods) {
-    const ClosedFormRig r = calibrate_closed_form(d, m, a.eye_to_hand);
+    const ClosedFormRig r = calibrate_closed_form(d, m, a.eye_to_hand, a.poses == "mono" ? TargetPoses::Mono : TargetPoses::Stereo);
     if (!r.ok()) throw std::runtime_error(std::string(to_string(m)) + ": " + r.message);
     nlohmann::json jm = calib_json(d, r.calib);
     for (const auto& [cam, he] : r.per_camera) {
@@ -183,6 +187,10 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   he->add_option("--out", ha->out, "calibration YAML")->required();
   he->add_option("--report", ha->report, "JSON report");
   he->add_flag("--eye-to-hand", ha->eye_to_hand, "camera fixed in the cell, target on the flange");
+  he->add_option("--poses", ha->poses,
+                 "station target poses for the closed forms: stereo (a bundle over the pair C1-C2, each camera's PnP "
+                 "without one) or mono (each camera's own PnP)")
+      ->check(CLI::IsMember({"stereo", "mono"}));
   he->add_option("--robot-sigma-mm", ha->robot_sigma_mm, "robot noise prior for lsq (with --robot-sigma-deg)");
   he->add_option("--robot-sigma-deg", ha->robot_sigma_deg, "robot noise prior for lsq");
   he->add_option("--seed", ha->seed, "GA seed");

@@ -57,17 +57,29 @@ Transform chordal_mean(const std::vector<Transform>& Xs) {
 }
 }  // namespace
 
-ClosedFormRig calibrate_closed_form(const CalibDataset& d, HandEyeMethod method, bool eye_to_hand) {
+namespace {
+Transform estimate_target(const CalibDataset& d, const RigCalibration& c, const StationPoses& poses) {
+  std::vector<Transform> targets;
+  for (const auto& [name, X_hand] : c.X_hand) {
+    const auto& X_CT = poses.X_CT.at(name);
+    for (std::size_t k = 0; k < X_CT.size(); ++k)
+      if (X_CT[k]) targets.push_back(robot_chain(d.stations[k].X_RF, c.eye_to_hand) * X_hand * *X_CT[k]);
+  }
+  return targets.empty() ? c.X_target : chordal_mean(targets);
+}
+}  // namespace
+
+ClosedFormRig calibrate_closed_form(const CalibDataset& d, HandEyeMethod method, bool eye_to_hand, TargetPoses mode) {
   ClosedFormRig out;
   out.message = check_dataset(d);
   if (!out.ok()) return out;
   out.calib.eye_to_hand = eye_to_hand;
   out.calib.method = to_string(method);
-  for (const auto& [name, cam] : d.cameras) {
-    const auto poses = target_poses(d, name);
+  const StationPoses poses = station_target_poses(d, mode);
+  for (const auto& [name, X_CT] : poses.X_CT) {
     std::vector<HandEyeStation> st;
-    for (std::size_t k = 0; k < poses.size(); ++k)
-      if (poses[k]) st.push_back({d.stations[k].X_RF, *poses[k]});
+    for (std::size_t k = 0; k < X_CT.size(); ++k)
+      if (X_CT[k]) st.push_back({d.stations[k].X_RF, *X_CT[k]});
     HandEyeOptions o;
     o.eye_to_hand = eye_to_hand;
     const HandEyeResult r = solve_hand_eye(st, method, o);
@@ -78,18 +90,12 @@ ClosedFormRig calibrate_closed_form(const CalibDataset& d, HandEyeMethod method,
     }
     out.calib.X_hand[name] = r.X;
   }
-  out.calib.X_target = estimate_target(d, out.calib);
+  out.calib.X_target = estimate_target(d, out.calib, poses);
   return out;
 }
 
 Transform estimate_target(const CalibDataset& d, const RigCalibration& c) {
-  std::vector<Transform> targets;
-  for (const auto& [name, X_hand] : c.X_hand) {
-    const auto poses = target_poses(d, name);
-    for (std::size_t k = 0; k < poses.size(); ++k)
-      if (poses[k]) targets.push_back(robot_chain(d.stations[k].X_RF, c.eye_to_hand) * X_hand * *poses[k]);
-  }
-  return targets.empty() ? c.X_target : chordal_mean(targets);
+  return estimate_target(d, c, station_target_poses(d, TargetPoses::Mono));
 }
 
 double reprojection_rms(const CalibDataset& d, const RigCalibration& c, const std::string& camera) {

@@ -25,11 +25,12 @@ TEST_CASE("closed form and least squares meet the accuracy goals on seeded synth
       const ClosedFormRig cf = calibrate_closed_form(s.data, m);
       REQUIRE(cf.ok());
       INFO("seed " << seed << " " << to_string(m));
-      // Per trial: below the measured worst case of `vgrip bench calib` (0.55 deg, 7.6 mm over 30 trials).
+      // Per trial within the goal's 95th percentile (0.4 deg, 4 mm; `vgrip bench calib` measured p95 0.27 deg,
+      // 2.1 mm, worst 0.45 deg over 100 trials on the stereo station poses).
       for (const char* cam : {"C1", "C2"}) {
         const Transform& gt = std::string(cam) == "C1" ? s.X_FC1 : s.X_FC2;
-        CHECK(rot_err_deg(cf.calib.X_hand.at(cam), gt) < 0.6);
-        CHECK(trans_err_mm(cf.calib.X_hand.at(cam), gt) < 6.0);
+        CHECK(rot_err_deg(cf.calib.X_hand.at(cam), gt) < 0.4);
+        CHECK(trans_err_mm(cf.calib.X_hand.at(cam), gt) < 4.0);
       }
     }
     const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park);
@@ -184,4 +185,50 @@ TEST_CASE("ViSP's real Franka eye-in-hand data calibrates like ViSP, and the tar
                       << best_deg << " deg");
   CHECK(sc.rms_mm <= best_mm * 1.02);
   CHECK(sc.rms_deg <= best_deg * 1.05);
+}
+
+TEST_CASE("the stereo pair's bundled station poses are tied by the pair and closer to the truth than each camera's PnP", "[calib]") {
+  double mono_deg = 0, stereo_deg = 0, mono_cf = 0, stereo_cf = 0;
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    SynthOptions o;
+    o.seed = seed;
+    const SynthDataset s = make_synth_dataset(o);
+    const StationPoses mono = station_target_poses(s.data, TargetPoses::Mono);
+    const StationPoses st = station_target_poses(s.data, TargetPoses::Stereo);
+    CHECK_FALSE(mono.X_C1C2);
+    REQUIRE(st.X_C1C2);
+    const Transform X_C1C2 = s.X_FC1.inverse() * s.X_FC2;
+    INFO("seed " << seed << ": X_C1C2 off by " << rot_err_deg(*st.X_C1C2, X_C1C2) << " deg " << trans_err_mm(*st.X_C1C2, X_C1C2) << " mm");
+    CHECK(rot_err_deg(*st.X_C1C2, X_C1C2) < 0.15);  // seeds 1-4: at most 0.078 deg, 0.69 mm
+    CHECK(trans_err_mm(*st.X_C1C2, X_C1C2) < 1.5);
+    for (std::size_t k = 0; k < s.data.stations.size(); ++k) {
+      const Transform truth = (s.X_RF_true[k] * s.X_FC1).inverse() * s.X_RT;
+      REQUIRE(st.X_CT.at("C1")[k]);
+      REQUIRE(st.X_CT.at("C2")[k]);
+      CHECK(st.X_CT.at("C2")[k]->isApprox(st.X_C1C2->inverse() * *st.X_CT.at("C1")[k], 1e-12));
+      mono_deg += rot_err_deg(*mono.X_CT.at("C1")[k], truth);
+      stereo_deg += rot_err_deg(*st.X_CT.at("C1")[k], truth);
+    }
+    const ClosedFormRig a = calibrate_closed_form(s.data, HandEyeMethod::Park, false, TargetPoses::Mono);
+    const ClosedFormRig b = calibrate_closed_form(s.data, HandEyeMethod::Park, false, TargetPoses::Stereo);
+    REQUIRE(a.ok());
+    REQUIRE(b.ok());
+    mono_cf += rot_err_deg(a.calib.X_hand.at("C1"), s.X_FC1);
+    stereo_cf += rot_err_deg(b.calib.X_hand.at("C1"), s.X_FC1);
+  }
+  INFO("station rotation error, mean over 60: mono " << mono_deg / 60 << " deg, stereo " << stereo_deg / 60 << " deg; Park X_FC1 mean: mono "
+                                                      << mono_cf / 4 << ", stereo " << stereo_cf / 4);
+  CHECK(stereo_deg < 0.7 * mono_deg);  // bench: median 0.082 against 0.168 deg
+  CHECK(stereo_cf < mono_cf);
+}
+
+TEST_CASE("one camera: the stereo station poses fall back to its own PnP", "[calib]") {
+  SynthOptions o;
+  o.baseline = 0;
+  const SynthDataset s = make_synth_dataset(o);
+  const StationPoses st = station_target_poses(s.data, TargetPoses::Stereo);
+  CHECK_FALSE(st.X_C1C2);
+  const auto mono = target_poses(s.data, "C1");
+  REQUIRE(st.X_CT.at("C1").size() == mono.size());
+  for (std::size_t k = 0; k < mono.size(); ++k) CHECK(st.X_CT.at("C1")[k]->isApprox(*mono[k], 1e-12));
 }

@@ -24,6 +24,19 @@ struct RigCalibration {
 /// X_CT for each station where the camera saw the target (planar PnP, LM-refined), nullopt elsewhere.
 std::vector<std::optional<Transform>> target_poses(const CalibDataset& d, const std::string& camera);
 
+/// How the closed forms get each station's target pose: each camera's own PnP, or, for a stereo pair
+/// (cameras C1 and C2), one bundle over all stations of the board's pose in C1 and the pair's X_C1C2.
+/// The pair's baseline fixes the board's tilt better than one 2160 px camera's perspective does (at 450 mm
+/// and 220 mm of baseline the per-station rotation error halves: median 0.17 -> 0.08 deg, p95 0.47 -> 0.19).
+enum class TargetPoses { Mono, Stereo };
+
+struct StationPoses {
+  std::map<std::string, std::vector<std::optional<Transform>>> X_CT;  ///< per camera, per station (nullopt: not seen)
+  std::optional<Transform> X_C1C2;  ///< the pair, when the stereo bundle ran (C1 and C2 both at 3 stations or more)
+};
+/// Stereo falls back to Mono where the pair saw the target together at fewer than 3 stations.
+StationPoses station_target_poses(const CalibDataset& d, TargetPoses mode);
+
 /// Checks a dataset before solving; returns "" when usable, else what is wrong and where
 /// (fewer than 3 stations, a camera with fewer than 3 views, no two non-parallel rotation axes).
 std::string check_dataset(const CalibDataset& d);
@@ -36,7 +49,8 @@ struct ClosedFormRig {
 };
 
 /// A closed-form hand-eye for every camera, and the target pose as the chordal mean over all views.
-ClosedFormRig calibrate_closed_form(const CalibDataset& d, HandEyeMethod method, bool eye_to_hand = false);
+ClosedFormRig calibrate_closed_form(const CalibDataset& d, HandEyeMethod method, bool eye_to_hand = false,
+                                    TargetPoses poses = TargetPoses::Stereo);
 
 /// The robot chain G_k of a station: X_RF (eye-in-hand) or X_FR (eye-to-hand), so G_k X_hand X_CT = X_target.
 Transform robot_chain(const Transform& X_RF, bool eye_to_hand);
