@@ -79,23 +79,16 @@ void SimNode::on_command(const arm_command_t& m) {
   const ArmCommand c = msgs::from_lcm(m);
   last_command_seq_ = m.seq;
   if (c.mode == ArmMode::Track) last_track_command_t_ = world_.time();
-  // The jaws close once on a CLOSE while open (on a part between them, or on nothing) and open on an
-  // OPEN; a CLOSE while closed changes nothing (a planner repeats it until the status shows the jaws shut).
-  if (m.gripper == arm_command_t::GRIPPER_CLOSE && !jaws_closed_) {
-    jaws_closed_ = true;
-    GripperClose c;
-    c.utime = utime();
-    c.X_RG = world_.X_RF() * cfg_.world.X_FG;
-    c.features_utime = m.features_utime;
-    c.part = world_.close_gripper();
-    c.held = c.part >= 0;
-    if (!c.held) c.part = world_.nearest_part(c.X_RG.translation());
-    if (c.part >= 0) c.X_RW = world_.part_pose(c.part);
-    closes_.push_back(c);
+  // The jaws start closing on a CLOSE (on a part between them, or on nothing) and open on an OPEN; a CLOSE
+  // while they close or are closed changes nothing (a planner repeats it until the status shows them shut).
+  if (m.gripper == arm_command_t::GRIPPER_CLOSE && !closing_ && !world_.jaws_closed()) {
+    world_.close_gripper();
+    closing_ = true;
+    closing_features_utime_ = m.features_utime;
   }
   if (m.gripper == arm_command_t::GRIPPER_OPEN) {
     world_.open_gripper();
-    jaws_closed_ = false;
+    closing_ = false;
   }
   if (!ctl_.command(c, world_.joint_positions()))
     health_.reject(msgs::Reject::Invalid, cfg_.channels.arm_command(), ctl_.status().message);
@@ -115,6 +108,18 @@ void SimNode::step() {
   world_.set_joint_targets(s.q, s.qd);
   world_.step();
   ++steps_;
+  if (closing_ && world_.jaws_closed()) {  // the jaws are shut: on what, and where was it
+    closing_ = false;
+    GripperClose g;
+    g.utime = utime();
+    g.X_RG = world_.X_RF() * cfg_.world.X_FG;
+    g.features_utime = closing_features_utime_;
+    g.part = world_.held_part();
+    g.held = g.part >= 0;
+    if (!g.held) g.part = world_.nearest_part(g.X_RG.translation());
+    if (g.part >= 0) g.X_RW = world_.part_pose(g.part);
+    closes_.push_back(g);
+  }
   clock_.observe(utime());
   const auto every = [&](double hz) {
     const long n = std::max(1L, std::lround(1.0 / (hz * cfg_.world.dt)));
@@ -132,8 +137,8 @@ void SimNode::publish_status() {
   const Joints q = world_.joint_positions(), qd = world_.joint_velocities();
   for (int i = 0; i < 6; ++i) m.q[i] = q[i], m.qd[i] = qd[i];
   msgs::to_lcm(world_.X_RF(), m.X_RF);
-  m.gripper_opening_m = jaws_closed_ ? 0.0 : cfg_.world.jaw_max_opening;
-  m.gripper_closed = jaws_closed_;
+  m.gripper_opening_m = world_.jaw_opening();
+  m.gripper_closed = world_.jaws_closed();
   m.holding_part = world_.held_part() >= 0;
   m.mode = msgs::to_lcm_mode(ctl_.status().mode);
   m.command_seq = last_command_seq_;

@@ -80,6 +80,8 @@ struct World::Impl {
   btCollisionObject* belt_object = nullptr;
   btCollisionObject* floor_object = nullptr;
   int held = -1;
+  enum class Jaws { Open, Closing, Closed, Opening } jaws = Jaws::Open;
+  double opening = 0;  // m, set to the maximum in the constructor
   BeltState belt;
   btTransform link6_to_flange;
   double t = 0;
@@ -93,6 +95,7 @@ struct World::Impl {
     add_ground();
     if (cfg.with_belt) add_belt();
     build_arm();
+    opening = cfg.jaw_max_opening;
     build_gripper_body();
   }
 
@@ -119,18 +122,91 @@ struct World::Impl {
     floor_object = o;
   }
 
-  // The gripper body in the flange frame (z towards the TCP): a palm box and two open fingers.
+  // The gripper body in the flange frame (z towards the TCP): a palm box and two fingers (children 1 and 2,
+  // moved with the opening by place_fingers).
   void build_gripper_body() {
+    if (!(cfg.jaw_max_opening > 0) || !(cfg.jaw_speed > 0)) throw std::invalid_argument("gripper: jaw opening and speed must be positive");
     auto* body = static_cast<btCompoundShape*>(keep(new btCompoundShape()));
     const double tcp = cfg.X_FG.translation().z();
-    const double palm_bottom = tcp - 0.06, finger_tip = tcp + 0.02, finger_x = 0.5 * cfg.jaw_max_opening + 0.01;
+    const double palm_bottom = tcp - 0.06, finger_tip = tcp + 0.02;
     auto* palm = keep(new btBoxShape(btVector3(0.06, 0.06, 0.5 * palm_bottom)));
     body->addChildShape(btTransform(btQuaternion::getIdentity(), btVector3(0, 0, 0.5 * palm_bottom)), palm);
     auto* finger = keep(new btBoxShape(btVector3(0.01, 0.03, 0.5 * (finger_tip - palm_bottom))));
-    for (double sx : {-1.0, 1.0})
-      body->addChildShape(btTransform(btQuaternion::getIdentity(), btVector3(sx * finger_x, 0, 0.5 * (palm_bottom + finger_tip))), finger);
+    for (int k = 0; k < 2; ++k) body->addChildShape(btTransform::getIdentity(), finger);
     gripper_body = std::make_unique<btCollisionObject>();
     gripper_body->setCollisionShape(body);
+    place_fingers();
+  }
+
+  void place_fingers() {
+    auto* body = static_cast<btCompoundShape*>(gripper_body->getCollisionShape());
+    const double tcp = cfg.X_FG.translation().z(), z = 0.5 * ((tcp - 0.06) + (tcp + 0.02)), x = 0.5 * opening + 0.01;
+    body->updateChildTransform(1, btTransform(btQuaternion::getIdentity(), btVector3(-x, 0, z)), false);
+    body->updateChildTransform(2, btTransform(btQuaternion::getIdentity(), btVector3(x, 0, z)), true);
+  }
+
+  // The part the closing fingers touch at this opening (its centre between them, near the TCP) and the
+  // opening at which a finger meets it; {-1, 0} when none.
+  std::pair<int, double> touched_part() const {
+    const Transform X_RG = flange() * cfg.X_FG;
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      const Transform X_GW = X_RG.inverse() * eig(parts[i]->getWorldTransform());
+      const Vec3 p = X_GW.translation();
+      // Jaws close along the gripper's x axis: the part's half extent along it.
+      const Vec3 ext = X_GW.linear().cwiseAbs() * (0.5 * part_specs[i].size);
+      if (std::abs(p.y()) < 0.03 && std::abs(p.z()) < 0.03 && std::abs(p.x()) < 0.5 * cfg.jaw_max_opening &&
+          std::abs(p.x()) + ext.x() >= 0.5 * opening)
+        return {static_cast<int>(i), 2 * (std::abs(p.x()) + ext.x())};
+    }
+    return {-1, 0.0};
+  }
+
+  void attach(std::size_t i) {
+    btRigidBody* body = parts[i].get();
+    if (part_specs[i].fixtured) {  // the fixture lets go: a free body from now on
+      world->removeRigidBody(body);
+      btVector3 inertia;
+      body->getCollisionShape()->calculateLocalInertia(part_specs[i].mass, inertia);
+      body->setMassProps(part_specs[i].mass, inertia);
+      body->setCollisionFlags(body->getCollisionFlags() & ~btCollisionObject::CF_STATIC_OBJECT);
+      body->updateInertiaTensor();
+      body->setActivationState(DISABLE_DEACTIVATION);
+      world->addRigidBody(body);
+      part_specs[i].fixtured = false;
+    }
+    const btTransform link6 = arm->getLink(5).m_cachedWorldTransform;
+    const btTransform rel = link6.inverse() * body->getWorldTransform();
+    grasp = std::make_unique<btMultiBodyFixedConstraint>(arm.get(), 5, body, rel.getOrigin(), btVector3(0, 0, 0), rel.getBasis(),
+                                                         btMatrix3x3::getIdentity());
+    grasp->setMaxAppliedImpulse(1e4);
+    world->addMultiBodyConstraint(grasp.get());
+    held = static_cast<int>(i);
+  }
+
+  // One step of the jaws: closing until a finger touches a part that fits (held) or the jaws shut; opening
+  // to the full opening.
+  void step_jaws() {
+    const double d = cfg.jaw_speed * cfg.dt;
+    if (jaws == Jaws::Closing) {
+      const double before = opening;
+      opening = std::max(0.0, opening - d);
+      if (const auto [i, touch] = touched_part(); i >= 0) {
+        // Met during this step: held. Already wider than the fingers were (the gripper came down on a part
+        // that does not fit): they stop on it, holding nothing.
+        if (touch <= before) {
+          opening = std::max(opening, touch);
+          attach(static_cast<std::size_t>(i));
+        } else {
+          opening = before;
+        }
+        jaws = Jaws::Closed;
+      } else if (opening == 0) {
+        jaws = Jaws::Closed;
+      }
+    } else if (jaws == Jaws::Opening) {
+      opening = std::min(cfg.jaw_max_opening, opening + d);
+      if (opening == cfg.jaw_max_opening) jaws = Jaws::Open;
+    }
   }
 
   void add_belt() {
@@ -236,6 +312,7 @@ World::World(const WorldConfig& cfg) : impl_(std::make_unique<Impl>(cfg)) {}
 World::~World() = default;
 
 void World::step() {
+  impl_->step_jaws();
   impl_->world->stepSimulation(impl_->cfg.dt, 0, impl_->cfg.dt);
   btAlignedObjectArray<btQuaternion> wq;
   btAlignedObjectArray<btVector3> wl;
@@ -301,48 +378,20 @@ int World::nearest_part(const Vec3& p_R) const {
   return best;
 }
 
-int World::close_gripper() {
-  if (impl_->held >= 0) return impl_->held;
-  const Transform X_RG = X_RF() * impl_->cfg.X_FG;
-  for (std::size_t i = 0; i < impl_->parts.size(); ++i) {
-    const Transform X_GW = X_RG.inverse() * part_pose(static_cast<int>(i));
-    const Vec3 p = X_GW.translation();
-    // Jaws close along the gripper's x axis: the part's extent along it must fit the opening.
-    const Vec3 ext = (X_GW.linear().cwiseAbs() * (0.5 * impl_->part_specs[i].size));
-    if (std::abs(p.x()) < 0.5 * impl_->cfg.jaw_max_opening && 2 * ext.x() <= impl_->cfg.jaw_max_opening &&
-        std::abs(p.y()) < 0.03 && std::abs(p.z()) < 0.03) {
-      btRigidBody* body = impl_->parts[i].get();
-      if (impl_->part_specs[i].fixtured) {  // the fixture lets go: a free body from now on
-        impl_->world->removeRigidBody(body);
-        btVector3 inertia;
-        body->getCollisionShape()->calculateLocalInertia(impl_->part_specs[i].mass, inertia);
-        body->setMassProps(impl_->part_specs[i].mass, inertia);
-        body->setCollisionFlags(body->getCollisionFlags() & ~btCollisionObject::CF_STATIC_OBJECT);
-        body->updateInertiaTensor();
-        body->setActivationState(DISABLE_DEACTIVATION);
-        impl_->world->addRigidBody(body);
-        impl_->part_specs[i].fixtured = false;
-      }
-      const btTransform link6 = impl_->arm->getLink(5).m_cachedWorldTransform;
-      const btTransform rel = link6.inverse() * body->getWorldTransform();
-      impl_->grasp = std::make_unique<btMultiBodyFixedConstraint>(impl_->arm.get(), 5, body, rel.getOrigin(),
-                                                                  btVector3(0, 0, 0), rel.getBasis(),
-                                                                  btMatrix3x3::getIdentity());
-      impl_->grasp->setMaxAppliedImpulse(1e4);
-      impl_->world->addMultiBodyConstraint(impl_->grasp.get());
-      impl_->held = static_cast<int>(i);
-      return impl_->held;
-    }
-  }
-  return -1;
+void World::close_gripper() {
+  if (impl_->jaws == Impl::Jaws::Open || impl_->jaws == Impl::Jaws::Opening) impl_->jaws = Impl::Jaws::Closing;
 }
 
 void World::open_gripper() {
   if (impl_->grasp) impl_->world->removeMultiBodyConstraint(impl_->grasp.get());
   impl_->grasp.reset();
   impl_->held = -1;
+  if (impl_->jaws == Impl::Jaws::Closed || impl_->jaws == Impl::Jaws::Closing) impl_->jaws = Impl::Jaws::Opening;
 }
 
+double World::jaw_opening() const { return impl_->opening; }
+bool World::jaws_closed() const { return impl_->jaws == Impl::Jaws::Closed; }
+bool World::jaws_open() const { return impl_->jaws == Impl::Jaws::Open; }
 int World::held_part() const { return impl_->held; }
 
 namespace {
@@ -358,6 +407,7 @@ struct DeepestContact : btCollisionWorld::ContactResultCallback {
 
 std::vector<GripperContact> World::gripper_contacts() const {
   Impl& m = *impl_;
+  m.place_fingers();
   m.gripper_body->setWorldTransform(bt(X_RF()));
   std::vector<GripperContact> out;
   const auto test = [&](btCollisionObject* o, const std::string& name) {

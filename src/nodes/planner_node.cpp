@@ -478,7 +478,7 @@ void PlannerNode::track_sample(const arm_status_t& m, double t) {
     g.blind_s = age;
     grasps_.push_back(g);
     enter(Step::Closing, "closing");
-  } else if (step_ == Step::Closing && ((t - step_t_ >= 0.05 && m.gripper_closed) || t - step_t_ >= 0.5)) {
+  } else if (step_ == Step::Closing && ((t - step_t_ >= 0.05 && m.gripper_closed) || t - step_t_ >= cfg_.jaws_timeout_s)) {
     if (m.holding_part) {
       grasps_.back().held = true;
       lift_target_ = X_RGp;

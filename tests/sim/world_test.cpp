@@ -87,12 +87,35 @@ TEST_CASE("the gripper grasps a static part and lifts it with the flange", "[sim
   const Transform X_RF = X_RG * cfg.X_FG.inverse();
   const IkResult ik = model.inverse(X_RF, ArmModel::home());
   REQUIRE(ik.ok());
-  CHECK(w.close_gripper() == -1);  // nothing between the jaws yet
+  // Nothing between the jaws yet: they shut on nothing after the whole opening at jaw_speed, and open again.
+  const auto run_jaws = [&](bool closing) {
+    int steps = 0;
+    while (!(closing ? w.jaws_closed() : w.jaws_open()) && steps < 5000) {
+      w.step();
+      ++steps;
+    }
+    return steps * cfg.dt;
+  };
+  w.close_gripper();
+  CHECK(run_jaws(true) == Approx(cfg.jaw_max_opening / cfg.jaw_speed).margin(2 * cfg.dt));
+  CHECK(w.jaw_opening() == 0);
+  CHECK(w.held_part() == -1);
+  w.open_gripper();
+  CHECK(run_jaws(false) == Approx(cfg.jaw_max_opening / cfg.jaw_speed).margin(2 * cfg.dt));
+  CHECK(w.jaw_opening() == Approx(cfg.jaw_max_opening));
   CHECK(w.gripper_contacts().empty());
   run_ptp(w, ik.q);
   CHECK(w.gripper_contacts().empty());  // the open fingers straddle the part, the palm stays above it
-  CHECK(w.close_gripper() == id);
+  // Around the part (10 cm along the jaws): held once a finger reaches it, the jaws stopped there.
+  w.close_gripper();
+  w.step();
+  CHECK(w.held_part() == -1);  // not at once: the jaws take their time
+  CHECK_FALSE(w.jaws_closed());
+  const double t_close = cfg.dt + run_jaws(true);
   CHECK(w.held_part() == id);
+  CHECK(w.jaw_opening() == Approx(0.10).margin(0.003));
+  CHECK(t_close == Approx((cfg.jaw_max_opening - w.jaw_opening()) / cfg.jaw_speed).margin(2 * cfg.dt));
+  CHECK(w.gripper_contacts().empty());  // the held part is not a collision
   Transform up = X_RF;
   up.translation().z() += 0.1;
   const IkResult ik2 = model.inverse(up, w.joint_positions());
@@ -141,7 +164,9 @@ TEST_CASE("a tilted part in a fixture stays exactly where it was put, until the 
   run_ptp(w, ik.q);
   CHECK(w.gripper_contacts().empty());
   CHECK(w.part_pose(id).isApprox(X_RW, 1e-12));
-  REQUIRE(w.close_gripper() == id);
+  w.close_gripper();
+  for (int k = 0; k < 1000 && !w.jaws_closed(); ++k) w.step();
+  REQUIRE(w.held_part() == id);
   Transform up = X_RG * cfg.X_FG.inverse();
   up.translation().z() += 0.1;
   const IkResult ik2 = model.inverse(up, w.joint_positions());
@@ -151,4 +176,31 @@ TEST_CASE("a tilted part in a fixture stays exactly where it was put, until the 
   w.open_gripper();
   for (int k = 0; k < 1000; ++k) w.step();
   CHECK(w.part_pose(id).translation().z() < 0.06);  // a free body now: it fell to the floor
+}
+
+TEST_CASE("closing jaws that meet a part they cannot hold pass through it, and the contact check sees it", "[sim]") {
+  WorldConfig cfg;
+  cfg.with_belt = false;
+  World w(cfg);
+  const ArmModel model(cfg.geometry, cfg.limits);
+  const int id = w.add_part(PartSpec{}, Transform(Eigen::Translation3d(1.4, 0.2, 0.03)));
+  for (int k = 0; k < 200; ++k) w.step();
+  // The TCP 3.5 cm above the part's centre: too high to hold it (3 cm at most), but the fingertips, 2 cm
+  // past the TCP, reach 1.5 cm into the part's top when they close.
+  Transform X_RG = Transform::Identity();
+  X_RG.linear() = rotation_from_euler_zyx({0, M_PI, 0});
+  X_RG.translation() = w.part_pose(id).translation() + Vec3(0, 0, 0.035);
+  const IkResult ik = model.inverse(X_RG * cfg.X_FG.inverse(), ArmModel::home());
+  REQUIRE(ik.ok());
+  run_ptp(w, ik.q);
+  CHECK(w.gripper_contacts().empty());
+  w.close_gripper();
+  for (int k = 0; k < 1000 && !w.jaws_closed(); ++k) w.step();
+  REQUIRE(w.jaws_closed());
+  CHECK(w.held_part() == -1);
+  CHECK(w.jaw_opening() == 0);
+  const std::vector<GripperContact> touch = w.gripper_contacts();
+  REQUIRE(touch.size() == 1);
+  CHECK(touch[0].with == "part" + std::to_string(id));
+  CHECK(touch[0].depth_m == Approx(0.015).margin(0.003));
 }

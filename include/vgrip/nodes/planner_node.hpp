@@ -69,6 +69,7 @@ struct PlannerNodeConfig {
   int settle_samples = 10;
   double close_tolerance_m = 0.0015;    ///< at Ga within this: close the jaws (or after close_timeout_s)
   double close_timeout_s = 0.3;
+  double jaws_timeout_s = 1.0;          ///< the arm reports the jaws shut within this after the CLOSE, or the grasp failed
   double lift_m = 0.15;
   double ptp_speed_fraction = 0.6;
   double release_s = 0.2;               ///< jaws open this long before leaving the place position

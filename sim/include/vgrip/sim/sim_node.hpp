@@ -50,9 +50,9 @@ struct SimNodeConfig {
   Envelope envelope;  ///< where and how fast commands may move the TCP (refused otherwise, the arm holds)
 };
 
-/// The jaws closing on a command, as the cell saw it (for judging grasps against the truth).
+/// The jaws closed on a command, as the cell saw it when they were shut (for judging grasps against the truth).
 struct GripperClose {
-  std::int64_t utime = 0;           ///< simulation time of the close
+  std::int64_t utime = 0;           ///< simulation time the jaws were shut
   Transform X_RG;                   ///< the TCP then
   int part = -1;                    ///< the part held now, else the one nearest the TCP (-1: none in the cell)
   bool held = false;                ///< the jaws closed on it
@@ -102,7 +102,8 @@ class SimNode {
   std::vector<GripperClose> closes_;
   std::int64_t steps_ = 0, status_seq_ = 0, image_seq_ = 0, health_seq_ = 0, last_command_seq_ = -1;
   double last_track_command_t_ = 0;
-  bool jaws_closed_ = false;
+  bool closing_ = false;                   ///< a CLOSE started the jaws, not yet shut
+  std::int64_t closing_features_utime_ = 0;  ///< the features that CLOSE came from
 };
 
 /// One step in lockstep: the step, then the gate's peers' answers to what it published (false: one

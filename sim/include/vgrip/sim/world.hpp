@@ -29,6 +29,7 @@ struct WorldConfig {
   /// TCP of the gripper in the flange frame (between the jaws' fingertips).
   Transform X_FG = Transform(Eigen::Translation3d(0, 0, 0.20));
   double jaw_max_opening = 0.15;     ///< m
+  double jaw_speed = 0.4;            ///< m/s: how fast the opening closes or opens (each jaw at half of it)
 };
 
 /// A touch of the gripper body (its palm and open fingers) on something it must not touch.
@@ -77,14 +78,20 @@ class World {
   void set_belt_speed(double mps);
   double belt_speed() const;
 
-  /// Closes the jaws: a part whose centre lies between them (within the jaw opening and 3 cm of the TCP)
-  /// is attached by a fixed constraint. Returns the part id or -1 when the jaws close on nothing.
-  int close_gripper();
+  /// Starts closing the jaws (nothing while they close or are closed). They close at jaw_speed until a
+  /// finger reaches a part whose centre lies between them (within 3 cm of the TCP across the jaws and
+  /// along the tool axis) and whose width along the jaw axis fits the opening; that part is then held by a
+  /// fixed constraint where it was touched (not pushed to the middle). Otherwise they shut on nothing.
+  void close_gripper();
+  /// Lets go of the held part at once and starts opening the jaws (nothing while they open or are open).
   void open_gripper();
+  double jaw_opening() const;  ///< m, between the fingers now
+  bool jaws_closed() const;    ///< done closing: on a part, or shut on nothing
+  bool jaws_open() const;      ///< done opening
   int held_part() const;
   /// Where the gripper body touches the belt, the floor or a part other than the one it holds, now (a
   /// collision check only: the gripper body exerts no force). The palm spans the flange to 6 cm above the
-  /// TCP, the fingers stand open at +-8.5 cm along the jaw axis (x) down to 2 cm past the TCP.
+  /// TCP, the 2 cm fingers stand at the jaw opening along the jaw axis (x) down to 2 cm past the TCP.
   std::vector<GripperContact> gripper_contacts() const;
 
  private:
