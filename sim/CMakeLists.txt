@@ -1,6 +1,6 @@
 # The simulated cell (Bullet, double precision). Only this library sees Bullet.
 pkg_check_modules(BULLET64 REQUIRED IMPORTED_TARGET bullet-float64)
-add_library(vgrip_sim src/world.cpp src/stereo_camera.cpp src/arm_controller.cpp src/sim_node.cpp)
+add_library(vgrip_sim src/world.cpp src/stereo_camera.cpp src/arm_controller.cpp src/sim_node.cpp src/scenario.cpp)
 add_library(vgrip::sim ALIAS vgrip_sim)
 set_target_properties(vgrip_sim PROPERTIES EXPORT_NAME sim)
 target_include_directories(vgrip_sim PUBLIC

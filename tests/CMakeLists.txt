@@ -32,7 +32,7 @@ vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp 
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
 vgrip_add_test(verify SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
 vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/lockstep_test.cpp DEPS vgrip::nodes)
-vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp sim/model_tracker_test.cpp sim/tracker_input_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
+vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp sim/model_tracker_test.cpp sim/tracker_input_test.cpp sim/scenario_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp msgs/auth_test.cpp msgs/relay_test.cpp DEPS vgrip::msgs vgrip::nodes)
 find_package(CLI11 REQUIRED)
 add_executable(make_seeds fuzz/make_seeds.cpp)
@@ -79,6 +79,14 @@ if(VGRIP_BUILD_APPS)
     COMMAND sh -c "printf 'belt_speed: 0.3\\nparts: 2\\nseed: 4\\n' > sim-scenario.yaml && $<TARGET_FILE:vgrip> sim --config sim-scenario.yaml --lcm-url memq:// --duration 1.5 --fast --insecure")
   set_tests_properties("apps: sim runs a scenario over memq and reports progress" PROPERTIES
     PASS_REGULAR_EXPRESSION "sim: t =   1.0 s" TIMEOUT 120)
+  add_test(NAME "apps: sim runs the belt on a profile and writes the ground truth"
+    COMMAND sh -c "$<TARGET_FILE:vgrip> sim --lcm-url memq:// --duration 2 --fast --insecure --parts 1 --belt-speed 0.1 --belt-profile '0.5:0.1 1:0.4' --truth-out sim-truth.csv && python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim/check_truth.py sim-truth.csv 0.4")
+  set_tests_properties("apps: sim runs the belt on a profile and writes the ground truth" PROPERTIES
+    PASS_REGULAR_EXPRESSION "PASS" TIMEOUT 120)
+  add_test(NAME "apps: sim refuses a belt profile whose times do not increase"
+    COMMAND vgrip sim --lcm-url memq:// --duration 1 --fast --insecure --belt-profile "1:0.2 0.5:0.3")
+  set_tests_properties("apps: sim refuses a belt profile whose times do not increase" PROPERTIES
+    PASS_REGULAR_EXPRESSION "times must increase")
   add_test(NAME "apps: demo conveyor grips a part and writes report, pictures, video and truth"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/demo_cli.sh $<TARGET_FILE:vgrip> ${CMAKE_CURRENT_BINARY_DIR}/demo-cli)
   set_tests_properties("apps: demo conveyor grips a part and writes report, pictures, video and truth" PROPERTIES

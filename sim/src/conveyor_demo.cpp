@@ -369,22 +369,8 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
                                    [&](const features_t& m) { last_features = m; });
 
   // Ground truth next to the run, at the arm status rate: the flange and every part, long format.
-  std::ofstream truth;
-  if (write) {
-    truth.open(file("truth.csv"));
-    truth << "t_s,body,x_m,y_m,z_m,qw,qx,qy,qz,held\n";
-    truth.precision(9);
-  }
-  const auto write_truth = [&] {
-    const auto row = [&](const std::string& body, const Transform& X, bool held) {
-      const Eigen::Quaterniond q(X.linear());
-      truth << sim.time() << ',' << body << ',' << X.translation().x() << ',' << X.translation().y() << ','
-            << X.translation().z() << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << held << '\n';
-    };
-    row("flange", sim.world().X_RF(), false);
-    for (int i = 0; i < sim.world().part_count(); ++i)
-      row("part" + std::to_string(i), sim.world().part_pose(i), sim.world().held_part() == i);
-  };
+  std::unique_ptr<TruthLog> truth;
+  if (write) truth = std::make_unique<TruthLog>(file("truth.csv"));
   std::unique_ptr<cv::VideoWriter> video;
   draw::OverviewCamera overview(640, 480);
   if (write && cfg.video) {
@@ -555,7 +541,7 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
       say(b);
     }
     if (sim.steps() % 4 == 0) {
-      if (truth.is_open()) write_truth();
+      if (truth) truth->write(sim.world());
       const std::vector<GripperContact> touch = sim.world().gripper_contacts();
       if (!touch.empty()) {
         if (rep.collision_samples == 0) {

@@ -104,6 +104,7 @@ void SimNode::step() {
   }
   if (cfg_.placement == Placement::Belt && cfg_.spawn_period_s > 0 && spawned_ < cfg_.parts && world_.time() + 1e-9 >= spawned_ * cfg_.spawn_period_s)
     spawn(spawned_, cfg_.spawn_along_m);
+  if (!cfg_.belt_profile.empty()) world_.set_belt_speed(cfg_.belt_profile.speed_at(world_.time(), cfg_.world.belt.speed));
   const JointSample s = ctl_.step();
   world_.set_joint_targets(s.q, s.qd);
   world_.step();

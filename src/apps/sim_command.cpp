@@ -29,6 +29,8 @@ struct SimArgs {
   std::vector<double> station;
   double deviation_mm = 10, deviation_deg = 3;
   double baseline = 0.22, focus = 0.45;
+  std::vector<std::string> belt_profile;
+  std::string truth_out;
 };
 
 int run_sim(const SimArgs& a) {
@@ -47,6 +49,9 @@ int run_sim(const SimArgs& a) {
   cfg.command_guard.key = a.key.load("sim");
   cfg.command_guard.window_s = a.command_window;
   cfg.envelope = a.envelope.apply(cfg.envelope);
+  cfg.belt_profile = sim::BeltProfile::parse(a.belt_profile);
+  std::unique_ptr<sim::TruthLog> truth;
+  if (!a.truth_out.empty()) truth = std::make_unique<sim::TruthLog>(a.truth_out);
   InsecureWarning warn("sim", !cfg.command_guard.key);
   lcm::LCM lcm(a.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
@@ -60,6 +65,7 @@ int run_sim(const SimArgs& a) {
   }
   const auto start = std::chrono::steady_clock::now();
   long next_report = 1;
+  std::int64_t truth_rows = 0;
   while (!stop_requested() && node.time() < a.duration) {
     warn.tick();
     if (gate) {
@@ -68,6 +74,10 @@ int run_sim(const SimArgs& a) {
       node.step();
       while (lcm.handleTimeout(0) > 0) {
       }
+    }
+    if (truth && node.status_published() != truth_rows) {  // at the arm status rate
+      truth->write(node.world());
+      truth_rows = node.status_published();
     }
     if (!a.fast && !gate)  // free-running against the clock
       std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -91,6 +101,11 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   sim::SimNodeConfig& s = a->cfg;
   c->add_option("--belt-speed", s.world.belt.speed, "belt speed, m/s")->check(CLI::Range(-2.0, 2.0));
   c->add_option("--parts", s.parts, "parts on the belt")->check(CLI::Range(0, 20));
+  c->add_option("--belt-profile", a->belt_profile,
+                 "belt speed through the run: T:V points (s, m/s), linear in between, the last speed after the last point, "
+                 "--belt-speed before the first (e.g. \"0:0.2 10:0.2 12:0.4\")")
+      ->delimiter(' ');
+  c->add_option("--truth-out", a->truth_out, "write the ground truth (flange, every part) at the arm status rate to this CSV");
   c->add_option("--part-spacing", s.part_spacing, "distance between parts, m")->check(CLI::Range(0.12, 2.0));
   c->add_option("--seed", s.seed, "scenario seed (part offsets, image noise)");
   c->add_option("--baseline", a->baseline, "stereo baseline, m")->check(CLI::Range(0.05, 0.6));

@@ -14,6 +14,7 @@
 #include "vgrip/nodes/inbox.hpp"
 #include "vgrip/nodes/lockstep.hpp"
 #include "vgrip/sim/arm_controller.hpp"
+#include "vgrip/sim/scenario.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
 
 namespace vgrip::sim {
@@ -25,6 +26,7 @@ const char* to_string(Placement p);
 
 struct SimNodeConfig {
   WorldConfig world;
+  BeltProfile belt_profile;  ///< the belt's speed through the run (empty: world.belt.speed throughout)
   StereoRigConfig rig = StereoRigConfig::chapter();
   msgs::Channels channels;
   double status_hz = 250, camera_hz = 30;

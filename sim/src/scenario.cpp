@@ -1,0 +1,59 @@
+#include "vgrip/sim/scenario.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace vgrip::sim {
+
+double BeltProfile::speed_at(double t, double before) const {
+  if (points.empty() || t < points.front().t_s) return before;
+  for (std::size_t i = 1; i < points.size(); ++i)
+    if (t < points[i].t_s) {
+      const Point &a = points[i - 1], &b = points[i];
+      return a.speed_mps + (b.speed_mps - a.speed_mps) * (t - a.t_s) / (b.t_s - a.t_s);
+    }
+  return points.back().speed_mps;
+}
+
+BeltProfile BeltProfile::parse(const std::vector<std::string>& items) {
+  BeltProfile p;
+  for (const std::string& s : items) {
+    const auto bad = [&](const std::string& why) { return std::invalid_argument("belt profile point '" + s + "': " + why); };
+    const std::size_t colon = s.find(':');
+    if (colon == std::string::npos) throw bad("not T:V (seconds:metres per second)");
+    Point pt;
+    std::size_t n1 = 0, n2 = 0;
+    try {
+      pt.t_s = std::stod(s.substr(0, colon), &n1);
+      pt.speed_mps = std::stod(s.substr(colon + 1), &n2);
+    } catch (const std::logic_error&) {  // std::stod's invalid_argument or out_of_range
+      throw bad("not T:V (seconds:metres per second)");
+    }
+    if (n1 != colon || n2 != s.size() - colon - 1) throw bad("not T:V (seconds:metres per second)");
+    if (!std::isfinite(pt.t_s) || !std::isfinite(pt.speed_mps)) throw bad("not finite");
+    if (pt.t_s < 0) throw bad("negative time");
+    if (std::abs(pt.speed_mps) > 2.0) throw bad("faster than 2 m/s");
+    if (!p.points.empty() && !(pt.t_s > p.points.back().t_s)) throw bad("times must increase");
+    p.points.push_back(pt);
+  }
+  return p;
+}
+
+TruthLog::TruthLog(const std::string& path) : out_(path), path_(path) {
+  if (!out_) throw std::runtime_error("cannot write " + path);
+  out_ << "t_s,body,x_m,y_m,z_m,qw,qx,qy,qz,held\n";
+  out_.precision(9);
+}
+
+void TruthLog::write(const World& w) {
+  const auto row = [&](const std::string& body, const Transform& X, bool held) {
+    const Eigen::Quaterniond q(X.linear());
+    out_ << w.time() << ',' << body << ',' << X.translation().x() << ',' << X.translation().y() << ',' << X.translation().z()
+         << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << held << '\n';
+  };
+  row("flange", w.X_RF(), false);
+  for (int i = 0; i < w.part_count(); ++i) row("part" + std::to_string(i), w.part_pose(i), w.held_part() == i);
+  if (!out_) throw std::runtime_error("cannot write " + path_);
+}
+
+}  // namespace vgrip::sim

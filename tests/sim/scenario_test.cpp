@@ -1,0 +1,71 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <lcm/lcm-cpp.hpp>
+#include <sstream>
+
+#include "vgrip/sim/scenario.hpp"
+#include "vgrip/sim/sim_node.hpp"
+
+using namespace vgrip;
+using namespace vgrip::sim;
+
+TEST_CASE("belt profile: parsed from T:V points, linear in between, refused when malformed", "[sim]") {
+  const BeltProfile p = BeltProfile::parse({"1:0.2", "2:0.4", "4:-0.1"});
+  REQUIRE(p.points.size() == 3);
+  CHECK(p.speed_at(0.5, 0.05) == 0.05);  // before the first point: the configured speed
+  CHECK(p.speed_at(1.0, 0.05) == Approx(0.2));
+  CHECK(p.speed_at(1.5, 0.05) == Approx(0.3));
+  CHECK(p.speed_at(3.0, 0.05) == Approx(0.15));
+  CHECK(p.speed_at(9.0, 0.05) == Approx(-0.1));
+  CHECK(BeltProfile::parse({}).empty());
+  for (const char* bad : {"1", "1:", ":0.2", "a:0.2", "1:0.2x", "nan:0.1", "1:inf", "-1:0.1", "1:3"})
+    CHECK_THROWS_AS(BeltProfile::parse({bad}), std::invalid_argument);
+  CHECK_THROWS_WITH(BeltProfile::parse({"2:0.1", "1:0.2"}), Catch::Contains("times must increase"));
+}
+
+TEST_CASE("the simulator node runs the belt on its profile and a part rides at that speed", "[sim]") {
+  lcm::LCM lcm("memq://");
+  REQUIRE(lcm.good());
+  SimNodeConfig cfg;
+  cfg.parts = 1;
+  cfg.world.belt.speed = 0.1;
+  cfg.belt_profile = BeltProfile::parse({"1:0.1", "1.5:0.4"});
+  SimNode sim(lcm, cfg);
+  const Vec3 d = cfg.world.belt.direction.normalized();
+  const auto run_to = [&](double t) {
+    while (sim.time() < t - 1e-9) sim.step();
+  };
+  run_to(0.9);
+  CHECK(sim.world().belt_speed() == Approx(0.1));
+  CHECK(sim.world().part_velocity(0).dot(d) == Approx(0.1).epsilon(0.01));
+  run_to(1.25);
+  CHECK(sim.world().belt_speed() == Approx(0.25).margin(1e-3));
+  run_to(3.0);
+  CHECK(sim.world().belt_speed() == Approx(0.4));
+  CHECK(sim.world().part_velocity(0).dot(d) == Approx(0.4).epsilon(0.01));
+}
+
+TEST_CASE("the truth log writes the flange and every part per sample", "[sim]") {
+  WorldConfig wc;
+  World w(wc);
+  w.add_part(PartSpec{}, Transform(Eigen::Translation3d(wc.belt.centre + Vec3(0, 0, 0.031))));
+  const std::string path = (std::filesystem::temp_directory_path() / "vgrip_truth_test.csv").string();
+  {
+    TruthLog log(path);
+    log.write(w);
+    w.step();
+    log.write(w);
+  }
+  std::ifstream f(path);
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(f, line)) lines.push_back(line);
+  REQUIRE(lines.size() == 5);
+  CHECK(lines[0] == "t_s,body,x_m,y_m,z_m,qw,qx,qy,qz,held");
+  CHECK(lines[1].rfind("0,flange,", 0) == 0);
+  CHECK(lines[4].rfind("0.001,part0,", 0) == 0);
+  std::filesystem::remove(path);
+  CHECK_THROWS_AS(TruthLog("/nonexistent-dir/truth.csv"), std::runtime_error);
+}
