@@ -1,5 +1,6 @@
 #include "vgrip/sim/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -41,18 +42,24 @@ BeltProfile BeltProfile::parse(const std::vector<std::string>& items) {
 
 TruthLog::TruthLog(const std::string& path) : out_(path), path_(path) {
   if (!out_) throw std::runtime_error("cannot write " + path);
-  out_ << "t_s,body,x_m,y_m,z_m,qw,qx,qy,qz,held\n";
+  out_ << "t_s,body,x_m,y_m,z_m,qw,qx,qy,qz,held,touches,depth_m\n";
   out_.precision(9);
 }
 
 void TruthLog::write(const World& w) {
-  const auto row = [&](const std::string& body, const Transform& X, bool held) {
+  const auto row = [&](const std::string& body, const Transform& X, bool held, const std::string& touches, double depth) {
     const Eigen::Quaterniond q(X.linear());
     out_ << w.time() << ',' << body << ',' << X.translation().x() << ',' << X.translation().y() << ',' << X.translation().z()
-         << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << held << '\n';
+         << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << held << ',' << touches << ',' << depth << '\n';
   };
-  row("flange", w.X_RF(), false);
-  for (int i = 0; i < w.part_count(); ++i) row("part" + std::to_string(i), w.part_pose(i), w.held_part() == i);
+  std::string touches;
+  double depth = 0;
+  for (const GripperContact& c : w.gripper_contacts()) {
+    touches += (touches.empty() ? "" : ";") + c.with;
+    depth = std::max(depth, c.depth_m);
+  }
+  row("flange", w.X_RF(), false, touches, depth);
+  for (int i = 0; i < w.part_count(); ++i) row("part" + std::to_string(i), w.part_pose(i), w.held_part() == i, "", 0);
   if (!out_) throw std::runtime_error("cannot write " + path_);
 }
 

@@ -202,7 +202,9 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
     std::unique_ptr<CameraRenderer> r1, r2;
     if (opt.images) r1 = std::make_unique<CameraRenderer>(c1), r2 = std::make_unique<CameraRenderer>(c2);
     int undetected = 0;
-    const ClosedFormRig cf = calibrate_closed_form(synth.data, opt.method);
+    // The chapter calibrated each camera on its own: its closed form gets each camera's own PnP, not the
+    // pair's bundle that `vgrip calibrate` now feeds the closed forms.
+    const ClosedFormRig cf = calibrate_closed_form(synth.data, opt.method, false, TargetPoses::Mono);
     if (!cf.ok()) throw std::runtime_error(head + "closed-form hand-eye failed: " + cf.message);
     LsqOptions lo;
     if (opt.robot_noise_mm > 0 && opt.robot_noise_deg > 0) lo.robot_sigma_mm = opt.robot_noise_mm, lo.robot_sigma_deg = opt.robot_noise_deg;

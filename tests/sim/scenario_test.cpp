@@ -63,9 +63,10 @@ TEST_CASE("the truth log writes the flange and every part per sample", "[sim]") 
   std::vector<std::string> lines;
   while (std::getline(f, line)) lines.push_back(line);
   REQUIRE(lines.size() == 5);
-  CHECK(lines[0] == "t_s,body,x_m,y_m,z_m,qw,qx,qy,qz,held");
+  CHECK(lines[0] == "t_s,body,x_m,y_m,z_m,qw,qx,qy,qz,held,touches,depth_m");
   CHECK(lines[1].rfind("0,flange,", 0) == 0);
   CHECK(lines[4].rfind("0.001,part0,", 0) == 0);
+  CHECK(lines[3].substr(lines[3].size() - 3) == ",,0");  // the gripper, high above the belt, touches nothing
   std::filesystem::remove(path);
   CHECK_THROWS_AS(TruthLog("/nonexistent-dir/truth.csv"), std::runtime_error);
 }

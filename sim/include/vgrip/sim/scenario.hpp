@@ -25,7 +25,8 @@ struct BeltProfile {
 };
 
 /// Ground truth at a row per body and sample: t_s, body (flange, part<i>), x_m, y_m, z_m, qw, qx, qy, qz,
-/// held. Throws std::runtime_error if the file cannot be written.
+/// held, touches, depth_m (the flange's rows: what the gripper body touches, ';' between, and the deepest
+/// penetration). Throws std::runtime_error if the file cannot be written.
 class TruthLog {
  public:
   explicit TruthLog(const std::string& path);
