@@ -74,7 +74,7 @@ void run_calib_bench(const CalibBenchOptions& opt) {
   std::map<std::string, Errors> err;
   const std::vector<std::string> order = {"tsai", "park", "daniilidis", "tsai (mono poses)", "park (mono poses)",
                                           "daniilidis (mono poses)", "opencv tsai", "opencv park", "opencv daniilidis",
-                                          "lsq", "ga (chapter)", "lsq robot-noise+priors", "park robot-noise",
+                                          "lsq", "ga (chapter)", "lsq robot-noise+priors", "lsq robot-noise, no priors", "park robot-noise",
                                           "station X_C1T mono PnP", "station X_C1T stereo"};
   for (int trial = 0; trial < opt.trials; ++trial) {
     if (opt.progress && (trial % 10 == 0 || trial + 1 == opt.trials))
@@ -140,6 +140,8 @@ void run_calib_bench(const CalibBenchOptions& opt) {
       lo.robot_sigma_deg = 0.01;
       const LsqResult ln = refine_lsq(sn.data, pn.calib, lo);
       if (ln.ok) err["lsq robot-noise+priors"].add(ln.calib.X_hand.at("C1"), sn.X_FC1);
+      const LsqResult lp = refine_lsq(sn.data, pn.calib);
+      if (lp.ok) err["lsq robot-noise, no priors"].add(lp.calib.X_hand.at("C1"), sn.X_FC1);
     }
   }
   std::cout << "accuracy over " << opt.trials << " trials, " << opt.stations
@@ -192,6 +194,18 @@ void run_calib_bench(const CalibBenchOptions& opt) {
   };
   std::cout << std::left << std::setw(28) << "lsq (2 cameras)" << std::right << std::setw(12)
             << wall([&] { refine_lsq(s.data, init); }) << "\n";
+  SynthOptions sno = so;
+  sno.robot_noise_mm = 0.1;
+  sno.robot_noise_deg = 0.01;
+  const SynthDataset sn = make_synth_dataset(sno);
+  const RigCalibration init_n = calibrate_closed_form(sn.data, HandEyeMethod::Park).calib;
+  LsqOptions lo;
+  lo.robot_sigma_mm = 0.1;
+  lo.robot_sigma_deg = 0.01;
+  double sigma = 0;
+  const double t_priors = wall([&] { sigma = refine_lsq(sn.data, init_n, lo).pixel_sigma; });
+  std::cout << std::left << std::setw(28) << "lsq + robot priors" << std::right << std::setw(12) << t_priors
+            << "   (pixel noise estimated " << std::setprecision(3) << sigma << " px; true 0.5)\n";
   std::cout << std::left << std::setw(28) << "ga (2 cameras, 300 gen)" << std::right << std::setw(12)
             << wall([&] { refine_ga(s.data, init); }) << "\n";
 }

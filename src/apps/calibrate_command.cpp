@@ -27,7 +27,7 @@ struct SynthArgs {
 struct HandEyeArgs {
   std::string dataset, method = "all", refine = "lsq", out, report, poses = "stereo";
   bool eye_to_hand = false;
-  double robot_sigma_mm = 0, robot_sigma_deg = 0;
+  double robot_sigma_mm = 0, robot_sigma_deg = 0, pixel_sigma = 0;
   unsigned seed = 1;
 };
 
@@ -128,10 +128,16 @@ int run_hand_eye(const HandEyeArgs& a) {
     LsqOptions o;
     o.robot_sigma_mm = a.robot_sigma_mm;
     o.robot_sigma_deg = a.robot_sigma_deg;
+    o.pixel_sigma = a.pixel_sigma;
     const LsqResult r = refine_lsq(d, result, o);
     if (!r.ok) throw std::runtime_error("least-squares refinement: " + r.message);
     std::cerr << "lsq: reprojection " << r.initial_rms_px << " -> " << r.final_rms_px << " px in " << r.iterations
-              << " iterations\n";
+              << " iterations";
+    if (o.robot_sigma_mm > 0 && o.robot_sigma_deg > 0)
+      std::cerr << " (robot priors weighed against " << r.pixel_sigma << " px of corner noise"
+                << (a.pixel_sigma > 0 ? ")" : ", estimated)");
+    std::cerr << "\n";
+    report["lsq_pixel_sigma"] = r.pixel_sigma;
     result = r.calib;
   } else if (a.refine == "ga") {
     GaOptions o;
@@ -193,6 +199,9 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"stereo", "mono"}));
   he->add_option("--robot-sigma-mm", ha->robot_sigma_mm, "robot noise prior for lsq (with --robot-sigma-deg)");
   he->add_option("--robot-sigma-deg", ha->robot_sigma_deg, "robot noise prior for lsq");
+  he->add_option("--pixel-sigma", ha->pixel_sigma,
+                 "corner noise, px per axis, that the robot priors weigh against (default: estimated from the residuals)")
+      ->check(CLI::NonNegativeNumber);
   he->add_option("--seed", ha->seed, "GA seed");
   he->callback([ha, &exit_code] { exit_code = report_errors("calibrate hand-eye", [&] { return run_hand_eye(*ha); }); });
 }

@@ -76,13 +76,17 @@ struct CornerCost {
   }
 };
 
+// A station's correction against its prior, in the reprojection residuals' units: (c / sigma) times
+// the pixel noise, so that both weigh as their noises say. The pixel noise is read at every evaluation
+// (refine_lsq re-estimates it between solves).
 struct RobotPrior {
   double inv_r, inv_t;
+  const double* pixel_sigma;
   template <typename T>
   bool operator()(const T* c, T* r) const {
     for (int i = 0; i < 3; ++i) {
-      r[i] = c[i] * T(inv_r);
-      r[3 + i] = c[3 + i] * T(inv_t);
+      r[i] = c[i] * T(inv_r * *pixel_sigma);
+      r[3 + i] = c[3 + i] * T(inv_t * *pixel_sigma);
     }
     return true;
   }
@@ -104,6 +108,8 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
 
   ceres::Problem problem;
   int residuals = 0;
+  std::vector<ceres::ResidualBlockId> corner_blocks;
+  double pixel_sigma = opt.pixel_sigma > 0 ? opt.pixel_sigma : 0.5;  // estimated below when not given
   for (std::size_t k = 0; k < d.stations.size(); ++k) {
     const CalibStation& s = d.stations[k];
     bool used = false;
@@ -113,8 +119,8 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
       for (std::size_t i = 0; i < corners.size(); ++i) {
         auto* cost = new ceres::AutoDiffCostFunction<CornerCost, 2, 6, 6, 6>(new CornerCost{
             cam.intr, cam.dist, corners[i], px[i], s.X_RF.linear(), s.X_RF.translation(), init.eye_to_hand});
-        problem.AddResidualBlock(cost, new ceres::HuberLoss(opt.huber_px), hand[name].data(), target.data(),
-                                 corr[k].data());
+        corner_blocks.push_back(problem.AddResidualBlock(cost, new ceres::HuberLoss(opt.huber_px), hand[name].data(),
+                                                         target.data(), corr[k].data()));
         ++residuals;
         used = true;
       }
@@ -122,7 +128,7 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
     if (!used) continue;
     if (priors) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RobotPrior, 6, 6>(
-                                   new RobotPrior{1.0 / (opt.robot_sigma_deg * kDeg), 1.0 / (opt.robot_sigma_mm * 1e-3)}),
+                                   new RobotPrior{1.0 / (opt.robot_sigma_deg * kDeg), 1.0 / (opt.robot_sigma_mm * 1e-3), &pixel_sigma}),
                                nullptr, corr[k].data());
     } else {
       problem.SetParameterBlockConstant(corr[k].data());
@@ -144,8 +150,47 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  // The corners' noise per axis from the residuals, with the degrees of freedom the fit took.
+  const auto residual_sigma = [&](int params) {
+    ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = corner_blocks;
+    eo.apply_loss_function = false;
+    std::vector<double> r;
+    problem.Evaluate(eo, nullptr, &r, nullptr, nullptr);
+    double ss = 0;
+    for (double v : r) ss += v * v;
+    return std::sqrt(ss / std::max<double>(1, static_cast<double>(r.size()) - params));
+  };
+  const int pose_params = 6 * static_cast<int>(hand.size()) + 6;
+  int stations_used = 0;
+  for (std::size_t k = 0; k < corr.size(); ++k) stations_used += problem.HasParameterBlock(corr[k].data()) && !problem.IsParameterBlockConstant(corr[k].data());
+  if (priors && opt.pixel_sigma <= 0) {
+    // Priors weigh against the pixel noise, which the data must give: first the robot as recorded (its
+    // residuals hold pixel and robot noise: an upper bound), then with the corrections until it settles.
+    for (auto& c : corr)
+      if (problem.HasParameterBlock(c.data())) problem.SetParameterBlockConstant(c.data());
+    ceres::Solve(so, &problem, &summary);
+    if (!summary.IsSolutionUsable()) {
+      out.message = "Ceres: " + summary.message;
+      return out;
+    }
+    pixel_sigma = residual_sigma(pose_params);
+    for (auto& c : corr)
+      if (problem.HasParameterBlock(c.data())) problem.SetParameterBlockVariable(c.data());
+    // Each solve starts where the last ended; the one whose residuals give back its own noise within 2 %
+    // is the answer.
+    for (int round = 0; round < 4; ++round) {
+      ceres::Solve(so, &problem, &summary);
+      if (!summary.IsSolutionUsable()) break;
+      const double s_new = residual_sigma(pose_params + 6 * stations_used);
+      if (std::abs(s_new - pixel_sigma) < 0.02 * pixel_sigma || round == 3) break;  // pixel_sigma: the one solved with
+      pixel_sigma = s_new;
+    }
+  } else {
+    ceres::Solve(so, &problem, &summary);
+  }
   out.iterations = static_cast<int>(summary.iterations.size());
+  out.pixel_sigma = pixel_sigma;
   if (!summary.IsSolutionUsable()) {
     out.message = "Ceres: " + summary.message;
     return out;

@@ -232,3 +232,32 @@ TEST_CASE("one camera: the stereo station poses fall back to its own PnP", "[cal
   REQUIRE(st.X_CT.at("C1").size() == mono.size());
   for (std::size_t k = 0; k < mono.size(); ++k) CHECK(st.X_CT.at("C1")[k]->isApprox(*mono[k], 1e-12));
 }
+
+TEST_CASE("robot priors weigh against the corner noise the residuals show, and reach the goal with a noisy robot", "[calib]") {
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    SynthOptions o;
+    o.seed = seed;
+    o.robot_noise_mm = 0.1;
+    o.robot_noise_deg = 0.01;
+    const SynthDataset s = make_synth_dataset(o);
+    const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park);
+    REQUIRE(cf.ok());
+    LsqOptions lo;
+    lo.robot_sigma_mm = 0.1;
+    lo.robot_sigma_deg = 0.01;
+    const LsqResult r = refine_lsq(s.data, cf.calib, lo);
+    REQUIRE(r.ok);
+    CHECK(r.pixel_sigma == Approx(o.noise_px).epsilon(0.1));  // estimated: the synthetic corners have 0.5 px
+    const double deg = rot_err_deg(r.calib.X_hand.at("C1"), s.X_FC1), mm = trans_err_mm(r.calib.X_hand.at("C1"), s.X_FC1);
+    INFO("seed " << seed << ": " << deg << " deg " << mm << " mm");
+    // Bench over 100 trials: median 0.066, p95 0.18, worst 0.22 deg; 0.37 / 0.74 / 0.92 mm (without the
+    // priors: median 0.21 deg, 1.0 mm).
+    CHECK(deg < 0.25);
+    CHECK(mm < 1.0);
+    // Given the noise instead, the same answer.
+    lo.pixel_sigma = r.pixel_sigma;
+    const LsqResult g = refine_lsq(s.data, cf.calib, lo);
+    REQUIRE(g.ok);
+    CHECK(rot_err_deg(g.calib.X_hand.at("C1"), r.calib.X_hand.at("C1")) < 1e-3);
+  }
+}

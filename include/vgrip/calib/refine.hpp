@@ -18,6 +18,9 @@ struct LsqOptions {
   double huber_px = 1.0;
   double robot_sigma_mm = 0;   ///< > 0 with robot_sigma_deg: estimate per-station robot corrections
   double robot_sigma_deg = 0;
+  /// Corner noise (px per axis) the robot priors weigh against; 0: estimated from the residuals (a solve
+  /// with the robot as recorded, then with the corrections until the estimate settles within 2 %).
+  double pixel_sigma = 0;
   int max_iterations = 100;
 };
 struct LsqResult {
@@ -25,6 +28,7 @@ struct LsqResult {
   bool ok = false;
   std::string message;
   double initial_rms_px = 0, final_rms_px = 0;
+  double pixel_sigma = 0;  ///< the corner noise the priors were weighed against (given or estimated)
   int iterations = 0;
 };
 LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const LsqOptions& opt = {});
