@@ -19,7 +19,7 @@ namespace vgrip::apps {
 namespace {
 struct VerifyArgs {
   std::vector<double> baselines{0.45, 0.33, 0.22};
-  int object_positions = 3, vantage_points = 10, ga_generations = 300;
+  int object_positions = 3, vantage_points = 10, ga_generations = 300, ga_runs = 3;
   double noise_px = 0.5, robot_noise_mm = 0, robot_noise_deg = 0, feature_size = 0.12;
   unsigned seed = 1;
   bool images = false;
@@ -159,6 +159,7 @@ int run_verify(const VerifyArgs& a) {
   o.robot_noise_mm = a.robot_noise_mm;
   o.robot_noise_deg = a.robot_noise_deg;
   o.ga_generations = a.ga_generations;
+  o.ga_runs = a.ga_runs;
   o.seed = a.seed;
   o.method = hand_eye_method_from_string(a.method);
   o.progress = [](const std::string& s) { std::fprintf(stderr, "verify: %s\n", s.c_str()); };
@@ -169,7 +170,7 @@ int run_verify(const VerifyArgs& a) {
   nlohmann::json j;
   j["options"] = {{"baselines_m", a.baselines}, {"object_positions", a.object_positions}, {"vantage_points", a.vantage_points},
                   {"noise_px", a.noise_px}, {"robot_noise_mm", a.robot_noise_mm}, {"robot_noise_deg", a.robot_noise_deg},
-                  {"method", a.method}, {"ga_generations", a.ga_generations}, {"seed", a.seed}, {"focus_m", o.focus},
+                  {"method", a.method}, {"ga_generations", a.ga_generations}, {"ga_runs", a.ga_runs}, {"seed", a.seed}, {"focus_m", o.focus},
                   {"distance_m", {o.min_distance, o.max_distance}}, {"yaw_deg", {o.min_yaw_deg, o.max_yaw_deg}},
                   {"pitch_deg", {o.min_pitch_deg, o.max_pitch_deg}}, {"triangulation", "eq. (14), linear"},
                   {"features", a.images ? "rendered images, AprilTag centres" : "camera model with pixel noise"}};
@@ -191,10 +192,10 @@ int run_verify(const VerifyArgs& a) {
   for (const BaselineResult& br : r.baselines) {
     nlohmann::json jb;
     jb["baseline_mm"] = br.baseline * 1e3;
-    jb["ga"] = {{"eq19_initial_mm", br.ga_f_initial_mm}, {"eq19_final_mm", br.ga_f_final_mm}, {"seconds", br.ga_s}};
+    jb["ga"] = {{"eq19_initial_mm", br.ga_f_initial_mm}, {"eq19_final_mm", br.ga_f_final_mm}, {"seconds", br.ga_s}, {"runs", br.ga_runs}};
     jb["lsq_rms_px"] = br.lsq_rms_px;
-    std::snprintf(line, sizeof line, "\nbaseline %.0f mm (GA: eq. 19 %.1f -> %.1f mm on object position 1)\n", br.baseline * 1e3,
-                  br.ga_f_initial_mm, br.ga_f_final_mm);
+    std::snprintf(line, sizeof line, "\nbaseline %.0f mm (GA: eq. 19 %.1f -> %.1f mm on object position 1, best of %d run%s)\n",
+                  br.baseline * 1e3, br.ga_f_initial_mm, br.ga_f_final_mm, br.ga_runs, br.ga_runs == 1 ? "" : "s");
     summary << line;
     summary << "  variant                          repeat mm  deg   RP mm   deg   AP mm   deg   hand-eye C1 mm deg   +-1mm/+-1deg\n";
     for (int v = 0; v < kVariants; ++v) {
@@ -266,6 +267,8 @@ void add_verify_command(CLI::App& app, int& exit_code) {
   c->add_option("--robot-noise-deg", a->robot_noise_deg, "noise on their rotation, deg (sigma)")->check(CLI::Range(0.0, 1.0));
   c->add_option("--method", a->method, "closed-form hand-eye before the GA")->check(CLI::IsMember({"tsai", "park", "daniilidis"}));
   c->add_option("--ga-generations", a->ga_generations, "GA generations (the chapter: 300)")->check(CLI::Range(1, 10000));
+  c->add_option("--ga-runs", a->ga_runs, "GA runs at most per baseline, until its own data repeat within +-1 mm (the chapter: 3)")
+      ->check(CLI::Range(1, 20));
   c->add_option("--seed", a->seed, "seed of the scene and the noise");
   c->add_flag("--images", a->images, "features from rendered images through the AprilTag detector (the centres of three "
                                      "small tags) instead of the camera model with --noise-px");

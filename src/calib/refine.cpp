@@ -225,7 +225,8 @@ class RepeatabilityCriterion {
   }
   std::size_t stations() const { return xn_.size(); }
 
-  double operator()(const Transform& X_FC1, const Transform& X_FC2) const {
+  /// Eq. (19): the sum of |deviation| of every coordinate from the first station; `worst` the largest one.
+  double operator()(const Transform& X_FC1, const Transform& X_FC2, double* worst = nullptr) const {
     StereoRig rig{c1_, c2_, X_FC1.inverse() * X_FC2};
     const StereoTriangulator tri(rig);
     TriangulationOptions o;
@@ -238,10 +239,12 @@ class RepeatabilityCriterion {
       for (std::size_t i = 0; i < n; ++i) {
         const Triangulation t = tri.from_normalized(xn_[k][i].first, xn_[k][i].second, o);
         const Vec3 P = X_RC1 * t.p_C1;
-        if (k == 0)
+        if (k == 0) {
           first[i] = P;
-        else
+        } else {
           f += (first[i] - P).cwiseAbs().sum();
+          if (worst) *worst = std::max(*worst, (first[i] - P).cwiseAbs().maxCoeff());
+        }
       }
     }
     return f;
@@ -396,6 +399,13 @@ GaResult refine_ga(const StereoViews& views, const RigCalibration& init, const G
   out.calib.X_hand["C2"] = corrected(f2, out.corrections + 6);
   out.ok = true;
   return out;
+}
+
+double views_worst_repeat_m(const StereoViews& views, const RigCalibration& c) {
+  const RepeatabilityCriterion crit(views);
+  double worst = 0;
+  if (crit.stations() > 0) crit(c.X_hand.at("C1"), c.X_hand.at("C2"), &worst);
+  return worst;
 }
 
 }  // namespace vgrip

@@ -297,17 +297,23 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
     }
     GaOptions go;
     go.generations = opt.ga_generations;
-    go.seed = opt.seed;
-    go.progress = [&](int g, double f) {
-      if (g % 100 == 0) {
-        char b[120];
-        std::snprintf(b, sizeof b, "GA generation %d/%d, eq. (19) %.2f mm", g, opt.ga_generations, f * 1e3);
-        say(head + b);
-      }
-    };
     const auto tg = std::chrono::steady_clock::now();
-    const GaResult ga = refine_ga(views, cf.calib, go);
-    if (!ga.ok) throw std::runtime_error(head + std::string("GA failed: ") + ga.message);
+    GaResult ga;
+    for (int run = 0; run < std::max(1, opt.ga_runs); ++run) {
+      go.seed = opt.seed + static_cast<unsigned>(run);
+      go.progress = [&](int g, double f) {
+        if (g % 100 == 0) {
+          char b[120];
+          std::snprintf(b, sizeof b, "GA run %d, generation %d/%d, eq. (19) %.2f mm", run + 1, g, opt.ga_generations, f * 1e3);
+          say(head + b);
+        }
+      };
+      const GaResult r = refine_ga(views, cf.calib, go);
+      if (!r.ok) throw std::runtime_error(head + std::string("GA failed: ") + r.message);
+      if (!ga.ok || r.f_final_m < ga.f_final_m) ga = r;
+      ++br.ga_runs;
+      if (views_worst_repeat_m(views, ga.calib) <= 1e-3) break;  // the chapter's "satisfactory"
+    }
     br.ga_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tg).count();
     br.ga_f_initial_mm = ga.f_initial_m * 1e3;
     br.ga_f_final_mm = ga.f_final_m * 1e3;

@@ -64,5 +64,8 @@ struct StereoViews {
 StereoViews stereo_views(const CalibDataset& d);
 /// The GA on such views; X_target of the result is left as init's.
 GaResult refine_ga(const StereoViews& views, const RigCalibration& init, const GaOptions& opt = {});
+/// The chapter's measure on the views: the largest deviation of any coordinate of any point from the first
+/// station's (metres; points by eq. (14) through the calibration's X_FC1, X_FC2).
+double views_worst_repeat_m(const StereoViews& views, const RigCalibration& c);
 
 }  // namespace vgrip

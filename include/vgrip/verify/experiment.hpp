@@ -34,6 +34,10 @@ struct ExperimentOptions {
   HandEyeMethod method = HandEyeMethod::Tsai;
   double robot_noise_mm = 0, robot_noise_deg = 0;   ///< on the calibration stations' recorded X_RF
   int ga_generations = 300;          ///< the chapter's GA parameters otherwise (GaOptions)
+  /// The chapter ran its GA up to three times per baseline "until it obtained satisfactory results": runs
+  /// with seeds seed, seed + 1, ..., stopping at the first whose own data repeat within +-1 mm (eq. 19's
+  /// points against the first vantage point), else keeping the lowest eq. (19).
+  int ga_runs = 3;
   unsigned seed = 1;
   std::function<void(const std::string&)> progress;
 };
@@ -102,6 +106,7 @@ struct BaselineResult {
   double hand_eye_err_mm[kVariants][2] = {}, hand_eye_err_deg[kVariants][2] = {};
   double ga_f_initial_mm = 0, ga_f_final_mm = 0;  ///< eq. (19) on the GA's data before and after
   double ga_s = 0, lsq_rms_px = 0;
+  int ga_runs = 0;  ///< GA runs until satisfactory (at most ExperimentOptions::ga_runs)
   std::vector<ObjectPositionResult> ops;
   /// Worst over the object positions: the chapter's measure and ISO 9283.
   double worst_repeat_mm[kVariants] = {}, worst_repeat_deg[kVariants] = {};
