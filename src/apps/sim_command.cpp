@@ -1,4 +1,5 @@
 #include "sim_command.hpp"
+#include "cell_files.hpp"
 #include "command_key_args.hpp"
 #include "envelope_args.hpp"
 #include "report_errors.hpp"
@@ -10,6 +11,7 @@
 #include <memory>
 #include <thread>
 
+#include "vgrip/camera/camera_io.hpp"
 #include "vgrip/sim/sim_node.hpp"
 
 namespace vgrip::apps {
@@ -31,6 +33,8 @@ struct SimArgs {
   double baseline = 0.22, focus = 0.45;
   std::vector<std::string> belt_profile;
   std::string truth_out;
+  int truth_every = 1;
+  std::string camera1, camera2, hand_eye;
 };
 
 int run_sim(const SimArgs& a) {
@@ -38,6 +42,13 @@ int run_sim(const SimArgs& a) {
   const double noise = cfg.rig.noise_gray;
   cfg.rig = sim::StereoRigConfig::chapter(a.baseline, a.focus);
   cfg.rig.noise_gray = noise;
+  // Another rig than the chapter's: the cameras' own files and a calib.yaml's hand-eye frames.
+  if (!a.camera1.empty()) cfg.rig.c1 = load_camera(a.camera1);
+  if (!a.camera2.empty()) cfg.rig.c2 = load_camera(a.camera2);
+  if (!a.hand_eye.empty()) {
+    cfg.rig.X_FC1 = hand_eye_from_file(a.hand_eye, "X_FC1");
+    cfg.rig.X_FC2 = hand_eye_from_file(a.hand_eye, "X_FC2");
+  }
   cfg.channels.prefix = a.prefix;
   cfg.placement = a.placement == "rack" ? sim::Placement::Rack : a.placement == "pallet" ? sim::Placement::Pallet : sim::Placement::Belt;
   if (!a.station.empty()) {
@@ -65,7 +76,6 @@ int run_sim(const SimArgs& a) {
   }
   const auto start = std::chrono::steady_clock::now();
   long next_report = 1;
-  std::int64_t truth_rows = 0;
   while (!stop_requested() && node.time() < a.duration) {
     warn.tick();
     if (gate) {
@@ -75,10 +85,7 @@ int run_sim(const SimArgs& a) {
       while (lcm.handleTimeout(0) > 0) {
       }
     }
-    if (truth && node.status_published() != truth_rows) {  // at the arm status rate
-      truth->write(node.world());
-      truth_rows = node.status_published();
-    }
+    if (truth && node.steps() % a.truth_every == 0) truth->write(node.world());
     if (!a.fast && !gate)  // free-running against the clock
       std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                 std::chrono::duration<double>(node.time())));
@@ -105,7 +112,12 @@ void add_sim_command(CLI::App& app, int& exit_code) {
                  "belt speed through the run: T:V points (s, m/s), linear in between, the last speed after the last point, "
                  "--belt-speed before the first (e.g. \"0:0.2 10:0.2 12:0.4\")")
       ->delimiter(' ');
-  c->add_option("--truth-out", a->truth_out, "write the ground truth (flange, every part) at the arm status rate to this CSV");
+  c->add_option("--truth-out", a->truth_out, "write the ground truth (flange, every part, the gripper's contacts) to this CSV");
+  c->add_option("--truth-every", a->truth_every, "--truth-out: a sample every this many physics steps (1: every 1 ms step)")
+      ->check(CLI::Range(1, 1000));
+  c->add_option("--camera1", a->camera1, "camera 1 intrinsics and distortion: OpenCV or ROS camera YAML (default: the chapter's)");
+  c->add_option("--camera2", a->camera2, "camera 2 likewise");
+  c->add_option("--hand-eye", a->hand_eye, "calib.yaml with the cameras' X_FC1 and X_FC2 (default: the chapter's rig from --baseline, --focus)");
   c->add_option("--part-spacing", s.part_spacing, "distance between parts, m")->check(CLI::Range(0.12, 2.0));
   c->add_option("--seed", s.seed, "scenario seed (part offsets, image noise)");
   c->add_option("--baseline", a->baseline, "stereo baseline, m")->check(CLI::Range(0.05, 0.6));

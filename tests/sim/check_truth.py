@@ -1,16 +1,18 @@
-"""Checks a `vgrip sim --truth-out` CSV: 250 rows a second per body, and part0 riding the belt at the
-speed given (m/s, along the demo belt's +y) over its last 0.5 s. Prints PASS or what is wrong."""
+"""Checks a `vgrip sim --truth-out` CSV: RATE rows a second per body, and part0 riding the belt at the
+speed given (m/s, along the demo belt's +y) over its last 0.5 s. Prints PASS or what is wrong.
+Usage: check_truth.py FILE SPEED RATE"""
 import csv
 import sys
 
 rows = list(csv.DictReader(open(sys.argv[1])))
 want = float(sys.argv[2])
+rate = float(sys.argv[3])
 flange = [r for r in rows if r["body"] == "flange"]
 part = [r for r in rows if r["body"] == "part0"]
 t_end = float(flange[-1]["t_s"])
 problems = []
-if abs(len(flange) - 250 * t_end) > 2:
-    problems.append("%d flange rows over %.3f s, not 250 a second" % (len(flange), t_end))
+if abs(len(flange) - rate * t_end) > 2:
+    problems.append("%d flange rows over %.3f s, not %g a second" % (len(flange), t_end, rate))
 if len(part) != len(flange):
     problems.append("%d part rows for %d flange rows" % (len(part), len(flange)))
 late = [r for r in part if float(r["t_s"]) >= t_end - 0.5]
