@@ -263,9 +263,9 @@ GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::ui
     m.noise_scaled_sigma = noise_sigma;
   }
   // Two passes: the 2x2 neighbourhood of every pixel's source point as two byte pairs, then the bilinear
-  // blend and noise on contiguous arrays (which the compiler vectorises): twice as fast as one pass. Plain
-  // pointers, since uint8_t output may alias anything and would make the compiler reload every vector's
-  // data pointer on each pixel.
+  // blend and noise over contiguous arrays; measured twice as fast as one pass doing both. Plain pointers,
+  // since uint8_t output may alias anything and would make the compiler reload every vector's data
+  // pointer on each pixel.
   m.top.resize(out.pixels.size());
   m.bottom.resize(out.pixels.size());
   const unsigned char* __restrict src = ideal.bitmap;
