@@ -3,6 +3,8 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include "ceres_pose.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -19,20 +21,8 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-void to_params(const Transform& X, double* p) {
-  const Vec3 w = rotation_log(X.linear());
-  for (int i = 0; i < 3; ++i) {
-    p[i] = w[i];
-    p[3 + i] = X.translation()[i];
-  }
-}
-
-Transform from_params(const double* p) {
-  Transform X = Transform::Identity();
-  X.linear() = rotation_exp(Vec3(p[0], p[1], p[2]));
-  X.translation() = Vec3(p[3], p[4], p[5]);
-  return X;
-}
+using calib_detail::from_params;
+using calib_detail::to_params;
 
 // One corner in one view: p_C = X_hand^-1 * G_k^-1 * X_target * p_T, with the station's robot pose
 // corrected by C = (R(w), v) on the flange side: G_k = X_RF C (eye-in-hand) or (X_RF C)^-1 (eye-to-hand).
@@ -54,25 +44,16 @@ struct CornerCost {
       T d[3];  // X_RF^-1 q
       for (int i = 0; i < 3; ++i) d[i] = q[i] - T(t_RF[i]);
       for (int i = 0; i < 3; ++i) s[i] = T(R_RF(0, i)) * d[0] + T(R_RF(1, i)) * d[1] + T(R_RF(2, i)) * d[2];
-      const T mw[3] = {-corr[0], -corr[1], -corr[2]};
-      for (int i = 0; i < 3; ++i) d[i] = s[i] - corr[3 + i];
-      ceres::AngleAxisRotatePoint(mw, d, q);  // C^-1
+      calib_detail::inverse_transform_point(corr, s, q);  // C^-1
     } else {
       ceres::AngleAxisRotatePoint(corr, q, s);  // C
       for (int i = 0; i < 3; ++i) s[i] += corr[3 + i];
       for (int i = 0; i < 3; ++i)
         q[i] = T(R_RF(i, 0)) * s[0] + T(R_RF(i, 1)) * s[1] + T(R_RF(i, 2)) * s[2] + T(t_RF[i]);
     }
-    T d[3], p_C[3];
-    for (int i = 0; i < 3; ++i) d[i] = q[i] - hand[3 + i];
-    const T mh[3] = {-hand[0], -hand[1], -hand[2]};
-    ceres::AngleAxisRotatePoint(mh, d, p_C);
-    if (!(p_C[2] > T(1e-6))) return false;
-    T u[2];
-    project_plumb_bob(K, D, p_C, u);
-    res[0] = u[0] - T(uv.x());
-    res[1] = u[1] - T(uv.y());
-    return true;
+    T p_C[3];
+    calib_detail::inverse_transform_point(hand, q, p_C);
+    return calib_detail::reprojection_residual(K, D, p_C, uv, res);
   }
 };
 

@@ -1,20 +1,14 @@
 #include <ceres/ceres.h>
-#include <ceres/rotation.h>
 
+#include "ceres_pose.hpp"
 #include "vgrip/calib/rig_calibration.hpp"
-#include "vgrip/camera/projection.hpp"
-#include "vgrip/geometry/rotation.hpp"
 
 namespace vgrip {
 
 namespace {
 
-void to_params(const Transform& X, double* p) {
-  const Vec3 w = rotation_log(X.linear());
-  for (int i = 0; i < 3; ++i) p[i] = w[i], p[3 + i] = X.translation()[i];
-}
-
-Transform from_params(const double* p) { return make_transform(rotation_exp(Vec3(p[0], p[1], p[2])), Vec3(p[3], p[4], p[5])); }
+using calib_detail::from_params;
+using calib_detail::to_params;
 
 // p_C1 = X_C1T p_T (camera 1), p_C2 = X_C1C2^-1 X_C1T p_T (camera 2).
 struct PairCornerCost {
@@ -27,19 +21,10 @@ struct PairCornerCost {
     T pt[3] = {T(p_T.x()), T(p_T.y()), T(p_T.z())}, p[3];
     ceres::AngleAxisRotatePoint(X_C1T, pt, p);
     for (int i = 0; i < 3; ++i) p[i] += X_C1T[3 + i];
-    if (X_C1C2) {
-      T d[3], q[3];
-      for (int i = 0; i < 3; ++i) d[i] = p[i] - X_C1C2[3 + i];
-      const T mw[3] = {-X_C1C2[0], -X_C1C2[1], -X_C1C2[2]};
-      ceres::AngleAxisRotatePoint(mw, d, q);
-      for (int i = 0; i < 3; ++i) p[i] = q[i];
-    }
-    if (!(p[2] > T(1e-6))) return false;
-    T u[2];
-    project_plumb_bob(K, D, p, u);
-    res[0] = u[0] - T(uv.x());
-    res[1] = u[1] - T(uv.y());
-    return true;
+    if (!X_C1C2) return calib_detail::reprojection_residual(K, D, p, uv, res);
+    T q[3];
+    calib_detail::inverse_transform_point(X_C1C2, p, q);
+    return calib_detail::reprojection_residual(K, D, q, uv, res);
   }
 };
 

@@ -72,23 +72,6 @@ TEST_CASE("eye-to-hand datasets calibrate X_RC of both fixed cameras, closed for
   CHECK(rep->rms_mm < 1.0);
 }
 
-TEST_CASE("with a noisy robot, the priors keep the least-squares refinement accurate", "[calib]") {
-  SynthOptions o;
-  o.robot_noise_mm = 0.1;
-  o.robot_noise_deg = 0.01;
-  o.seed = 7;
-  const SynthDataset s = make_synth_dataset(o);
-  const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park);
-  REQUIRE(cf.ok());
-  LsqOptions lo;
-  lo.robot_sigma_mm = 0.1;
-  lo.robot_sigma_deg = 0.01;
-  const LsqResult r = refine_lsq(s.data, cf.calib, lo);
-  REQUIRE(r.ok);
-  CHECK(rot_err_deg(r.calib.X_hand.at("C1"), s.X_FC1) < 0.25);  // measured p95 0.20 deg, 0.68 mm
-  CHECK(trans_err_mm(r.calib.X_hand.at("C1"), s.X_FC1) < 0.8);
-}
-
 TEST_CASE("the chapter's GA improves stereo repeatability over perturbed frames, deterministically", "[calib]") {
   SynthOptions o;
   o.seed = 3;
@@ -234,7 +217,7 @@ TEST_CASE("one camera: the stereo station poses fall back to its own PnP", "[cal
 }
 
 TEST_CASE("robot priors weigh against the corner noise the residuals show, and reach the goal with a noisy robot", "[calib]") {
-  for (unsigned seed = 1; seed <= 4; ++seed) {
+  for (unsigned seed : {1u, 2u, 3u, 4u, 7u}) {
     SynthOptions o;
     o.seed = seed;
     o.robot_noise_mm = 0.1;
