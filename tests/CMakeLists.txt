@@ -110,6 +110,10 @@ if(VGRIP_BUILD_APPS)
     COMMAND sh -c "printf 'belt_sped: 0.3\n' > typo-config.yaml && $<TARGET_FILE:vgrip> sim --config typo-config.yaml --lcm-url memq:// --duration 1 --insecure")
   set_tests_properties("apps: --config refuses a key that is not an option" PROPERTIES
     PASS_REGULAR_EXPRESSION "'belt_sped' is not an option of vgrip sim")
+  add_test(NAME "apps: --config refuses a key that is a mapping with a message, not an abort (a fuzzer find)"
+    COMMAND sh -c "printf '{}: 1\\n' > map-key-config.yaml; $<TARGET_FILE:vgrip> sim --config map-key-config.yaml --lcm-url memq:// --duration 1 --insecure; echo exit $?")
+  set_tests_properties("apps: --config refuses a key that is a mapping with a message, not an abort (a fuzzer find)" PROPERTIES
+    PASS_REGULAR_EXPRESSION "option names must be plain words" FAIL_REGULAR_EXPRESSION "terminate called|exit 134|exit 0")
   add_test(NAME "apps: tracker refuses --replay-out without a log to replay"
     COMMAND vgrip tracker --lcm-url memq:// --replay-out x.lcmlog)
   set_tests_properties("apps: tracker refuses --replay-out without a log to replay" PROPERTIES WILL_FAIL TRUE)

@@ -55,6 +55,8 @@ class YamlConfig : public CLI::Config {
     for (const auto& kv : doc) {
       CLI::ConfigItem item;
       item.parents = parents;
+      // A key that is itself a list or a mapping (`{}: 1`, found by the fuzzer) has no string to give.
+      if (!kv.first.IsScalar()) throw CLI::ConversionError("--config: option names must be plain words, not lists or mappings");
       item.name = kv.first.as<std::string>();
       std::replace(item.name.begin(), item.name.end(), '_', '-');
       if (a->get_option_no_throw("--" + item.name) == nullptr)

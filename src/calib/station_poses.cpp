@@ -28,7 +28,7 @@ struct PairCornerCost {
   }
 };
 
-// Ceres takes a null parameter block for no block: camera 1's corners carry only the station's pose.
+// Camera 1's corners carry only the station's pose: the pair's cost without X_C1C2.
 struct C1Cost {
   PairCornerCost c;
   template <typename T>
