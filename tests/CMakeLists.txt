@@ -83,9 +83,9 @@ if(VGRIP_BUILD_APPS)
     COMMAND sh -c "$<TARGET_FILE:vgrip> sim --lcm-url memq:// --duration 2 --fast --insecure --parts 1 --belt-speed 0.1 --belt-profile '0.5:0.1 1:0.4' --truth-out sim-truth.csv --truth-every 2 && python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim/check_truth.py sim-truth.csv 0.4 500")
   set_tests_properties("apps: sim runs the belt on a profile and writes the ground truth" PROPERTIES
     PASS_REGULAR_EXPRESSION "PASS" TIMEOUT 120)
-  add_test(NAME "apps: sim puts the rig of a calib.yaml on the flange, and refuses one without X_FC2"
-    COMMAND sh -c "$<TARGET_FILE:vgrip> calibrate synth --out sim-rig --baseline 0.33 > /dev/null && $<TARGET_FILE:vgrip> calibrate hand-eye sim-rig/dataset.yaml --out sim-rig/calib.yaml --refine none > /dev/null 2>&1 && $<TARGET_FILE:vgrip> sim --lcm-url memq:// --duration 0.5 --fast --insecure --hand-eye sim-rig/calib.yaml > /dev/null 2>&1 && grep -v X_FC2 sim-rig/calib.yaml > sim-rig/half.yaml && $<TARGET_FILE:vgrip> sim --lcm-url memq:// --duration 0.5 --fast --insecure --hand-eye sim-rig/half.yaml 2>&1 | grep -q 'no X_FC2' && echo RIG-OK")
-  set_tests_properties("apps: sim puts the rig of a calib.yaml on the flange, and refuses one without X_FC2" PROPERTIES
+  add_test(NAME "apps: sim puts the rig of a calib.yaml on the flange, and refuses one without X_FC2 or not a mapping"
+    COMMAND sh -c "$<TARGET_FILE:vgrip> calibrate synth --out sim-rig --baseline 0.33 > /dev/null && $<TARGET_FILE:vgrip> calibrate hand-eye sim-rig/dataset.yaml --out sim-rig/calib.yaml --refine none > /dev/null 2>&1 && $<TARGET_FILE:vgrip> sim --lcm-url memq:// --duration 0.5 --fast --insecure --hand-eye sim-rig/calib.yaml > /dev/null 2>&1 && grep -v X_FC2 sim-rig/calib.yaml > sim-rig/half.yaml && $<TARGET_FILE:vgrip> sim --lcm-url memq:// --duration 0.5 --fast --insecure --hand-eye sim-rig/half.yaml 2>&1 | grep -q 'no X_FC2' && echo 5 > sim-rig/scalar.yaml && $<TARGET_FILE:vgrip> sim --lcm-url memq:// --duration 0.5 --fast --insecure --hand-eye sim-rig/scalar.yaml 2>&1 | grep -q 'a YAML mapping with X_FC1 expected' && echo RIG-OK")
+  set_tests_properties("apps: sim puts the rig of a calib.yaml on the flange, and refuses one without X_FC2 or not a mapping" PROPERTIES
     PASS_REGULAR_EXPRESSION "RIG-OK" TIMEOUT 120)
   add_test(NAME "apps: sim refuses a belt profile whose times do not increase"
     COMMAND vgrip sim --lcm-url memq:// --duration 1 --fast --insecure --belt-profile "1:0.2 0.5:0.3")

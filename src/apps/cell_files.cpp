@@ -22,6 +22,7 @@ Transform hand_eye_from_file(const std::string& path, const std::string& key) {
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(path + ": " + e.what());
   }
+  if (!n.IsMap()) throw std::runtime_error(path + ": a YAML mapping with " + key + " expected (the output of vgrip calibrate hand-eye)");
   if (!n[key] || !n[key].IsSequence() || n[key].size() != 16)
     throw std::runtime_error(path + ": no " + key + " with 16 numbers (the output of vgrip calibrate hand-eye)");
   double m[16];
