@@ -137,7 +137,7 @@ int run_hand_eye(const HandEyeArgs& a) {
       std::cerr << " (robot priors weighed against " << r.pixel_sigma << " px of corner noise"
                 << (a.pixel_sigma > 0 ? ")" : ", estimated)");
     std::cerr << "\n";
-    report["lsq_pixel_sigma"] = r.pixel_sigma;
+    if (r.pixel_sigma > 0) report["lsq_pixel_sigma"] = r.pixel_sigma;
     result = r.calib;
   } else if (a.refine == "ga") {
     GaOptions o;

@@ -171,7 +171,7 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
     ceres::Solve(so, &problem, &summary);
   }
   out.iterations = static_cast<int>(summary.iterations.size());
-  out.pixel_sigma = pixel_sigma;
+  out.pixel_sigma = priors ? pixel_sigma : 0.0;
   if (!summary.IsSolutionUsable()) {
     out.message = "Ceres: " + summary.message;
     return out;

@@ -28,7 +28,7 @@ struct LsqResult {
   bool ok = false;
   std::string message;
   double initial_rms_px = 0, final_rms_px = 0;
-  double pixel_sigma = 0;  ///< the corner noise the priors were weighed against (given or estimated)
+  double pixel_sigma = 0;  ///< the corner noise the priors were weighed against (given or estimated; 0 without priors)
   int iterations = 0;
 };
 LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const LsqOptions& opt = {});
