@@ -541,8 +541,8 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
       say(b);
     }
     if (sim.steps() % 4 == 0) {
-      if (truth) truth->write(sim.world());
       const std::vector<GripperContact> touch = sim.world().gripper_contacts();
+      if (truth) truth->write(sim.world(), touch);
       if (!touch.empty()) {
         if (rep.collision_samples == 0) {
           rep.first_collision = "t = " + std::to_string(t).substr(0, 6) + " s: the gripper touches " + touch.front().with + " (" +

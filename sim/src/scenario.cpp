@@ -46,7 +46,7 @@ TruthLog::TruthLog(const std::string& path) : out_(path), path_(path) {
   out_.precision(9);
 }
 
-void TruthLog::write(const World& w) {
+void TruthLog::write(const World& w, const std::vector<GripperContact>& contacts) {
   const auto row = [&](const std::string& body, const Transform& X, bool held, const std::string& touches, double depth) {
     const Eigen::Quaterniond q(X.linear());
     out_ << w.time() << ',' << body << ',' << X.translation().x() << ',' << X.translation().y() << ',' << X.translation().z()
@@ -54,7 +54,7 @@ void TruthLog::write(const World& w) {
   };
   std::string touches;
   double depth = 0;
-  for (const GripperContact& c : w.gripper_contacts()) {
+  for (const GripperContact& c : contacts) {
     touches += (touches.empty() ? "" : ";") + c.with;
     depth = std::max(depth, c.depth_m);
   }

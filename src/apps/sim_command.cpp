@@ -85,7 +85,7 @@ int run_sim(const SimArgs& a) {
       while (lcm.handleTimeout(0) > 0) {
       }
     }
-    if (truth && node.steps() % a.truth_every == 0) truth->write(node.world());
+    if (truth && node.steps() % a.truth_every == 0) truth->write(node.world(), node.world().gripper_contacts());
     if (!a.fast && !gate)  // free-running against the clock
       std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                 std::chrono::duration<double>(node.time())));

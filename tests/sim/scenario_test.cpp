@@ -54,9 +54,9 @@ TEST_CASE("the truth log writes the flange and every part per sample", "[sim]") 
   const std::string path = (std::filesystem::temp_directory_path() / "vgrip_truth_test.csv").string();
   {
     TruthLog log(path);
-    log.write(w);
+    log.write(w, w.gripper_contacts());
     w.step();
-    log.write(w);
+    log.write(w, w.gripper_contacts());
   }
   std::ifstream f(path);
   std::string line;

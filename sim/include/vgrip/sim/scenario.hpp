@@ -30,7 +30,9 @@ struct BeltProfile {
 class TruthLog {
  public:
   explicit TruthLog(const std::string& path);
-  void write(const World& w);
+  /// One sample: the world now and the gripper body's contacts now (World::gripper_contacts, which the
+  /// caller may need too).
+  void write(const World& w, const std::vector<GripperContact>& contacts);
 
  private:
   std::ofstream out_;
