@@ -68,9 +68,8 @@ std::vector<HandEyeStation> stations_of(const SynthDataset& s, const std::string
   return st;
 }
 
-}  // namespace
-
-void run_calib_bench(const CalibBenchOptions& opt) {
+// The accuracy table over opt.trials seeded trials, stations drawn at random or planned.
+void accuracy_table(const CalibBenchOptions& opt, bool planned) {
   std::map<std::string, Errors> err;
   const std::vector<std::string> order = {"tsai", "park", "daniilidis", "tsai (mono poses)", "park (mono poses)",
                                           "daniilidis (mono poses)", "opencv tsai", "opencv park", "opencv daniilidis",
@@ -78,10 +77,11 @@ void run_calib_bench(const CalibBenchOptions& opt) {
                                           "station X_C1T mono PnP", "station X_C1T stereo"};
   for (int trial = 0; trial < opt.trials; ++trial) {
     if (opt.progress && (trial % 10 == 0 || trial + 1 == opt.trials))
-      std::fprintf(stderr, "bench calib: trial %d/%d\n", trial + 1, opt.trials);
+      std::fprintf(stderr, "bench calib (%s stations): trial %d/%d\n", planned ? "planned" : "random", trial + 1, opt.trials);
     SynthOptions so;
     so.seed = 1000 + trial;
     so.poses = opt.stations;
+    so.planned = planned;
     const SynthDataset s = make_synth_dataset(so);
     std::optional<RigCalibration> park;
     for (HandEyeMethod m : {HandEyeMethod::Tsai, HandEyeMethod::Park, HandEyeMethod::Daniilidis}) {
@@ -144,7 +144,7 @@ void run_calib_bench(const CalibBenchOptions& opt) {
       if (lp.ok) err["lsq robot-noise, no priors"].add(lp.calib.X_hand.at("C1"), sn.X_FC1);
     }
   }
-  std::cout << "accuracy over " << opt.trials << " trials, " << opt.stations
+  std::cout << "\naccuracy over " << opt.trials << " trials, " << opt.stations << (planned ? " planned" : " random")
             << " stations, 0.5 px, fx 2160 px, 8x6 board (errors of X_FC1 and X_FC2 pooled; OpenCV: X_FC1)\n";
   std::cout << "(closed forms on the stereo pair's bundled station poses unless 'mono poses': each camera's own PnP, as OpenCV gets)\n";
   std::cout << std::left << std::setw(28) << "method" << std::right << std::setw(8) << "n" << std::setw(12)
@@ -157,6 +157,14 @@ void run_calib_bench(const CalibBenchOptions& opt) {
               << std::setw(12) << quantile(e.deg, 1.0) << std::setw(12) << quantile(e.mm, 0.5) << std::setw(12)
               << quantile(e.mm, 0.95) << std::setw(12) << quantile(e.mm, 1.0) << "\n";
   }
+}
+
+}  // namespace
+
+void run_calib_bench(const CalibBenchOptions& opt) {
+  std::cout << "stations: random = tilt and roll drawn inside 30 and +-35 deg; planned = plan_board_views at those limits\n";
+  accuracy_table(opt, false);
+  accuracy_table(opt, true);
   // Time per call at 20 stations, vgrip next to OpenCV in the same run.
   SynthOptions so;
   so.poses = 20;

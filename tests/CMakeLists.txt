@@ -25,8 +25,8 @@ vgrip_add_test(stereo SOURCES stereo/triangulation_test.cpp stereo/epipolar_test
 vgrip_add_test(pose SOURCES pose/absolute_orientation_test.cpp pose/pnp_test.cpp
   DEPS vgrip::pose opencv_core opencv_calib3d)
 vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
-vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp
-  DEPS vgrip::calib opencv_core opencv_calib3d)
+vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp calib/station_plan_test.cpp
+  DEPS vgrip::calib opencv_core opencv_calib3d yaml-cpp)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp robot/envelope_test.cpp DEPS vgrip::robot)
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
@@ -72,6 +72,10 @@ if(VGRIP_BUILD_APPS)
   add_test(NAME "apps: calibrate synth then hand-eye"
     COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
       "$<TARGET_FILE:vgrip> calibrate synth --out calib-cli --poses 8 && $<TARGET_FILE:vgrip> calibrate hand-eye calib-cli/dataset.yaml --method all --refine lsq --out calib-cli/calib.yaml --report calib-cli/report.json && grep -q X_FC2 calib-cli/calib.yaml && grep -q repeatability calib-cli/report.json")
+  # plan: the stations for the synthetic rig's cameras and frames, and what it says when the board's frame is missing.
+  add_test(NAME "apps: calibrate plan"
+    COMMAND sh -c "$<TARGET_FILE:vgrip> calibrate synth --out plan-cli --planned > /dev/null && $<TARGET_FILE:vgrip> calibrate plan --camera1 plan-cli/camera1.yaml --camera2 plan-cli/camera2.yaml --hand-eye plan-cli/ground_truth.yaml --out plan-cli/plan.yaml > plan-cli/out.txt && grep -q 'station 15' plan-cli/out.txt && grep -q 'excite all three' plan-cli/out.txt && test $(grep -c 'kuka:' plan-cli/plan.yaml) -eq 15 && grep -q 'c2_015.png' plan-cli/plan.yaml && grep -v X_RT plan-cli/ground_truth.yaml > plan-cli/frames.yaml && ! $<TARGET_FILE:vgrip> calibrate plan --camera1 plan-cli/camera1.yaml --hand-eye plan-cli/frames.yaml --out plan-cli/x.yaml 2> plan-cli/err.txt && grep -q 'no X_RT' plan-cli/err.txt && $<TARGET_FILE:vgrip> calibrate plan --camera1 plan-cli/camera1.yaml --tool1 '{X 58, Y -112, Z 64, A 92.9, B 2.3, C -1.7}' --board '{X 1200, Y -50, Z 20, A 17.2, B 0, C 0}' --stations 6 --out plan-cli/one.yaml > /dev/null && test $(grep -c 'kuka:' plan-cli/one.yaml) -eq 6 && echo PLAN-OK")
+  set_tests_properties("apps: calibrate plan" PROPERTIES PASS_REGULAR_EXPRESSION "PLAN-OK")
   add_test(NAME "apps: calibrate hand-eye refuses a missing dataset"
     COMMAND vgrip calibrate hand-eye does-not-exist.yaml --out x.yaml)
   set_tests_properties("apps: calibrate hand-eye refuses a missing dataset" PROPERTIES WILL_FAIL TRUE)

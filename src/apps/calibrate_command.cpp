@@ -11,8 +11,11 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "cell_files.hpp"
 #include "vgrip/calib/refine.hpp"
+#include "vgrip/calib/station_plan.hpp"
 #include "vgrip/calib/synth.hpp"
+#include "vgrip/camera/camera_io.hpp"
 #include "vgrip/geometry/kuka.hpp"
 
 namespace vgrip::apps {
@@ -22,6 +25,13 @@ namespace {
 struct SynthArgs {
   SynthOptions opt;
   std::string out;
+};
+
+struct PlanArgs {
+  StationPlanOptions opt;
+  ChessboardTarget target{8, 6, 0.012};
+  std::string camera1, camera2, hand_eye, tool1, tool2, board, out;
+  bool eye_to_hand = false;
 };
 
 struct HandEyeArgs {
@@ -36,8 +46,52 @@ int run_synth(const SynthArgs& a) {
   const SynthDataset s = make_synth_dataset(a.opt);
   save_calib_dataset(s.data, (std::filesystem::path(a.out) / "dataset.yaml").string());
   save_ground_truth(s, (std::filesystem::path(a.out) / "ground_truth.yaml").string());
+  for (const auto& [name, cam] : s.data.cameras)
+    save_camera_opencv(cam, (std::filesystem::path(a.out) / ("camera" + name.substr(1) + ".yaml")).string());
   std::cout << "wrote " << a.out << "/dataset.yaml (" << s.data.stations.size() << " stations, "
-            << s.data.cameras.size() << " cameras) and " << a.out << "/ground_truth.yaml\n";
+            << s.data.cameras.size() << " cameras), " << a.out << "/ground_truth.yaml and the camera files\n";
+  return 0;
+}
+
+// A camera's hand frame (X_FC, or X_RC eye-to-hand): a KUKA frame given on the command line, else the key
+// in the hand-eye file.
+Transform hand_frame(const PlanArgs& a, const std::string& cam, const std::string& kuka) {
+  if (!kuka.empty()) return transform_from_kuka(parse_kuka_frame(kuka));
+  if (a.hand_eye.empty()) throw std::invalid_argument("give --hand-eye FILE or --tool" + cam.substr(1) + " for camera " + cam);
+  return hand_eye_from_file(a.hand_eye, (a.eye_to_hand ? "X_R" : "X_F") + cam);
+}
+
+int run_plan(const PlanArgs& a) {
+  CalibDataset d;
+  d.target = a.target;
+  d.cameras["C1"] = load_camera(a.camera1);
+  if (!a.camera2.empty()) d.cameras["C2"] = load_camera(a.camera2);
+  std::map<std::string, Transform> hand{{"C1", hand_frame(a, "C1", a.tool1)}};
+  if (d.cameras.count("C2")) hand["C2"] = hand_frame(a, "C2", a.tool2);
+  const std::string board_key = a.eye_to_hand ? "X_FT" : "X_RT";
+  if (a.board.empty() && a.hand_eye.empty())
+    throw std::invalid_argument("give --board (the board's frame, " + board_key + ") or a --hand-eye file with " + board_key);
+  const Transform X_board = a.board.empty() ? hand_eye_from_file(a.hand_eye, board_key) : transform_from_kuka(parse_kuka_frame(a.board));
+  std::map<std::string, Transform> X_C1C;
+  for (const auto& [cam, X] : hand) X_C1C[cam] = hand.at("C1").inverse() * X;
+  std::vector<Transform> X_RF;
+  for (const Transform& X_C1T : plan_board_views(d.target, d.cameras, X_C1C, a.opt)) {
+    // Eye-in-hand: the flange carries camera 1 to the view of the fixed board; eye-to-hand: it carries the
+    // board to the view of the fixed camera 1.
+    X_RF.push_back(a.eye_to_hand ? hand.at("C1") * X_C1T * X_board.inverse() : X_board * X_C1T.inverse() * hand.at("C1").inverse());
+    d.stations.push_back({X_RF.back(), {}});
+  }
+  save_calib_plan(d, a.out);
+  std::vector<Transform> motion = X_RF;
+  if (a.eye_to_hand)
+    for (Transform& X : motion) X = X.inverse();
+  const StationDiversity div = station_diversity(motion);
+  std::cout << "wrote " << a.out << ": " << X_RF.size() << " stations for " << d.cameras.size()
+            << " camera(s); record the images it names at each, then run vgrip calibrate hand-eye on it\n";
+  for (std::size_t i = 0; i < X_RF.size(); ++i)
+    std::cout << "  station " << (i + 1 < 10 ? " " : "") << i + 1 << "  " << format_kuka_frame(kuka_from_transform(X_RF[i]), 2) << "\n";
+  std::cout << "stations: " << div.advice << "\n";
+  std::cout << "check each pose is reachable and free of collisions before you run it: the plan knows the cameras and the board, not the robot\n";
   return 0;
 }
 
@@ -182,7 +236,29 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   synth->add_option("--baseline", sa->opt.baseline, "stereo baseline, m (0: one camera)")->check(CLI::NonNegativeNumber);
   synth->add_option("--seed", sa->opt.seed, "random seed");
   synth->add_flag("--eye-to-hand", sa->opt.eye_to_hand, "cameras fixed in the cell, board on the flange");
+  synth->add_flag("--planned", sa->opt.planned, "stations as vgrip calibrate plan places them, not drawn at random");
   synth->callback([sa, &exit_code] { exit_code = report_errors("calibrate synth", [&] { return run_synth(*sa); }); });
+
+  auto pa = std::make_shared<PlanArgs>();
+  CLI::App* plan = cal->add_subcommand("plan", "Plan the stations of a calibration: robot poses that excite every rotation axis");
+  plan->add_option("--camera1", pa->camera1, "camera 1 intrinsics and distortion: OpenCV or ROS camera YAML")->required();
+  plan->add_option("--camera2", pa->camera2, "camera 2, the same (stereo: every station sees the board in both)");
+  plan->add_option("--hand-eye", pa->hand_eye,
+                   "nominal hand-eye frames (X_FC1, X_FC2; eye-to-hand X_RC1, X_RC2) and, unless --board, the board's frame "
+                   "(X_RT; X_FT): a calib.yaml or a file of those keys, 16 numbers each");
+  plan->add_option("--tool1", pa->tool1, "camera 1's nominal X_FC1 (X_RC1) as a KUKA frame, mm and deg, instead of --hand-eye");
+  plan->add_option("--tool2", pa->tool2, "camera 2's, the same");
+  plan->add_option("--board", pa->board, "the board's frame X_RT (eye-to-hand: X_FT) as a KUKA frame, mm and deg");
+  plan->add_option("--cols", pa->target.cols, "board: inner corners along x")->check(CLI::Range(2, 100));
+  plan->add_option("--rows", pa->target.rows, "board: inner corners along y")->check(CLI::Range(2, 100));
+  plan->add_option("--square", pa->target.square, "board: square size, m")->check(CLI::PositiveNumber);
+  plan->add_option("--stations", pa->opt.stations, "stations")->check(CLI::Range(3, 200));
+  plan->add_option("--distance", pa->opt.distance, "camera 1 to the board's centre, m")->check(CLI::PositiveNumber);
+  plan->add_option("--max-tilt", pa->opt.max_tilt_deg, "camera axis off the board's normal, deg")->check(CLI::Range(0.0, 79.0));
+  plan->add_option("--max-roll", pa->opt.max_roll_deg, "about the camera axis, deg")->check(CLI::Range(0.0, 180.0));
+  plan->add_flag("--eye-to-hand", pa->eye_to_hand, "cameras fixed in the cell, board on the flange");
+  plan->add_option("--out", pa->out, "the plan: a dataset YAML with KUKA frames and image names")->required();
+  plan->callback([pa, &exit_code] { exit_code = report_errors("calibrate plan", [&] { return run_plan(*pa); }); });
 
   auto ha = std::make_shared<HandEyeArgs>();
   CLI::App* he = cal->add_subcommand("hand-eye", "Calibrate the hand-eye frames of a dataset");

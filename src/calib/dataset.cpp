@@ -2,7 +2,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
@@ -175,8 +177,9 @@ CalibDataset load_calib_dataset(const std::string& path) {
   return d;
 }
 
-void save_calib_dataset(const CalibDataset& d, const std::string& path) {
-  YAML::Emitter out;
+namespace {
+// version, target and cameras, as the dataset format has them; the caller goes on with the stations.
+void emit_rig(YAML::Emitter& out, const CalibDataset& d) {
   out.SetDoublePrecision(12);
   out << YAML::BeginMap << YAML::Key << "version" << YAML::Value << 1;
   out << YAML::Key << "target" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "type" << YAML::Value
@@ -190,7 +193,20 @@ void save_calib_dataset(const CalibDataset& d, const std::string& path) {
         << std::vector<double>{K(0, 0), K(0, 1), K(0, 2), 0, K(1, 1), K(1, 2), 0, 0, 1} << YAML::Key << "dist"
         << YAML::Value << std::vector<double>{c.dist.k1, c.dist.k2, c.dist.p1, c.dist.p2, c.dist.k3} << YAML::EndMap;
   }
-  out << YAML::EndMap << YAML::Key << "stations" << YAML::Value << YAML::BeginSeq;
+  out << YAML::EndMap;
+}
+
+void write_file(const YAML::Emitter& out, const std::string& path, const char* what) {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error(std::string(what) + " " + path + ": cannot write");
+  f << out.c_str() << "\n";
+}
+}  // namespace
+
+void save_calib_dataset(const CalibDataset& d, const std::string& path) {
+  YAML::Emitter out;
+  emit_rig(out, d);
+  out << YAML::Key << "stations" << YAML::Value << YAML::BeginSeq;
   for (const CalibStation& s : d.stations) {
     out << YAML::BeginMap << YAML::Key << "X_RF" << YAML::Value << YAML::Flow << row_major(s.X_RF);
     out << YAML::Key << "pixels" << YAML::Value << YAML::BeginMap;
@@ -202,9 +218,32 @@ void save_calib_dataset(const CalibDataset& d, const std::string& path) {
     out << YAML::EndMap << YAML::EndMap;
   }
   out << YAML::EndSeq << YAML::EndMap;
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("dataset " + path + ": cannot write");
-  f << out.c_str() << "\n";
+  write_file(out, path, "dataset");
+}
+
+void save_calib_plan(const CalibDataset& d, const std::string& path) {
+  YAML::Emitter out;
+  emit_rig(out, d);
+  out << YAML::Key << "stations" << YAML::Value << YAML::BeginSeq;
+  for (std::size_t i = 0; i < d.stations.size(); ++i) {
+    const KukaFrame k = kuka_from_transform(d.stations[i].X_RF);
+    out << YAML::BeginMap << YAML::Key << "kuka" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    out.SetDoublePrecision(10);
+    for (const auto& [key, v] : {std::pair{"x", k.x_mm}, {"y", k.y_mm}, {"z", k.z_mm}, {"a", k.a_deg}, {"b", k.b_deg}, {"c", k.c_deg}})
+      out << YAML::Key << key << YAML::Value << v;
+    out.SetDoublePrecision(12);
+    out << YAML::EndMap << YAML::Key << "images" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    char file[64];
+    for (const auto& [cam, c] : d.cameras) {
+      std::string lower = cam;
+      for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      std::snprintf(file, sizeof file, "images/%s_%03zu.png", lower.c_str(), i + 1);
+      out << YAML::Key << cam << YAML::Value << file;
+    }
+    out << YAML::EndMap << YAML::EndMap;
+  }
+  out << YAML::EndSeq << YAML::EndMap;
+  write_file(out, path, "plan");
 }
 
 }  // namespace vgrip

@@ -7,26 +7,13 @@
 #include <random>
 #include <stdexcept>
 
+#include "vgrip/calib/station_plan.hpp"
 #include "vgrip/geometry/rotation.hpp"
 
 namespace vgrip {
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
-
-// Camera frame at `eye` looking at `target` (z forward), rolled about its axis by `roll`.
-Transform look_at(const Vec3& eye, const Vec3& target, double roll) {
-  const Vec3 z = (target - eye).normalized();
-  Vec3 x = z.cross(Vec3::UnitZ());
-  if (x.norm() < 1e-6) x = Vec3::UnitX();
-  x.normalize();
-  const Vec3 y = z.cross(x);
-  Mat3 R;
-  R.col(0) = x;
-  R.col(1) = y;
-  R.col(2) = z;
-  return make_transform(R * Eigen::AngleAxisd(roll, Vec3::UnitZ()).toRotationMatrix(), eye);
-}
 
 PinholeCamera chapter_camera(double fx, double fy, double cx, double cy, const Distortion& d) {
   PinholeCamera c;
@@ -64,21 +51,32 @@ SynthDataset make_synth_dataset(const SynthOptions& opt) {
   s.X_RC2 = s.X_RC1 * (s.X_FC1.inverse() * s.X_FC2);
   s.X_FT = make_transform(rotation_from_euler_zyx({0.2, 0.0, M_PI}), Vec3(-0.03, 0.02, 0.09));
   const std::vector<Vec3> corners = d.target.corners();
-  const Vec3 centre_T(0.5 * (d.target.cols - 1) * d.target.square, 0.5 * (d.target.rows - 1) * d.target.square, 0.0);
+  std::vector<Transform> planned;
+  if (opt.planned) {
+    StationPlanOptions po;
+    po.stations = opt.poses;
+    po.distance = opt.distance;
+    po.max_tilt_deg = opt.max_tilt_deg;
+    po.max_roll_deg = opt.max_roll_deg;
+    std::map<std::string, Transform> X_C1C{{"C1", Transform::Identity()}};
+    if (d.cameras.count("C2")) X_C1C["C2"] = s.X_FC1.inverse() * s.X_FC2;
+    planned = plan_board_views(d.target, d.cameras, X_C1C, po);
+  }
   int attempts = 0;
   while (static_cast<int>(d.stations.size()) < opt.poses) {
     if (++attempts > 100000) throw std::runtime_error("synth: cannot place stations that see the board");
-    const double tilt = opt.max_tilt_deg * kDeg * std::sqrt(std::abs(uni(rng)));
-    const double az = M_PI * uni(rng);
-    const double roll = opt.max_roll_deg * kDeg * uni(rng);
-    const Vec3 centre_R = s.X_RT * centre_T;
-    const Vec3 dir(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), std::cos(tilt));
-    const double dist = opt.distance * (1.0 + 0.08 * uni(rng));
-    // Camera 2 converges on camera 1's axis at `distance`, so both see the board centre.
-    const Transform X_RC1 = look_at(centre_R + dist * (s.X_RT.linear() * dir), centre_R, roll);
+    Transform X_C1T;
+    if (opt.planned) {
+      X_C1T = planned[d.stations.size()];
+    } else {
+      const double tilt = opt.max_tilt_deg * kDeg * std::sqrt(std::abs(uni(rng)));
+      const double az = M_PI * uni(rng);
+      const double roll = opt.max_roll_deg * kDeg * uni(rng);
+      X_C1T = board_view(d.target, tilt, az, roll, opt.distance * (1.0 + 0.08 * uni(rng)));
+    }
+    const Transform X_RC1 = s.X_RT * X_C1T.inverse();
     // Eye-in-hand: the flange carries the camera there. Eye-to-hand: the same view of the board, made by
     // the flange carrying the board in front of the fixed camera.
-    const Transform X_C1T = X_RC1.inverse() * s.X_RT;
     const Transform X_RF = opt.eye_to_hand ? s.X_RC1 * X_C1T * s.X_FT.inverse() : X_RC1 * s.X_FC1.inverse();
     CalibStation st;
     bool c1_ok = true;

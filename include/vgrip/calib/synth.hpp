@@ -16,6 +16,7 @@ struct SynthOptions {
   double baseline = 0.22;      ///< metres; 0 for one camera
   double distance = 0.45;      ///< camera to board centre
   double max_tilt_deg = 30, max_roll_deg = 35;
+  bool planned = false;        ///< stations from plan_board_views (station_plan.hpp), not drawn at random
   bool eye_to_hand = false;    ///< cameras fixed in the cell, board on the flange
   unsigned seed = 1;
 };

@@ -1,0 +1,38 @@
+// Where to put the cameras for a hand-eye calibration. Views drawn at random inside the allowed tilt
+// and roll leave some rotation axes and depths weakly excited; a planned set uses the limits in every
+// direction and a range of distances (in `vgrip bench calib` it halves the closed forms' p95 error
+// and cuts the refinement's by a third for the same 15 stations).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "vgrip/calib/dataset.hpp"
+
+namespace vgrip {
+
+/// Board pose in a camera that looks at the board's centre from `distance` (m), its axis `tilt` (rad)
+/// off the board's normal towards `azimuth` (rad, about the normal from the board's x axis), rolled by
+/// `roll` (rad) about its own axis. Roll 0: the camera's x axis lies in the board's plane.
+Transform board_view(const ChessboardTarget& target, double tilt, double azimuth, double roll, double distance);
+
+struct StationPlanOptions {
+  int stations = 15;
+  double distance = 0.45;      ///< camera 1 to the board's centre, m
+  double depth_spread = 0.08;  ///< the distance varies by +- this fraction
+  double max_tilt_deg = 30;    ///< camera axis off the board's normal
+  double max_roll_deg = 35;    ///< about the camera axis
+};
+
+/// Board poses in camera 1 (X_C1T), one per station: camera 1 on the cone of max tilt about the board's
+/// normal, azimuths a golden angle apart, roll cycling -max, 0, +max and distance cycling over
+/// +-depth_spread (periods 3 and 5, so every roll meets every depth). A view where some camera does not
+/// see every corner 2 px inside its image is pulled in: its tilt and roll shrink by 3 % until it does.
+/// `X_C1C` holds each camera's pose in camera 1 (C1 itself: identity).
+/// Throws std::invalid_argument on bad options, std::runtime_error naming the station and camera when
+/// no view of it sees the whole board.
+std::vector<Transform> plan_board_views(const ChessboardTarget& target, const std::map<std::string, PinholeCamera>& cameras,
+                                        const std::map<std::string, Transform>& X_C1C, const StationPlanOptions& opt);
+
+}  // namespace vgrip

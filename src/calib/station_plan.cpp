@@ -1,0 +1,70 @@
+#include "vgrip/calib/station_plan.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace vgrip {
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+constexpr double kGoldenAngle = 2.39996322972865332;  // pi (3 - sqrt 5)
+}  // namespace
+
+Transform board_view(const ChessboardTarget& t, double tilt, double azimuth, double roll, double distance) {
+  const Vec3 centre(0.5 * (t.cols - 1) * t.square, 0.5 * (t.rows - 1) * t.square, 0.0);
+  const Vec3 dir(std::sin(tilt) * std::cos(azimuth), std::sin(tilt) * std::sin(azimuth), std::cos(tilt));
+  const Vec3 z = -dir;  // the camera looks from above the board at its centre
+  // x in the board's plane; straight above the board any such x does, y completes the frame exactly.
+  Vec3 x = z.cross(Vec3::UnitZ());
+  if (x.norm() < 1e-6) x = z.cross(Vec3::UnitY());
+  x.normalize();
+  Mat3 R_TC;
+  R_TC.col(0) = x;
+  R_TC.col(1) = z.cross(x);
+  R_TC.col(2) = z;
+  const Transform X_TC = make_transform(R_TC * Eigen::AngleAxisd(roll, Vec3::UnitZ()).toRotationMatrix(), centre + distance * dir);
+  return X_TC.inverse();
+}
+
+std::vector<Transform> plan_board_views(const ChessboardTarget& target, const std::map<std::string, PinholeCamera>& cameras,
+                                        const std::map<std::string, Transform>& X_C1C, const StationPlanOptions& opt) {
+  if (opt.stations < 1 || !(opt.distance > 0) || !(opt.depth_spread >= 0 && opt.depth_spread < 1) ||
+      !(opt.max_tilt_deg >= 0 && opt.max_tilt_deg < 80) || !(opt.max_roll_deg >= 0 && opt.max_roll_deg <= 180))
+    throw std::invalid_argument("station plan: stations >= 1, distance > 0, depth spread in [0, 1), tilt in [0, 80) deg, roll in [0, 180] deg");
+  if (target.cols < 2 || target.rows < 2 || !(target.square > 0)) throw std::invalid_argument("station plan: a board of at least 2x2 corners");
+  if (!cameras.count("C1")) throw std::invalid_argument("station plan: needs camera C1");
+  for (const auto& [name, cam] : cameras)
+    if (!X_C1C.count(name)) throw std::invalid_argument("station plan: no pose in C1 for camera " + name);
+  const std::vector<Vec3> corners = target.corners();
+  std::vector<Transform> views;
+  for (int i = 0; i < opt.stations; ++i) {
+    const double az = kGoldenAngle * i;
+    const double roll = opt.max_roll_deg * kDeg * ((i % 3) - 1);
+    const double dist = opt.distance * (1.0 + opt.depth_spread * std::cos(2.0 * M_PI * (i % 5) / 5.0));
+    std::string blind;
+    bool placed = false;
+    for (double shrink = 1.0; shrink > 0.1 && !placed; shrink *= 0.97) {
+      const Transform X_C1T = board_view(target, shrink * opt.max_tilt_deg * kDeg, az, shrink * roll, dist);
+      placed = true;
+      for (const auto& [name, cam] : cameras) {
+        const Transform X_CT = X_C1C.at(name).inverse() * X_C1T;
+        for (const Vec3& p : corners) {
+          const auto u = cam.project(X_CT * p);
+          if (!u || !cam.in_image(*u, 2.0)) {
+            placed = false;
+            blind = name;
+            break;
+          }
+        }
+        if (!placed) break;
+      }
+      if (placed) views.push_back(X_C1T);
+    }
+    if (!placed)
+      throw std::runtime_error("station plan: station " + std::to_string(i + 1) + ": camera " + blind + " cannot see the whole board at " +
+                               std::to_string(dist) + " m, even with tilt and roll cut to a tenth");
+  }
+  return views;
+}
+
+}  // namespace vgrip

@@ -1,0 +1,133 @@
+#include <yaml-cpp/yaml.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+
+#include "vgrip/calib/refine.hpp"
+#include "vgrip/calib/station_plan.hpp"
+#include "vgrip/calib/synth.hpp"
+#include "vgrip/geometry/kuka.hpp"
+#include "vgrip/geometry/rotation.hpp"
+
+using namespace vgrip;
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+double rot_err_deg(const Transform& a, const Transform& b) { return rotation_distance(a.linear(), b.linear()) / kDeg; }
+
+std::map<std::string, Transform> pair_in_c1(const SynthDataset& s) {
+  return {{"C1", Transform::Identity()}, {"C2", s.X_FC1.inverse() * s.X_FC2}};
+}
+}  // namespace
+
+TEST_CASE("a station plan sees the whole board in both cameras and goes to the tilt limit all around", "[calib]") {
+  const SynthDataset s = make_synth_dataset(SynthOptions{});
+  const StationPlanOptions po;
+  const std::vector<Transform> views = plan_board_views(s.data.target, s.data.cameras, pair_in_c1(s), po);
+  REQUIRE(views.size() == 15);
+  const Vec3 centre(3.5 * 0.012, 2.5 * 0.012, 0);
+  int at_limit = 0;
+  Vec2 mean_dir = Vec2::Zero();
+  std::vector<Transform> X_RF;
+  for (const Transform& X_C1T : views) {
+    for (const auto& [name, cam] : s.data.cameras)
+      for (const Vec3& p : s.data.target.corners()) {
+        const auto u = cam.project(pair_in_c1(s).at(name).inverse() * X_C1T * p);
+        REQUIRE(u);
+        CHECK(cam.in_image(*u, 2.0));
+      }
+    const Transform X_TC = X_C1T.inverse();
+    // Camera 1 looks at the board's centre from 0.45 m +- 8 %, at most 30 deg off the board's normal.
+    const Vec3 to_centre = centre - X_TC.translation();
+    CHECK(to_centre.normalized().dot(X_TC.linear().col(2)) == Approx(1.0).margin(1e-12));
+    CHECK(to_centre.norm() >= 0.45 * 0.92 - 1e-9);
+    CHECK(to_centre.norm() <= 0.45 * 1.08 + 1e-9);
+    const double tilt = std::acos(-X_TC.linear().col(2).z()) / kDeg;
+    CHECK(tilt <= 30 + 1e-9);
+    if (tilt > 30 - 1e-6) ++at_limit;
+    mean_dir += X_TC.translation().head<2>() - centre.head<2>();
+    X_RF.push_back(s.X_RT * X_TC * s.X_FC1.inverse());
+  }
+  CHECK(at_limit >= 10);  // measured: 12 of 15 at 30 deg; the rest pulled in to keep camera 2 on the board
+  CHECK(mean_dir.norm() / 15 < 0.05);  // the views surround the board (each is 0.2 m off its normal)
+  const StationDiversity div = station_diversity(X_RF);
+  CHECK(div.adequate);
+  CHECK(div.axis_strength_deg.minCoeff() > 10);
+}
+
+TEST_CASE("planned stations calibrate the same rig better than stations drawn at random", "[calib]") {
+  double park_random = 0, park_planned = 0, lsq_random = 0, lsq_planned = 0, lsq_planned_worst = 0;
+  const int seeds = 20;
+  for (unsigned seed = 1; seed <= seeds; ++seed) {
+    for (bool planned : {false, true}) {
+      SynthOptions o;
+      o.seed = seed;
+      o.planned = planned;
+      const SynthDataset s = make_synth_dataset(o);
+      const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park);
+      REQUIRE(cf.ok());
+      const LsqResult l = refine_lsq(s.data, cf.calib);
+      REQUIRE(l.ok);
+      for (const char* cam : {"C1", "C2"}) {
+        const Transform& gt = std::string(cam) == "C1" ? s.X_FC1 : s.X_FC2;
+        (planned ? park_planned : park_random) += rot_err_deg(cf.calib.X_hand.at(cam), gt) / (2 * seeds);
+        (planned ? lsq_planned : lsq_random) += rot_err_deg(l.calib.X_hand.at(cam), gt) / (2 * seeds);
+        if (planned) lsq_planned_worst = std::max(lsq_planned_worst, rot_err_deg(l.calib.X_hand.at(cam), gt));
+      }
+    }
+  }
+  INFO("mean rotation error over " << seeds << " seeds, random -> planned: park " << park_random << " -> " << park_planned << " deg, lsq "
+                                                                     << lsq_random << " -> " << lsq_planned << " deg");
+  CHECK(park_planned < 0.75 * park_random);
+  CHECK(lsq_planned < 0.85 * lsq_random);  // measured 0.73x (park 0.52x)
+  CHECK(lsq_planned_worst < 0.1);  // the goal's p95; `vgrip bench calib` planned: p95 0.075 deg over 100 trials
+}
+
+TEST_CASE("a plan names the station and camera that cannot see the board, and refuses bad options", "[calib]") {
+  const SynthDataset s = make_synth_dataset(SynthOptions{});
+  ChessboardTarget big = s.data.target;
+  big.square = 0.04;  // 0.28 m wide: more than the view at 0.45 m
+  try {
+    plan_board_views(big, s.data.cameras, pair_in_c1(s), StationPlanOptions{});
+    FAIL("no error");
+  } catch (const std::runtime_error& e) {
+    CHECK(std::string(e.what()).find("station 1: camera C") != std::string::npos);
+  }
+  StationPlanOptions bad;
+  bad.max_tilt_deg = NAN;
+  CHECK_THROWS_AS(plan_board_views(s.data.target, s.data.cameras, pair_in_c1(s), bad), std::invalid_argument);
+  bad = StationPlanOptions{};
+  bad.stations = 0;
+  CHECK_THROWS_AS(plan_board_views(s.data.target, s.data.cameras, pair_in_c1(s), bad), std::invalid_argument);
+  CHECK_THROWS_AS(plan_board_views(s.data.target, s.data.cameras, {{"C1", Transform::Identity()}}, StationPlanOptions{}),
+                  std::invalid_argument);  // no pose for C2
+}
+
+TEST_CASE("a plan file holds the KUKA frames to jog to and the images to record, in the dataset format", "[calib]") {
+  SynthOptions o;
+  o.planned = true;
+  const SynthDataset s = make_synth_dataset(o);
+  const std::string dir = (std::filesystem::temp_directory_path() / "vgrip_calib_plan").string();
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/plan.yaml";
+  save_calib_plan(s.data, path);
+  const YAML::Node n = YAML::LoadFile(path);
+  REQUIRE(n["stations"].size() == 15);
+  for (std::size_t i = 0; i < 15; ++i) {
+    const YAML::Node k = n["stations"][i]["kuka"];
+    const Transform X = transform_from_kuka({k["x"].as<double>(), k["y"].as<double>(), k["z"].as<double>(), k["a"].as<double>(),
+                                             k["b"].as<double>(), k["c"].as<double>()});
+    CHECK((X.translation() - s.data.stations[i].X_RF.translation()).norm() < 1e-8);
+    CHECK(rotation_distance(X.linear(), s.data.stations[i].X_RF.linear()) < 1e-8);
+  }
+  CHECK(n["stations"][0]["images"]["C1"].as<std::string>() == "images/c1_001.png");
+  CHECK(n["stations"][14]["images"]["C2"].as<std::string>() == "images/c2_015.png");
+  // The dataset reader takes it as a dataset: it goes on to the images, which are not recorded yet.
+  try {
+    load_calib_dataset(path);
+    FAIL("no error");
+  } catch (const std::runtime_error& e) {
+    CHECK(std::string(e.what()).find("c1_001.png") != std::string::npos);
+  }
+}
