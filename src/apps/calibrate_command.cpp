@@ -72,15 +72,8 @@ int run_plan(const PlanArgs& a) {
   if (a.board.empty() && a.hand_eye.empty())
     throw std::invalid_argument("give --board (the board's frame, " + board_key + ") or a --hand-eye file with " + board_key);
   const Transform X_board = a.board.empty() ? hand_eye_from_file(a.hand_eye, board_key) : transform_from_kuka(parse_kuka_frame(a.board));
-  std::map<std::string, Transform> X_C1C;
-  for (const auto& [cam, X] : hand) X_C1C[cam] = hand.at("C1").inverse() * X;
-  std::vector<Transform> X_RF;
-  for (const Transform& X_C1T : plan_board_views(d.target, d.cameras, X_C1C, a.opt)) {
-    // Eye-in-hand: the flange carries camera 1 to the view of the fixed board; eye-to-hand: it carries the
-    // board to the view of the fixed camera 1.
-    X_RF.push_back(a.eye_to_hand ? hand.at("C1") * X_C1T * X_board.inverse() : X_board * X_C1T.inverse() * hand.at("C1").inverse());
-    d.stations.push_back({X_RF.back(), {}});
-  }
+  const std::vector<Transform> X_RF = plan_stations(d.target, d.cameras, hand, X_board, a.eye_to_hand, a.opt);
+  for (const Transform& X : X_RF) d.stations.push_back({X, {}});
   save_calib_plan(d, a.out);
   std::vector<Transform> motion = X_RF;
   if (a.eye_to_hand)

@@ -67,4 +67,16 @@ std::vector<Transform> plan_board_views(const ChessboardTarget& target, const st
   return views;
 }
 
+std::vector<Transform> plan_stations(const ChessboardTarget& target, const std::map<std::string, PinholeCamera>& cameras,
+                                     const std::map<std::string, Transform>& hand, const Transform& board, bool eye_to_hand,
+                                     const StationPlanOptions& opt) {
+  if (!hand.count("C1")) throw std::invalid_argument("station plan: needs camera C1's hand-eye frame");
+  std::map<std::string, Transform> X_C1C;
+  for (const auto& [cam, X] : hand) X_C1C[cam] = hand.at("C1").inverse() * X;
+  std::vector<Transform> X_RF;
+  for (const Transform& X_C1T : plan_board_views(target, cameras, X_C1C, opt))
+    X_RF.push_back(eye_to_hand ? hand.at("C1") * X_C1T * board.inverse() : board * X_C1T.inverse() * hand.at("C1").inverse());
+  return X_RF;
+}
+
 }  // namespace vgrip

@@ -51,33 +51,32 @@ SynthDataset make_synth_dataset(const SynthOptions& opt) {
   s.X_RC2 = s.X_RC1 * (s.X_FC1.inverse() * s.X_FC2);
   s.X_FT = make_transform(rotation_from_euler_zyx({0.2, 0.0, M_PI}), Vec3(-0.03, 0.02, 0.09));
   const std::vector<Vec3> corners = d.target.corners();
-  std::vector<Transform> planned;
+  std::vector<Transform> planned;  // X_RF
   if (opt.planned) {
     StationPlanOptions po;
     po.stations = opt.poses;
     po.distance = opt.distance;
     po.max_tilt_deg = opt.max_tilt_deg;
     po.max_roll_deg = opt.max_roll_deg;
-    std::map<std::string, Transform> X_C1C{{"C1", Transform::Identity()}};
-    if (d.cameras.count("C2")) X_C1C["C2"] = s.X_FC1.inverse() * s.X_FC2;
-    planned = plan_board_views(d.target, d.cameras, X_C1C, po);
+    std::map<std::string, Transform> hand;
+    for (const auto& [name, cam] : d.cameras) hand[name] = s.hand(name);
+    planned = plan_stations(d.target, d.cameras, hand, s.target(), opt.eye_to_hand, po);
   }
   int attempts = 0;
   while (static_cast<int>(d.stations.size()) < opt.poses) {
     if (++attempts > 100000) throw std::runtime_error("synth: cannot place stations that see the board");
-    Transform X_C1T;
+    Transform X_RF;
     if (opt.planned) {
-      X_C1T = planned[d.stations.size()];
+      X_RF = planned[d.stations.size()];
     } else {
       const double tilt = opt.max_tilt_deg * kDeg * std::sqrt(std::abs(uni(rng)));
       const double az = M_PI * uni(rng);
       const double roll = opt.max_roll_deg * kDeg * uni(rng);
-      X_C1T = board_view(d.target, tilt, az, roll, opt.distance * (1.0 + 0.08 * uni(rng)));
+      const Transform X_C1T = board_view(d.target, tilt, az, roll, opt.distance * (1.0 + 0.08 * uni(rng)));
+      // Eye-in-hand: the flange carries camera 1 to that view of the board. Eye-to-hand: the same view,
+      // made by the flange carrying the board in front of the fixed camera.
+      X_RF = opt.eye_to_hand ? s.X_RC1 * X_C1T * s.X_FT.inverse() : s.X_RT * X_C1T.inverse() * s.X_FC1.inverse();
     }
-    const Transform X_RC1 = s.X_RT * X_C1T.inverse();
-    // Eye-in-hand: the flange carries the camera there. Eye-to-hand: the same view of the board, made by
-    // the flange carrying the board in front of the fixed camera.
-    const Transform X_RF = opt.eye_to_hand ? s.X_RC1 * X_C1T * s.X_FT.inverse() : X_RC1 * s.X_FC1.inverse();
     CalibStation st;
     bool c1_ok = true;
     for (const auto& [name, cam] : d.cameras) {

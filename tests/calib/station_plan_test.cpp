@@ -131,3 +131,25 @@ TEST_CASE("a plan file holds the KUKA frames to jog to and the images to record,
     CHECK(std::string(e.what()).find("c1_001.png") != std::string::npos);
   }
 }
+
+TEST_CASE("eye-to-hand: the plan carries the board to each view of the fixed cameras, and the rig calibrates from it", "[calib]") {
+  SynthOptions o;
+  o.eye_to_hand = true;
+  o.planned = true;
+  const SynthDataset s = make_synth_dataset(o);
+  REQUIRE(s.data.stations.size() == 15);
+  const std::vector<Transform> views =
+      plan_board_views(s.data.target, s.data.cameras, {{"C1", Transform::Identity()}, {"C2", s.X_RC1.inverse() * s.X_RC2}}, {});
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    CHECK(s.data.stations[i].pixels.size() == 2);  // both cameras saw every corner
+    const Transform X_C1T = s.X_RC1.inverse() * s.data.stations[i].X_RF * s.X_FT;
+    CHECK((X_C1T.translation() - views[i].translation()).norm() < 1e-12);
+    CHECK(rotation_distance(X_C1T.linear(), views[i].linear()) < 1e-12);
+  }
+  const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park, true);
+  REQUIRE(cf.ok());
+  const LsqResult l = refine_lsq(s.data, cf.calib);
+  REQUIRE(l.ok);
+  CHECK(rot_err_deg(l.calib.X_hand.at("C1"), s.X_RC1) < 0.1);
+  CHECK((l.calib.X_hand.at("C1").translation() - s.X_RC1.translation()).norm() < 0.5e-3);
+}

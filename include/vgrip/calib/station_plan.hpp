@@ -35,4 +35,11 @@ struct StationPlanOptions {
 std::vector<Transform> plan_board_views(const ChessboardTarget& target, const std::map<std::string, PinholeCamera>& cameras,
                                         const std::map<std::string, Transform>& X_C1C, const StationPlanOptions& opt);
 
+/// The plan as robot poses, X_RF per station. Eye-in-hand: `hand` holds each camera's X_FC and `board`
+/// is X_RT; the flange carries camera 1 to each view of the fixed board. Eye-to-hand: `hand` holds X_RC
+/// and `board` is X_FT; the flange carries the board to each view of the fixed camera 1.
+std::vector<Transform> plan_stations(const ChessboardTarget& target, const std::map<std::string, PinholeCamera>& cameras,
+                                     const std::map<std::string, Transform>& hand, const Transform& board, bool eye_to_hand,
+                                     const StationPlanOptions& opt);
+
 }  // namespace vgrip
