@@ -138,7 +138,7 @@ vgrip_add_module(msgs
   SOURCES src/msgs/wire.cpp src/msgs/convert.cpp src/msgs/log_recorder.cpp src/msgs/auth.cpp src/msgs/relay.cpp ${VGRIP_GEN_HEADERS}
   PUBLIC_DEPS vgrip::geometry vgrip::camera vgrip::robot PkgConfig::LCM
   PRIVATE_DEPS OpenSSL::Crypto)
-target_include_directories(vgrip_msgs PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
+target_include_directories(vgrip_msgs SYSTEM PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
 add_dependencies(vgrip_msgs vgrip_lcm_headers)
 vgrip_add_module(nodes
   SOURCES src/nodes/health.cpp src/nodes/inbox.cpp src/nodes/tracker_node.cpp src/nodes/planner_node.cpp

@@ -12,7 +12,7 @@ install(DIRECTORY include/vgrip/sim DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vgri
 
 # The conveyor demo: the cell, teaching, the run, its report and pictures.
 find_package(nlohmann_json 3 REQUIRED)
-add_library(vgrip_demo src/conveyor_demo.cpp src/demo_drawing.cpp src/demo_buses.cpp)
+add_library(vgrip_demo src/conveyor_demo.cpp src/demo_drawing.cpp src/demo_buses.cpp src/demo_pictures.cpp)
 add_library(vgrip::demo ALIAS vgrip_demo)
 set_target_properties(vgrip_demo PROPERTIES EXPORT_NAME demo)
 target_link_libraries(vgrip_demo PUBLIC vgrip::sim PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio

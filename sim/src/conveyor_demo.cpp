@@ -20,6 +20,7 @@
 
 #include "demo_buses.hpp"
 #include "demo_drawing.hpp"
+#include "demo_pictures.hpp"
 #include "vgrip/camera/camera_io.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/log_recorder.hpp"
@@ -60,6 +61,56 @@ double pos_err_mm(const Transform& A, const Transform& B) { return (A.translatio
 double rot_err_deg(const Transform& A, const Transform& B) { return rotation_distance(A.linear(), B.linear()) * 180 / M_PI; }
 
 nlohmann::json stats_json(const Stats& s) { return {{"median", s.median}, {"p95", s.p95}, {"max", s.max}}; }
+
+// The tracker and planner of a one-process run: restarts kill them and start them again; what a killed
+// node had counted is kept.
+struct DemoNodes {
+  DemoNodes(lcm::LCM& tbus, lcm::LCM& pbus, nodes::TrackerNodeConfig tc, nodes::PlannerNodeConfig pc)
+      : tracker_bus(tbus), planner_bus(pbus), tracker_cfg(std::move(tc)), planner_cfg(std::move(pc)) {}
+  lcm::LCM &tracker_bus, &planner_bus;
+  nodes::TrackerNodeConfig tracker_cfg;
+  nodes::PlannerNodeConfig planner_cfg;
+  std::unique_ptr<nodes::TrackerNode> tracker;
+  std::unique_ptr<nodes::PlannerNode> planner;
+  int refused = 0, holds = 0, resent = 0;
+  std::int64_t rejected = 0;
+  std::vector<double> latencies;
+
+  void start(const std::string& node) {
+    if (node == "tracker") tracker = std::make_unique<nodes::TrackerNode>(tracker_bus, tracker_cfg);
+    else planner = std::make_unique<nodes::PlannerNode>(planner_bus, planner_cfg);
+  }
+  void kill(const std::string& node) {
+    if (node == "tracker" && tracker) {
+      rejected += tracker->health().rejected_count();
+      tracker.reset();
+    } else if (node == "planner" && planner) {
+      refused += planner->refused();
+      holds += planner->watchdog_holds();
+      resent += planner->resent();
+      rejected += planner->health().rejected_count();
+      latencies.insert(latencies.end(), planner->latency_ms().begin(), planner->latency_ms().end());
+      planner.reset();
+    }
+  }
+};
+
+// A closing of the jaws scored against the part's true grip pose: the nearest of its symmetric twins
+// (the planner may grip it turned), whose turn about the part's z is returned in `turn`.
+PartOutcome score_close(const GripperClose& c, const nodes::TaughtCell& taught, const Transform& X_WGa_true, double& turn) {
+  PartOutcome o;
+  o.part = c.part;
+  double best_deg = 1e9;
+  for (int k = 0; k < taught.symmetry; ++k) {
+    const double a = 2 * M_PI * k / taught.symmetry;
+    const Transform X = c.X_RW * make_transform(rotation_exp(Vec3(0, 0, a)), Vec3::Zero()) * X_WGa_true;
+    if (rot_err_deg(c.X_RG, X) < best_deg) best_deg = rot_err_deg(c.X_RG, X), o.grasp_error_mm = pos_err_mm(c.X_RG, X), turn = a;
+  }
+  o.grasp_error_deg = best_deg;
+  o.t_grasp_s = c.utime * 1e-6;
+  o.blind_s = (c.utime - c.features_utime) * 1e-6;
+  return o;
+}
 }  // namespace
 
 Stats Stats::of(std::vector<double> v) {
@@ -313,33 +364,13 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   SimNode sim(buses.sim(), sc);
   buses.join(sc.channels, cfg.seed * 7919u, [&sim] { return sim.time(); });
   // In one process all three nodes; with node = Sim the tracker and planner are other processes.
-  std::unique_ptr<nodes::TrackerNode> tracker;
-  std::unique_ptr<nodes::PlannerNode> planner;
-  nodes::PlannerNodeConfig planner_cfg = demo_planner_config(cfg, taught, sc);
-  planner_cfg.command_key = cfg.command_key;
-  const auto start_tracker = [&] { tracker = std::make_unique<nodes::TrackerNode>(tbus, demo_tracker_config(sc)); };
-  const auto start_planner = [&] { planner = std::make_unique<nodes::PlannerNode>(lcm, planner_cfg); };
+  DemoNodes live(tbus, lcm, demo_tracker_config(sc), demo_planner_config(cfg, taught, sc));
+  live.planner_cfg.command_key = cfg.command_key;
   if (cfg.node == DemoNode::All) {
-    start_tracker();
-    start_planner();
+    live.start("tracker");
+    live.start("planner");
   }
-  // What killed nodes had counted.
-  int dead_refused = 0, dead_holds = 0, dead_resent = 0;
-  std::int64_t dead_rejected = 0;
-  std::vector<double> latencies;
-  const auto kill = [&](const std::string& node) {
-    if (node == "tracker" && tracker) {
-      dead_rejected += tracker->health().rejected_count();
-      tracker.reset();
-    } else if (node == "planner" && planner) {
-      dead_refused += planner->refused();
-      dead_holds += planner->watchdog_holds();
-      dead_resent += planner->resent();
-      dead_rejected += planner->health().rejected_count();
-      latencies.insert(latencies.end(), planner->latency_ms().begin(), planner->latency_ms().end());
-      planner.reset();
-    }
-  };
+  const std::unique_ptr<nodes::PlannerNode>& planner = live.planner;
   std::vector<bool> killed(cfg.restarts.size(), false), restarted(cfg.restarts.size(), false);
   double planner_killed_t = -1;
   std::unique_ptr<msgs::LogRecorder> recorder;
@@ -371,16 +402,10 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   // Ground truth next to the run, at the arm status rate: the flange and every part, long format.
   std::unique_ptr<TruthLog> truth;
   if (write) truth = std::make_unique<TruthLog>(file("truth.csv"));
-  std::unique_ptr<cv::VideoWriter> video;
-  draw::OverviewCamera overview(640, 480);
-  if (write && cfg.video) {
-    video = std::make_unique<cv::VideoWriter>(file("overview.mp4"), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 10.0,
-                                              cv::Size(640, 480));
-    if (!video->isOpened()) {
-      rep.files.pop_back();
-      video.reset();
-      say("warning: no video writer for mp4 here; overview.mp4 is not written");
-    }
+  OverviewVideo video;
+  if (write && cfg.video && !video.open(file("overview.mp4"))) {
+    rep.files.pop_back();
+    say("warning: no video writer for mp4 here; overview.mp4 is not written");
   }
 
   std::map<int, PartOutcome> outcome;
@@ -396,7 +421,6 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   const double t_end = cfg.parts * cfg.spawn_period_s + 12.0;
   const double belt_top = sc.world.belt.centre.z();
   Phase last_phase = phase();
-  int next_frame = 0;
   double last_report_t = 0;
 
   const auto done = [&] {
@@ -425,14 +449,13 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
       const ConveyorDemoConfig::Restart& r = cfg.restarts[i];
       if (!killed[i] && t >= r.t_s) {
         killed[i] = true;
-        kill(r.node);
+        live.kill(r.node);
         if (r.node == "planner") planner_killed_t = t;
         say("  t = " + std::to_string(t).substr(0, 6) + " s  " + r.node + " killed (" + std::to_string(r.down_s).substr(0, 4) + " s down)");
       }
       if (killed[i] && !restarted[i] && t >= r.t_s + r.down_s) {
         restarted[i] = true;
-        if (r.node == "tracker") start_tracker();
-        else start_planner();
+        live.start(r.node);
         say("  t = " + std::to_string(t).substr(0, 6) + " s  " + r.node + " started again");
       }
     }
@@ -458,38 +481,8 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
           last_features.images_seq == last_images.seq && last_features.has_pose && pictured_parts < 3) {
         pictured.insert(tracked);
         ++pictured_parts;
-        const Transform X_RF_exp = msgs::from_lcm(last_images.X_RF, "X_RF");
-        const Transform X_RC1 = X_RF_exp * sc.rig.X_FC1, X_RC2 = X_RF_exp * sc.rig.X_FC2;
-        cv::Mat v1 = draw::to_bgr(msgs::from_lcm(last_images.c1)), v2 = draw::to_bgr(msgs::from_lcm(last_images.c2));
-        const Transform X_C1W = msgs::from_lcm(last_features.X_C1W, "X_C1W");
-        draw::box_edges(v1, sc.rig.c1, X_C1W, kPartSize, cv::Scalar(255, 255, 0));
-        draw::box_edges(v2, sc.rig.c2, X_RC2.inverse() * X_RC1 * X_C1W, kPartSize, cv::Scalar(255, 255, 0));
-        for (const feature_t& f : last_features.features) {
-          if (f.seen_c1) draw::circle(v1, Vec2(f.px_c1[0], f.px_c1[1]), cv::Scalar(0, 255, 0));
-          if (f.seen_c2) draw::circle(v2, Vec2(f.px_c2[0], f.px_c2[1]), cv::Scalar(0, 255, 0));
-        }
-        // The predictor's corners for the next frame (one camera period on), tags facing the camera only.
-        const std::optional<Transform> X_RW_pred = planner->predicted_X_RW(last_images.utime * 1e-6 + 1.0 / sc.camera_hz);
-        if (X_RW_pred) {
-          const BoxPartModel m = BoxPartModel::with_tags(kPartSize, 0, sc.tag_fill);
-          for (const TagPlacement& tag : m.tags)
-            for (auto [cam, X_RC, img] : {std::tuple{&sc.rig.c1, X_RC1, &v1}, std::tuple{&sc.rig.c2, X_RC2, &v2}}) {
-              const Transform X_CT = X_RC.inverse() * *X_RW_pred * tag.X_WT;
-              if (X_CT.linear().col(2).dot(X_CT.translation()) <= 0) continue;  // the tag faces away
-              for (const Vec3& c : tag.corners_W()) {
-                const Vec3 p = X_RC.inverse() * *X_RW_pred * c;
-                if (p.z() > 0.05)
-                  if (auto px = cam->project(p)) draw::cross(*img, *px, cv::Scalar(255, 0, 255));
-              }
-            }
-        }
-        draw::text(v1, "camera 1", 10, 20);
-        draw::text(v2, "camera 2", 10, 20);
-        draw::text(v1, "green: tag corners  cyan: model at tracked pose  magenta: predicted for the next frame", 10, 470,
-                   {255, 255, 255}, 0.4);
-        cv::Mat both;
-        cv::hconcat(v1, v2, both);
-        cv::imwrite(file("views_part" + std::to_string(tracked) + ".png"), both);
+        write_tracked_views(file("views_part" + std::to_string(tracked) + ".png"), sc, kPartSize, last_images, last_features,
+                            planner->predicted_X_RW(last_images.utime * 1e-6 + 1.0 / sc.camera_hz));
       }
     }
     if (ph != last_phase) {
@@ -499,23 +492,14 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
       say(b);
     }
     last_phase = ph;
-    // Grasps: the gripper when the jaws closed against the part's true grip pose (the nearest of its
-    // symmetric twins: the planner may grip it turned).
+    // Grasps: each closing of the jaws scored, and the approach before it against the same grip pose.
     while (sim.gripper_closes().size() > closes_seen) {
       const GripperClose& c = sim.gripper_closes()[closes_seen++];
       if (c.part < 0) continue;
-      double best_deg = 1e9, best_mm = 0, best_turn = 0;
-      for (int k = 0; k < taught.symmetry; ++k) {
-        const double turn = 2 * M_PI * k / taught.symmetry;
-        const Transform X = c.X_RW * make_transform(rotation_exp(Vec3(0, 0, turn)), Vec3::Zero()) * X_WGa_true;
-        if (rot_err_deg(c.X_RG, X) < best_deg) best_deg = rot_err_deg(c.X_RG, X), best_mm = pos_err_mm(c.X_RG, X), best_turn = turn;
-      }
-      PartOutcome& o = outcome[c.part];
-      o.part = c.part;
-      o.grasp_error_mm = best_mm;
-      o.grasp_error_deg = best_deg;
-      o.t_grasp_s = c.utime * 1e-6;
-      o.blind_s = (c.utime - c.features_utime) * 1e-6;
+      double best_turn = 0;
+      const bool lifted = outcome[c.part].grasped;
+      outcome[c.part] = score_close(c, taught, X_WGa_true, best_turn);
+      outcome[c.part].grasped = lifted;
       if (!c.held) say("part " + std::to_string(c.part + 1) + ": the jaws closed on nothing");
       for (const Sample& a : approach) {
         t_grip.push_back(a.t);
@@ -552,32 +536,16 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
         ++rep.collision_samples;
       }
     }
-    // Overview frame every 100 ms of simulated time.
-    if (video && t + 1e-9 >= next_frame * 0.1) {
-      ++next_frame;
-      cv::Mat img(480, 640, CV_8UC3, cv::Scalar(40, 30, 25));
-      overview.belt(img, sc.world.belt);
-      for (int i = 0; i < sim.world().part_count(); ++i)
-        overview.box(img, sim.world().part_pose(i), kPartSize,
-                     sim.world().held_part() == i ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 220, 255), 2);
-      overview.arm(img, model, sim.world().joint_positions(), sc.world.X_FG);
-      if (following && pred) {
-        for (int k = 0; k < 10; ++k)
-          if (auto a = planner->predicted_X_RW(t + 0.1 * k), b = planner->predicted_X_RW(t + 0.1 * (k + 1)); a && b && k % 2 == 0)
-            overview.line(img, a->translation(), b->translation(), cv::Scalar(255, 0, 255), 2);
-        overview.frame(img, planner->last_target(), 0.08);
-      }
-      char b[160];
+    if (video.due(t)) {
       int grasped = 0;
       for (auto& [k, o] : outcome) grasped += o.grasped;
-      std::snprintf(b, sizeof b, "t %.1f s  belt %.2f m/s  %s  gripped %d/%d", t, cfg.belt_speed,
-                    nodes::to_string(phase()), grasped, cfg.parts);
-      draw::text(img, b, 10, 22);
-      draw::text(img, "magenta: predicted path of the tracked part (1 s)   axes: gripper target", 10, 468, {200, 200, 200}, 0.4);
-      video->write(img);
+      char b[160];
+      std::snprintf(b, sizeof b, "t %.1f s  belt %.2f m/s  %s  gripped %d/%d", t, cfg.belt_speed, nodes::to_string(phase()), grasped,
+                    cfg.parts);
+      video.frame(t, sim.world(), sc, model, kPartSize, following && pred ? planner.get() : nullptr, b);
     }
   }
-  if (video) video->release();
+  video.close();
 
   rep.sim_time_s = sim.time();
   rep.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
@@ -602,13 +570,13 @@ ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg_in) {
   rep.grasp_error_deg = Stats::of(edeg);
   rep.close_error_mm = Stats::of(eall);
   rep.predictor_error_mm = Stats::of(e_pred);
-  kill("tracker");
-  kill("planner");
-  rep.latency_ms = Stats::of(latencies);
-  rep.refused = dead_refused;
-  rep.watchdog_holds = dead_holds;
-  rep.resent_commands = dead_resent;
-  rep.rejected_messages = sim.health().rejected_count() + dead_rejected;
+  live.kill("tracker");
+  live.kill("planner");
+  rep.latency_ms = Stats::of(live.latencies);
+  rep.refused = live.refused;
+  rep.watchdog_holds = live.holds;
+  rep.resent_commands = live.resent;
+  rep.rejected_messages = sim.health().rejected_count() + live.rejected;
   rep.relay_summary = buses.summary();
   if (write && cfg.pictures && cfg.node == DemoNode::All) {
     draw::plot(file("grip_error.png"), "gripper TCP to the part's true grip pose Ga, from tracking to closing", "t [s]",
