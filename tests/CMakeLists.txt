@@ -25,8 +25,8 @@ vgrip_add_test(stereo SOURCES stereo/triangulation_test.cpp stereo/epipolar_test
 vgrip_add_test(pose SOURCES pose/absolute_orientation_test.cpp pose/pnp_test.cpp
   DEPS vgrip::pose opencv_core opencv_calib3d)
 vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
-vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp calib/station_plan_test.cpp
-  DEPS vgrip::calib opencv_core opencv_calib3d yaml-cpp)
+vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp calib/station_plan_test.cpp calib/board_turn_test.cpp
+  DEPS vgrip::calib vgrip::vision opencv_core opencv_calib3d opencv_imgcodecs yaml-cpp)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp robot/envelope_test.cpp DEPS vgrip::robot)
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})

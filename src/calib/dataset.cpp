@@ -7,10 +7,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
+#include "vgrip/calib/rig_calibration.hpp"
 #include "vgrip/geometry/kuka.hpp"
 
 namespace vgrip {
@@ -118,10 +120,12 @@ CalibDataset load_calib_dataset(const std::string& path) {
     if (!st || !st.IsSequence()) fail(path, "stations", "missing");
     const std::size_t n_corners = static_cast<std::size_t>(d.target.cols * d.target.rows);
     const std::string dir = std::filesystem::path(path).parent_path().string();
+    std::vector<std::set<std::string>> detected;  // per station, the cameras whose corners came from an image
     for (std::size_t i = 0; i < st.size(); ++i) {
       const YAML::Node s = st[i];
       const std::string where = "station " + std::to_string(i);
       CalibStation cs;
+      detected.emplace_back();
       if (s["X_RF"]) {
         const auto m = numbers(s["X_RF"], path, where + " X_RF", 16);
         try {
@@ -159,6 +163,8 @@ CalibDataset load_calib_dataset(const std::string& path) {
           const std::string cam = kv.first.as<std::string>();
           if (!d.cameras.count(cam)) fail(path, where, "image for unknown camera " + cam);
           if (cs.pixels.count(cam)) continue;  // given pixels win over detection
+          if (d.target.cols == d.target.rows)
+            fail(path, where, "a square board's corners have no one order (it looks the same turned 90 deg): use cols != rows");
           const std::filesystem::path img = std::filesystem::path(dir) / kv.second.as<std::string>();
           std::optional<std::vector<Vec2>> px;
           try {
@@ -167,10 +173,12 @@ CalibDataset load_calib_dataset(const std::string& path) {
             fail(path, where, e.what());
           }
           if (px) cs.pixels[cam] = *px;  // a camera that saw no board is absent
+          if (px) detected.back().insert(cam);
         }
       }
       d.stations.push_back(cs);
     }
+    align_board_turns(d, detected);
   } catch (const YAML::Exception& e) {
     fail(path, "", std::string("malformed value: ") + e.what());
   }

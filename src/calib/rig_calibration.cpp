@@ -1,5 +1,6 @@
 #include "vgrip/calib/rig_calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "vgrip/geometry/rotation.hpp"
@@ -26,6 +27,54 @@ std::vector<std::optional<Transform>> target_poses(const CalibDataset& d, const 
     out.push_back(r.fit.ok() ? std::optional<Transform>(r.fit.X) : std::nullopt);
   }
   return out;
+}
+
+int align_board_turns(CalibDataset& d, const std::vector<std::set<std::string>>& turnable) {
+  const ChessboardTarget& t = d.target;
+  if ((t.cols + t.rows) % 2 == 1 || turnable.size() != d.stations.size() ||
+      std::all_of(turnable.begin(), turnable.end(), [](const std::set<std::string>& s) { return s.empty(); }))
+    return 0;
+  const Mat3 Rz_pi = Vec3(-1, -1, 1).asDiagonal();
+  // The board turned about its centre: corner i becomes corner n - 1 - i.
+  const Transform F = make_transform(Rz_pi, Vec3((t.cols - 1) * t.square, (t.rows - 1) * t.square, 0));
+  std::map<std::string, std::vector<std::optional<Transform>>> X_CT;
+  std::map<std::string, std::vector<bool>> aligned;
+  int turned = 0;
+  for (const auto& [cam, c] : d.cameras) {
+    X_CT[cam] = target_poses(d, cam);
+    std::vector<bool>& done = aligned[cam];
+    done.assign(d.stations.size(), false);
+    for (std::size_t k = 0; k < d.stations.size(); ++k)
+      if (X_CT[cam][k] && !turnable[k].count(cam)) done[k] = true;  // given pixels keep their order
+    for (std::size_t k = 0; k < d.stations.size(); ++k) {
+      std::optional<Transform>& X = X_CT[cam][k];
+      if (!X || done[k]) continue;
+      const Mat3 R0 = X->linear(), R1 = R0 * Rz_pi;
+      double e0 = 0, e1 = 0;
+      bool judged = false;
+      for (const auto& [other, poses] : X_CT) {  // cameras aligned before this one, at this station
+        if (other == cam || !aligned.count(other) || !aligned.at(other)[k] || !poses[k]) continue;
+        e0 += rotation_distance(poses[k]->linear(), R0);
+        e1 += rotation_distance(poses[k]->linear(), R1);
+        judged = true;
+      }
+      if (!judged)
+        for (std::size_t r = 0; r < d.stations.size(); ++r) {  // this camera's aligned views
+          if (!done[r]) continue;
+          const double robot = rotation_distance(d.stations[r].X_RF.linear(), d.stations[k].X_RF.linear());
+          e0 += std::abs(rotation_distance(X_CT[cam][r]->linear(), R0) - robot);
+          e1 += std::abs(rotation_distance(X_CT[cam][r]->linear(), R1) - robot);
+        }
+      if (e1 < e0) {
+        *X = *X * F;
+        std::vector<Vec2>& px = d.stations[k].pixels.at(cam);
+        std::reverse(px.begin(), px.end());
+        ++turned;
+      }
+      done[k] = true;
+    }
+  }
+  return turned;
 }
 
 std::string check_dataset(const CalibDataset& d) {

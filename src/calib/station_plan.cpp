@@ -12,12 +12,13 @@ constexpr double kGoldenAngle = 2.39996322972865332;  // pi (3 - sqrt 5)
 
 Transform board_view(const ChessboardTarget& t, double tilt, double azimuth, double roll, double distance) {
   const Vec3 centre(0.5 * (t.cols - 1) * t.square, 0.5 * (t.rows - 1) * t.square, 0.0);
-  const Vec3 dir(std::sin(tilt) * std::cos(azimuth), std::sin(tilt) * std::sin(azimuth), std::cos(tilt));
-  const Vec3 z = -dir;  // the camera looks from above the board at its centre
-  // x in the board's plane; straight above the board any such x does, y completes the frame exactly.
-  Vec3 x = z.cross(Vec3::UnitZ());
-  if (x.norm() < 1e-6) x = z.cross(Vec3::UnitY());
-  x.normalize();
+  // From the centre to the camera, on the board's -z side (its front: z points into the board, as
+  // OpenCV's chessboard detectors number the corners).
+  const Vec3 dir(std::sin(tilt) * std::cos(azimuth), std::sin(tilt) * std::sin(azimuth), -std::cos(tilt));
+  const Vec3 z = -dir;
+  // Roll 0: the camera's x is the board's x as it sees it, so the board's rows run level across the image
+  // and corner 0 is top left (tilt stays below 90 deg: x never runs along the axis).
+  const Vec3 x = (Vec3::UnitX() - Vec3::UnitX().dot(z) * z).normalized();
   Mat3 R_TC;
   R_TC.col(0) = x;
   R_TC.col(1) = z.cross(x);
@@ -35,15 +36,21 @@ std::vector<Transform> plan_board_views(const ChessboardTarget& target, const st
   if (!cameras.count("C1")) throw std::invalid_argument("station plan: needs camera C1");
   for (const auto& [name, cam] : cameras)
     if (!X_C1C.count(name)) throw std::invalid_argument("station plan: no pose in C1 for camera " + name);
-  const std::vector<Vec3> corners = target.corners();
+  // The inner corners and half of each outer square beyond them: what a detector needs to see.
+  std::vector<Vec3> corners;
+  for (int j = -1; j <= 2 * target.rows - 1; ++j)
+    for (int i = -1; i <= 2 * target.cols - 1; ++i) corners.emplace_back(0.5 * i * target.square, 0.5 * j * target.square, 0.0);
   std::vector<Transform> views;
   for (int i = 0; i < opt.stations; ++i) {
     const double az = kGoldenAngle * i;
     const double roll = opt.max_roll_deg * kDeg * ((i % 3) - 1);
-    const double dist = opt.distance * (1.0 + opt.depth_spread * std::cos(2.0 * M_PI * (i % 5) / 5.0));
+    const double depth = opt.depth_spread * std::cos(2.0 * M_PI * (i % 5) / 5.0);
     std::string blind;
     bool placed = false;
+    double dist = opt.distance;
     for (double shrink = 1.0; shrink > 0.1 && !placed; shrink *= 0.97) {
+      // Pulled in: less tilt and roll, and a near view no nearer than it must (the board looms there).
+      dist = opt.distance * (1.0 + (depth < 0 ? shrink : 1.0) * depth);
       const Transform X_C1T = board_view(target, shrink * opt.max_tilt_deg * kDeg, az, shrink * roll, dist);
       placed = true;
       for (const auto& [name, cam] : cameras) {

@@ -36,7 +36,7 @@ SynthDataset make_synth_dataset(const SynthOptions& opt) {
   d.target = {8, 6, 0.012};
   d.cameras["C1"] = chapter_camera(2160, 2158, 321.3, 242.1, {-0.21, 0.15, 1e-3, -5e-4, 0.02});
   // Cell: board flat on the table 1.2 m in front of the robot; camera about 120 mm off the flange.
-  s.X_RT = make_transform(rotation_from_euler_zyx({0.3, 0.0, 0.0}), Vec3(1.2, -0.05, 0.02));
+  s.X_RT = make_transform(rotation_from_euler_zyx({0.3, 0.0, M_PI}), Vec3(1.2, -0.05, 0.02));  // z into the table
   s.X_FC1 = make_transform(rotation_from_euler_zyx({M_PI / 2 + 0.05, 0.04, -0.03}), Vec3(0.058, -0.112, 0.064));
   if (opt.baseline > 0) {
     d.cameras["C2"] = chapter_camera(2163, 2161, 318.7, 239.4, {-0.19, 0.11, -8e-4, 3e-4, 0.0});

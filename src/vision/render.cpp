@@ -38,6 +38,26 @@ std::shared_ptr<const GrayImage> apriltag_36h11_texture(int id, int px_per_bit) 
 
 double apriltag_36h11_black_fraction() { return 8.0 / 10.0; }
 
+std::shared_ptr<const GrayImage> chessboard_texture(int cols, int rows, int px_per_square) {
+  if (cols < 2 || rows < 2 || px_per_square < 1) throw std::invalid_argument("chessboard texture: >= 2 x 2 corners, >= 1 px per square");
+  auto tex = std::make_shared<GrayImage>((cols + 3) * px_per_square, (rows + 3) * px_per_square, 255);
+  for (int y = 0; y < tex->height; ++y)
+    for (int x = 0; x < tex->width; ++x) {
+      const int i = x / px_per_square - 1, j = y / px_per_square - 1;  // board squares 0..cols, 0..rows
+      if (i >= 0 && i <= cols && j >= 0 && j <= rows && (i + j) % 2 == 0) tex->at(x, y) = 20;
+    }
+  return tex;
+}
+
+TexturedQuad chessboard_quad(int cols, int rows, double square, const Transform& X_CT, std::shared_ptr<const GrayImage> texture) {
+  // The texture's edges lie two squares before corner 0 and two beyond the last corner.
+  const double lo = -2 * square, hx = (cols + 1) * square, hy = (rows + 1) * square;
+  TexturedQuad q;
+  q.corners_C = {X_CT * Vec3(lo, lo, 0), X_CT * Vec3(hx, lo, 0), X_CT * Vec3(hx, hy, 0), X_CT * Vec3(lo, hy, 0)};
+  q.texture = std::move(texture);
+  return q;
+}
+
 namespace {
 // The x interval [lo, hi] of a row where g0 + x gs >= 0 (lo > hi: none).
 void clip_linear(double g0, double gs, double& lo, double& hi) {

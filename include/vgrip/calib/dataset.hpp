@@ -31,7 +31,9 @@ struct CalibDataset {
   std::vector<CalibStation> stations;
 };
 
-/// Reads and validates a dataset; image paths are relative to the dataset file. Throws
+/// Reads and validates a dataset; image paths are relative to the dataset file. Corners detected in
+/// images of a board with cols + rows even (which looks the same turned 180 deg) are put in one order by
+/// align_board_turns (rig_calibration.hpp); images of a square board are refused. Throws
 /// std::runtime_error naming the station and the problem (NaN, wrong corner count, unknown camera,
 /// undetectable chessboard, missing keys).
 CalibDataset load_calib_dataset(const std::string& path);

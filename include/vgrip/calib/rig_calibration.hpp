@@ -4,6 +4,7 @@
 
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,14 @@ struct RigCalibration {
 
 /// X_CT for each station where the camera saw the target (planar PnP, LM-refined), nullopt elsewhere.
 std::vector<std::optional<Transform>> target_poses(const CalibDataset& d, const std::string& camera);
+
+/// A board with cols + rows even looks the same turned 180 deg about its centre, so a detector may number
+/// its corners from either end. This puts the views listed in `turnable` (per station, camera names) in
+/// the order the robot agrees with: in a camera's views the rotation between two stations must equal the
+/// flange's (AX = XB, eye-in-hand and eye-to-hand alike), and where a camera shares a station with one
+/// already aligned the pair's relative rotation is the smaller of the two orders'. A camera's first view
+/// that meets neither sets its order. Returns how many views it turned (their corners reversed).
+int align_board_turns(CalibDataset& d, const std::vector<std::set<std::string>>& turnable);
 
 /// How the closed forms get each station's target pose: each camera's own PnP, or, for a stereo pair
 /// (cameras C1 and C2), one bundle over all stations of the board's pose in C1 and the pair's X_C1C2.

@@ -1,7 +1,7 @@
-// Where to put the cameras for a hand-eye calibration. Views drawn at random inside the allowed tilt
-// and roll leave some rotation axes and depths weakly excited; a planned set uses the limits in every
-// direction and a range of distances (in `vgrip bench calib` it halves the closed forms' p95 error
-// and cuts the refinement's by a third for the same 15 stations).
+// Where to put the cameras for a hand-eye calibration: a fixed set of views inside the allowed tilt,
+// roll and distance, each one leaving a detector the whole board, that the robot can be sent to. In
+// `vgrip bench calib` the plan calibrates as well as views drawn at random inside the same limits;
+// what it adds is that every view is known to work before the robot moves.
 #pragma once
 
 #include <map>
@@ -12,9 +12,10 @@
 
 namespace vgrip {
 
-/// Board pose in a camera that looks at the board's centre from `distance` (m), its axis `tilt` (rad)
-/// off the board's normal towards `azimuth` (rad, about the normal from the board's x axis), rolled by
-/// `roll` (rad) about its own axis. Roll 0: the camera's x axis lies in the board's plane.
+/// Board pose in a camera that looks at the board's centre from `distance` (m) in front of it (on its
+/// -z side: the board's z points into it, as for OpenCV's detectors), its axis `tilt` (rad) off the
+/// board's normal towards `azimuth` (rad, about the normal from the board's x axis), rolled by `roll`
+/// (rad) about its own axis from where the board's rows run level across the image, corner 0 top left.
 Transform board_view(const ChessboardTarget& target, double tilt, double azimuth, double roll, double distance);
 
 struct StationPlanOptions {
@@ -28,7 +29,8 @@ struct StationPlanOptions {
 /// Board poses in camera 1 (X_C1T), one per station: camera 1 on the cone of max tilt about the board's
 /// normal, azimuths a golden angle apart, roll cycling -max, 0, +max and distance cycling over
 /// +-depth_spread (periods 3 and 5, so every roll meets every depth). A view where some camera does not
-/// see every corner 2 px inside its image is pulled in: its tilt and roll shrink by 3 % until it does.
+/// see the inner corners and half of each outer square beyond them, 2 px inside its image, is
+/// pulled in: its tilt and roll (and a near view's offset from `distance`) shrink by 3 % until it does.
 /// `X_C1C` holds each camera's pose in camera 1 (C1 itself: identity).
 /// Throws std::invalid_argument on bad options, std::runtime_error naming the station and camera when
 /// no view of it sees the whole board.

@@ -34,6 +34,14 @@ std::shared_ptr<const GrayImage> apriltag_36h11_texture(int id, int px_per_bit =
 /// Fraction of the texture's width that the tag's black square spans (8/10 for 36h11).
 double apriltag_36h11_black_fraction();
 
+/// Texture of a chessboard of cols x rows inner corners with a white margin of one square all round:
+/// (cols + 3) x (rows + 3) squares of px_per_square pixels; the square diagonally before corner 0 is dark.
+std::shared_ptr<const GrayImage> chessboard_texture(int cols, int rows, int px_per_square = 16);
+/// That texture on the board seen from camera C (X_CT): inner corner i at (i % cols, i / cols) * square in
+/// the board's frame T, as calibration datasets number them; drawn when seen from its front, T's -z side
+/// (T's z points into the board, as for tags).
+TexturedQuad chessboard_quad(int cols, int rows, double square, const Transform& X_CT, std::shared_ptr<const GrayImage> texture);
+
 class CameraRenderer {
  public:
   /// Precomputes the distortion warp of this camera (one undistortion per output pixel). One renderer
