@@ -94,7 +94,7 @@ vgrip_add_module(calib
   SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp
           src/calib/station_poses.cpp src/calib/station_plan.cpp src/calib/refine.cpp
   PUBLIC_DEPS vgrip::pose vgrip::stereo
-  PRIVATE_DEPS Ceres::ceres yaml-cpp opencv_core opencv_calib3d opencv_imgcodecs)
+  PRIVATE_DEPS Ceres::ceres yaml-cpp opencv_core opencv_calib3d opencv_imgcodecs opencv_imgproc)
 vgrip_add_module(verify
   SOURCES src/verify/experiment.cpp
   PUBLIC_DEPS vgrip::calib

@@ -173,7 +173,8 @@ int run_verify(const VerifyArgs& a) {
                   {"method", a.method}, {"ga_generations", a.ga_generations}, {"ga_runs", a.ga_runs}, {"seed", a.seed}, {"focus_m", o.focus},
                   {"distance_m", {o.min_distance, o.max_distance}}, {"yaw_deg", {o.min_yaw_deg, o.max_yaw_deg}},
                   {"pitch_deg", {o.min_pitch_deg, o.max_pitch_deg}}, {"triangulation", "eq. (14), linear"},
-                  {"features", a.images ? "rendered images, AprilTag centres" : "camera model with pixel noise"}};
+                  {"features", a.images ? "rendered images, AprilTag centres" : "camera model with pixel noise"},
+                  {"calibration_corners", a.images ? "rendered chessboard images, cv::findChessboardCornersSB" : "camera model with pixel noise"}};
   nlohmann::json feats = nlohmann::json::array();
   for (const Vec3& f : r.features_O) feats.push_back({f.x() * 1e3, f.y() * 1e3, f.z() * 1e3});
   j["features_O_mm"] = feats;
@@ -186,7 +187,7 @@ int run_verify(const VerifyArgs& a) {
   char line[256];
   summary << "vgrip verify: object pose from 3 stereo features, " << a.object_positions << " object positions x " << a.vantage_points
           << " vantage points per baseline, "
-          << (a.images ? std::string("features from rendered images (AprilTag centres)") : std::to_string(a.noise_px).substr(0, 4) + " px noise")
+          << (a.images ? std::string("features and calibration corners from rendered images (AprilTag centres, chessboard corners)") : std::to_string(a.noise_px).substr(0, 4) + " px noise")
           << "\n";
   bool all_goals = true;
   for (const BaselineResult& br : r.baselines) {
@@ -271,7 +272,8 @@ void add_verify_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1, 20));
   c->add_option("--seed", a->seed, "seed of the scene and the noise");
   c->add_flag("--images", a->images, "features from rendered images through the AprilTag detector (the centres of three "
-                                     "small tags) instead of the camera model with --noise-px");
+                                     "small tags), and the calibration's corners from rendered chessboard images, instead of "
+                                     "the camera model with --noise-px");
   c->add_option("--out", a->out, "folder for report.json, fig11.png, fig12.png, summary.txt")->required();
   c->callback([a, &exit_code] { exit_code = report_errors("verify", [&] { return run_verify(*a); }); });
 }

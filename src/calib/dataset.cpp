@@ -10,6 +10,7 @@
 #include <set>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "vgrip/calib/rig_calibration.hpp"
@@ -58,9 +59,28 @@ uchar sample(const cv::Mat& img, const Vec2& p) {
 
 }  // namespace
 
-std::optional<std::vector<Vec2>> detect_chessboard(const std::string& image_path, const ChessboardTarget& t) {
-  const cv::Mat img = cv::imread(image_path, cv::IMREAD_GRAYSCALE);
-  if (img.empty()) throw std::runtime_error("image " + image_path + ": cannot be read");
+namespace {
+std::optional<std::vector<Vec2>> detect_chessboard(const cv::Mat& raw, const ChessboardTarget& t, const PinholeCamera* cam) {
+  // With a lens model the corners are found in the undistorted image and put back through the lens:
+  // cv::findChessboardCornersSB fits straight edges, and on rendered views through a strongly distorting
+  // lens (k1 = -0.21) its corners came out 0.1 % too close to the image centre (scale 0.9986-0.9991 over
+  // four views; 0.9999-1.0003 on the same views undistorted first).
+  const bool undistort = cam && (cam->dist.k1 != 0 || cam->dist.k2 != 0 || cam->dist.p1 != 0 || cam->dist.p2 != 0 || cam->dist.k3 != 0);
+  cv::Mat img = raw;
+  const Mat3 K_inv = cam ? Mat3(cam->intr.K().inverse()) : Mat3::Identity();
+  if (undistort) {
+    if (raw.cols != cam->width || raw.rows != cam->height)
+      throw std::runtime_error("image is " + std::to_string(raw.cols) + "x" + std::to_string(raw.rows) + ", the camera " +
+                               std::to_string(cam->width) + "x" + std::to_string(cam->height));
+    cv::Mat mx(raw.rows, raw.cols, CV_32FC1), my(raw.rows, raw.cols, CV_32FC1);
+    for (int v = 0; v < raw.rows; ++v)
+      for (int u = 0; u < raw.cols; ++u) {
+        const auto d = cam->project(K_inv * Vec3(u, v, 1.0));
+        mx.at<float>(v, u) = d ? static_cast<float>(d->x()) : -1.0f;
+        my.at<float>(v, u) = d ? static_cast<float>(d->y()) : -1.0f;
+      }
+    cv::remap(raw, img, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128));
+  }
   std::vector<cv::Point2f> c;
   if (!cv::findChessboardCornersSB(img, cv::Size(t.cols, t.rows), c, cv::CALIB_CB_ACCURACY | cv::CALIB_CB_NORMALIZE_IMAGE))
     return std::nullopt;
@@ -74,7 +94,27 @@ std::optional<std::vector<Vec2>> detect_chessboard(const std::string& image_path
     const Vec2 last = px[n - 1] - 0.5 * ((px[n - 2] - px[n - 1]) + (px[n - 1 - t.cols] - px[n - 1]));
     if (sample(img, first) > sample(img, last)) std::reverse(px.begin(), px.end());
   }
+  if (undistort)
+    for (Vec2& p : px) {
+      const auto d = cam->project(K_inv * Vec3(p.x(), p.y(), 1.0));
+      if (!d) return std::nullopt;
+      p = *d;
+    }
   return px;
+}
+}  // namespace
+
+std::optional<std::vector<Vec2>> detect_chessboard(const std::string& image_path, const ChessboardTarget& t, const PinholeCamera* camera) {
+  const cv::Mat img = cv::imread(image_path, cv::IMREAD_GRAYSCALE);
+  if (img.empty()) throw std::runtime_error("image " + image_path + ": cannot be read");
+  return detect_chessboard(img, t, camera);
+}
+
+std::optional<std::vector<Vec2>> detect_chessboard(const GrayImage& image, const ChessboardTarget& t, const PinholeCamera* camera) {
+  if (image.width < 1 || image.height < 1 || image.pixels.size() != static_cast<std::size_t>(image.width) * image.height)
+    throw std::invalid_argument("detect_chessboard: an empty or inconsistent image");
+  const cv::Mat img(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
+  return detect_chessboard(img, t, camera);
 }
 
 CalibDataset load_calib_dataset(const std::string& path) {
@@ -168,7 +208,7 @@ CalibDataset load_calib_dataset(const std::string& path) {
           const std::filesystem::path img = std::filesystem::path(dir) / kv.second.as<std::string>();
           std::optional<std::vector<Vec2>> px;
           try {
-            px = detect_chessboard(img.string(), d.target);
+            px = detect_chessboard(img.string(), d.target, &d.cameras.at(cam));
           } catch (const std::runtime_error& e) {
             fail(path, where, e.what());
           }

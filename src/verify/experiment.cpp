@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <random>
+#include <set>
 #include <stdexcept>
 
 #include "vgrip/calib/refine.hpp"
@@ -202,13 +203,38 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
     std::unique_ptr<CameraRenderer> r1, r2;
     if (opt.images) r1 = std::make_unique<CameraRenderer>(c1), r2 = std::make_unique<CameraRenderer>(c2);
     int undetected = 0;
+    // With images the calibration's corners too come from rendered views of the chessboard, through the
+    // detector (and put in one order: the 8x6 board looks the same turned 180 deg).
+    CalibDataset cal = synth.data;
+    if (opt.images) {
+      const auto texture = chessboard_texture(cal.target.cols, cal.target.rows, 16);
+      std::vector<std::set<std::string>> detected(cal.stations.size());
+      int missed = 0;
+      for (std::size_t k = 0; k < cal.stations.size(); ++k)
+        for (const auto& [name, r] : {std::pair{"C1", r1.get()}, {"C2", r2.get()}}) {
+          const Transform X_CT = (synth.X_RF_true[k] * synth.hand(name)).inverse() * synth.X_RT;
+          const GrayImage img = r->render({chessboard_quad(cal.target.cols, cal.target.rows, cal.target.square, X_CT, texture)}, 128,
+                                          opt.noise_gray, image_rng);
+          const auto px = detect_chessboard(img, cal.target, &r->camera());
+          if (px) {
+            cal.stations[k].pixels[name] = *px;
+            detected[k].insert(name);
+          } else {
+            cal.stations[k].pixels.erase(name);
+            ++missed;
+          }
+        }
+      align_board_turns(cal, detected);
+      say(head + "calibration corners detected in " + std::to_string(2 * cal.stations.size() - missed) + " of " +
+          std::to_string(2 * cal.stations.size()) + " rendered chessboard views");
+    }
     // The chapter calibrated each camera on its own: its closed form gets each camera's own PnP, not the
     // pair's bundle that `vgrip calibrate` now feeds the closed forms.
-    const ClosedFormRig cf = calibrate_closed_form(synth.data, opt.method, false, TargetPoses::Mono);
+    const ClosedFormRig cf = calibrate_closed_form(cal, opt.method, false, TargetPoses::Mono);
     if (!cf.ok()) throw std::runtime_error(head + "closed-form hand-eye failed: " + cf.message);
     LsqOptions lo;
     if (opt.robot_noise_mm > 0 && opt.robot_noise_deg > 0) lo.robot_sigma_mm = opt.robot_noise_mm, lo.robot_sigma_deg = opt.robot_noise_deg;
-    const LsqResult lsq = refine_lsq(synth.data, cf.calib, lo);
+    const LsqResult lsq = refine_lsq(cal, cf.calib, lo);
     if (!lsq.ok) throw std::runtime_error(head + std::string("least squares failed: ") + lsq.message);
     br.lsq_rms_px = lsq.final_rms_px;
     say(head + "closed form (" + to_string(opt.method) + ") and least squares done");
@@ -228,7 +254,9 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
                                Vec3(1.2 + 0.12 * std::cos(ang), -0.05 + 0.12 * std::sin(ang), 0.02));
       const Vec3 centre_R = X_RO[j] * centre_O;
       for (int tries = 0; static_cast<int>(vps[j].size()) < opt.vantage_points; ++tries) {
-        if (tries > 100000) throw std::runtime_error(head + "cannot place vantage points that see the object");
+        if (tries > 100000)
+          throw std::runtime_error(head + "cannot place vantage points that see the object" +
+                                   (opt.images ? " with a whole tag around each feature in both views: try a smaller --feature-size (0.06 m fits)" : ""));
         const double yaw = uniform(opt.min_yaw_deg, opt.max_yaw_deg) * kDeg;
         const double pitch = uniform(opt.min_pitch_deg, opt.max_pitch_deg) * kDeg;
         const double d = uniform(opt.min_distance, opt.max_distance);

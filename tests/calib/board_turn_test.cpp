@@ -105,7 +105,8 @@ TEST_CASE("rendered chessboard images: the dataset reader numbers every view of 
     REQUIRE(d.stations[k].pixels.size() == 2);
     for (const auto& [cam, px] : d.stations[k].pixels)
       for (int i = 0; i < n; ++i) {
-        const double e = (px[static_cast<std::size_t>(i)] - truth_px(k, cam, forward ? i : n - 1 - i)).norm();
+        const Vec2 dv = px[static_cast<std::size_t>(i)] - truth_px(k, cam, forward ? i : n - 1 - i);
+        const double e = dv.norm();
         worst = std::max(worst, e);
         sum2 += e * e;
         ++count;
@@ -119,8 +120,10 @@ TEST_CASE("rendered chessboard images: the dataset reader numbers every view of 
   const LsqResult l = refine_lsq(d, cf.calib);
   REQUIRE(l.ok);
   for (const char* cam : {"C1", "C2"}) {
-    INFO(cam);  // measured: C1 0.025 deg 0.30 mm, C2 0.022 deg 0.36 mm
-    CHECK(rotation_distance(l.calib.X_hand.at(cam).linear(), s.hand(cam).linear()) / kDeg < 0.1);
-    CHECK((l.calib.X_hand.at(cam).translation() - s.hand(cam).translation()).norm() < 0.5e-3);
+    // Measured: C1 0.017 deg 0.08 mm, C2 0.013 deg 0.07 mm (0.30 and 0.36 mm with the corners found in
+    // the distorted images, whose scale the detector got 0.1 % short).
+    INFO(cam);
+    CHECK(rotation_distance(l.calib.X_hand.at(cam).linear(), s.hand(cam).linear()) / kDeg < 0.05);
+    CHECK((l.calib.X_hand.at(cam).translation() - s.hand(cam).translation()).norm() < 0.2e-3);
   }
 }

@@ -122,6 +122,13 @@ TEST_CASE("the experiment with rendered images: tag centres through the detector
   CHECK(b.worst_repeat_mm[tv] < 0.3);
   CHECK(b.worst_repeat_deg[tv] < 0.3);
   CHECK(b.worst_ap_mm[tv] < 0.3);
+  // The calibration's corners came from rendered chessboards through the detector: its residual is the
+  // detector's, not the 0.5 px per axis (0.7 px RMS) of the camera-model runs, and
+  // the refinement calibrates from them (measured 0.30 px, 0.034 mm, 0.006 deg).
+  CHECK(b.lsq_rms_px < 0.5);
+  const int vg = static_cast<int>(Variant::Vgrip);
+  CHECK(b.hand_eye_err_mm[vg][0] < 0.15);
+  CHECK(b.hand_eye_err_deg[vg][0] < 0.05);
   // The features are the tag centres on the object's top face: the triangle of the camera-model runs.
   for (int i = 0; i < 3; ++i) CHECK((r.features_O[i] - experiment_features_O(0.06)[i]).norm() < 1e-12);
 }

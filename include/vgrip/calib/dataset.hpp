@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "vgrip/camera/camera.hpp"
+#include "vgrip/camera/image.hpp"
 
 namespace vgrip {
 
@@ -46,8 +47,14 @@ void save_calib_plan(const CalibDataset& d, const std::string& path);
 
 /// Detects the inner corners of a chessboard in an 8-bit image with cv::findChessboardCornersSB and
 /// orders them so that corner 0 is the same physical corner in every view (by the colour of the
-/// outer square beyond it, when cols + rows is odd). nullopt when the board is not found.
-std::optional<std::vector<Vec2>> detect_chessboard(const std::string& image_path, const ChessboardTarget& target);
+/// outer square beyond it, when cols + rows is odd). With the image's camera the corners are found in the
+/// undistorted image and mapped back through the lens (the detector fits straight edges). nullopt when
+/// the board is not found.
+std::optional<std::vector<Vec2>> detect_chessboard(const std::string& image_path, const ChessboardTarget& target,
+                                                   const PinholeCamera* camera = nullptr);
+/// The same on an image in memory.
+std::optional<std::vector<Vec2>> detect_chessboard(const GrayImage& image, const ChessboardTarget& target,
+                                                   const PinholeCamera* camera = nullptr);
 
 /// The 16 numbers of X, row-major, as datasets and calibration files store them.
 std::vector<double> row_major(const Transform& X);

@@ -24,7 +24,8 @@ struct ExperimentOptions {
                                      ///< (25 mm at 0.12) is centred on each feature
   int vantage_points = 10;
   double noise_px = 0.5;             ///< features from the camera model: pixel noise (sigma)
-  bool images = false;               ///< features from rendered images through the tag detector instead
+  bool images = false;               ///< features from rendered images through the tag detector instead, and
+                                     ///< the calibration's corners from rendered chessboards through cv::findChessboardCornersSB
   double noise_gray = 2.0;           ///< images: grey-level noise (sigma)
   double focus = 0.40;               ///< m, where the cameras converge (the chapter focused at 400 mm)
   double min_distance = 0.25, max_distance = 0.60;  ///< camera 1 to the object, m
