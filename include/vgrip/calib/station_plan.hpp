@@ -1,7 +1,7 @@
 // Where to put the cameras for a hand-eye calibration: a fixed set of views inside the allowed tilt,
-// roll and distance, each one leaving a detector the whole board, that the robot can be sent to. In
-// `vgrip bench calib` the plan calibrates as well as views drawn at random inside the same limits;
-// what it adds is that every view is known to work before the robot moves.
+// roll and distance, each showing every camera the board's corners with half a square to spare, as
+// robot poses to send the arm to. In `vgrip bench calib` the plan calibrates as well as views drawn at
+// random inside the same limits; what it adds is that every view is known to work before the robot moves.
 #pragma once
 
 #include <map>
