@@ -11,13 +11,15 @@ constexpr double kGoldenAngle = 2.39996322972865332;  // pi (3 - sqrt 5)
 }  // namespace
 
 Transform board_view(const ChessboardTarget& t, double tilt, double azimuth, double roll, double distance) {
+  if (!(std::abs(tilt) < 80 * kDeg) || !std::isfinite(azimuth) || !std::isfinite(roll) || !(distance > 0))
+    throw std::invalid_argument("board view: tilt under 80 deg, finite angles, distance > 0");
   const Vec3 centre(0.5 * (t.cols - 1) * t.square, 0.5 * (t.rows - 1) * t.square, 0.0);
   // From the centre to the camera, on the board's -z side (its front: z points into the board, as
   // OpenCV's chessboard detectors number the corners).
   const Vec3 dir(std::sin(tilt) * std::cos(azimuth), std::sin(tilt) * std::sin(azimuth), -std::cos(tilt));
   const Vec3 z = -dir;
   // Roll 0: the camera's x is the board's x as it sees it, so the board's rows run level across the image
-  // and corner 0 is top left (tilt stays below 90 deg: x never runs along the axis).
+  // and corner 0 is top left (below 80 deg of tilt x never runs near the axis).
   const Vec3 x = (Vec3::UnitX() - Vec3::UnitX().dot(z) * z).normalized();
   Mat3 R_TC;
   R_TC.col(0) = x;
@@ -68,7 +70,7 @@ std::vector<Transform> plan_board_views(const ChessboardTarget& target, const st
       if (placed) views.push_back(X_C1T);
     }
     if (!placed)
-      throw std::runtime_error("station plan: station " + std::to_string(i + 1) + ": camera " + blind + " cannot see the whole board at " +
+      throw std::runtime_error("station plan: station " + std::to_string(i + 1) + ": camera " + blind + " cannot see the board's corners and half a square around them at " +
                                std::to_string(dist) + " m, even with tilt and roll cut to a tenth");
   }
   return views;

@@ -16,6 +16,7 @@ namespace vgrip {
 /// -z side: the board's z points into it, as for OpenCV's detectors), its axis `tilt` (rad) off the
 /// board's normal towards `azimuth` (rad, about the normal from the board's x axis), rolled by `roll`
 /// (rad) about its own axis from where the board's rows run level across the image, corner 0 top left.
+/// Throws std::invalid_argument for a tilt of 80 deg or more, or a distance <= 0.
 Transform board_view(const ChessboardTarget& target, double tilt, double azimuth, double roll, double distance);
 
 struct StationPlanOptions {
