@@ -146,6 +146,11 @@ if(VGRIP_BUILD_APPS)
   add_test(NAME "apps: sim --insecure warns"
     COMMAND vgrip sim --lcm-url memq:// --duration 1.2 --fast --insecure)
   set_tests_properties("apps: sim --insecure warns" PROPERTIES PASS_REGULAR_EXPRESSION "WARNING: running --insecure")
+  # --images without --feature-size takes the 0.06 m triangle (at 0.12 m no vantage point holds the tags).
+  add_test(NAME "apps: verify --images calibrates from rendered chessboards and measures from rendered tags"
+    COMMAND sh -c "rm -rf verify-img && $<TARGET_FILE:vgrip> verify --images --baselines 0.33 --object-positions 1 --vantage-points 3 --ga-generations 20 --out verify-img > verify-img.txt 2>&1; grep -q 'rendered chessboard images' verify-img/report.json && grep -q 'calibration corners detected in' verify-img.txt && test -s verify-img/fig11.png && echo VERIFY-IMAGES-OK")
+  set_tests_properties("apps: verify --images calibrates from rendered chessboards and measures from rendered tags" PROPERTIES
+    PASS_REGULAR_EXPRESSION "VERIFY-IMAGES-OK" TIMEOUT 300)
   add_test(NAME "apps: verify writes the report, Fig. 11 and 12 and the summary"
     COMMAND sh -c "rm -rf verify-cli && $<TARGET_FILE:vgrip> verify --baselines 0.22,0.45 --object-positions 2 --vantage-points 4 --ga-generations 50 --out verify-cli; test -s verify-cli/fig11.png && test -s verify-cli/fig12.png && grep -q iso9283 verify-cli/report.json && grep -q 'true calibration' verify-cli/summary.txt && echo VERIFY-OK")
   set_tests_properties("apps: verify writes the report, Fig. 11 and 12 and the summary" PROPERTIES

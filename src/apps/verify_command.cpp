@@ -261,7 +261,9 @@ void add_verify_command(CLI::App& app, int& exit_code) {
   c->add_option("--baselines", a->baselines, "stereo baselines, m")->delimiter(',')->check(CLI::Range(0.05, 1.0));
   c->add_option("--object-positions", a->object_positions, "object positions per baseline")->check(CLI::Range(1, 20));
   c->add_option("--vantage-points", a->vantage_points, "vantage points per object position")->check(CLI::Range(2, 100));
-  c->add_option("--feature-size", a->feature_size, "the object's 3 features: a triangle this long (and 2/3 as wide), m")
+  c->add_option("--feature-size", a->feature_size,
+                "the object's 3 features: a triangle this long (and 2/3 as wide), m (default 0.12; with --images 0.06, so that "
+                "a whole tag fits around each feature in both views)")
       ->check(CLI::Range(0.01, 0.5));
   c->add_option("--noise-px", a->noise_px, "pixel noise, px (sigma)")->check(CLI::Range(0.0, 5.0));
   c->add_option("--robot-noise-mm", a->robot_noise_mm, "noise on the calibration stations' X_RF translation, mm (sigma)")->check(CLI::Range(0.0, 5.0));
@@ -275,7 +277,10 @@ void add_verify_command(CLI::App& app, int& exit_code) {
                                      "small tags), and the calibration's corners from rendered chessboard images, instead of "
                                      "the camera model with --noise-px");
   c->add_option("--out", a->out, "folder for report.json, fig11.png, fig12.png, summary.txt")->required();
-  c->callback([a, &exit_code] { exit_code = report_errors("verify", [&] { return run_verify(*a); }); });
+  c->callback([a, c, &exit_code] {
+    if (a->images && c->count("--feature-size") == 0) a->feature_size = 0.06;
+    exit_code = report_errors("verify", [&] { return run_verify(*a); });
+  });
 }
 
 }  // namespace vgrip::apps

@@ -256,7 +256,7 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
       for (int tries = 0; static_cast<int>(vps[j].size()) < opt.vantage_points; ++tries) {
         if (tries > 100000)
           throw std::runtime_error(head + "cannot place vantage points that see the object" +
-                                   (opt.images ? " with a whole tag around each feature in both views: try a smaller --feature-size (0.06 m fits)" : ""));
+                                   (opt.images ? " with a whole tag around each feature in both views: try a smaller feature size (0.06 m fits)" : ""));
         const double yaw = uniform(opt.min_yaw_deg, opt.max_yaw_deg) * kDeg;
         const double pitch = uniform(opt.min_pitch_deg, opt.max_pitch_deg) * kDeg;
         const double d = uniform(opt.min_distance, opt.max_distance);
