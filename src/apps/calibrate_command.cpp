@@ -75,10 +75,9 @@ int run_plan(const PlanArgs& a) {
   const std::vector<Transform> X_RF = plan_stations(d.target, d.cameras, hand, X_board, a.eye_to_hand, a.opt);
   for (const Transform& X : X_RF) d.stations.push_back({X, {}});
   save_calib_plan(d, a.out);
-  std::vector<Transform> motion = X_RF;
-  if (a.eye_to_hand)
-    for (Transform& X : motion) X = X.inverse();
-  const StationDiversity div = station_diversity(motion);
+  std::vector<Transform> chain;
+  for (const Transform& X : X_RF) chain.push_back(robot_chain(X, a.eye_to_hand));
+  const StationDiversity div = station_diversity(chain);
   std::cout << "wrote " << a.out << ": " << X_RF.size() << " stations for " << d.cameras.size()
             << " camera(s); record the images it names at each, then run vgrip calibrate hand-eye on it\n";
   for (std::size_t i = 0; i < X_RF.size(); ++i)
@@ -131,7 +130,7 @@ int run_hand_eye(const HandEyeArgs& a) {
   nlohmann::json report;
   report["dataset"] = a.dataset;
   std::vector<Transform> X_RF;
-  for (const auto& s : d.stations) X_RF.push_back(a.eye_to_hand ? s.X_RF.inverse() : s.X_RF);
+  for (const auto& s : d.stations) X_RF.push_back(robot_chain(s.X_RF, a.eye_to_hand));
   const StationDiversity div = station_diversity(X_RF);
   report["station_diversity"] = {{"stations", div.stations},
                                  {"axis_strength_deg", {div.axis_strength_deg[0], div.axis_strength_deg[1], div.axis_strength_deg[2]}},

@@ -65,9 +65,8 @@ std::optional<std::vector<Vec2>> detect_chessboard(const cv::Mat& raw, const Che
   // cv::findChessboardCornersSB fits straight edges, and on rendered views through a strongly distorting
   // lens (k1 = -0.21) its corners came out 0.1 % too close to the image centre (scale 0.9986-0.9991 over
   // four views; 0.9999-1.0003 on the same views undistorted first).
-  const bool undistort = cam && (cam->dist.k1 != 0 || cam->dist.k2 != 0 || cam->dist.p1 != 0 || cam->dist.p2 != 0 || cam->dist.k3 != 0);
+  const bool undistort = cam && !cam->dist.is_zero();
   cv::Mat img = raw;
-  const Mat3 K_inv = cam ? Mat3(cam->intr.K().inverse()) : Mat3::Identity();
   if (undistort) {
     if (raw.cols != cam->width || raw.rows != cam->height)
       throw std::runtime_error("image is " + std::to_string(raw.cols) + "x" + std::to_string(raw.rows) + ", the camera " +
@@ -75,9 +74,10 @@ std::optional<std::vector<Vec2>> detect_chessboard(const cv::Mat& raw, const Che
     cv::Mat mx(raw.rows, raw.cols, CV_32FC1), my(raw.rows, raw.cols, CV_32FC1);
     for (int v = 0; v < raw.rows; ++v)
       for (int u = 0; u < raw.cols; ++u) {
-        const auto d = cam->project(K_inv * Vec3(u, v, 1.0));
-        mx.at<float>(v, u) = d ? static_cast<float>(d->x()) : -1.0f;
-        my.at<float>(v, u) = d ? static_cast<float>(d->y()) : -1.0f;
+        // The ideal image's pixel (u, v) seen through the lens: the distorted image's pixel to sample.
+        const Vec2 d = cam->pixel_from_normalized(cam->distorted_normalized_from_pixel(Vec2(u, v)));
+        mx.at<float>(v, u) = static_cast<float>(d.x());
+        my.at<float>(v, u) = static_cast<float>(d.y());
       }
     cv::remap(raw, img, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128));
   }
@@ -95,11 +95,7 @@ std::optional<std::vector<Vec2>> detect_chessboard(const cv::Mat& raw, const Che
     if (sample(img, first) > sample(img, last)) std::reverse(px.begin(), px.end());
   }
   if (undistort)
-    for (Vec2& p : px) {
-      const auto d = cam->project(K_inv * Vec3(p.x(), p.y(), 1.0));
-      if (!d) return std::nullopt;
-      p = *d;
-    }
+    for (Vec2& p : px) p = cam->pixel_from_normalized(cam->distorted_normalized_from_pixel(p));
   return px;
 }
 }  // namespace
@@ -212,8 +208,10 @@ CalibDataset load_calib_dataset(const std::string& path) {
           } catch (const std::runtime_error& e) {
             fail(path, where, e.what());
           }
-          if (px) cs.pixels[cam] = *px;  // a camera that saw no board is absent
-          if (px) detected.back().insert(cam);
+          if (px) {  // a camera that saw no board is absent
+            cs.pixels[cam] = *px;
+            detected.back().insert(cam);
+          }
         }
       }
       d.stations.push_back(cs);
