@@ -140,13 +140,17 @@ vgrip_add_module(msgs
   PRIVATE_DEPS OpenSSL::Crypto)
 target_include_directories(vgrip_msgs SYSTEM PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
 add_dependencies(vgrip_msgs vgrip_lcm_headers)
+vgrip_add_module(runtime
+  SOURCES src/runtime/health.cpp src/runtime/inbox.cpp src/runtime/lockstep.cpp src/runtime/command_guard.cpp
+  PUBLIC_DEPS vgrip::msgs
+  PRIVATE_DEPS spdlog::spdlog)
 vgrip_add_module(nodes
-  SOURCES src/nodes/health.cpp src/nodes/inbox.cpp src/nodes/tracker_node.cpp src/nodes/planner_node.cpp
-    src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp src/nodes/lockstep.cpp src/nodes/command_guard.cpp
-  PUBLIC_DEPS vgrip::msgs vgrip::vision vgrip::grip vgrip::track vgrip::robot
+  SOURCES src/nodes/tracker_node.cpp src/nodes/planner_node.cpp src/nodes/planner_follow.cpp src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp
+  PUBLIC_DEPS vgrip::runtime vgrip::vision vgrip::grip vgrip::track vgrip::robot
   PRIVATE_DEPS spdlog::spdlog yaml-cpp)
 
 add_subdirectory(sim)
+add_subdirectory(demo)
 
 if(VGRIP_BUILD_APPS)
   find_package(CLI11 REQUIRED)

@@ -14,12 +14,12 @@
 #include "vgrip/calib/refine.hpp"
 #include "vgrip/calib/synth.hpp"
 #include "vgrip/geometry/rotation.hpp"
+#include "vgrip/geometry/units.hpp"
 
 namespace vgrip::bench {
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 
 struct Errors {
   std::vector<double> deg, mm;

@@ -5,18 +5,18 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
-#include "vgrip/sim/conveyor_demo.hpp"
+#include "vgrip/demo/conveyor_demo.hpp"
 
 namespace vgrip::bench {
 
 namespace {
 int run_conveyor_bench(const ConveyorBenchOptions& opt) {
-  std::vector<sim::ConveyorDemoReport> rows;
+  std::vector<demo::ConveyorDemoReport> rows;
   const std::size_t total = opt.speeds.size() * opt.methods.size() * opt.predictor.size();
   for (double v : opt.speeds)
     for (const std::string& m : opt.methods)
       for (const std::string& p : opt.predictor) {
-        sim::ConveyorDemoConfig cfg;
+        demo::ConveyorDemoConfig cfg;
         cfg.belt_speed = v;
         cfg.parts = opt.parts;
         cfg.seed = opt.seed;
@@ -24,15 +24,15 @@ int run_conveyor_bench(const ConveyorBenchOptions& opt) {
         cfg.predict = p == "on";
         std::fprintf(stderr, "bench conveyor [%zu/%zu] %.2f m/s, %s, predictor %s, %d parts\n", rows.size() + 1, total, v,
                      m.c_str(), p.c_str(), opt.parts);
-        rows.push_back(sim::run_conveyor_demo(cfg));
-        const sim::ConveyorDemoReport& r = rows.back();
+        rows.push_back(demo::run_conveyor_demo(cfg));
+        const demo::ConveyorDemoReport& r = rows.back();
         std::fprintf(stderr, "  gripped %d/%d, p95 %.2f mm %.2f deg, %.2fx real time\n", r.grasped, r.parts,
                      r.grasp_error_mm.p95, r.grasp_error_deg.p95, r.realtime_factor);
       }
   std::printf("%-6s %-6s %-5s %8s %9s %9s %9s %9s %9s %10s %10s %8s %6s\n", "m/s", "method", "pred", "success", "mm med",
               "mm p95", "mm max", "deg p95", "deg max", "close mm", "lat med", "lat p95", "RTF");
   nlohmann::json j = nlohmann::json::array();
-  for (const sim::ConveyorDemoReport& r : rows) {
+  for (const demo::ConveyorDemoReport& r : rows) {
     std::printf("%-6.2f %-6s %-5s %7.0f%% %9.2f %9.2f %9.2f %9.2f %9.2f %10.1f %10.2f %8.2f %6.2f\n", r.config.belt_speed,
                 nodes::to_string(r.config.method), r.config.predict ? "on" : "off", 100 * r.success_rate,
                 r.grasp_error_mm.median, r.grasp_error_mm.p95, r.grasp_error_mm.max, r.grasp_error_deg.p95,

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "vgrip/geometry/rotation.hpp"
-#include "vgrip/sim/conveyor_demo.hpp"
+#include "vgrip/demo/conveyor_demo.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/tag_pose.hpp"
@@ -63,8 +63,8 @@ class RawDetector {
 
 void run_tracker_bench(const TrackerBenchOptions& opt) {
   // The demo cell's rig and part; the part crossing the view at 0.25 m/s, turned a little, 30 Hz.
-  const sim::SimNodeConfig cell = sim::demo_cell(sim::ConveyorDemoConfig{});
-  nodes::TrackerNodeConfig tc = sim::demo_tracker_config(cell);
+  const sim::SimNodeConfig cell = demo::demo_cell(demo::ConveyorDemoConfig{});
+  nodes::TrackerNodeConfig tc = demo::demo_tracker_config(cell);
   tc.detector.quad_decimate = opt.quad_decimate;
   tc.detector.threads = 1;
   const sim::StereoCamera cams(cell.rig);

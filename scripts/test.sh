@@ -2,7 +2,8 @@
 # Sets up a Debian 12 machine and runs vgrip's tests: installs the packages, then configures, builds
 # (ccache, 2 jobs) and runs ctest for each preset named (default: release, asan, fuzz: the libFuzzer
 # targets built with clang and run VGRIP_FUZZ_SECONDS each, and tsan: the threaded tracker node's tests
-# under ThreadSanitizer).
+# under ThreadSanitizer). `unit` builds the release preset and runs the ctest label `unit` alone (quick:
+# one process each, no run of the simulated cell); ctest -L scenario|multiprocess|package picks the others.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,8 +19,12 @@ export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 
 for p in "${presets[@]}"; do
   echo "=== vgrip tests: preset $p ==="
-  cmake --preset "$p"
-  cmake --build --preset "$p"
+  build=$p
+  [ "$p" = unit ] && build=release
+  start=$(date +%s)
+  cmake --preset "$build"
+  cmake --build --preset "$build"
   ctest --preset "$p" --output-on-failure
+  echo "=== vgrip tests: preset $p took $(( $(date +%s) - start )) s (configure, build, test) ==="
 done
 ccache --show-stats 2>/dev/null | grep -iE "hits|misses" || true

@@ -5,15 +5,20 @@ add_library(vgrip_test_main STATIC support/catch_main.cpp)
 target_link_libraries(vgrip_test_main PUBLIC Catch2::Catch2)
 target_include_directories(vgrip_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
-# vgrip_add_test(module sources... DEPS libs...): one Catch2 executable per module, each TEST_CASE a ctest.
+# vgrip_add_test(module SOURCES ... DEPS ... [SCENARIO_TIMEOUT s]): one Catch2 executable per module, each
+# TEST_CASE a ctest. A test case tagged [scenario] (it runs the simulated cell) gets the ctest label
+# `scenario` and SCENARIO_TIMEOUT; every other one is a `unit` test: one process, well under 10 s.
 function(vgrip_add_test module)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
-  if(NOT T_TIMEOUT)
-    set(T_TIMEOUT 120)
+  cmake_parse_arguments(T "" "SCENARIO_TIMEOUT" "SOURCES;DEPS" ${ARGN})
+  if(NOT T_SCENARIO_TIMEOUT)
+    set(T_SCENARIO_TIMEOUT 300)
   endif()
   add_executable(test_${module} ${T_SOURCES})
   target_link_libraries(test_${module} PRIVATE vgrip_test_main ${T_DEPS})
-  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES TIMEOUT ${T_TIMEOUT})
+  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "~[scenario]"
+    PROPERTIES LABELS unit TIMEOUT 60)
+  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "[scenario]"
+    PROPERTIES LABELS scenario TIMEOUT ${T_SCENARIO_TIMEOUT})
 endfunction()
 
 vgrip_add_test(geometry SOURCES geometry/rotation_test.cpp geometry/transform_test.cpp geometry/kuka_test.cpp
@@ -29,11 +34,19 @@ vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.
   DEPS vgrip::calib vgrip::vision opencv_core opencv_calib3d opencv_imgcodecs yaml-cpp)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp robot/envelope_test.cpp DEPS vgrip::robot)
-vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp DEPS vgrip::vision ${VISP_LIBRARIES})
+# The vision tests render their images with the simulated cameras (sim's StereoCamera).
+vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp
+    vision/tag_pose_test.cpp vision/model_tracker_test.cpp
+  DEPS vgrip::vision vgrip::sim vgrip::nodes ${VISP_LIBRARIES})
 vgrip_add_test(verify SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
-vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/lockstep_test.cpp DEPS vgrip::nodes)
-vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/tag_pose_test.cpp sim/pipeline_test.cpp sim/model_tracker_test.cpp sim/tracker_input_test.cpp sim/scenario_test.cpp DEPS vgrip::sim ${VISP_LIBRARIES})
-vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/inbox_test.cpp msgs/auth_test.cpp msgs/relay_test.cpp DEPS vgrip::msgs vgrip::nodes)
+vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/auth_test.cpp msgs/relay_test.cpp DEPS vgrip::msgs)
+vgrip_add_test(runtime SOURCES runtime/inbox_test.cpp runtime/lockstep_test.cpp DEPS vgrip::runtime)
+vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/tracker_node_test.cpp
+    nodes/planner_node_test.cpp
+  DEPS vgrip::nodes vgrip::sim ${VISP_LIBRARIES})
+vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp
+    sim/pipeline_test.cpp sim/scenario_test.cpp
+  DEPS vgrip::sim vgrip::nodes ${VISP_LIBRARIES})
 find_package(CLI11 REQUIRED)
 add_executable(make_seeds fuzz/make_seeds.cpp)
 target_link_libraries(make_seeds PRIVATE vgrip::msgs)
@@ -176,7 +189,7 @@ add_test(NAME "package: install and find_package(vgrip)"
 set_tests_properties("package: install and find_package(vgrip)" PROPERTIES TIMEOUT 600)
 
 # Scenario tests of the whole cell (simulator, tracker, planner in lockstep): the slow ones, few and bounded.
-vgrip_add_test(demo SOURCES demo/conveyor_test.cpp DEPS vgrip::demo ${VISP_LIBRARIES} TIMEOUT 400)
+vgrip_add_test(demo SOURCES demo/conveyor_test.cpp DEPS vgrip::demo ${VISP_LIBRARIES} SCENARIO_TIMEOUT 400)
 if(CMAKE_CXX_FLAGS MATCHES "sanitize")
   target_compile_definitions(test_demo PRIVATE VGRIP_SANITIZED)
 endif()
@@ -205,3 +218,21 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   set_tests_properties("demo: the three processes through vgrip relay losing 20 % of the commands grip a part"
     PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 endif()
+
+# Labels of the tests added above by add_test (the Catch2 ones are labelled by vgrip_add_test): `package`
+# installs and builds a consumer, `multiprocess` spawns several processes or a network namespace, `scenario`
+# runs the simulated cell, the chapter's experiment, a benchmark or a calibration through the command, and
+# `unit` is the rest (one quick process each). Run one label with `ctest -L unit` (scripts/test.sh unit).
+get_property(vgrip_script_tests DIRECTORY PROPERTY TESTS)
+foreach(t ${vgrip_script_tests})
+  if(t MATCHES "^package:")
+    set(label package)
+  elseif(t MATCHES "processes|namespace|replayed through")
+    set(label multiprocess)
+  elseif(t MATCHES "^demo:|^apps: (sim (runs|puts|holds|--insecure)|demo conveyor grips|verify|bench|calibrate (synth|plan)|keygen|--config: the command line)")
+    set(label scenario)
+  else()
+    set(label unit)
+  endif()
+  set_tests_properties("${t}" PROPERTIES LABELS ${label})
+endforeach()

@@ -33,10 +33,10 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
     for (int i = 0; i < cfg.parts; ++i) place_in_station(i);
   else if (cfg.spawn_period_s <= 0)
     for (int i = 0; i < cfg.parts; ++i) spawn(i, cfg.spawn_along_m + i * cfg.part_spacing);
-  commands_ = std::make_unique<nodes::Inbox<arm_command_t>>(lcm, cfg.channels.arm_command(), health_, clock_,
+  commands_ = std::make_unique<runtime::Inbox<arm_command_t>>(lcm, cfg.channels.arm_command(), health_, clock_,
                                                             [this](const arm_command_t& m) { on_command(m); },
-                                                            nodes::InboxConfig{},
-                                                            nodes::command_guard(cfg.command_guard, [this] { return utime(); }));
+                                                            runtime::InboxConfig{},
+                                                            runtime::command_guard(cfg.command_guard, [this] { return utime(); }));
 }
 
 void SimNode::spawn(int i, double along_m) {
@@ -177,7 +177,7 @@ void SimNode::publish_images() {
   msgs::publish(lcm_, cfg_.channels.sim_truth(), t);
 }
 
-bool step_in_lockstep(SimNode& sim, nodes::LockstepGate& gate, const std::function<bool()>& stop) {
+bool step_in_lockstep(SimNode& sim, runtime::LockstepGate& gate, const std::function<bool()>& stop) {
   const std::int64_t status = sim.status_published(), images = sim.images_published();
   sim.step();
   const msgs::Channels& ch = sim.channels();

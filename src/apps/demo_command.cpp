@@ -7,24 +7,24 @@
 #include "command_key_args.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
-#include "vgrip/sim/conveyor_demo.hpp"
+#include "vgrip/demo/conveyor_demo.hpp"
 
 namespace vgrip::apps {
 
 namespace {
 struct DemoArgs {
-  sim::ConveyorDemoConfig cfg;
+  demo::ConveyorDemoConfig cfg;
   std::string method = "15a", node = "all";
   bool no_predict = false, no_video = false;
   CommandKeyArgs key;
   std::vector<std::string> faults, restarts;
 };
 
-sim::ConveyorDemoConfig::Restart parse_restart(const std::string& s) {
+demo::ConveyorDemoConfig::Restart parse_restart(const std::string& s) {
   // NODE@T[+DOWN]
   const std::size_t at = s.find('@');
   if (at == std::string::npos) throw std::invalid_argument("--restart '" + s + "': NODE@T[+DOWN] expected (tracker@12+1)");
-  sim::ConveyorDemoConfig::Restart r;
+  demo::ConveyorDemoConfig::Restart r;
   r.node = s.substr(0, at);
   const std::string rest = s.substr(at + 1);
   const std::size_t plus = rest.find('+');
@@ -42,9 +42,9 @@ int run_demo(DemoArgs& a) {
   a.cfg.predict = !a.no_predict;
   a.cfg.video = !a.no_video;
   a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };
-  a.cfg.node = a.node == "sim" ? sim::DemoNode::Sim : sim::DemoNode::All;
+  a.cfg.node = a.node == "sim" ? demo::DemoNode::Sim : demo::DemoNode::All;
   catch_stop_signals();
-  if (a.cfg.node == sim::DemoNode::Sim) {
+  if (a.cfg.node == demo::DemoNode::Sim) {
     a.cfg.command_key = a.key.load("demo (simulator)");
     a.cfg.insecure = !a.cfg.command_key;
   } else {
@@ -58,11 +58,11 @@ int run_demo(DemoArgs& a) {
     warn->tick();
     return stop_requested();
   };
-  if (a.cfg.node != sim::DemoNode::All && a.cfg.lcm_url == "memq://")
+  if (a.cfg.node != demo::DemoNode::All && a.cfg.lcm_url == "memq://")
     throw std::invalid_argument("--node " + a.node + " talks to other processes: give --lcm-url (e.g. udpm://239.255.76.67:7667?ttl=0)");
-  if (a.cfg.lockstep && a.cfg.node != sim::DemoNode::Sim)
+  if (a.cfg.lockstep && a.cfg.node != demo::DemoNode::Sim)
     throw std::invalid_argument("--lockstep is for --node sim (all nodes in one process always run in lockstep)");
-  const sim::ConveyorDemoReport r = sim::run_conveyor_demo(a.cfg);
+  const demo::ConveyorDemoReport r = demo::run_conveyor_demo(a.cfg);
   std::printf("gripped %d of %d parts (%.0f %%) at %.2f m/s, method %s%s\n", r.grasped, r.parts, 100 * r.success_rate,
               a.cfg.belt_speed, a.method.c_str(), a.cfg.predict ? "" : ", predictor off");
   std::printf("grasp error: median %.2f mm / %.2f deg, p95 %.2f mm / %.2f deg, max %.2f mm / %.2f deg\n",

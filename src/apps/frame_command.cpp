@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "vgrip/geometry/kuka.hpp"
+#include "vgrip/geometry/units.hpp"
 #include "vgrip/geometry/rotation.hpp"
 
 namespace vgrip::apps {
@@ -71,7 +72,6 @@ void print_report(const Transform& X, bool json) {
   const EulerSolutions e = euler_zyx_from_rotation(X.linear());
   const Quaternion q = quat_from_rotation(X.linear());
   const Vec3 p_mm = X.translation() * 1e3;
-  constexpr double kDeg = 180.0 / M_PI;
   double m[16];
   transform_to_row_major(X, m);
   if (json) {
@@ -80,7 +80,7 @@ void print_report(const Transform& X, bool json) {
     j["quat_wxyz"] = {q.w, q.x, q.y, q.z};
     j["xyz_mm"] = {p_mm.x(), p_mm.y(), p_mm.z()};
     j["abc_deg"] = nlohmann::json::array();
-    for (const EulerZYX& s : e.solutions) j["abc_deg"].push_back({s.A * kDeg, s.B * kDeg, s.C * kDeg});
+    for (const EulerZYX& s : e.solutions) j["abc_deg"].push_back({s.A * kDegPerRad, s.B * kDegPerRad, s.C * kDegPerRad});
     j["gimbal_lock"] = e.gimbal_lock;
     std::cout << j.dump() << "\n";
     return;
@@ -94,8 +94,8 @@ void print_report(const Transform& X, bool json) {
   std::cout << "xyz_mm: " << num(p_mm.x()) << " " << num(p_mm.y()) << " " << num(p_mm.z()) << "\n";
   for (int i = 0; i < 2; ++i) {
     const EulerZYX& s = e.solutions[i];
-    std::cout << "abc_deg[" << i << "]: " << num(s.A * kDeg) << " " << num(s.B * kDeg) << " " << num(s.C * kDeg)
-              << "   KUKA " << format_kuka_frame({p_mm.x(), p_mm.y(), p_mm.z(), s.A * kDeg, s.B * kDeg, s.C * kDeg})
+    std::cout << "abc_deg[" << i << "]: " << num(s.A * kDegPerRad) << " " << num(s.B * kDegPerRad) << " " << num(s.C * kDegPerRad)
+              << "   KUKA " << format_kuka_frame({p_mm.x(), p_mm.y(), p_mm.z(), s.A * kDegPerRad, s.B * kDegPerRad, s.C * kDegPerRad})
               << "\n";
   }
   std::cout << "gimbal_lock: " << (e.gimbal_lock ? "true (only A-C or A+C is defined; B = +-90 deg)" : "false")

@@ -10,7 +10,7 @@
 #include "command_key_args.hpp"
 #include "stop_signal.hpp"
 #include "vgrip/msgs/log_recorder.hpp"
-#include "vgrip/nodes/lockstep.hpp"
+#include "vgrip/runtime/lockstep.hpp"
 
 namespace vgrip::apps {
 
@@ -72,8 +72,8 @@ int live(const NodeRun& r, const std::function<std::function<std::string()>(lcm:
   lcm::LCM lcm(r.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + r.lcm_url + "'");
   const auto status = make(lcm);
-  std::unique_ptr<nodes::LockstepAcker> acker;
-  if (r.lockstep) acker = std::make_unique<nodes::LockstepAcker>(lcm, r.channels, r.name, r.stepping_channel);
+  std::unique_ptr<runtime::LockstepAcker> acker;
+  if (r.lockstep) acker = std::make_unique<runtime::LockstepAcker>(lcm, r.channels, r.name, r.stepping_channel);
   std::fprintf(stderr, "%s running on %s%s\n", r.name.c_str(), r.lcm_url.empty() ? "LCM's default URL" : r.lcm_url.c_str(),
                r.lockstep ? ", answering the simulator's lockstep" : "");
   const auto t0 = Clock::now();

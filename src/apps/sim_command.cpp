@@ -68,9 +68,9 @@ int run_sim(const SimArgs& a) {
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
   catch_stop_signals();
   sim::SimNode node(lcm, cfg);
-  std::unique_ptr<nodes::LockstepGate> gate;
+  std::unique_ptr<runtime::LockstepGate> gate;
   if (a.lockstep) {
-    gate = std::make_unique<nodes::LockstepGate>(lcm, cfg.channels, nodes::cell_lockstep_peers(cfg.channels), a.lockstep_timeout);
+    gate = std::make_unique<runtime::LockstepGate>(lcm, cfg.channels, runtime::cell_lockstep_peers(cfg.channels), a.lockstep_timeout);
     std::fprintf(stderr, "sim: lockstep: waiting for a tracker and a planner started with --lockstep ...\n");
     if (!gate->wait_for_peers(60, stop_requested)) throw std::runtime_error("lockstep: the tracker or planner is not there");
   }

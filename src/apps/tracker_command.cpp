@@ -7,7 +7,7 @@
 #include "report_errors.hpp"
 #include "vgrip/camera/camera_io.hpp"
 #include "vgrip/nodes/tracker_node.hpp"
-#include "vgrip/sim/conveyor_demo.hpp"
+#include "vgrip/demo/conveyor_demo.hpp"
 
 namespace vgrip::apps {
 
@@ -24,7 +24,7 @@ struct TrackerArgs {
 
 int run_tracker(const TrackerArgs& a) {
   // Without files, the demo cell's rig and part (what `vgrip demo conveyor --node sim` renders).
-  nodes::TrackerNodeConfig cfg = sim::demo_tracker_config(sim::demo_cell(sim::ConveyorDemoConfig{}));
+  nodes::TrackerNodeConfig cfg = demo::demo_tracker_config(demo::demo_cell(demo::ConveyorDemoConfig{}));
   if (!a.camera1.empty()) cfg.rig.c1 = load_camera(a.camera1);
   if (!a.camera2.empty()) cfg.rig.c2 = load_camera(a.camera2);
   if (!a.hand_eye.empty()) {

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "vgrip/geometry/rotation.hpp"
+#include "vgrip/geometry/units.hpp"
 
 namespace vgrip {
 
@@ -29,7 +30,6 @@ HandEyeMethod hand_eye_method_from_string(const std::string& s) {
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 
 struct Pair {
   Transform A, B;  // A X = X B

@@ -14,12 +14,12 @@
 #include "vgrip/geometry/kuka.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/stereo/triangulator.hpp"
+#include "vgrip/geometry/units.hpp"
 
 namespace vgrip {
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 
 using calib_detail::from_params;
 using calib_detail::to_params;

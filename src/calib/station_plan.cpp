@@ -1,4 +1,5 @@
 #include "vgrip/calib/station_plan.hpp"
+#include "vgrip/geometry/units.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -6,7 +7,6 @@
 namespace vgrip {
 
 namespace {
-constexpr double kDeg = M_PI / 180.0;
 constexpr double kGoldenAngle = 2.39996322972865332;  // pi (3 - sqrt 5)
 }  // namespace
 

@@ -9,11 +9,11 @@
 
 #include "vgrip/calib/station_plan.hpp"
 #include "vgrip/geometry/rotation.hpp"
+#include "vgrip/geometry/units.hpp"
 
 namespace vgrip {
 
 namespace {
-constexpr double kDeg = M_PI / 180.0;
 
 PinholeCamera chapter_camera(double fx, double fy, double cx, double cy, const Distortion& d) {
   PinholeCamera c;

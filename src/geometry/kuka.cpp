@@ -1,4 +1,5 @@
 #include "vgrip/geometry/kuka.hpp"
+#include "vgrip/geometry/units.hpp"
 
 #include <cctype>
 #include <cmath>
@@ -11,7 +12,6 @@
 namespace vgrip {
 
 namespace {
-constexpr double kDeg = M_PI / 180.0;
 
 [[noreturn]] void fail(const std::string& text, const std::string& why) {
   throw std::invalid_argument("KUKA frame \"" + text + "\": " + why);

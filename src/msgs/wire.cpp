@@ -294,7 +294,10 @@ std::string validate(const features_t& m, Reject* why) {
 std::string validate(const grip_status_t& m, Reject* why) {
   if (!finite(m.X_RW_pred, 16) || !finite(m.X_GpGb, 16) || !std::isfinite(m.pos_err_m) || !std::isfinite(m.rot_err_rad))
     return bad(why, Reject::NotFinite, "grip status is not finite");
-  if (m.phase < grip_status_t::PHASE_SEARCH || m.phase > grip_status_t::PHASE_HOLD)
+  const bool known = m.phase == grip_status_t::PHASE_SEARCH || m.phase == grip_status_t::PHASE_TRACK ||
+                     m.phase == grip_status_t::PHASE_GRIP || m.phase == grip_status_t::PHASE_LIFT ||
+                     m.phase == grip_status_t::PHASE_PLACE || m.phase == grip_status_t::PHASE_HOLD;
+  if (!known)
     return bad(why, Reject::Invalid, "unknown phase " + std::to_string(m.phase));
   return "";
 }

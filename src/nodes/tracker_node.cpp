@@ -15,11 +15,11 @@ TrackerNode::TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg)
       det2_(cfg.detector),
       estimator_(cfg.rig, cfg.part, cfg.pose),
       monitor_(cfg.epipolar) {
-  InboxConfig ic;
+  runtime::InboxConfig ic;
   ic.max_age_us = cfg.max_image_age_us;
   ic.accept_restarts = true;  // a camera driver that restarts is taken back
   if (cfg.model_tracking) model_ = std::make_unique<ModelTracker>(cfg.rig, cfg.part.size, cfg.model);
-  images_ = std::make_unique<Inbox<stereo_image_t>>(lcm, cfg.channels.stereo(), health_, clock_,
+  images_ = std::make_unique<runtime::Inbox<stereo_image_t>>(lcm, cfg.channels.stereo(), health_, clock_,
                                                     [this](const stereo_image_t& m) { on_images(m); }, ic);
 }
 

@@ -8,11 +8,11 @@
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/geometry/se3.hpp"
+#include "vgrip/geometry/units.hpp"
 
 namespace vgrip {
 
 namespace {
-constexpr double kDeg = M_PI / 180.0;
 
 Mat3 Rx(double a) { return Eigen::AngleAxisd(a, Vec3::UnitX()).toRotationMatrix(); }
 Mat3 Ry(double a) { return Eigen::AngleAxisd(a, Vec3::UnitY()).toRotationMatrix(); }

@@ -20,11 +20,11 @@
 #include "vgrip/vision/part_model.hpp"
 #include "vgrip/vision/render.hpp"
 #include "vgrip/vision/tag_detector.hpp"
+#include "vgrip/geometry/units.hpp"
 
 namespace vgrip {
 
 namespace {
-constexpr double kDeg = M_PI / 180;
 
 PoseKuka to_pose(const Transform& X) {
   const KukaFrame k = kuka_from_transform(X);
@@ -53,8 +53,6 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0 : m / static_cast<double>(v.size());
 }
 
-double pose_err_mm(const Transform& A, const Transform& B) { return (A.translation() - B.translation()).norm() * 1e3; }
-double pose_err_deg(const Transform& A, const Transform& B) { return rotation_distance(A.linear(), B.linear()) / kDeg; }
 
 /// Camera 1 at a vantage point: yaw A and pitch B (KUKA ZYX, C = 180 deg: looking down), placed so the
 /// object's centre lies half way between the two cameras' optical axes at the sampled distance.
@@ -368,10 +366,10 @@ ExperimentResult run_experiment(const ExperimentOptions& opt) {
       tri.emplace_back(StereoRig{k1, k2, calib[v].X_FC1.inverse() * calib[v].X_FC2});
     }
     for (int v = 0; v < kVariants; ++v) {
-      br.hand_eye_err_mm[v][0] = pose_err_mm(calib[v].X_FC1, synth.X_FC1);
-      br.hand_eye_err_mm[v][1] = pose_err_mm(calib[v].X_FC2, synth.X_FC2);
-      br.hand_eye_err_deg[v][0] = pose_err_deg(calib[v].X_FC1, synth.X_FC1);
-      br.hand_eye_err_deg[v][1] = pose_err_deg(calib[v].X_FC2, synth.X_FC2);
+      br.hand_eye_err_mm[v][0] = position_error_mm(calib[v].X_FC1, synth.X_FC1);
+      br.hand_eye_err_mm[v][1] = position_error_mm(calib[v].X_FC2, synth.X_FC2);
+      br.hand_eye_err_deg[v][0] = rotation_error_deg(calib[v].X_FC1, synth.X_FC1);
+      br.hand_eye_err_deg[v][1] = rotation_error_deg(calib[v].X_FC2, synth.X_FC2);
     }
     for (int j = 0; j < opt.object_positions; ++j) {
       ObjectPositionResult op;

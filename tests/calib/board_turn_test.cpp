@@ -51,7 +51,7 @@ TEST_CASE("views of a symmetric board numbered from the wrong end are turned bac
   }
 }
 
-TEST_CASE("rendered chessboard images: the dataset reader numbers every view of an 8x6 board alike, and the rig calibrates", "[calib]") {
+TEST_CASE("rendered chessboard images: the dataset reader numbers every view of an 8x6 board alike, and the rig calibrates", "[calib][scenario]") {
   // Eye-to-hand: the flange turns the board 180 deg about its normal at every other station, so the
   // detector's order (by where the corners lie in the image) starts at the other end there.
   SynthOptions o;

@@ -5,10 +5,11 @@
 #include <memory>
 
 #include "vgrip/msgs/convert.hpp"
-#include "vgrip/sim/conveyor_demo.hpp"
+#include "vgrip/demo/conveyor_demo.hpp"
 
 using namespace vgrip;
 using namespace vgrip::sim;
+using namespace vgrip::demo;
 
 namespace {
 #ifdef VGRIP_SANITIZED
@@ -56,7 +57,7 @@ struct Cell {
 };
 }  // namespace
 
-TEST_CASE("lockstep demo: simulator, tracker and planner grip every part at 0.1 m/s, both loop equations", "[demo]") {
+TEST_CASE("lockstep demo: simulator, tracker and planner grip every part at 0.1 m/s, both loop equations", "[demo][scenario]") {
   for (const nodes::GripMethod m : {nodes::GripMethod::Exterior15a, nodes::GripMethod::Relative15b}) {
     ConveyorDemoConfig cfg;
     cfg.belt_speed = 0.1;
@@ -75,7 +76,7 @@ TEST_CASE("lockstep demo: simulator, tracker and planner grip every part at 0.1 
   }
 }
 
-TEST_CASE("lockstep demo is deterministic: the same scenario gives the same grasps", "[demo]") {
+TEST_CASE("lockstep demo is deterministic: the same scenario gives the same grasps", "[demo][scenario]") {
   ConveyorDemoConfig cfg;
   cfg.belt_speed = 0.25;
   cfg.parts = 1;
@@ -88,7 +89,7 @@ TEST_CASE("lockstep demo is deterministic: the same scenario gives the same gras
   CHECK(a.sim_time_s == b.sim_time_s);
 }
 
-TEST_CASE("the planner holds the arm when the tracker dies mid-approach, and resumes when it returns", "[demo]") {
+TEST_CASE("the planner holds the arm when the tracker dies mid-approach, and resumes when it returns", "[demo][scenario]") {
   Cell c(0.03);
   c.start(c.planner_config());
   SimNode& sim = *c.sim;
@@ -119,7 +120,7 @@ TEST_CASE("the planner holds the arm when the tracker dies mid-approach, and res
   CHECK(sim.world().held_part() == 0);
 }
 
-TEST_CASE("the planner refuses a grip target out of the arm's reach and never sends it", "[demo]") {
+TEST_CASE("the planner refuses a grip target out of the arm's reach and never sends it", "[demo][scenario]") {
   Cell c(0.05);
   c.teaching.cell.X_RGb.translation().x() += 2.0;  // a before-grip pose 2 m further out: beyond the 2.4 m reach
   c.teaching.cell.X_RGa.translation().x() += 2.0;
@@ -135,7 +136,7 @@ TEST_CASE("the planner refuses a grip target out of the arm's reach and never se
   CHECK(c.sim->health().rejected_count() == 0);  // nothing unreachable reached the arm
 }
 
-TEST_CASE("the planner refuses to follow a part faster than its TRACK limit", "[demo]") {
+TEST_CASE("the planner refuses to follow a part faster than its TRACK limit", "[demo][scenario]") {
   Cell c(0.25);
   nodes::PlannerNodeConfig pc = c.planner_config();
   pc.track.v = 0.2;  // the belt runs at 0.25 m/s

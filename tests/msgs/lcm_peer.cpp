@@ -10,7 +10,7 @@
 
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/msgs/convert.hpp"
-#include "vgrip/nodes/inbox.hpp"
+#include "vgrip/runtime/inbox.hpp"
 
 namespace {
 volatile std::sig_atomic_t g_stop = 0;
@@ -76,10 +76,10 @@ int main(int argc, char** argv) {
     std::printf("source sent %d\n", count);
     return 0;
   }
-  vgrip::nodes::Health health(role);
-  vgrip::nodes::MessageClock clock;
+  vgrip::runtime::Health health(role);
+  vgrip::runtime::MessageClock clock;
   if (role == "relay") {
-    vgrip::nodes::Inbox<vgrip::features_t> inbox(lcm, in, health, clock,
+    vgrip::runtime::Inbox<vgrip::features_t> inbox(lcm, in, health, clock,
                                                  [&](const vgrip::features_t& m) { vgrip::msgs::publish(lcm, out, m); });
     std::int64_t last_health = wall_us(), hseq = 0;
     std::printf("relay ready\n");  // subscribed: the test may start the stream
@@ -99,15 +99,15 @@ int main(int argc, char** argv) {
   // sink
   std::int64_t received = 0, last = -1, relay_rejected = 0, gaps = 0;
   bool ordered = true;
-  vgrip::nodes::Inbox<vgrip::features_t> inbox(lcm, out, health, clock, [&](const vgrip::features_t& m) {
+  vgrip::runtime::Inbox<vgrip::features_t> inbox(lcm, out, health, clock, [&](const vgrip::features_t& m) {
     if (m.seq <= last) ordered = false;
     if (last >= 0 && m.seq != last + 1) ++gaps;
     last = m.seq;
     ++received;
   });
-  vgrip::nodes::MessageClock hclock;
-  vgrip::nodes::Health hhealth("sink-health");
-  vgrip::nodes::Inbox<vgrip::health_t> hin(lcm, ch.health(), hhealth, hclock, [&](const vgrip::health_t& h) {
+  vgrip::runtime::MessageClock hclock;
+  vgrip::runtime::Health hhealth("sink-health");
+  vgrip::runtime::Inbox<vgrip::health_t> hin(lcm, ch.health(), hhealth, hclock, [&](const vgrip::health_t& h) {
     if (h.node == "relay") relay_rejected = std::max<std::int64_t>(relay_rejected, h.rejected);
   });
   std::int64_t quiet_since = wall_us();

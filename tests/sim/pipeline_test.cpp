@@ -10,7 +10,7 @@
 using namespace vgrip;
 using namespace vgrip::sim;
 
-TEST_CASE("simulator and tracker nodes over memq: features of a part on the moving belt match the truth", "[sim]") {
+TEST_CASE("simulator and tracker nodes over memq: features of a part on the moving belt match the truth", "[sim][scenario]") {
   lcm::LCM lcm("memq://");
   SimNodeConfig sc;
   sc.parts = 1;
@@ -22,12 +22,12 @@ TEST_CASE("simulator and tracker nodes over memq: features of a part on the movi
   tc.rig = StereoRig{sc.rig.c1, sc.rig.c2, sc.rig.X_FC1.inverse() * sc.rig.X_FC2};
   tc.part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);  // the sim's part 0
   nodes::TrackerNode tracker(lcm, tc);
-  nodes::Health h("test");
-  nodes::MessageClock clock;
+  runtime::Health h("test");
+  runtime::MessageClock clock;
   std::vector<features_t> feats;
   std::vector<sim_truth_t> truth;
-  nodes::Inbox<features_t> in_f(lcm, sc.channels.features(), h, clock, [&](const features_t& m) { feats.push_back(m); });
-  nodes::Inbox<sim_truth_t> in_t(lcm, sc.channels.sim_truth(), h, clock, [&](const sim_truth_t& m) { truth.push_back(m); });
+  runtime::Inbox<features_t> in_f(lcm, sc.channels.features(), h, clock, [&](const features_t& m) { feats.push_back(m); });
+  runtime::Inbox<sim_truth_t> in_t(lcm, sc.channels.sim_truth(), h, clock, [&](const sim_truth_t& m) { truth.push_back(m); });
   auto run = [&](double seconds) {
     for (double t = 0; t < seconds; t += sc.world.dt) {
       sim.step();
@@ -77,7 +77,7 @@ TEST_CASE("simulator and tracker nodes over memq: features of a part on the movi
   CHECK(tracker.health().rejected_count() == 0);
 }
 
-TEST_CASE("parts held tilted in a rack: still where their fixtures hold them, their tilt measured by the tracker", "[sim]") {
+TEST_CASE("parts held tilted in a rack: still where their fixtures hold them, their tilt measured by the tracker", "[sim][scenario]") {
   lcm::LCM lcm("memq://");
   SimNodeConfig sc;
   sc.parts = 3;
@@ -105,10 +105,10 @@ TEST_CASE("parts held tilted in a rack: still where their fixtures hold them, th
   tc.rig = StereoRig{sc.rig.c1, sc.rig.c2, sc.rig.X_FC1.inverse() * sc.rig.X_FC2};
   tc.part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 6);  // the sim's part 1 (tags 6..11)
   nodes::TrackerNode tracker(lcm, tc);
-  nodes::Health h("test");
-  nodes::MessageClock clock;
+  runtime::Health h("test");
+  runtime::MessageClock clock;
   std::vector<features_t> feats;
-  nodes::Inbox<features_t> in_f(lcm, sc.channels.features(), h, clock, [&](const features_t& m) { feats.push_back(m); });
+  runtime::Inbox<features_t> in_f(lcm, sc.channels.features(), h, clock, [&](const features_t& m) { feats.push_back(m); });
   // The middle part where the cameras' axes meet, 0.45 m below camera 1, looking down.
   Transform X_RC1 = Transform::Identity();
   X_RC1.linear() = rotation_from_euler_zyx({0.0, 0.0, M_PI});

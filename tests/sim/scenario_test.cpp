@@ -25,7 +25,7 @@ TEST_CASE("belt profile: parsed from T:V points, linear in between, refused when
   CHECK_THROWS_WITH(BeltProfile::parse({"2:0.1", "1:0.2"}), Catch::Contains("times must increase"));
 }
 
-TEST_CASE("the simulator node runs the belt on its profile and a part rides at that speed", "[sim]") {
+TEST_CASE("the simulator node runs the belt on its profile and a part rides at that speed", "[sim][scenario]") {
   lcm::LCM lcm("memq://");
   REQUIRE(lcm.good());
   SimNodeConfig cfg;

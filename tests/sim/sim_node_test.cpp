@@ -17,13 +17,13 @@ TEST_CASE("the simulator node over memq: status, images, commands, refusals and 
   SimNode sim(lcm, cfg);
   const msgs::Channels& ch = cfg.channels;
   // A listener like the planner and tracker, through the same guarded inboxes.
-  nodes::Health h("test");
-  nodes::MessageClock clock;
+  runtime::Health h("test");
+  runtime::MessageClock clock;
   std::vector<arm_status_t> status;
   std::vector<std::int64_t> image_utimes;
   int image_w = 0;
-  nodes::Inbox<arm_status_t> in_status(lcm, ch.arm_status(), h, clock, [&](const arm_status_t& m) { status.push_back(m); });
-  nodes::Inbox<stereo_image_t> in_img(lcm, ch.stereo(), h, clock, [&](const stereo_image_t& m) {
+  runtime::Inbox<arm_status_t> in_status(lcm, ch.arm_status(), h, clock, [&](const arm_status_t& m) { status.push_back(m); });
+  runtime::Inbox<stereo_image_t> in_img(lcm, ch.stereo(), h, clock, [&](const stereo_image_t& m) {
     image_utimes.push_back(m.utime);
     image_w = m.c1.width;
   });
@@ -87,10 +87,10 @@ TEST_CASE("signed commands: forged, tampered, unsigned, replayed, reordered and 
   cfg.command_guard.window_s = 0.25;
   SimNode sim(lcm, cfg);
   const msgs::Channels& ch = cfg.channels;
-  nodes::Health h("test");
-  nodes::MessageClock clock;
+  runtime::Health h("test");
+  runtime::MessageClock clock;
   arm_status_t last{};
-  nodes::Inbox<arm_status_t> in_status(lcm, ch.arm_status(), h, clock, [&](const arm_status_t& m) { last = m; });
+  runtime::Inbox<arm_status_t> in_status(lcm, ch.arm_status(), h, clock, [&](const arm_status_t& m) { last = m; });
   auto run = [&](double seconds) {
     for (double t = 0; t < seconds; t += cfg.world.dt) {
       sim.step();

@@ -106,7 +106,7 @@ TEST_CASE("the experiment refuses options it cannot run", "[verify]") {
   CHECK_THROWS_AS(run_experiment(o), std::invalid_argument);
 }
 
-TEST_CASE("the experiment with rendered images: tag centres through the detector measure the pose", "[verify]") {
+TEST_CASE("the experiment with rendered images: tag centres through the detector measure the pose", "[verify][scenario]") {
   ExperimentOptions o;
   o.baselines = {0.33};
   o.object_positions = 1;

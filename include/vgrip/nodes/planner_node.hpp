@@ -1,11 +1,14 @@
 // The planner as an LCM node (section 3.2): features from the tracker feed a predictor in the robot
 // base; on every arm status (the robot's sample) it extrapolates the part to the moment the command
-// acts, recomputes eq. (15a) or (15b), and steers the gripper: SEARCH at Look -> TRACK the moving
-// before-grip pose Gb -> GRIP (Gb to Ga, a LIN relative to the moving part) -> close -> LIFT -> PLACE
-// -> back to Look. A watchdog holds the arm when features go stale or bad; unreachable targets are
-// refused before they are sent. Time is message time (arm status utime).
+// acts, recomputes eq. (15a) or (15b), and steers the gripper. One state machine (PlannerNode::State):
+// to Look (PTP) -> SEARCH -> TRACK the moving before-grip pose Gb -> GRIP (Gb to Ga as a smooth line
+// relative to the moving part, blind) -> close the jaws -> LIFT -> PLACE (PTP, open) -> back to Look;
+// HOLD on a watchdog. Every transition goes through enter(); every threshold is a named field of
+// PlannerNodeConfig. Time is message time: steps are integer differences of message utimes.
 #pragma once
 
+#include <chrono>
+#include <cstdint>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <memory>
@@ -18,7 +21,7 @@
 #include "vgrip/grip_status_t.hpp"
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/channels.hpp"
-#include "vgrip/nodes/inbox.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "vgrip/nodes/taught_cell.hpp"
 #include "vgrip/robot/arm_command.hpp"
 #include "vgrip/robot/envelope.hpp"
@@ -59,21 +62,32 @@ struct PlannerNodeConfig {
   double max_blind_s = 2.5;             ///< GRIP: the final approach may run on prediction alone this long
   double min_quality = 0.2;             ///< features_t.quality below this count as no measurement
   int acquire_samples = 2;              ///< good poses in a row before SEARCH becomes TRACK
+  int resume_samples = 2;               ///< good poses in a row before HOLD resumes TRACK
   double min_track_s = 0.8;             ///< track at least this long (the predictor's velocity settles) before GRIP
+  double give_up_s = 2.0;               ///< held this long while the tracker runs but sees no part: back to Look
+  double tracker_alive_s = 0.2;         ///< HOLD: the tracker counts as running if it published within this
+  double max_track_fraction = 0.9;      ///< a part faster than this fraction of the TRACK limits is given up
 
   // Motion.
   LinLimits track{1.5, 6.0, 2.5, 10.0}; ///< TRACK speed limits sent to the arm
   double align_rad_s = 1.5;             ///< rate at which the grip's turn about the part's axis is taken up
   double grip_speed_mps = 0.5;          ///< peak speed of the Gb -> Ga motion relative to the part
+  double min_grip_s = 0.3;              ///< the Gb -> Ga motion takes at least this long
   double at_gb_m = 0.003, at_gb_rad = 0.01;  ///< within this of Gb for settle_samples samples: GRIP may start
   int settle_samples = 10;
   double close_tolerance_m = 0.0015;    ///< at Ga within this: close the jaws (or after close_timeout_s)
   double close_timeout_s = 0.3;
+  double jaws_settle_s = 0.05;          ///< after the CLOSE, the jaws' report is read no sooner than this
   double jaws_timeout_s = 1.0;          ///< the arm reports the jaws shut within this after the CLOSE, or the grasp failed
   double lift_m = 0.15;
+  double lift_reached_m = 0.005;        ///< LIFT ends with the TCP within this of the lift target
   double ptp_speed_fraction = 0.6;
+  double ptp_done_rad = 2e-3;           ///< a PTP is done when the arm holds with every joint within this of its target
   double release_s = 0.2;               ///< jaws open this long before leaving the place position
-  double give_up_s = 2.0;               ///< held this long while the tracker runs but sees no part: back to Look
+  double feed_forward_dt_s = 0.01;      ///< finite-difference step of the target twist fed forward to the arm
+  std::int64_t resend_us = 20000;       ///< a one-shot command (PTP, STOP, HOLD) not reported after this goes again
+  std::int64_t grip_status_period_us = 20000;  ///< grip_status_t every this (50 Hz)
+  std::int64_t health_period_us = 1000000;     ///< health_t every this
 };
 
 /// One grasp as the planner saw it, for reports.
@@ -90,10 +104,29 @@ struct GraspEvent {
 
 class PlannerNode {
  public:
+  /// The phase published in grip_status_t (PHASE_*): what a person watching the cell sees.
   enum class Phase { Search, Track, Grip, Lift, Place, Hold };
+  /// The state machine. Each state has one handler of the arm status (the robot's sample).
+  enum class State {
+    LookStart,     ///< (re)started or done with a part: decide how to get to Look
+    LookStopping,  ///< STOP sent (the arm moved): wait for it to rest, then PTP to Look
+    LookMoving,    ///< PTP to Look sent: wait for it to end
+    Search,        ///< at Look: wait for acquire_samples good poses in a row
+    Track,         ///< follow the moving Gb until settled at it for min_track_s
+    Grip,          ///< Gb -> Ga relative to the moving part, blind; CLOSE at Ga
+    Closing,       ///< CLOSE repeated until the arm reports the jaws shut; held a part or not
+    Lift,          ///< the TCP straight up by lift_m
+    LiftStopping,  ///< STOP sent at the lift's end (or a part was in the jaws at start): wait, then PTP to place
+    ToPlace,       ///< PTP to the place position
+    Release,       ///< OPEN repeated until the jaws report open, then release_s
+    Hold,          ///< stopped by a watchdog or a refusal: resume on fresh poses, or give up
+  };
+  static Phase phase_of(State s);
+
   PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg);
-  Phase phase() const { return phase_; }
-  const Health& health() const { return health_; }
+  Phase phase() const { return phase_of(state_); }
+  State state() const { return state_; }
+  const runtime::Health& health() const { return health_; }
   const std::vector<GraspEvent>& grasps() const { return grasps_; }
   /// Exposure-to-command compute per used features_t: tracker processing + planner, ms (wall clock).
   const std::vector<double>& latency_ms() const { return latency_ms_; }
@@ -109,68 +142,98 @@ class PlannerNode {
   const Transform& last_target() const { return last_target_; }
 
  private:
-  enum class Step { GoLook, Search, Track, Grip, Closing, Lift, StopLift, ToPlace, Release, Hold };
+  /// One sample of following the part (TRACK, GRIP, Closing): the command to send and how far off it the TCP is.
+  struct Follow {
+    ArmCommand command;
+    Transform X_RGp;          ///< the TCP now
+    double pos_err_m = 0, rot_err_rad = 0;
+    double grip_t_s = 0;      ///< time into the Gb -> Ga motion (0 in TRACK)
+    double age_s = 0;         ///< of the newest features
+    std::chrono::steady_clock::time_point t0;  ///< when the sample's computing began (latency, wall clock)
+  };
   void on_features(const features_t& m);
   void on_status(const arm_status_t& m);
-  void enter(Step s, const std::string& why = "");
+  // The state handlers, one per State.
+  void look_start(const arm_status_t& m);
+  void look_stopping(const arm_status_t& m);
+  void look_moving(const arm_status_t& m);
+  void search(const arm_status_t& m);
+  void track(const arm_status_t& m);
+  void grip(const arm_status_t& m);
+  void closing(const arm_status_t& m);
+  void lift(const arm_status_t& m);
+  void lift_stopping(const arm_status_t& m);
+  void to_place(const arm_status_t& m);
+  void release(const arm_status_t& m);
+  void hold(const arm_status_t& m);
+
+  void enter(State s, const std::string& why = "");
   void send(ArmCommand c, std::int8_t gripper = 0);
+  void send_stop(std::int8_t gripper = 0);
+  void send_ptp(const Joints& q);
   bool ptp_done(const arm_status_t& m, const Joints& target) const;
+  bool at_rest(const arm_status_t& m) const;
   /// The method's Gb in R for the part predicted at t (the grip turned by the current alignment), and
   /// whether it could be computed.
   std::optional<Transform> before_grip(double t, const Transform& X_RF_now) const;
-  bool measurement_fresh(double t) const;
-  void track_sample(const arm_status_t& m, double t);
+  bool measurement_fresh(std::int64_t utime) const;
+  /// The TRACK command of this sample; on a watchdog or a refusal it makes the transition itself and
+  /// returns nothing.
+  std::optional<Follow> follow(const arm_status_t& m);
+  void send_follow(const Follow& f, std::int8_t gripper, const arm_status_t& m);
   void resend_unacked(const arm_status_t& m);
   void watchdog_hold(const std::string& why);  ///< STOP sent, counted, HOLD entered
   void publish_status(const arm_status_t& m, double t);
   void start_part();
+  void forget_part();
+  std::int64_t since(std::int64_t utime) const { return clock_.now_utime - utime; }
 
   lcm::LCM& lcm_;
   PlannerNodeConfig cfg_;
   TaughtGrip grip_;
   Transform X_WGb_;  ///< the taught before-grip in the part frame
   ArmModel arm_;
-  Health health_{"planner"};
-  MessageClock clock_;
-  std::unique_ptr<Inbox<features_t>> features_in_;
-  std::unique_ptr<Inbox<arm_status_t>> status_in_;
+  runtime::Health health_{"planner"};
+  runtime::MessageClock clock_;
+  std::unique_ptr<runtime::Inbox<features_t>> features_in_;
+  std::unique_ptr<runtime::Inbox<arm_status_t>> status_in_;
 
-  Phase phase_ = Phase::Search;
-  Step step_ = Step::GoLook;
+  State state_ = State::LookStart;
   PoseFilter pose_;
   std::map<int, PointFilter> points_;
   // The newest measurement in R (used as it is when predict = false).
   bool have_meas_ = false;
-  double meas_t_ = 0;
+  double meas_t_ = 0;                 ///< its exposure, s (the predictors' time)
+  std::int64_t meas_utime_ = 0;       ///< the same, us
   Transform meas_X_RW_ = Transform::Identity();
   std::map<int, Vec3> meas_p_R_;
   std::int64_t meas_seq_ = -1;
   double meas_compute_ms_ = 0;  // tracker + planner time for it, until the first command that uses it
   bool meas_latency_open_ = false;
   int good_in_row_ = 0;
-  double track_start_t_ = 0, step_t_ = 0;
+  std::int64_t state_utime_ = 0, track_start_utime_ = 0, grip_start_utime_ = 0;
+  std::int64_t last_features_utime_ = INT64_MIN / 2, last_status_utime_ = INT64_MIN / 2;
+  /// The grip's turn about the part's axis (phi_, towards phi_goal_ at align_rad_s), last advanced at
+  /// turn_utime_ (none: the next sample starts from phi_).
   double phi_ = 0, phi_goal_ = 0, grip_T_ = 0;
+  std::optional<std::int64_t> turn_utime_;
   int settled_ = 0;
   Transform lift_target_ = Transform::Identity();
   std::int64_t cmd_seq_ = 0, grip_seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN,
                last_grip_status_utime_ = INT64_MIN;
-  double last_features_t_ = -1e9, grip_start_t_ = 0, last_status_t_ = -1e9;
   std::int64_t sent_seq_ = -1;  // seq of the last one-shot command (PTP, STOP, HOLD)
-  // GoLook: STOP first if the arm moves, then PTP to Look. A new planner takes the arm as already sent there:
-  // if it stands at Look at rest, the search starts at once.
-  // A planner that starts (or restarts) goes to Look from wherever the arm is.
-  enum class LookStage { Start, Stopping, Moving } look_stage_ = LookStage::Start;
   double last_horizon_ = 0;
   Transform last_target_ = Transform::Identity();
   std::vector<GraspEvent> grasps_;
   std::vector<double> latency_ms_;
   int refused_ = 0, watchdog_holds_ = 0, resent_ = 0;
-  static constexpr std::int64_t kResendUs = 20000;  ///< a one-shot command not reported after 20 ms goes again
   std::optional<arm_command_t> unacked_;
   std::int64_t unacked_sent_utime_ = 0;
   std::string message_;
 };
 
 const char* to_string(PlannerNode::Phase p);
+const char* to_string(PlannerNode::State s);
+
 
 }  // namespace vgrip::nodes

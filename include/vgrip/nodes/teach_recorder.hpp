@@ -11,7 +11,7 @@
 #include <string>
 
 #include "vgrip/msgs/channels.hpp"
-#include "vgrip/nodes/inbox.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "vgrip/nodes/taught_cell.hpp"
 
 namespace vgrip::nodes {
@@ -33,7 +33,7 @@ class TeachRecorder {
   /// The cell once Look, Gb and Ga are recorded; nullopt with error() saying what is missing.
   std::optional<TaughtCell> cell() const;
   const std::string& error() const { return error_; }
-  const Health& health() const { return health_; }
+  const runtime::Health& health() const { return health_; }
 
  private:
   std::optional<Transform> tcp_now() const;  ///< X_RF * X_FG from the newest arm status
@@ -47,10 +47,10 @@ class TeachRecorder {
   Eigen::Vector4d q_sum_ = Eigen::Vector4d::Zero();
   std::map<int, std::pair<Vec3, int>> points_;
   mutable std::string error_;
-  Health health_{"teach"};
-  MessageClock clock_;
-  std::unique_ptr<Inbox<features_t>> features_in_;
-  std::unique_ptr<Inbox<arm_status_t>> status_in_;
+  runtime::Health health_{"teach"};
+  runtime::MessageClock clock_;
+  std::unique_ptr<runtime::Inbox<features_t>> features_in_;
+  std::unique_ptr<runtime::Inbox<arm_status_t>> status_in_;
 };
 
 }  // namespace vgrip::nodes

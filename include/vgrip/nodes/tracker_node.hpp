@@ -8,7 +8,7 @@
 #include <memory>
 
 #include "vgrip/msgs/channels.hpp"
-#include "vgrip/nodes/inbox.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/tag_pose.hpp"
 
@@ -43,7 +43,7 @@ struct TrackerNodeConfig {
 class TrackerNode {
  public:
   TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg);
-  const Health& health() const { return health_; }
+  const runtime::Health& health() const { return health_; }
   const EpipolarMonitor& epipolar() const { return monitor_; }
   std::int64_t published() const { return seq_; }
   std::int64_t model_poses() const { return model_poses_; }  ///< poses published from the model-based tracker
@@ -52,12 +52,12 @@ class TrackerNode {
   void on_images(const stereo_image_t& m);
   lcm::LCM& lcm_;
   TrackerNodeConfig cfg_;
-  Health health_{"tracker"};
-  MessageClock clock_;
+  runtime::Health health_{"tracker"};
+  runtime::MessageClock clock_;
   TagDetector det1_, det2_;
   TagPoseEstimator estimator_;
   EpipolarMonitor monitor_;
-  std::unique_ptr<Inbox<stereo_image_t>> images_;
+  std::unique_ptr<runtime::Inbox<stereo_image_t>> images_;
   std::unique_ptr<ModelTracker> model_;
   struct PastPose {
     std::int64_t utime;

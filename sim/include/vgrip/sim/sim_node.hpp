@@ -10,9 +10,9 @@
 #include <random>
 
 #include "vgrip/msgs/channels.hpp"
-#include "vgrip/nodes/command_guard.hpp"
-#include "vgrip/nodes/inbox.hpp"
-#include "vgrip/nodes/lockstep.hpp"
+#include "vgrip/runtime/command_guard.hpp"
+#include "vgrip/runtime/inbox.hpp"
+#include "vgrip/runtime/lockstep.hpp"
 #include "vgrip/sim/arm_controller.hpp"
 #include "vgrip/sim/scenario.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
@@ -48,7 +48,7 @@ struct SimNodeConfig {
   unsigned seed = 1;
   double track_timeout_s = 0.1;  ///< TRACK with no fresh command for this long: the arm stops
   /// Which commands move the arm: the cell's key (none: unauthenticated, --insecure) and the utime window.
-  nodes::CommandGuardConfig command_guard;
+  runtime::CommandGuardConfig command_guard;
   Envelope envelope;  ///< where and how fast commands may move the TCP (refused otherwise, the arm holds)
 };
 
@@ -74,7 +74,7 @@ class SimNode {
   std::int64_t images_published() const { return image_seq_; }   ///< stereo_image_t so far (the next one's seq)
   const World& world() const { return world_; }
   World& world() { return world_; }
-  const nodes::Health& health() const { return health_; }
+  const runtime::Health& health() const { return health_; }
   const msgs::Channels& channels() const { return cfg_.channels; }
   const ArmController& controller() const { return ctl_; }
   /// Puts a part (with its tags, rendered) at X_RW now; returns its id.
@@ -96,9 +96,9 @@ class SimNode {
   ArmController ctl_;
   StereoCamera cams_;
   std::vector<BoxPartModel> part_models_;
-  nodes::Health health_{"sim"};
-  nodes::MessageClock clock_;
-  std::unique_ptr<nodes::Inbox<arm_command_t>> commands_;
+  runtime::Health health_{"sim"};
+  runtime::MessageClock clock_;
+  std::unique_ptr<runtime::Inbox<arm_command_t>> commands_;
   std::mt19937 rng_;
   int spawned_ = 0;
   std::vector<GripperClose> closes_;
@@ -110,6 +110,6 @@ class SimNode {
 
 /// One step in lockstep: the step, then the gate's peers' answers to what it published (false: one
 /// did not answer in time, or stop()).
-bool step_in_lockstep(SimNode& sim, nodes::LockstepGate& gate, const std::function<bool()>& stop);
+bool step_in_lockstep(SimNode& sim, runtime::LockstepGate& gate, const std::function<bool()>& stop);
 
 }  // namespace vgrip::sim

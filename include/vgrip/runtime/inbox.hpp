@@ -10,9 +10,9 @@
 #include <string>
 
 #include "vgrip/msgs/wire.hpp"
-#include "vgrip/nodes/health.hpp"
+#include "vgrip/runtime/health.hpp"
 
-namespace vgrip::nodes {
+namespace vgrip::runtime {
 
 /// The node's notion of now: the newest utime it has accepted on any input (time is message time).
 struct MessageClock {
@@ -108,4 +108,4 @@ class Inbox {
   std::int64_t last_seq_ = 0, last_utime_ = 0, accepted_ = 0, restarts_ = 0;
 };
 
-}  // namespace vgrip::nodes
+}  // namespace vgrip::runtime

@@ -1,8 +1,8 @@
-#include "vgrip/nodes/health.hpp"
+#include "vgrip/runtime/health.hpp"
 
 #include <spdlog/spdlog.h>
 
-namespace vgrip::nodes {
+namespace vgrip::runtime {
 
 void Health::reject(msgs::Reject why, const std::string& channel, const std::string& detail) {
   ++rejected_;
@@ -34,4 +34,4 @@ health_t Health::to_lcm(std::int64_t utime, std::int64_t seq) const {
   return h;
 }
 
-}  // namespace vgrip::nodes
+}  // namespace vgrip::runtime

@@ -1,9 +1,9 @@
-#include "vgrip/nodes/command_guard.hpp"
+#include "vgrip/runtime/command_guard.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
-namespace vgrip::nodes {
+namespace vgrip::runtime {
 
 std::function<msgs::Reject(const arm_command_t&, std::string*)> command_guard(const CommandGuardConfig& cfg,
                                                                              std::function<std::int64_t()> now_utime) {
@@ -26,4 +26,4 @@ std::function<msgs::Reject(const arm_command_t&, std::string*)> command_guard(co
   };
 }
 
-}  // namespace vgrip::nodes
+}  // namespace vgrip::runtime

@@ -1,6 +1,6 @@
-#include "vgrip/nodes/inbox.hpp"
+#include "vgrip/runtime/inbox.hpp"
 
-namespace vgrip::nodes {
+namespace vgrip::runtime {
 
 void run_guarded(Health& health, const std::string& channel, const std::function<void()>& f) {
   try {
@@ -12,4 +12,4 @@ void run_guarded(Health& health, const std::string& channel, const std::function
   }
 }
 
-}  // namespace vgrip::nodes
+}  // namespace vgrip::runtime

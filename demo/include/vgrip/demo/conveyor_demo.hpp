@@ -14,7 +14,7 @@
 #include "vgrip/nodes/tracker_node.hpp"
 #include "vgrip/sim/sim_node.hpp"
 
-namespace vgrip::sim {
+namespace vgrip::demo {
 
 /// Which nodes this process runs: all three (lockstep over memq by default), or only the simulator, the
 /// tracker and planner being `vgrip tracker` and `vgrip planner run` processes on the same LCM URL (the
@@ -91,8 +91,11 @@ struct ConveyorDemoReport {
   std::string to_json() const;
 };
 
+/// The demo's part: a box of 100 x 80 x 60 mm with an AprilTag on each face (the one place its size is set).
+const Vec3& demo_part_size();
+
 /// The demo cell: the simulated KR 60-3, the belt and the chapter's stereo rig.
-SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg);
+sim::SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg);
 
 /// Teaches the grip in a cell of its own (a part at rest under the cameras at Look): the taught cell,
 /// and the part's true pose then (for judging grasps against the truth, not against the measurement).
@@ -103,9 +106,9 @@ struct DemoTeaching {
 DemoTeaching teach_demo_grip(const ConveyorDemoConfig& cfg);
 
 /// The nodes of the demo cell, as run_conveyor_demo builds them (for tests and separate processes).
-nodes::TrackerNodeConfig demo_tracker_config(const SimNodeConfig& cell);
+nodes::TrackerNodeConfig demo_tracker_config(const sim::SimNodeConfig& cell);
 nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, const nodes::TaughtCell& taught,
-                                             const SimNodeConfig& cell);
+                                             const sim::SimNodeConfig& cell);
 
 /// Files in dir that run the demo cell's tracker and planner as processes: tracker.yaml and planner.yaml
 /// (`--config` files of `vgrip tracker` and `vgrip planner run`), with camera1.yaml, camera2.yaml
@@ -117,4 +120,4 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
 
 ConveyorDemoReport run_conveyor_demo(const ConveyorDemoConfig& cfg);
 
-}  // namespace vgrip::sim
+}  // namespace vgrip::demo

@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -49,13 +50,13 @@ struct Cell {
 };
 }  // namespace
 
-TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and counted, and the next good one is measured", "[sim]") {
+TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and counted, and the next good one is measured", "[nodes]") {
   Cell c;
   nodes::TrackerNode tracker(c.lcm, c.config());
-  nodes::Health h("test");
-  nodes::MessageClock clock;
+  runtime::Health h("test");
+  runtime::MessageClock clock;
   std::vector<features_t> out;
-  nodes::Inbox<features_t> in(c.lcm, "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); });
+  runtime::Inbox<features_t> in(c.lcm, "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); });
   const auto [a, b] = c.cams.render(c.X_RF, {{&c.part, c.X_RW}}, nullptr, c.rng);
   // Half-size images (a camera in another mode): not the calibrated ones.
   GrayImage small(320, 240, 100);
@@ -82,14 +83,14 @@ TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and c
   CHECK(tracker.health().rejected_count() == 3);
 }
 
-TEST_CASE("tracker node: random textures, half-covered tags and tags of another part give no features", "[sim]") {
+TEST_CASE("tracker node: random textures, half-covered tags and tags of another part give no features", "[nodes]") {
   Cell c;
   nodes::TrackerNodeConfig cfg = c.config();
   nodes::TrackerNode tracker(c.lcm, cfg);
-  nodes::Health h("test");
-  nodes::MessageClock clock;
+  runtime::Health h("test");
+  runtime::MessageClock clock;
   std::vector<features_t> out;
-  nodes::Inbox<features_t> in(c.lcm, "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); });
+  runtime::Inbox<features_t> in(c.lcm, "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); });
   std::int64_t seq = 0;
   const auto send = [&](const GrayImage& a, const GrayImage& b) {
     msgs::publish(c.lcm, "VGRIP_STEREO", c.message(a, b, seq++));
@@ -100,11 +101,14 @@ TEST_CASE("tracker node: random textures, half-covered tags and tags of another 
   for (int trial = 0; trial < 10; ++trial) {
     GrayImage a(640, 480), b(640, 480);
     const int block = trial < 3 ? 1 : 4 + 4 * trial;
+    // One draw per block, not per pixel (a generator seeded per pixel took most of this test's time,
+    // 140 s under ThreadSanitizer).
     for (GrayImage* img : {&a, &b})
-      for (int y = 0; y < 480; ++y)
-        for (int x = 0; x < 640; ++x) {
-          std::mt19937 cell(static_cast<unsigned>((y / block) * 1000 + x / block + 7919 * trial + (img == &b)));
-          img->at(x, y) = static_cast<std::uint8_t>(block == 1 ? u(c.rng) : (cell() & 1) * 255);
+      for (int by = 0; by * block < 480; ++by)
+        for (int bx = 0; bx * block < 640; ++bx) {
+          const std::uint8_t v = static_cast<std::uint8_t>(block == 1 ? u(c.rng) : (c.rng() & 1) * 255);
+          for (int y = by * block; y < std::min(480, (by + 1) * block); ++y)
+            for (int x = bx * block; x < std::min(640, (bx + 1) * block); ++x) img->at(x, y) = v;
         }
     send(a, b);
   }
@@ -144,7 +148,7 @@ TEST_CASE("tracker node: random textures, half-covered tags and tags of another 
   CHECK(out.back().num_features >= 4);
 }
 
-TEST_CASE("the planar-tag ambiguity: one small tag seen nearly head on never flips the pose", "[sim]") {
+TEST_CASE("the planar-tag ambiguity: one small tag seen nearly head on never flips the pose", "[nodes]") {
   Cell c;
   // A plate with a single 20 mm tag on top: the case where a planar tag's two PnP solutions are closest.
   BoxPartModel plate = BoxPartModel::with_tags(Vec3(0.04, 0.04, 0.01), 0, 0.5);
@@ -194,7 +198,7 @@ TEST_CASE("the planar-tag ambiguity: one small tag seen nearly head on never fli
 }
 
 TEST_CASE("tracker accuracy over 300-600 mm for each chapter baseline, with and without distortion: points within 1.5x "
-          "the triangulation floor", "[sim]") {
+          "the triangulation floor", "[nodes]") {
   // A small part (15 mm tags) so that it fits both views from 250 mm on; placed half way between the
   // two optical axes at each distance. The rig converges at 400 mm, as the chapter's did: the wider
   // baselines see a part that close in one camera only (then there is nothing to triangulate).

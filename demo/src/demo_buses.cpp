@@ -1,6 +1,8 @@
 #include "demo_buses.hpp"
 
-namespace vgrip::sim {
+namespace vgrip::demo {
+
+
 
 DemoBuses::DemoBuses(lcm::LCM& planner, Faults faults) : planner_(planner), faults_(std::move(faults)) {
   if (faults_.empty()) return;
@@ -37,4 +39,4 @@ std::string DemoBuses::summary() const {
   return s;
 }
 
-}  // namespace vgrip::sim
+}  // namespace vgrip::demo

@@ -1,10 +1,10 @@
 #include <catch2/catch.hpp>
 
 #include "vgrip/msgs/convert.hpp"
-#include "vgrip/nodes/lockstep.hpp"
+#include "vgrip/runtime/lockstep.hpp"
 
 using namespace vgrip;
-using namespace vgrip::nodes;
+using namespace vgrip::runtime;
 
 namespace {
 health_t stepping_message(std::int64_t seq) {
@@ -20,7 +20,7 @@ void pump(lcm::LCM& lcm) {
 }
 }  // namespace
 
-TEST_CASE("lockstep: the gate waits for the answers of its peers, and goes on without a silent one", "[nodes]") {
+TEST_CASE("lockstep: the gate waits for the answers of its peers, and goes on without a silent one", "[runtime]") {
   lcm::LCM lcm("memq://");
   msgs::Channels ch;
   LockstepGate gate(lcm, ch, {{"tracker", "STEP_IN"}}, 0.2);
@@ -55,7 +55,7 @@ TEST_CASE("lockstep: the gate waits for the answers of its peers, and goes on wi
   CHECK(gate.health().rejected_count() == 1);
 }
 
-TEST_CASE("lockstep: a gate without its peers gives up waiting for them", "[nodes]") {
+TEST_CASE("lockstep: a gate without its peers gives up waiting for them", "[runtime]") {
   lcm::LCM lcm("memq://");
   msgs::Channels ch;
   LockstepGate gate(lcm, ch, cell_lockstep_peers(ch), 0.1);

@@ -14,7 +14,7 @@
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/msgs/relay.hpp"
 
-namespace vgrip::sim {
+namespace vgrip::demo {
 
 class DemoBuses {
  public:
@@ -37,4 +37,4 @@ class DemoBuses {
   std::vector<std::unique_ptr<msgs::Relay>> relays_;
 };
 
-}  // namespace vgrip::sim
+}  // namespace vgrip::demo

@@ -12,7 +12,7 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 }
 
-TEST_CASE("tag pose from rendered stereo images: within 1 mm and 0.2 deg at 450 mm, every baseline", "[sim]") {
+TEST_CASE("tag pose from rendered stereo images: within 1 mm and 0.2 deg at 450 mm, every baseline", "[vision]") {
   const BoxPartModel part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);
   TagDetector det;
   for (double baseline : {0.22, 0.33, 0.45})
@@ -49,7 +49,7 @@ TEST_CASE("tag pose from rendered stereo images: within 1 mm and 0.2 deg at 450 
     }
 }
 
-TEST_CASE("tag pose with the part in one camera only falls back to PnP, and no tag, no pose", "[sim]") {
+TEST_CASE("tag pose with the part in one camera only falls back to PnP, and no tag, no pose", "[vision]") {
   const BoxPartModel part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);
   const StereoRigConfig rc = StereoRigConfig::chapter(0.22, 0.45);
   const StereoRig rig{rc.c1, rc.c2, rc.X_FC1.inverse() * rc.X_FC2};

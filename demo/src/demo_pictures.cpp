@@ -7,7 +7,9 @@
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/vision/part_model.hpp"
 
-namespace vgrip::sim {
+namespace vgrip::demo {
+using namespace vgrip::sim;  // the demo drives the simulated cell
+
 
 void write_tracked_views(const std::string& path, const SimNodeConfig& sc, const Vec3& part_size, const stereo_image_t& images,
                          const features_t& features, const std::optional<Transform>& X_RW_next) {
@@ -65,4 +67,4 @@ void OverviewVideo::frame(double t, const World& world, const SimNodeConfig& sc,
   writer_.write(img);
 }
 
-}  // namespace vgrip::sim
+}  // namespace vgrip::demo

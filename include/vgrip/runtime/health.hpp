@@ -9,7 +9,7 @@
 #include "vgrip/health_t.hpp"
 #include "vgrip/msgs/wire.hpp"
 
-namespace vgrip::nodes {
+namespace vgrip::runtime {
 
 class Health {
  public:
@@ -31,4 +31,4 @@ class Health {
   std::string last_error_;
 };
 
-}  // namespace vgrip::nodes
+}  // namespace vgrip::runtime

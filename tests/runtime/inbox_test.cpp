@@ -3,11 +3,11 @@
 
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/msgs/convert.hpp"
-#include "vgrip/nodes/inbox.hpp"
+#include "vgrip/runtime/inbox.hpp"
 
 using namespace vgrip;
 using namespace vgrip::msgs;
-using namespace vgrip::nodes;
+using namespace vgrip::runtime;
 
 namespace {
 
@@ -27,7 +27,7 @@ void put_i32(std::vector<uint8_t>& b, std::size_t at, int32_t v) {
 
 }  // namespace
 
-TEST_CASE("a guarded inbox over memq delivers good messages and counts every bad one", "[msgs]") {
+TEST_CASE("a guarded inbox over memq delivers good messages and counts every bad one", "[runtime]") {
   lcm::LCM lcm("memq://");
   REQUIRE(lcm.good());
   const Channels ch{"TEST_"};
@@ -119,7 +119,7 @@ TEST_CASE("a guarded inbox over memq delivers good messages and counts every bad
   CHECK(seen[0].reason_counts.size() == 7);
 }
 
-TEST_CASE("hostile lengths sent over memq neither crash nor allocate: counted as bad_length or oversized", "[msgs]") {
+TEST_CASE("hostile lengths sent over memq neither crash nor allocate: counted as bad_length or oversized", "[runtime]") {
   lcm::LCM lcm("memq://");
   Health health("test-node");
   MessageClock clock;

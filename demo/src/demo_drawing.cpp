@@ -7,7 +7,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-namespace vgrip::sim::draw {
+namespace vgrip::demo::draw {
+using namespace vgrip::sim;  // draws the simulated cell
+
 
 namespace {
 cv::Point pt(const Vec2& p) { return cv::Point(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))); }
@@ -180,4 +182,4 @@ void OverviewCamera::frame(cv::Mat& img, const Transform& X_RA, double length, i
   line(img, o, o + length * X_RA.linear().col(2), cv::Scalar(255, 0, 0), thickness);
 }
 
-}  // namespace vgrip::sim::draw
+}  // namespace vgrip::demo::draw

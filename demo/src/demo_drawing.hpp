@@ -1,5 +1,5 @@
 // Pictures of a demo run, drawn with OpenCV: line plots, camera views with overlays, and the cell
-// from a fixed virtual camera for the overview video. Private to the sim library.
+// from a fixed virtual camera for the overview video. Private to the demo library.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -11,7 +11,7 @@
 #include "vgrip/robot/arm_model.hpp"
 #include "vgrip/sim/world.hpp"
 
-namespace vgrip::sim::draw {
+namespace vgrip::demo::draw {
 
 struct Series {
   std::string label;
@@ -39,10 +39,10 @@ struct OverviewCamera {
   OverviewCamera(int width, int height);
   std::optional<Vec2> project(const Vec3& p_R) const;
   void line(cv::Mat& img, const Vec3& a_R, const Vec3& b_R, const cv::Scalar& colour, int thickness = 1) const;
-  void belt(cv::Mat& img, const BeltConfig& b) const;
+  void belt(cv::Mat& img, const sim::BeltConfig& b) const;
   void box(cv::Mat& img, const Transform& X_RW, const Vec3& size, const cv::Scalar& colour, int thickness = 1) const;
   void arm(cv::Mat& img, const ArmModel& model, const Joints& q, const Transform& X_FG) const;
   void frame(cv::Mat& img, const Transform& X_RA, double length, int thickness = 2) const;
 };
 
-}  // namespace vgrip::sim::draw
+}  // namespace vgrip::demo::draw

@@ -1,4 +1,4 @@
-#include "vgrip/nodes/lockstep.hpp"
+#include "vgrip/runtime/lockstep.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -6,7 +6,7 @@
 
 #include "vgrip/msgs/convert.hpp"
 
-namespace vgrip::nodes {
+namespace vgrip::runtime {
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -138,4 +138,4 @@ bool LockstepGate::wait(const std::function<bool()>& stop) {
   return true;
 }
 
-}  // namespace vgrip::nodes
+}  // namespace vgrip::runtime

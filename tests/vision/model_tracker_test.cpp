@@ -38,7 +38,7 @@ double err_mm(const Transform& a, const Transform& b) { return (a.translation() 
 double err_deg(const Transform& a, const Transform& b) { return rotation_distance(a.linear(), b.linear()) / kDeg; }
 }  // namespace
 
-TEST_CASE("model tracker: started 1.5 mm / 0.5 deg off, the stereo edge tracker settles on the part at rest", "[sim]") {
+TEST_CASE("model tracker: started 1.5 mm / 0.5 deg off, the stereo edge tracker settles on the part at rest", "[vision]") {
   // 1.5 mm is 7 px at the part's edges here, within the 8 px edge search. (From 3 mm / 1 deg, 14 px, it
   // settled on the wrong edges, some 2 mm / 3.3 deg off, in 8 of 12 noise draws.)
   for (const unsigned seed : {11u, 1u, 2u, 3u}) {
@@ -64,7 +64,7 @@ TEST_CASE("model tracker: started 1.5 mm / 0.5 deg off, the stereo edge tracker 
 }
 
 TEST_CASE("model tracker: a part at 0.5 m/s stays tracked with the prediction seed, is lost without it and re-acquired from tags",
-          "[sim]") {
+          "[vision]") {
   const double v = 0.5, dt = 1.0 / 30;  // 16.7 mm a frame: ~80 px at 450 mm, ten times the edge search range
   TagDetector det;
   for (bool seeded : {true, false}) {
@@ -117,7 +117,7 @@ TEST_CASE("model tracker: a part at 0.5 m/s stays tracked with the prediction se
 }
 
 TEST_CASE("tracker node: where the tags are hidden, the part's edges keep the pose coming (and without model tracking, nothing)",
-          "[sim]") {
+          "[vision]") {
   for (bool model : {true, false}) {
     Scene s;
     lcm::LCM lcm("memq://");
@@ -128,10 +128,10 @@ TEST_CASE("tracker node: where the tags are hidden, the part's edges keep the po
     tc.model_tracking = model;
     tc.parallel_cameras = false;
     nodes::TrackerNode tracker(lcm, tc);
-    nodes::Health h("test");
-    nodes::MessageClock clock;
+    runtime::Health h("test");
+    runtime::MessageClock clock;
     std::vector<features_t> out;
-    nodes::Inbox<features_t> in(lcm, tc.channels.features(), h, clock, [&](const features_t& f) { out.push_back(f); });
+    runtime::Inbox<features_t> in(lcm, tc.channels.features(), h, clock, [&](const features_t& f) { out.push_back(f); });
     BoxPartModel hidden = s.part;
     hidden.tags.clear();  // the same box, its tags covered
     const double v = 0.25, dt = 1.0 / 30;
@@ -169,7 +169,7 @@ TEST_CASE("tracker node: where the tags are hidden, the part's edges keep the po
 }
 
 TEST_CASE("model tracker with KLT: on a textured box, its tags hidden, the KLT points halve the edges' error at 0.1 m/s",
-          "[sim]") {
+          "[vision]") {
   // Printed cardboard: a speckle on every face, darker than the table as a box on it would be; no tags.
   auto texture = std::make_shared<GrayImage>(128, 128);
   std::mt19937 tex_rng(3);

@@ -13,12 +13,12 @@
 #include "vgrip/features_t.hpp"
 #include "vgrip/stereo_image_t.hpp"
 
-namespace vgrip::sim {
+namespace vgrip::demo {
 
 /// Camera 1 | camera 2 of a stereo message as PNG, with the tag corners the tracker found (green), the
 /// part's box at the tracked pose (cyan) and the tags' corners where the predictor puts them one camera
 /// period on (magenta, `X_RW_next`).
-void write_tracked_views(const std::string& path, const SimNodeConfig& sc, const Vec3& part_size, const stereo_image_t& images,
+void write_tracked_views(const std::string& path, const sim::SimNodeConfig& sc, const Vec3& part_size, const stereo_image_t& images,
                          const features_t& features, const std::optional<Transform>& X_RW_next);
 
 /// The overview video: the cell from a fixed virtual camera, one frame every 100 ms of simulated time.
@@ -29,7 +29,7 @@ class OverviewVideo {
   bool due(double t) const { return writer_.isOpened() && t + 1e-9 >= next_frame_ * 0.1; }
   /// The belt, the parts (the held one green), the arm; with `following` the planner's predicted path of
   /// the part over the next second and its gripper target. `status` is the caption's phase text.
-  void frame(double t, const World& world, const SimNodeConfig& sc, const ArmModel& model, const Vec3& part_size,
+  void frame(double t, const sim::World& world, const sim::SimNodeConfig& sc, const ArmModel& model, const Vec3& part_size,
              const nodes::PlannerNode* following, const std::string& status);
   void close() { writer_.release(); }
 
@@ -39,4 +39,4 @@ class OverviewVideo {
   int next_frame_ = 0;
 };
 
-}  // namespace vgrip::sim
+}  // namespace vgrip::demo

@@ -13,7 +13,7 @@
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/wire.hpp"
 
-namespace vgrip::nodes {
+namespace vgrip::runtime {
 
 struct CommandGuardConfig {
   /// The cell's key; none: every well-formed command is taken whatever its tag (--insecure).
@@ -27,4 +27,4 @@ struct CommandGuardConfig {
 std::function<msgs::Reject(const arm_command_t&, std::string*)> command_guard(const CommandGuardConfig& cfg,
                                                                              std::function<std::int64_t()> now_utime);
 
-}  // namespace vgrip::nodes
+}  // namespace vgrip::runtime

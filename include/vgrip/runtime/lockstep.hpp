@@ -18,9 +18,9 @@
 #include <vector>
 
 #include "vgrip/msgs/channels.hpp"
-#include "vgrip/nodes/health.hpp"
+#include "vgrip/runtime/health.hpp"
 
-namespace vgrip::nodes {
+namespace vgrip::runtime {
 
 /// The node's side. Construct it after the node, so that its subscription runs after the node's.
 class LockstepAcker {
@@ -84,4 +84,4 @@ class LockstepGate {
   int timeouts_ = 0;
 };
 
-}  // namespace vgrip::nodes
+}  // namespace vgrip::runtime

@@ -1,0 +1,278 @@
+#include "vgrip/demo/conveyor_demo.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <lcm/lcm-cpp.hpp>
+#include <map>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <stdexcept>
+#include <thread>
+#include <tuple>
+
+#include "demo_buses.hpp"
+#include "demo_drawing.hpp"
+#include "demo_pictures.hpp"
+#include "vgrip/camera/camera_io.hpp"
+#include "vgrip/geometry/rotation.hpp"
+#include "vgrip/msgs/log_recorder.hpp"
+#include "vgrip/msgs/convert.hpp"
+#include "vgrip/nodes/teach_recorder.hpp"
+#include "vgrip/nodes/tracker_node.hpp"
+
+namespace vgrip::demo {
+using namespace vgrip::sim;  // the demo drives the simulated cell
+
+
+namespace {
+using Clock = std::chrono::steady_clock;
+constexpr double kLookY = -0.55;        // m, where the cameras wait over the belt
+constexpr double kLookHeight = 0.45;    // m, camera 1 above the part's top face at Look
+constexpr double kGbBelowLook = 0.05;   // m, Gb: the Look TCP this much lower (the cameras still see the part)
+
+/// The part pose the cell is taught on: at rest on the belt under Look.
+Transform teach_part_pose(const SimNodeConfig& c) {
+  Transform X = Transform::Identity();
+  X.translation() = Vec3(c.world.belt.centre.x(), kLookY, c.world.belt.centre.z() + 0.5 * demo_part_size().z());
+  return X;
+}
+
+Transform look_flange(const SimNodeConfig& c) {
+  Transform X_RC1 = Transform::Identity();
+  // Optical axis down, image x (the long side) along the belt: a part stays longest in view.
+  X_RC1.linear() << 0, 1, 0, 1, 0, 0, 0, 0, -1;
+  X_RC1.translation() = teach_part_pose(c).translation() + Vec3(0, 0, 0.5 * demo_part_size().z() + kLookHeight);
+  return X_RC1 * c.rig.X_FC1.inverse();
+}
+
+nlohmann::json stats_json(const Stats& s) { return {{"median", s.median}, {"p95", s.p95}, {"max", s.max}}; }
+
+void pump(lcm::LCM& lcm) {
+  while (lcm.handleTimeout(0) > 0) {
+  }
+}
+
+}  // namespace
+
+const Vec3& demo_part_size() {
+  static const Vec3 size(0.10, 0.08, 0.06);
+  return size;
+}
+
+Stats Stats::of(std::vector<double> v) {
+  Stats s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  const auto q = [&](double f) { return v[static_cast<std::size_t>(std::min<double>(v.size() - 1, std::ceil(f * v.size()) - 1))]; };
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  s.p95 = q(0.95);
+  s.max = v.back();
+  return s;
+}
+
+nodes::TrackerNodeConfig demo_tracker_config(const SimNodeConfig& sc) {
+  nodes::TrackerNodeConfig tc;
+  tc.rig = StereoRig{sc.rig.c1, sc.rig.c2, sc.rig.X_FC1.inverse() * sc.rig.X_FC2};
+  tc.X_FC1 = sc.rig.X_FC1;
+  tc.part = BoxPartModel::with_tags(demo_part_size(), 0, sc.tag_fill);
+  tc.channels = sc.channels;
+  return tc;
+}
+
+nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, const nodes::TaughtCell& taught,
+                                             const SimNodeConfig& sc) {
+  nodes::PlannerNodeConfig pc;
+  pc.taught = taught;
+  pc.method = cfg.method;
+  pc.predict = cfg.predict;
+  pc.geometry = sc.world.geometry;
+  pc.limits = sc.world.limits;
+  pc.channels = sc.channels;
+  pc.envelope = sc.envelope;
+  pc.q_place = taught.q_look;
+  pc.q_place[0] -= 1.2;  // swing A1 away from the belt and drop the part beside the robot
+  return pc;
+}
+
+SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
+  SimNodeConfig c;
+  c.world.belt.centre = Vec3(1.1, 0.4, 0.45);
+  c.world.belt.direction = Vec3(0, 1, 0);
+  c.world.belt.length = 3.0;
+  c.world.belt.width = 0.5;
+  c.world.belt.speed = cfg.belt_speed;
+  c.rig = StereoRigConfig::chapter(cfg.baseline);
+  c.parts = cfg.parts;
+  c.spawn_period_s = cfg.spawn_period_s;
+  c.spawn_along_m = 0.25;
+  c.spawn_offset_m = 0.015;
+  c.tag_fill = 0.5;  // 40 mm tags: a turned part's top tag fits the view over a longer stretch of belt
+  c.spawn_yaw_rad = M_PI;
+  c.identical_parts = true;
+  c.seed = cfg.seed;
+  c.channels.prefix = cfg.channel_prefix;
+  // The cell's envelope: within the arm's reach, and the TCP never lower than 1 cm above the belt (it
+  // grips the box at its centre, 3 cm above the belt).
+  c.envelope.tcp_min = Vec3(-2.2, -2.2, c.world.belt.centre.z() + 0.01);
+  c.envelope.tcp_max = Vec3(2.2, 2.2, 2.2);
+  const ArmModel model(c.world.geometry, c.world.limits);
+  const IkResult ik = model.inverse(look_flange(c), ArmModel::home());
+  if (!ik.ok()) throw std::logic_error("demo cell: Look is out of reach: " + ik.message);
+  c.world.q_initial = ik.q;
+  return c;
+}
+
+DemoTeaching teach_demo_grip(const ConveyorDemoConfig& cfg) {
+  SimNodeConfig sc = demo_cell(cfg);
+  sc.world.belt.speed = 0;
+  sc.parts = 0;
+  sc.spawn_period_s = 0;
+  lcm::LCM lcm("memq://");
+  SimNode sim(lcm, sc);
+  sim.add_part(teach_part_pose(sc));
+  nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
+  nodes::TeachRecorder rec(lcm, sc.channels, sc.rig.X_FC1, sc.world.X_FG, 15);
+  const auto run_until = [&](double t_max, const std::function<bool()>& done) {
+    while (sim.time() < t_max && !done()) {
+      sim.step();
+      pump(lcm);
+    }
+  };
+  run_until(0.2, [] { return false; });  // the part settles on the belt
+  rec.mark_look();
+  run_until(1.5, [&] { return rec.look_done(); });
+  // The grips a person would jog to: Gb a little below Look, Ga with the TCP at the part's centre.
+  const Transform X_RG_look = sim.world().X_RF() * sc.world.X_FG;
+  Transform X_RGb = X_RG_look, X_RGa = X_RG_look;
+  X_RGb.translation().z() -= kGbBelowLook;
+  X_RGa.translation() = sim.world().part_pose(0).translation();
+  rec.mark_gb(X_RGb);
+  rec.mark_ga(X_RGa);
+  std::optional<nodes::TaughtCell> c = rec.cell();
+  if (!c) throw std::runtime_error("teach: " + rec.error());
+  c->symmetry = 2;  // the jaws grip the box the same way turned by half a turn
+  return {*c, sim.world().part_pose(0)};
+}
+
+std::string ConveyorDemoReport::to_json() const {
+  nlohmann::json j;
+  j["parts"] = parts;
+  j["grasped"] = grasped;
+  j["success_rate"] = success_rate;
+  j["belt_speed_mps"] = config.belt_speed;
+  j["method"] = nodes::to_string(config.method);
+  j["predictor"] = config.predict;
+  j["baseline_m"] = config.baseline;
+  j["seed"] = config.seed;
+  j["grasp_error_mm"] = stats_json(grasp_error_mm);
+  j["grasp_error_deg"] = stats_json(grasp_error_deg);
+  j["latency_ms"] = stats_json(latency_ms);
+  j["latency_ms"]["what"] = "exposure to command, compute: tracker processing + planner, wall clock";
+  j["predictor_error_mm"] = stats_json(predictor_error_mm);
+  j["close_error_mm"] = stats_json(close_error_mm);
+  j["close_error_mm"]["what"] = "TCP to the true grip pose at every closing of the jaws, gripped or missed";
+  j["realtime_factor"] = realtime_factor;
+  j["sim_time_s"] = sim_time_s;
+  j["wall_s"] = wall_s;
+  j["refused_targets"] = refused;
+  j["watchdog_holds"] = watchdog_holds;
+  j["resent_commands"] = resent_commands;
+  j["rejected_messages"] = rejected_messages;
+  j["collisions"] = {{"samples", collision_samples}, {"first", first_collision},
+                     {"what", "4 ms truth samples in which the gripper body touched the belt, the floor or a part it did not hold"}};
+  j["planner_kill_to_rest_s"] = planner_kill_to_rest_s;
+  if (!config.faults.empty() || !config.restarts.empty()) {
+    nlohmann::json f = nlohmann::json::array();
+    for (const auto& [pattern, s] : config.faults)
+      f.push_back({{"channel", pattern}, {"drop", s.drop}, {"delay_s", s.delay_s}, {"jitter_s", s.jitter_s}, {"spike_s", s.spike_s},
+                   {"spike_prob", s.spike_prob}, {"duplicate", s.duplicate}, {"reorder", s.reorder},
+                   {"outage_s", {s.outage_from_s, s.outage_to_s}}});
+    j["faults"] = f;
+    nlohmann::json r = nlohmann::json::array();
+    for (const auto& x : config.restarts) r.push_back({{"node", x.node}, {"t_s", x.t_s}, {"down_s", x.down_s}});
+    j["restarts"] = r;
+    j["relays"] = relay_summary;
+  }
+  nlohmann::json o = nlohmann::json::array();
+  for (const PartOutcome& p : outcomes)
+    o.push_back({{"part", p.part}, {"grasped", p.grasped}, {"grasp_error_mm", p.grasp_error_mm},
+                 {"grasp_error_deg", p.grasp_error_deg}, {"t_grasp_s", p.t_grasp_s}, {"blind_s", p.blind_s}});
+  j["outcomes"] = o;
+  j["files"] = files;
+  return j.dump(2);
+}
+
+std::vector<std::string> write_node_configs(const std::string& dir, const ConveyorDemoConfig& cfg,
+                                            const nodes::TaughtCell& taught) {
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+  const auto path = [&](const std::string& name) { return fs::absolute(fs::path(dir) / name).string(); };
+  const SimNodeConfig sc = demo_cell(cfg);
+  const nodes::TrackerNodeConfig tc = demo_tracker_config(sc);
+  const nodes::PlannerNodeConfig pc = demo_planner_config(cfg, taught, sc);
+  save_camera_opencv(sc.rig.c1, path("camera1.yaml"));
+  save_camera_opencv(sc.rig.c2, path("camera2.yaml"));
+  nodes::save_taught_cell(taught, path("taught_cell.yaml"));
+  const auto save = [&](const std::string& name, const YAML::Emitter& e) {
+    std::ofstream f(path(name));
+    f << e.c_str() << "\n";
+    if (!f) throw std::runtime_error("cannot write " + path(name));
+  };
+  const auto seq = [](YAML::Emitter& e, const double* v, int n) {
+    e << YAML::Flow << YAML::BeginSeq;
+    for (int i = 0; i < n; ++i) e << v[i];
+    e << YAML::EndSeq;
+  };
+  YAML::Emitter he;
+  he.SetDoublePrecision(17);
+  he << YAML::BeginMap << YAML::Key << "method" << YAML::Value << "simulator (the rig's true frames)";
+  for (const auto& [key, X] : {std::pair{"X_FC1", sc.rig.X_FC1}, std::pair{"X_FC2", sc.rig.X_FC2}}) {
+    double m[16];
+    transform_to_row_major(X, m);
+    he << YAML::Key << key << YAML::Value;
+    seq(he, m, 16);
+  }
+  he << YAML::EndMap;
+  save("hand_eye.yaml", he);
+  YAML::Emitter t;
+  t.SetDoublePrecision(17);
+  t << YAML::Comment("vgrip tracker --config tracker.yaml: the demo cell's tracker") << YAML::BeginMap;
+  t << YAML::Key << "camera1" << YAML::Value << path("camera1.yaml") << YAML::Key << "camera2" << YAML::Value
+    << path("camera2.yaml") << YAML::Key << "hand-eye" << YAML::Value << path("hand_eye.yaml");
+  t << YAML::Key << "part-size" << YAML::Value;
+  seq(t, demo_part_size().data(), 3);
+  t << YAML::Key << "tag-fill" << YAML::Value << sc.tag_fill << YAML::Key << "first-tag-id" << YAML::Value
+    << tc.part.tags.front().id << YAML::Key << "quad-decimate" << YAML::Value << tc.detector.quad_decimate;
+  if (!cfg.channel_prefix.empty()) t << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
+  t << YAML::EndMap;
+  save("tracker.yaml", t);
+  YAML::Emitter p;
+  p.SetDoublePrecision(17);
+  p << YAML::Comment("vgrip planner run --config planner.yaml: the demo cell's planner") << YAML::BeginMap;
+  p << YAML::Key << "taught" << YAML::Value << path("taught_cell.yaml") << YAML::Key << "method" << YAML::Value
+    << nodes::to_string(pc.method) << YAML::Key << "no-predict" << YAML::Value << !pc.predict;
+  p << YAML::Key << "place-rad" << YAML::Value;
+  seq(p, pc.q_place.data(), 6);
+  const double box[6] = {pc.envelope.tcp_min.x(), pc.envelope.tcp_min.y(), pc.envelope.tcp_min.z(),
+                         pc.envelope.tcp_max.x(), pc.envelope.tcp_max.y(), pc.envelope.tcp_max.z()};
+  p << YAML::Key << "envelope-box" << YAML::Value;
+  seq(p, box, 6);
+  p << YAML::Key << "envelope-speed" << YAML::Value << pc.envelope.max_speed_mps;
+  if (!cfg.channel_prefix.empty()) p << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
+  p << YAML::EndMap;
+  save("planner.yaml", p);
+  std::ofstream cao(path("part.cao"));
+  cao << tc.part.cao();
+  if (!cao) throw std::runtime_error("cannot write " + path("part.cao"));
+  return {"taught_cell.yaml", "camera1.yaml", "camera2.yaml", "hand_eye.yaml", "tracker.yaml", "planner.yaml", "part.cao"};
+}
+
+}  // namespace vgrip::demo

@@ -1,0 +1,295 @@
+// The planner's state machine over memq, driven by a script: features_t of a part riding a belt (exact
+// measurements) and the arm_status_t of an arm that executes each command at once (PTP and STOP end at
+// the next sample, TRACK puts the TCP on its target). Every transition is checked, at 100, 250 and 500 Hz
+// arm status, and the turn the planner feeds forward must be the turn it commands at every rate.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <functional>
+#include <lcm/lcm-cpp.hpp>
+#include <vector>
+
+#include "vgrip/arm_command_t.hpp"
+#include "vgrip/geometry/rotation.hpp"
+#include "vgrip/msgs/convert.hpp"
+#include "vgrip/msgs/wire.hpp"
+#include "vgrip/nodes/planner_node.hpp"
+#include "vgrip/runtime/inbox.hpp"
+
+using namespace vgrip;
+using State = nodes::PlannerNode::State;
+
+namespace {
+
+const Vec3 kGripPoint_W(0, 0, 0);  // the jaws close on the part's centre
+const std::vector<Vec3> kPoints_W = {{0.03, 0.02, 0.03}, {-0.03, 0.02, 0.03}, {-0.03, -0.02, 0.03}, {0.03, -0.02, 0.03}};
+
+struct Script {
+  double status_hz = 250;
+  double belt_mps = 0.1;
+  double part_yaw_rad = 0.3;    ///< the part turned on the belt against the taught one: the grip turns with it
+  double appear_s = 0.3;        ///< features of the part from then on
+  double gap_start_s = -1;      ///< features withheld from then ...
+  double gap_s = 0;             ///< ... this long
+  double duration_s = 6;
+};
+
+struct Run {
+  std::vector<State> states;                          ///< every state entered, in order (the first included)
+  std::vector<std::pair<std::int64_t, arm_command_t>> track;  ///< TRACK commands with the status utime they answer
+  std::vector<arm_command_t> one_shots;               ///< PTP, STOP, HOLD commands
+  std::vector<nodes::GraspEvent> grasps;
+  Transform X_RGa_true_at_close = Transform::Identity();
+  bool held = false;
+  std::int64_t refused = 0, holds = 0;
+};
+
+/// The taught cell: Look above the belt, flange pointing down, camera 1 and the tool on the flange's z;
+/// Gb 5 cm below the TCP at Look, Ga at the part's centre; the part at rest under the cameras.
+struct Cell {
+  ArmModel arm;
+  nodes::TaughtCell taught;
+  Transform X_RW_look;
+  Cell() {
+    Transform X_RF_look = make_transform(rotation_from_euler_zyx({0, 0, M_PI}), Vec3(1.2, 0.0, 1.0));
+    const IkResult ik = arm.inverse(X_RF_look, ArmModel::home());
+    REQUIRE(ik.ok());
+    taught.q_look = ik.q;
+    taught.X_RF_look = arm.forward(ik.q);
+    taught.X_FC1 = make_transform(Mat3::Identity(), Vec3(0.1, 0, 0.05));
+    taught.X_FG = make_transform(Mat3::Identity(), Vec3(0, 0, 0.2));
+    X_RW_look = make_transform(Mat3::Identity(), Vec3(1.2, 0.0, 0.5));
+    const Transform X_RG_look = taught.X_RF_look * taught.X_FG;
+    taught.X_RGb = X_RG_look;
+    taught.X_RGb.translation().z() -= 0.05;
+    taught.X_RGa = X_RG_look;
+    taught.X_RGa.translation() = X_RW_look * kGripPoint_W;
+    taught.X_C1W = (taught.X_RF_look * taught.X_FC1).inverse() * X_RW_look;
+    for (int i = 0; i < 4; ++i) {
+      taught.point_ids.push_back(i);
+      taught.p_C1.push_back(taught.X_C1W * kPoints_W[i]);
+    }
+    taught.symmetry = 2;
+  }
+  nodes::PlannerNodeConfig config(nodes::GripMethod method) const {
+    nodes::PlannerNodeConfig pc;
+    pc.taught = taught;
+    pc.method = method;
+    pc.q_place = taught.q_look;
+    pc.q_place[0] -= 1.2;
+    return pc;
+  }
+};
+
+/// The scripted arm: executes each command the moment it arrives.
+struct ScriptArm {
+  const Cell& cell;
+  Joints q;
+  Transform X_RF;
+  std::int8_t mode = arm_command_t::MODE_HOLD;
+  std::int64_t command_seq = -1;
+  bool closed = false, holding = false;
+  std::function<Transform()> part_now;  // the part's true pose now
+  Run* run = nullptr;
+  std::int64_t answering_utime = 0;
+  void on_command(const arm_command_t& m) {
+    command_seq = m.seq;
+    if (m.mode == arm_command_t::MODE_TRACK) {
+      run->track.emplace_back(answering_utime, m);
+      const IkResult ik = cell.arm.inverse(msgs::from_lcm(m.X_RG, "X_RG") * cell.taught.X_FG.inverse(), q);
+      REQUIRE(ik.ok());
+      q = ik.q;
+      X_RF = cell.arm.forward(q);  // what an arm reports: its kinematics at its joints
+      mode = arm_command_t::MODE_TRACK;
+    } else {
+      run->one_shots.push_back(m);
+      if (m.mode == arm_command_t::MODE_PTP) {
+        REQUIRE(static_cast<int>(m.target_kind) == static_cast<int>(arm_command_t::TARGET_JOINTS));
+        q = Eigen::Map<const Joints>(m.q);
+        X_RF = cell.arm.forward(q);
+      }
+      mode = arm_command_t::MODE_HOLD;
+    }
+    if (m.gripper == arm_command_t::GRIPPER_CLOSE && !closed) {
+      closed = true;
+      const Transform X_RG = X_RF * cell.taught.X_FG;
+      const Transform X_RW = part_now();
+      holding = (X_RG.translation() - X_RW * kGripPoint_W).norm() < 0.005;
+      run->held = holding;
+      run->X_RGa_true_at_close = make_transform(X_RG.linear(), X_RW * kGripPoint_W);
+    } else if (m.gripper == arm_command_t::GRIPPER_OPEN) {
+      closed = holding = false;
+    }
+  }
+  arm_status_t status(std::int64_t utime, std::int64_t seq) const {
+    arm_status_t s{};
+    s.utime = utime;
+    s.seq = seq;
+    for (int i = 0; i < 6; ++i) s.q[i] = q[i];
+    msgs::to_lcm(X_RF, s.X_RF);
+    s.gripper_opening_m = closed ? 0.08 : 0.15;
+    s.gripper_closed = closed;
+    s.holding_part = holding;
+    s.mode = mode;
+    s.command_seq = command_seq;
+    return s;
+  }
+};
+
+Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Exterior15a) {
+  Cell cell;
+  lcm::LCM lcm("memq://");
+  nodes::PlannerNodeConfig pc = cell.config(method);
+  nodes::PlannerNode planner(lcm, pc);
+  Run run;
+  ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look};
+  arm.run = &run;
+  const Transform X_RW0 = make_transform(rotation_from_euler_zyx({sc.part_yaw_rad, 0, 0}), Vec3(1.2, -0.05, 0.5));
+  double t = 0;
+  arm.part_now = [&] {
+    Transform X = X_RW0;
+    X.translation().y() += sc.belt_mps * std::max(0.0, t - sc.appear_s);
+    return X;
+  };
+  runtime::Health health("arm");
+  runtime::MessageClock clock;
+  runtime::Inbox<arm_command_t> commands(lcm, pc.channels.arm_command(), health, clock,
+                                         [&](const arm_command_t& m) { arm.on_command(m); });
+  const auto pump = [&] {
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  };
+  const std::int64_t dt_us = std::llround(1e6 / sc.status_hz), frame_us = 33333;
+  std::int64_t next_frame_us = 0, status_seq = 0, features_seq = 0;
+  run.states.push_back(planner.state());
+  for (std::int64_t utime = 1000000; utime < 1000000 + std::llround(sc.duration_s * 1e6); utime += dt_us) {
+    t = static_cast<double>(utime - 1000000) / 1e6;
+    if (utime >= next_frame_us) {  // a stereo pair's features, exposed now, with the flange pose now
+      next_frame_us = utime + frame_us;
+      features_t f{};
+      f.utime = utime;
+      f.seq = features_seq++;
+      f.images_seq = f.seq;
+      msgs::to_lcm(arm.X_RF, f.X_RF);
+      const bool in_gap = sc.gap_start_s >= 0 && t >= sc.gap_start_s && t < sc.gap_start_s + sc.gap_s;
+      const bool visible = t >= sc.appear_s && !arm.holding && !run.held && !in_gap;
+      f.status = visible ? +features_t::STATUS_OK : +features_t::STATUS_NO_OBJECT;
+      f.has_pose = visible;
+      f.quality = visible ? 1.0 : 0.0;
+      const Transform X_C1W = (arm.X_RF * cell.taught.X_FC1).inverse() * arm.part_now();
+      msgs::to_lcm(visible ? X_C1W : Transform::Identity(), f.X_C1W);
+      if (visible) {
+        for (int i = 0; i < 4; ++i) {
+          feature_t p{};
+          p.id = i;
+          p.seen_c1 = p.seen_c2 = true;
+          const Vec3 p_C1 = X_C1W * kPoints_W[i];
+          for (int k = 0; k < 3; ++k) p.p_C1[k] = p_C1[k];
+          f.features.push_back(p);
+        }
+      }
+      f.num_features = static_cast<std::int32_t>(f.features.size());
+      msgs::publish(lcm, pc.channels.features(), f);
+      pump();
+    }
+    arm.answering_utime = utime;
+    msgs::publish(lcm, pc.channels.arm_status(), arm.status(utime, status_seq++));
+    pump();
+    if (planner.state() != run.states.back()) run.states.push_back(planner.state());
+  }
+  run.grasps = planner.grasps();
+  run.refused = planner.refused();
+  run.holds = planner.watchdog_holds();
+  CHECK(planner.health().rejected_count() == 0);
+  return run;
+}
+
+std::string names(const std::vector<State>& v) {
+  std::string s;
+  for (State x : v) s += std::string(s.empty() ? "" : " ") + nodes::to_string(x);
+  return s;
+}
+
+const std::vector<State> kCycle = {State::LookStart, State::LookMoving, State::Search,       State::Track,
+                                   State::Grip,      State::Closing,    State::Lift,         State::LiftStopping,
+                                   State::ToPlace,   State::Release,    State::LookStart,    State::LookMoving,
+                                   State::Search};
+
+}  // namespace
+
+TEST_CASE("planner: one part through every state, Look to Look, at 100, 250 and 500 Hz arm status, both loop equations",
+          "[nodes]") {
+  for (const double hz : {100.0, 250.0, 500.0}) {
+    for (const auto method : {nodes::GripMethod::Exterior15a, nodes::GripMethod::Relative15b}) {
+      Script sc;
+      sc.status_hz = hz;
+      const Run r = run_cell(sc, method);
+      INFO(hz << " Hz, (" << nodes::to_string(method) << "): " << names(r.states));
+      CHECK(names(r.states) == names(kCycle));
+      REQUIRE(r.grasps.size() == 1);
+      CHECK(r.grasps[0].held);
+      CHECK(r.held);
+      // The jaws closed where the part really was: exact features, an arm on its target.
+      CHECK((r.grasps[0].X_RG_target.translation() - r.X_RGa_true_at_close.translation()).norm() < 2e-3);
+      // The grip turned by the part's yaw on the belt (its symmetric twin is further away).
+      const Vec3 x_G = r.grasps[0].X_RG_target.linear().col(0);
+      CHECK(std::abs(std::atan2(x_G.y(), x_G.x())) == Approx(0.3).margin(0.01));
+      CHECK(r.refused == 0);
+      CHECK(r.holds == 0);
+    }
+  }
+}
+
+TEST_CASE("planner: the turn fed forward in the twist is the turn commanded from sample to sample, at any status rate",
+          "[nodes]") {
+  for (const double hz : {100.0, 250.0, 500.0}) {
+    Script sc;
+    sc.status_hz = hz;
+    const Run r = run_cell(sc);
+    INFO(hz << " Hz");
+    int turning = 0;
+    for (std::size_t k = 0; k + 1 < r.track.size(); ++k) {
+      const arm_command_t &a = r.track[k].second, &b = r.track[k + 1].second;
+      const double w = Vec3(a.target_twist[3], a.target_twist[4], a.target_twist[5]).norm();
+      const double w_next = Vec3(b.target_twist[3], b.target_twist[4], b.target_twist[5]).norm();
+      if (w < 1.0 || w_next < 1.0) continue;  // the turn is taken up at 1.5 rad/s; the belt does not turn the part
+      const double dt = static_cast<double>(r.track[k + 1].first - r.track[k].first) / 1e6;
+      const Mat3 Ra = msgs::from_lcm(a.X_RG, "X_RG").linear(), Rb = msgs::from_lcm(b.X_RG, "X_RG").linear();
+      CHECK(rotation_distance(Ra, Rb) / dt == Approx(w).epsilon(0.02));
+      ++turning;
+    }
+    // 0.3 rad at 1.5 rad/s: 0.2 s of turning samples.
+    CHECK(turning >= static_cast<int>(0.15 * hz));
+  }
+}
+
+TEST_CASE("planner: features gone in TRACK stop and hold the arm; two fresh ones resume the track", "[nodes]") {
+  Script sc;
+  sc.gap_start_s = 0.7;  // in TRACK (it lasts at least 0.8 s)
+  sc.gap_s = 0.4;
+  const Run r = run_cell(sc);
+  INFO(names(r.states));
+  const std::vector<State> expected = {State::LookStart, State::LookMoving, State::Search, State::Track,
+                                       State::Hold,      State::Track,      State::Grip};
+  REQUIRE(r.states.size() >= expected.size());
+  CHECK(names({r.states.begin(), r.states.begin() + static_cast<long>(expected.size())}) == names(expected));
+  CHECK(r.holds == 1);
+  // The hold sent a STOP, and nothing but TRACK commands after it until the grip.
+  bool stop = false;
+  for (const arm_command_t& c : r.one_shots) stop = stop || c.mode == arm_command_t::MODE_STOP;
+  CHECK(stop);
+  REQUIRE(r.grasps.size() == 1);
+  CHECK(r.grasps[0].held);
+}
+
+TEST_CASE("planner: a part too fast for the TRACK limits is given up before anything is sent for it", "[nodes]") {
+  Script sc;
+  sc.belt_mps = 2.0;  // beyond 90 % of the 1.5 m/s TRACK limit
+  sc.duration_s = 1.5;
+  const Run r = run_cell(sc);
+  INFO(names(r.states));
+  CHECK(r.refused >= 1);
+  CHECK(r.track.empty());
+  CHECK(r.grasps.empty());
+  for (State s : r.states) CHECK(s != State::Grip);
+}
