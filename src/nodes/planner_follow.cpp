@@ -86,15 +86,15 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   const double t = seconds(m.utime);
   const Transform X_RF = msgs::from_lcm(m.X_RF, "X_RF");
   f.X_RGp = X_RF * cfg_.taught.X_FG;
-  f.age_s = t - meas_t_;
+  f.age_us = m.utime - meas_utime_;
   const double limit_s = state_ == State::Track ? cfg_.max_feature_age_s : cfg_.max_blind_s;
-  if (!have_meas_ || f.age_s > limit_s) {
-    watchdog_hold("watchdog: features " + std::to_string(static_cast<int>(f.age_s * 1e3)) + " ms old: arm held");
+  if (!have_meas_ || f.age_us > us(limit_s)) {
+    watchdog_hold("watchdog: features " + std::to_string(f.age_us / 1000) + " ms old: arm held");
     return std::nullopt;
   }
   // Alignment turn and the grip's progress.
   const double phi_rate = phi_ == phi_goal_ ? 0.0 : std::copysign(cfg_.align_rad_s, phi_goal_ - phi_);
-  f.grip_t_s = state_ == State::Track ? 0.0 : elapsed_s(m.utime, grip_start_utime_);
+  f.grip_t_s = state_ == State::Track ? 0.0 : duration_s(m.utime - grip_start_utime_);
   const double u = f.grip_t_s / grip_T_;
   const double s = state_ == State::Track ? 0.0 : smoothstep(u);
   const double s_rate = state_ == State::Track || f.grip_t_s >= grip_T_ ? 0.0 : 6 * u * (1 - u) / grip_T_;
@@ -142,7 +142,7 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
     enter(State::LookStart, refusal);
     return std::nullopt;
   }
-  last_horizon_ = t_act - meas_t_;
+  last_horizon_ = duration_s(f.age_us) + lookahead_s;
   last_target_ = *X;
   f.pos_err_m = (f.X_RGp.translation() - X->translation()).norm();
   f.rot_err_rad = rotation_distance(f.X_RGp.linear(), X->linear());

@@ -118,9 +118,9 @@ void PlannerNode::on_features(const features_t& m) {
   last_features_utime_ = m.utime;  // the tracker is alive, whatever it saw
   // (In LIFT the planner streams nothing without arm status, and the arm's own TRACK watchdog stops it.)
   const bool following = state_ == State::Track || state_ == State::Grip || state_ == State::Closing;
-  const double status_gap_s = elapsed_s(m.utime, last_status_utime_);
-  if (following && status_gap_s > cfg_.max_status_age_s) {
-    return watchdog_hold("watchdog: no arm status for " + std::to_string(static_cast<int>(status_gap_s * 1e3)) +
+  const std::int64_t status_gap_us = m.utime - last_status_utime_;
+  if (following && status_gap_us > us(cfg_.max_status_age_s)) {
+    return watchdog_hold("watchdog: no arm status for " + std::to_string(status_gap_us / 1000) +
                          " ms: arm told to stop, held");
   }
   if (!listening) return;
@@ -158,7 +158,7 @@ void PlannerNode::on_features(const features_t& m) {
 }
 
 bool PlannerNode::measurement_fresh(std::int64_t utime) const {
-  return have_meas_ && seconds(utime) - meas_t_ <= cfg_.max_feature_age_s;
+  return have_meas_ && utime - meas_utime_ <= us(cfg_.max_feature_age_s);
 }
 
 void PlannerNode::send(ArmCommand c, std::int8_t gripper) {
@@ -336,7 +336,7 @@ void PlannerNode::track(const arm_status_t& m) {
   const bool aligned = std::abs(phi_goal_ - phi_) < kAlignedRad;
   settled_ = aligned && f->pos_err_m < cfg_.at_gb_m && f->rot_err_rad < cfg_.at_gb_rad ? settled_ + 1 : 0;
   send_follow(*f, arm_command_t::GRIPPER_KEEP, m);
-  if (settled_ >= cfg_.settle_samples && elapsed_s(m.utime, track_start_utime_) >= cfg_.min_track_s) {
+  if (settled_ >= cfg_.settle_samples && m.utime - track_start_utime_ >= us(cfg_.min_track_s)) {
     // smoothstep's peak speed is 1.5 times its mean: the motion takes 1.5 d / v_peak.
     const double d = grip_.X_GbGa.translation().norm();
     grip_T_ = std::max(cfg_.min_grip_s, 1.5 * d / cfg_.grip_speed_mps);
@@ -359,7 +359,7 @@ void PlannerNode::grip(const arm_status_t& m) {
   g.X_WGa = make_transform(rotation_exp(Vec3(0, 0, phi_goal_)), Vec3::Zero()) * X_WGb_ * grip_.X_GbGa;
   g.turn_rad = phi_goal_;
   g.horizon_s = last_horizon_;
-  g.blind_s = f->age_s;
+  g.blind_s = duration_s(f->age_us);
   grasps_.push_back(g);
   enter(State::Closing, "closing");
 }
@@ -369,8 +369,8 @@ void PlannerNode::closing(const arm_status_t& m) {
   if (!f) return;
   // CLOSE again on every sample until the arm reports its jaws shut: one lost command must not cost the part.
   send_follow(*f, m.gripper_closed ? arm_command_t::GRIPPER_KEEP : arm_command_t::GRIPPER_CLOSE, m);
-  const double waited = elapsed_s(m.utime, state_utime_);
-  if (!((waited >= cfg_.jaws_settle_s && m.gripper_closed) || waited >= cfg_.jaws_timeout_s)) return;
+  const std::int64_t waited = m.utime - state_utime_;
+  if (!((waited >= us(cfg_.jaws_settle_s) && m.gripper_closed) || waited >= us(cfg_.jaws_timeout_s))) return;
   if (m.holding_part) {
     grasps_.back().held = true;
     lift_target_ = f->X_RGp;
@@ -412,7 +412,7 @@ void PlannerNode::release(const arm_status_t& m) {
   // part in the jaws or the jaws shut for the next part.
   if (m.gripper_closed) {
     send(ArmCommand{}, arm_command_t::GRIPPER_OPEN);
-  } else if (elapsed_s(m.utime, state_utime_) >= cfg_.release_s) {
+  } else if (m.utime - state_utime_ >= us(cfg_.release_s)) {
     enter(State::LookStart, "back to Look");
   }
 }
@@ -423,7 +423,7 @@ void PlannerNode::hold(const arm_status_t& m) {
   if (measurement_fresh(m.utime) && good_in_row_ >= cfg_.resume_samples) {
     settled_ = 0;
     enter(State::Track, "features back: tracking again");
-  } else if (elapsed_s(m.utime, state_utime_) > cfg_.give_up_s && elapsed_s(m.utime, last_features_utime_) < cfg_.tracker_alive_s &&
+  } else if (m.utime - state_utime_ > us(cfg_.give_up_s) && m.utime - last_features_utime_ < us(cfg_.tracker_alive_s) &&
              at_rest(m) && !m.holding_part) {
     enter(State::LookStart, "part lost: back to Look");
   }

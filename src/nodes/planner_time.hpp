@@ -14,8 +14,6 @@ inline double ms_since(Clock::time_point t0) { return std::chrono::duration<doub
 inline double seconds(std::int64_t utime) { return static_cast<double>(utime) * 1e-6; }
 /// A setting in seconds as microseconds of message time.
 inline std::int64_t us(double s) { return std::llround(s * 1e6); }
-/// Seconds from utime b to utime a.
-inline double elapsed_s(std::int64_t a, std::int64_t b) { return seconds(a) - seconds(b); }
 /// A utime difference as seconds.
 inline double duration_s(std::int64_t dt_us) { return static_cast<double>(dt_us) / 1e6; }
 

@@ -148,7 +148,7 @@ class PlannerNode {
     Transform X_RGp;          ///< the TCP now
     double pos_err_m = 0, rot_err_rad = 0;
     double grip_t_s = 0;      ///< time into the Gb -> Ga motion (0 in TRACK)
-    double age_s = 0;         ///< of the newest features
+    std::int64_t age_us = 0;  ///< of the newest features
     std::chrono::steady_clock::time_point t0;  ///< when the sample's computing began (latency, wall clock)
   };
   void on_features(const features_t& m);
