@@ -27,13 +27,27 @@ void write_text(const std::string& path, const std::string& text) {
   f << text;
   if (!f) throw std::runtime_error("cannot write " + path);
 }
-}  // namespace
 
-VerifyVerdict write_verify_report(const ExperimentResult& r, const std::string& dir) {
+// An object position: its truth, every vantage point's poses per variant, and the variants' figures.
+nlohmann::json object_position_json(const ObjectPositionResult& op) {
+  nlohmann::json jo;
+  jo["truth"] = pose_json(op.truth);
+  for (const VantageMeasurement& m : op.vps) {
+    nlohmann::json jv{{"distance_mm", m.distance_mm}, {"yaw_deg", m.yaw_deg}, {"pitch_deg", m.pitch_deg}};
+    for (int v = 0; v < kVariants; ++v)
+      jv["poses"].push_back(m.pose[v].ok ? nlohmann::json{{"nlsf", pose_json(m.pose[v].nlsf)}, {"eq16", pose_json(m.pose[v].eq16)}}
+                                         : nlohmann::json(nullptr));
+    jo["vantage_points"].push_back(jv);
+  }
+  for (int v = 0; v < kVariants; ++v)
+    jo["variants"].push_back({{"max_repeatability", pose_json(op.max_repeatability[v])},
+                              {"iso9283", {{"rp_mm", op.iso[v].rp_mm}, {"rp_deg", std::vector<double>(op.iso[v].rp_deg, op.iso[v].rp_deg + 3)},
+                                           {"ap_mm", op.iso[v].ap_mm}, {"ap_deg", std::vector<double>(op.iso[v].ap_deg, op.iso[v].ap_deg + 3)}}}});
+  return jo;
+}
+
+nlohmann::json options_json(const ExperimentResult& r) {
   const ExperimentOptions& o = r.options;
-  namespace fs = std::filesystem;
-  fs::create_directories(dir);
-
   nlohmann::json j;
   j["options"] = {{"baselines_m", o.baselines}, {"object_positions", o.object_positions}, {"vantage_points", o.vantage_points},
                   {"noise_px", o.noise_px}, {"robot_noise_mm", o.robot_noise_mm}, {"robot_noise_deg", o.robot_noise_deg},
@@ -50,6 +64,16 @@ VerifyVerdict write_verify_report(const ExperimentResult& r, const std::string& 
                {"iso9283_ap", "distance of the barycentre to the true pose (mm); largest offset of a mean angle from the true one (deg)"},
                {"pose", "NLSF fit of the 3 features; eq16: eq. (16) on the frame they span"}};
   j["seconds"] = r.seconds;
+  return j;
+}
+}  // namespace
+
+VerifyVerdict write_verify_report(const ExperimentResult& r, const std::string& dir) {
+  const ExperimentOptions& o = r.options;
+  namespace fs = std::filesystem;
+  fs::create_directories(dir);
+
+  nlohmann::json j = options_json(r);
   std::ostringstream summary;
   char line[256];
   summary << "vgrip verify: object pose from 3 stereo features, " << o.object_positions << " object positions x " << o.vantage_points
@@ -81,22 +105,7 @@ VerifyVerdict write_verify_report(const ExperimentResult& r, const std::string& 
                     pass ? "pass" : "FAIL");
       summary << line;
     }
-    for (const ObjectPositionResult& op : br.ops) {
-      nlohmann::json jo;
-      jo["truth"] = pose_json(op.truth);
-      for (const VantageMeasurement& m : op.vps) {
-        nlohmann::json jv{{"distance_mm", m.distance_mm}, {"yaw_deg", m.yaw_deg}, {"pitch_deg", m.pitch_deg}};
-        for (int v = 0; v < kVariants; ++v)
-          jv["poses"].push_back(m.pose[v].ok ? nlohmann::json{{"nlsf", pose_json(m.pose[v].nlsf)}, {"eq16", pose_json(m.pose[v].eq16)}}
-                                             : nlohmann::json(nullptr));
-        jo["vantage_points"].push_back(jv);
-      }
-      for (int v = 0; v < kVariants; ++v)
-        jo["variants"].push_back({{"max_repeatability", pose_json(op.max_repeatability[v])},
-                                  {"iso9283", {{"rp_mm", op.iso[v].rp_mm}, {"rp_deg", std::vector<double>(op.iso[v].rp_deg, op.iso[v].rp_deg + 3)},
-                                               {"ap_mm", op.iso[v].ap_mm}, {"ap_deg", std::vector<double>(op.iso[v].ap_deg, op.iso[v].ap_deg + 3)}}}});
-      jb["object_positions"].push_back(jo);
-    }
+    for (const ObjectPositionResult& op : br.ops) jb["object_positions"].push_back(object_position_json(op));
     for (const Goal& g : kGoals) {
       if (std::abs(g.baseline - br.baseline) > 1e-6) continue;
       const int lsq = static_cast<int>(Variant::Vgrip), tru = static_cast<int>(Variant::TrueVgrip);
