@@ -20,7 +20,7 @@ int run_conveyor_bench(const ConveyorBenchOptions& opt) {
         cfg.belt_speed = v;
         cfg.parts = opt.parts;
         cfg.seed = opt.seed;
-        cfg.method = m == "15b" ? nodes::GripMethod::Relative15b : nodes::GripMethod::Exterior15a;
+        cfg.method = nodes::grip_method_from_string(m);
         cfg.predict = p == "on";
         std::fprintf(stderr, "bench conveyor [%zu/%zu] %.2f m/s, %s, predictor %s, %d parts\n", rows.size() + 1, total, v,
                      m.c_str(), p.c_str(), opt.parts);

@@ -3,7 +3,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(vgrip_demo src/conveyor_demo.cpp src/demo_run.cpp src/demo_drawing.cpp src/demo_buses.cpp src/demo_pictures.cpp)
 add_library(vgrip::demo ALIAS vgrip_demo)
 set_target_properties(vgrip_demo PROPERTIES EXPORT_NAME demo)
-target_link_libraries(vgrip_demo PUBLIC vgrip::sim vgrip::nodes PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
+target_link_libraries(vgrip_demo PUBLIC vgrip::sim vgrip::nodes PRIVATE vgrip::calib opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
   nlohmann_json::nlohmann_json yaml-cpp)
 target_include_directories(vgrip_demo PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

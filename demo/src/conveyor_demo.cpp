@@ -21,6 +21,7 @@
 #include "demo_buses.hpp"
 #include "demo_drawing.hpp"
 #include "demo_pictures.hpp"
+#include "vgrip/calib/calib_file.hpp"
 #include "vgrip/camera/camera_io.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/log_recorder.hpp"
@@ -231,17 +232,10 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
     for (int i = 0; i < n; ++i) e << v[i];
     e << YAML::EndSeq;
   };
-  YAML::Emitter he;
-  he.SetDoublePrecision(17);
-  he << YAML::BeginMap << YAML::Key << "method" << YAML::Value << "simulator (the rig's true frames)";
-  for (const auto& [key, X] : {std::pair{"X_FC1", sc.rig.X_FC1}, std::pair{"X_FC2", sc.rig.X_FC2}}) {
-    double m[16];
-    transform_to_row_major(X, m);
-    he << YAML::Key << key << YAML::Value;
-    seq(he, m, 16);
-  }
-  he << YAML::EndMap;
-  save("hand_eye.yaml", he);
+  RigCalibration truth;
+  truth.method = "simulator (the rig's true frames)";
+  truth.X_hand = {{"C1", sc.rig.X_FC1}, {"C2", sc.rig.X_FC2}};
+  save_calib_file(truth, path("hand_eye.yaml"), false);
   YAML::Emitter t;
   t.SetDoublePrecision(17);
   t << YAML::Comment("vgrip tracker --config tracker.yaml: the demo cell's tracker") << YAML::BeginMap;

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cell_files.hpp"
+#include "vgrip/calib/calib_file.hpp"
 #include "vgrip/calib/refine.hpp"
 #include "vgrip/calib/station_plan.hpp"
 #include "vgrip/calib/synth.hpp"
@@ -58,7 +59,7 @@ int run_synth(const SynthArgs& a) {
 Transform hand_frame(const PlanArgs& a, const std::string& cam, const std::string& kuka) {
   if (!kuka.empty()) return transform_from_kuka(parse_kuka_frame(kuka));
   if (a.hand_eye.empty()) throw std::invalid_argument("give --hand-eye FILE or --tool" + cam.substr(1) + " for camera " + cam);
-  return hand_eye_from_file(a.hand_eye, (a.eye_to_hand ? "X_R" : "X_F") + cam);
+  return load_calib_frame(a.hand_eye, (a.eye_to_hand ? "X_R" : "X_F") + cam);
 }
 
 int run_plan(const PlanArgs& a) {
@@ -71,7 +72,7 @@ int run_plan(const PlanArgs& a) {
   const std::string board_key = a.eye_to_hand ? "X_FT" : "X_RT";
   if (a.board.empty() && a.hand_eye.empty())
     throw std::invalid_argument("give --board (the board's frame, " + board_key + ") or a --hand-eye file with " + board_key);
-  const Transform X_board = a.board.empty() ? hand_eye_from_file(a.hand_eye, board_key) : transform_from_kuka(parse_kuka_frame(a.board));
+  const Transform X_board = a.board.empty() ? load_calib_frame(a.hand_eye, board_key) : transform_from_kuka(parse_kuka_frame(a.board));
   const std::vector<Transform> X_RF = plan_stations(d.target, d.cameras, hand, X_board, a.eye_to_hand, a.opt);
   for (const Transform& X : X_RF) d.stations.push_back({X, {}});
   save_calib_plan(d, a.out);
@@ -106,23 +107,6 @@ nlohmann::json calib_json(const CalibDataset& d, const RigCalibration& c) {
     j["target_scatter"][cam] = {{"rms_mm", s.rms_mm}, {"rms_deg", s.rms_deg}};
   }
   return j;
-}
-
-void write_calib(const RigCalibration& c, const std::string& path) {
-  YAML::Emitter out;
-  out.SetDoublePrecision(15);
-  out << YAML::BeginMap << YAML::Key << "method" << YAML::Value << c.method;
-  out << YAML::Key << "eye_to_hand" << YAML::Value << c.eye_to_hand;
-  const std::string prefix = c.eye_to_hand ? "X_R" : "X_F";
-  for (const auto& [cam, X] : c.X_hand) out << YAML::Key << prefix + cam << YAML::Value << YAML::Flow << row_major(X);
-  out << YAML::Key << (c.eye_to_hand ? "X_FT" : "X_RT") << YAML::Value << YAML::Flow << row_major(c.X_target);
-  out << YAML::Key << "kuka" << YAML::Value << YAML::BeginMap;
-  for (const auto& [cam, X] : c.X_hand)
-    out << YAML::Key << prefix + cam << YAML::Value << format_kuka_frame(kuka_from_transform(X));
-  out << YAML::EndMap << YAML::EndMap;
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error("cannot write " + path);
-  f << out.c_str() << "\n";
 }
 
 int run_hand_eye(const HandEyeArgs& a) {
@@ -204,7 +188,7 @@ int run_hand_eye(const HandEyeArgs& a) {
   report["result"] = calib_json(d, result);
   report["result"]["refine"] = a.refine;
   report["result"]["refine_seconds"] = secs;
-  write_calib(result, a.out);
+  save_calib_file(result, a.out);
   if (!a.report.empty()) std::ofstream(a.report) << report.dump(1) << "\n";
   std::cout << "wrote " << a.out << " (" << result.method << ")\n";
   for (const auto& [cam, X] : result.X_hand)

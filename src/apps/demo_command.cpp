@@ -38,7 +38,7 @@ demo::ConveyorDemoConfig::Restart parse_restart(const std::string& s) {
 }
 
 int run_demo(DemoArgs& a) {
-  a.cfg.method = a.method == "15b" ? nodes::GripMethod::Relative15b : nodes::GripMethod::Exterior15a;
+  a.cfg.method = nodes::grip_method_from_string(a.method);
   a.cfg.predict = !a.no_predict;
   a.cfg.video = !a.no_video;
   a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "cell_files.hpp"
+#include "vgrip/calib/calib_file.hpp"
 #include "command_key_args.hpp"
 #include "envelope_args.hpp"
 #include "node_runner.hpp"
@@ -34,7 +35,7 @@ struct PlannerArgs {
 
 int run_teach(const PlannerArgs& a) {
   if (a.hand_eye.empty() == a.X_FC1.empty()) throw std::invalid_argument("give either --hand-eye calib.yaml or --X-FC1");
-  const Transform X_FC1 = a.hand_eye.empty() ? parse16(a.X_FC1, "X_FC1") : hand_eye_from_file(a.hand_eye, "X_FC1");
+  const Transform X_FC1 = a.hand_eye.empty() ? parse16(a.X_FC1, "X_FC1") : load_calib_frame(a.hand_eye, "X_FC1");
   lcm::LCM lcm(a.node.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.node.lcm_url + "'");
   msgs::Channels ch;
@@ -87,7 +88,7 @@ int run_teach(const PlannerArgs& a) {
 
 int run_planner(const PlannerArgs& a) {
   nodes::PlannerNodeConfig cfg;
-  cfg.method = a.method == "15b" ? nodes::GripMethod::Relative15b : nodes::GripMethod::Exterior15a;
+  cfg.method = nodes::grip_method_from_string(a.method);
   cfg.predict = !a.no_predict;
   cfg.channels.prefix = a.node.prefix;
   if (!a.place_rad.empty() && a.place_deg_option->count() > 0)

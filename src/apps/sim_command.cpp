@@ -1,5 +1,6 @@
 #include "sim_command.hpp"
 #include "cell_files.hpp"
+#include "vgrip/calib/calib_file.hpp"
 #include "command_key_args.hpp"
 #include "envelope_args.hpp"
 #include "report_errors.hpp"
@@ -46,8 +47,8 @@ int run_sim(const SimArgs& a) {
   if (!a.camera1.empty()) cfg.rig.c1 = load_camera(a.camera1);
   if (!a.camera2.empty()) cfg.rig.c2 = load_camera(a.camera2);
   if (!a.hand_eye.empty()) {
-    cfg.rig.X_FC1 = hand_eye_from_file(a.hand_eye, "X_FC1");
-    cfg.rig.X_FC2 = hand_eye_from_file(a.hand_eye, "X_FC2");
+    cfg.rig.X_FC1 = load_calib_frame(a.hand_eye, "X_FC1");
+    cfg.rig.X_FC2 = load_calib_frame(a.hand_eye, "X_FC2");
   }
   cfg.channels.prefix = a.prefix;
   cfg.placement = a.placement == "rack" ? sim::Placement::Rack : a.placement == "pallet" ? sim::Placement::Pallet : sim::Placement::Belt;

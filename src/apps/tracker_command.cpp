@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "cell_files.hpp"
+#include "vgrip/calib/calib_file.hpp"
 #include "node_runner.hpp"
 #include "report_errors.hpp"
 #include "vgrip/camera/camera_io.hpp"
@@ -28,8 +29,8 @@ int run_tracker(const TrackerArgs& a) {
   if (!a.camera1.empty()) cfg.rig.c1 = load_camera(a.camera1);
   if (!a.camera2.empty()) cfg.rig.c2 = load_camera(a.camera2);
   if (!a.hand_eye.empty()) {
-    cfg.X_FC1 = hand_eye_from_file(a.hand_eye, "X_FC1");
-    cfg.rig.X_C1C2 = cfg.X_FC1.inverse() * hand_eye_from_file(a.hand_eye, "X_FC2");
+    cfg.X_FC1 = load_calib_frame(a.hand_eye, "X_FC1");
+    cfg.rig.X_C1C2 = cfg.X_FC1.inverse() * load_calib_frame(a.hand_eye, "X_FC2");
   }
   cfg.model_tracking = !a.no_model;
   cfg.model.klt = a.klt;

@@ -126,16 +126,17 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   // Refuse what the arm cannot do before sending it.
   const IkResult ik = arm_.inverse(*X * cfg_.taught.X_FG.inverse(), Joints(Eigen::Map<const Joints>(m.q)));
   const std::string lim = ik.ok() ? arm_.limits().violation(ik.q) : std::string();
-  // A part faster than the arm may follow (a belt sped up beyond the TRACK limits): give it up too.
+  // A part faster than the arm may follow (a belt sped up beyond the TRACK limits) is given up too.
   const double v = c.target_twist.head<3>().norm(), w = c.target_twist.tail<3>().norm();
+  // Reach first (the part rides out of reach or into a joint limit), then the cell's envelope, then speed.
   std::string refusal;
-  if (v > cfg_.max_track_fraction * cfg_.track.v || w > cfg_.max_track_fraction * cfg_.track.w) {
-    refusal = "target refused: the part moves at " + std::to_string(v).substr(0, 4) + " m/s, beyond " +
-              std::to_string(static_cast<int>(std::lround(cfg_.max_track_fraction * 100))) + " % of the TRACK limit";
-  } else if (!ik.ok() || !lim.empty()) {  // the part rides out of reach (or into a limit)
+  if (!ik.ok() || !lim.empty()) {
     refusal = std::string("target refused: ") + (ik.ok() ? lim : to_string(ik.status) + std::string(": ") + ik.message);
   } else if (const std::string out = cfg_.envelope.tcp_violation(X->translation()); !out.empty()) {
-    refusal = "target refused: outside the envelope: " + out;  // the part rides out of the cell's envelope
+    refusal = "target refused: outside the envelope: " + out;
+  } else if (v > cfg_.max_track_fraction * cfg_.track.v || w > cfg_.max_track_fraction * cfg_.track.w) {
+    refusal = "target refused: the part moves at " + std::to_string(v).substr(0, 4) + " m/s, beyond " +
+              std::to_string(static_cast<int>(std::lround(cfg_.max_track_fraction * 100))) + " % of the TRACK limit";
   }
   if (!refusal.empty()) {  // give the part up, stop, back to Look
     ++refused_;

@@ -20,6 +20,12 @@ constexpr double kAlignedRad = 1e-9;  // the turn counts as taken up (phi_ is se
 
 const char* to_string(GripMethod m) { return m == GripMethod::Exterior15a ? "15a" : "15b"; }
 
+GripMethod grip_method_from_string(const std::string& s) {
+  if (s == "15a") return GripMethod::Exterior15a;
+  if (s == "15b") return GripMethod::Relative15b;
+  throw std::invalid_argument("grip method '" + s + "': 15a (exterior orientation) or 15b (relative orientation)");
+}
+
 const char* to_string(PlannerNode::Phase p) {
   switch (p) {
     case PlannerNode::Phase::Search: return "SEARCH";

@@ -1,4 +1,6 @@
 #include <catch2/catch.hpp>
+
+#include <string>
 #include <cmath>
 #include <lcm/lcm-cpp.hpp>
 #include <functional>
@@ -126,12 +128,14 @@ TEST_CASE("the planner refuses a grip target out of the arm's reach and never se
   c.teaching.cell.X_RGa.translation().x() += 2.0;
   c.start(c.planner_config());
   bool ever_tracked = false;
+  std::string refusal;  // the planner's message when it gave the part up (it says "at Look" again later)
   c.run_until(4.0, [&] {
     ever_tracked = ever_tracked || c.sim->controller().status().mode == ArmMode::Track;
+    if (refusal.empty() && c.planner->last_message().rfind("target refused: ", 0) == 0) refusal = c.planner->last_message();
     return false;
   });
   CHECK(c.planner->refused() >= 1);
-  CHECK_THAT(c.planner->last_message(), Catch::Contains("refused") || Catch::Contains("Look"));
+  CHECK_THAT(refusal, Catch::StartsWith("target refused: out of reach"));
   CHECK_FALSE(ever_tracked);
   CHECK(c.sim->health().rejected_count() == 0);  // nothing unreachable reached the arm
 }

@@ -31,6 +31,8 @@ namespace vgrip::nodes {
 
 enum class GripMethod { Exterior15a, Relative15b };
 const char* to_string(GripMethod m);
+/// "15a" or "15b"; throws std::invalid_argument on anything else.
+GripMethod grip_method_from_string(const std::string& s);
 
 struct PlannerNodeConfig {
   TaughtCell taught;
