@@ -117,13 +117,13 @@ void accuracy_table(const CalibBenchOptions& opt, bool planned) {
     }
     if (!park) continue;
     const LsqResult l = refine_lsq(s.data, *park);
-    if (l.ok) {
+    if (l.ok()) {
       err["lsq"].add(l.calib.X_hand.at("C1"), s.X_FC1);
       err["lsq"].add(l.calib.X_hand.at("C2"), s.X_FC2);
     }
     if (trial < opt.ga_trials) {
       const GaResult g = refine_ga(s.data, *park);
-      if (g.ok) {
+      if (g.ok()) {
         err["ga (chapter)"].add(g.calib.X_hand.at("C1"), s.X_FC1);
         err["ga (chapter)"].add(g.calib.X_hand.at("C2"), s.X_FC2);
       }
@@ -139,9 +139,9 @@ void accuracy_table(const CalibBenchOptions& opt, bool planned) {
       lo.robot_sigma_mm = 0.1;
       lo.robot_sigma_deg = 0.01;
       const LsqResult ln = refine_lsq(sn.data, pn.calib, lo);
-      if (ln.ok) err["lsq robot-noise+priors"].add(ln.calib.X_hand.at("C1"), sn.X_FC1);
+      if (ln.ok()) err["lsq robot-noise+priors"].add(ln.calib.X_hand.at("C1"), sn.X_FC1);
       const LsqResult lp = refine_lsq(sn.data, pn.calib);
-      if (lp.ok) err["lsq robot-noise, no priors"].add(lp.calib.X_hand.at("C1"), sn.X_FC1);
+      if (lp.ok()) err["lsq robot-noise, no priors"].add(lp.calib.X_hand.at("C1"), sn.X_FC1);
     }
   }
   std::cout << "\naccuracy over " << opt.trials << " trials, " << opt.stations << (planned ? " planned" : " random")

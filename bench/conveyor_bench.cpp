@@ -1,6 +1,7 @@
 #include "vgrip/bench/conveyor_bench.hpp"
 
 #include <cstdio>
+#include <stdexcept>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -39,7 +40,11 @@ int run_conveyor_bench(const ConveyorBenchOptions& opt) {
                 r.grasp_error_deg.max, r.close_error_mm.median, r.latency_ms.median, r.latency_ms.p95, r.realtime_factor);
     j.push_back(nlohmann::json::parse(r.to_json()));
   }
-  if (!opt.json.empty()) std::ofstream(opt.json) << j.dump(1) << "\n";
+  if (!opt.json.empty()) {
+    std::ofstream f(opt.json);
+    f << j.dump(1) << "\n";
+    if (!f) throw std::runtime_error("cannot write " + opt.json);
+  }
   return 0;
 }
 }  // namespace

@@ -66,7 +66,7 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
     case ArmMode::Lin: {
       if (!current_.qd.isZero()) return hold("LIN refused: the arm is moving; STOP first"), false;
       LinJointPath p = lin_joint_path(model_, current_.q, X_RF, cmd.lin, dt_);
-      if (!p.ok) return hold("LIN refused: " + p.message), false;
+      if (!p.ok()) return hold("LIN refused: " + p.message), false;
       if (outside()) return false;
       lin_ = std::move(p);
       lin_index_ = 0;
@@ -128,7 +128,7 @@ JointSample ArmController::step() {
       Vec6 ff = clamped ? Vec6::Zero() : Vec6(track_.target_twist);
       ff.head<3>() += ff.tail<3>().cross(X_RF.translation() - X_RG.translation());
       const TrackStep s = track_step(model_, current_.q, X_RF, track_.lin, dt_, ff);
-      if (!s.ok) {
+      if (!s.ok()) {
         hold("TRACK stopped: " + s.message);
         break;
       }

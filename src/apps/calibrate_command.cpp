@@ -160,7 +160,7 @@ int run_hand_eye(const HandEyeArgs& a) {
     o.robot_sigma_deg = a.robot_sigma_deg;
     o.pixel_sigma = a.pixel_sigma;
     const LsqResult r = refine_lsq(d, result, o);
-    if (!r.ok) throw std::runtime_error("least-squares refinement: " + r.message);
+    if (!r.ok()) throw std::runtime_error("least-squares refinement: " + r.message);
     std::cerr << "lsq: reprojection " << r.initial_rms_px << " -> " << r.final_rms_px << " px in " << r.iterations
               << " iterations";
     if (o.robot_sigma_mm > 0 && o.robot_sigma_deg > 0)
@@ -177,7 +177,7 @@ int run_hand_eye(const HandEyeArgs& a) {
         std::fprintf(stderr, "ga: generation %3d/%d  f = %.3f mm\n", g, o.generations, f * 1e3);
     };
     const GaResult r = refine_ga(d, result, o);
-    if (!r.ok) throw std::runtime_error("GA: " + r.message);
+    if (!r.ok()) throw std::runtime_error("GA: " + r.message);
     report["ga"] = {{"f_initial_mm", r.f_initial_m * 1e3}, {"f_final_mm", r.f_final_m * 1e3}, {"bits", r.bits},
                     {"corrections_mm_deg", std::vector<double>(r.corrections, r.corrections + 12)}};
     result = r.calib;
@@ -189,7 +189,11 @@ int run_hand_eye(const HandEyeArgs& a) {
   report["result"]["refine"] = a.refine;
   report["result"]["refine_seconds"] = secs;
   save_calib_file(result, a.out);
-  if (!a.report.empty()) std::ofstream(a.report) << report.dump(1) << "\n";
+  if (!a.report.empty()) {
+    std::ofstream f(a.report);
+    f << report.dump(1) << "\n";
+    if (!f) throw std::runtime_error("cannot write " + a.report);
+  }
   std::cout << "wrote " << a.out << " (" << result.method << ")\n";
   for (const auto& [cam, X] : result.X_hand)
     std::cout << (a.eye_to_hand ? "X_R" : "X_F") << cam << " " << format_kuka_frame(kuka_from_transform(X)) << "\n";

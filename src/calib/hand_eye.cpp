@@ -21,6 +21,19 @@ const char* to_string(HandEyeMethod m) {
   return "?";
 }
 
+const char* to_string(CalibStatus s) {
+  switch (s) {
+    case CalibStatus::NotRun: return "not run";
+    case CalibStatus::Ok: return "ok";
+    case CalibStatus::InsufficientData: return "insufficient data";
+    case CalibStatus::InvalidInput: return "invalid input";
+    case CalibStatus::Degenerate: return "degenerate";
+    case CalibStatus::InvalidOptions: return "invalid options";
+    case CalibStatus::SolverFailed: return "solver failed";
+  }
+  return "?";
+}
+
 HandEyeMethod hand_eye_method_from_string(const std::string& s) {
   if (s == "tsai") return HandEyeMethod::Tsai;
   if (s == "park") return HandEyeMethod::Park;
@@ -194,6 +207,7 @@ HandEyeResult solve_hand_eye(const std::vector<HandEyeStation>& stations, HandEy
                              const HandEyeOptions& opt) {
   HandEyeResult res;
   if (stations.size() < 3) {
+    res.status = CalibStatus::InsufficientData;
     res.message = "need at least 3 stations, got " + std::to_string(stations.size());
     return res;
   }
@@ -201,6 +215,7 @@ HandEyeResult solve_hand_eye(const std::vector<HandEyeStation>& stations, HandEy
     const auto& s = stations[i];
     if (!s.X_RF.matrix().allFinite() || !s.X_CT.matrix().allFinite() || !is_rotation(s.X_RF.linear(), 1e-6) ||
         !is_rotation(s.X_CT.linear(), 1e-6)) {
+      res.status = CalibStatus::InvalidInput;
       res.message = "station " + std::to_string(i) + ": pose is not finite or not rigid";
       return res;
     }
@@ -210,6 +225,7 @@ HandEyeResult solve_hand_eye(const std::vector<HandEyeStation>& stations, HandEy
   for (const auto& s : stations) robot.push_back(opt.eye_to_hand ? s.X_RF.inverse() : s.X_RF);
   const StationDiversity div = station_diversity(robot, 0.5);
   if (pairs.size() < 2 || div.axis_strength_deg[1] < 0.5) {
+    res.status = CalibStatus::Degenerate;
     res.message = "station motions do not rotate about two non-parallel axes (" + div.advice + ")";
     return res;
   }
@@ -222,6 +238,7 @@ HandEyeResult solve_hand_eye(const std::vector<HandEyeStation>& stations, HandEy
     res.X.translation() = solve_translation(pairs, R);
   }
   if (!res.X.matrix().allFinite()) {
+    res.status = CalibStatus::SolverFailed;
     res.message = std::string(to_string(method)) + " produced a non-finite result";
     return res;
   }
@@ -233,7 +250,7 @@ HandEyeResult solve_hand_eye(const std::vector<HandEyeStation>& stations, HandEy
   }
   res.rot_residual_deg = std::sqrt(sr / pairs.size()) / kDeg;
   res.trans_residual_mm = std::sqrt(st / pairs.size()) * 1e3;
-  res.ok = true;
+  res.status = CalibStatus::Ok;
   return res;
 }
 

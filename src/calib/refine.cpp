@@ -6,6 +6,7 @@
 #include "ceres_pose.hpp"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <numeric>
 #include <random>
@@ -19,6 +20,7 @@
 namespace vgrip {
 
 namespace {
+constexpr double kUntriangulatedM = 1.0;  // m: worse than any deviation a rig near its calibration gives
 
 
 using calib_detail::from_params;
@@ -116,6 +118,7 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
     }
   }
   if (residuals == 0) {
+    out.status = CalibStatus::InsufficientData;
     out.message = "no corner observations";
     return out;
   }
@@ -152,6 +155,7 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
       if (problem.HasParameterBlock(c.data())) problem.SetParameterBlockConstant(c.data());
     ceres::Solve(so, &problem, &summary);
     if (!summary.IsSolutionUsable()) {
+      out.status = CalibStatus::SolverFailed;
       out.message = "Ceres: " + summary.message;
       return out;
     }
@@ -173,6 +177,7 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
   out.iterations = static_cast<int>(summary.iterations.size());
   out.pixel_sigma = priors ? pixel_sigma : 0.0;
   if (!summary.IsSolutionUsable()) {
+    out.status = CalibStatus::SolverFailed;
     out.message = "Ceres: " + summary.message;
     return out;
   }
@@ -181,7 +186,7 @@ LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const Ls
   double sum = 0;
   for (const auto& [name, X] : out.calib.X_hand) sum += std::pow(reprojection_rms(d, out.calib, name), 2);
   out.final_rms_px = std::sqrt(sum / out.calib.X_hand.size());
-  out.ok = true;
+  out.status = CalibStatus::Ok;
   return out;
 }
 
@@ -207,24 +212,31 @@ class RepeatabilityCriterion {
   std::size_t stations() const { return xn_.size(); }
 
   /// Eq. (19): the sum of |deviation| of every coordinate from the first station; `worst` the largest one.
+  /// A point the candidate rig cannot triangulate counts kUntriangulatedM in each coordinate.
   double operator()(const Transform& X_FC1, const Transform& X_FC2, double* worst = nullptr) const {
     StereoRig rig{c1_, c2_, X_FC1.inverse() * X_FC2};
     const StereoTriangulator tri(rig);
     TriangulationOptions o;
     o.method = TriangulationMethod::Linear;  // eq. (14), as the chapter measured
     const std::size_t n = xn_[0].size();
-    std::vector<Vec3> first(n);
+    std::vector<std::optional<Vec3>> first(n);
     double f = 0;
     for (std::size_t k = 0; k < xn_.size(); ++k) {
       const Transform X_RC1 = X_RF_[k] * X_FC1;
       for (std::size_t i = 0; i < n; ++i) {
         const Triangulation t = tri.from_normalized(xn_[k][i].first, xn_[k][i].second, o);
+        const bool measured = t.ok() && (k == 0 || first[i]);
+        if (!measured) {  // a rig that cannot triangulate the point (parallel rays, behind a camera) is a bad rig
+          if (k > 0) f += 3 * kUntriangulatedM;
+          if (worst && k > 0) *worst = std::max(*worst, kUntriangulatedM);
+          continue;
+        }
         const Vec3 P = X_RC1 * t.p_C1;
         if (k == 0) {
           first[i] = P;
         } else {
-          f += (first[i] - P).cwiseAbs().sum();
-          if (worst) *worst = std::max(*worst, (first[i] - P).cwiseAbs().maxCoeff());
+          f += (*first[i] - P).cwiseAbs().sum();
+          if (worst) *worst = std::max(*worst, (*first[i] - P).cwiseAbs().maxCoeff());
         }
       }
     }
@@ -276,7 +288,7 @@ StereoViews stereo_views(const CalibDataset& d) {
 
 GaResult refine_ga(const CalibDataset& d, const RigCalibration& init, const GaOptions& opt) {
   GaResult out = refine_ga(stereo_views(d), init, opt);
-  if (out.ok) out.calib.X_target = estimate_target(d, out.calib);
+  if (out.ok()) out.calib.X_target = estimate_target(d, out.calib);
   return out;
 }
 
@@ -285,15 +297,18 @@ GaResult refine_ga(const StereoViews& views, const RigCalibration& init, const G
   out.calib = init;
   out.calib.method = init.method + "+ga";
   if (init.eye_to_hand || !init.X_hand.count("C1") || !init.X_hand.count("C2")) {
+    out.status = CalibStatus::InvalidOptions;
     out.message = "the GA of section 4.1 refines the two hand-eye frames of an eye-in-hand stereo rig";
     return out;
   }
   if (opt.population < opt.elite + 2 || opt.generations < 1) {
+    out.status = CalibStatus::InvalidOptions;
     out.message = "GA: population must exceed elite + 1 and generations be >= 1";
     return out;
   }
   const RepeatabilityCriterion crit(views);
   if (crit.stations() < 2) {
+    out.status = CalibStatus::InsufficientData;
     out.message = "GA needs at least 2 stations seen by both cameras";
     return out;
   }
@@ -378,7 +393,7 @@ GaResult refine_ga(const StereoViews& views, const RigCalibration& init, const G
   out.f_final_m = f[best];
   out.calib.X_hand["C1"] = corrected(f1, out.corrections);
   out.calib.X_hand["C2"] = corrected(f2, out.corrections + 6);
-  out.ok = true;
+  out.status = CalibStatus::Ok;
   return out;
 }
 

@@ -121,7 +121,10 @@ Transform estimate_target(const CalibDataset& d, const RigCalibration& c, const 
 ClosedFormRig calibrate_closed_form(const CalibDataset& d, HandEyeMethod method, bool eye_to_hand, TargetPoses mode) {
   ClosedFormRig out;
   out.message = check_dataset(d);
-  if (!out.ok()) return out;
+  if (!out.message.empty()) {
+    out.status = CalibStatus::InsufficientData;
+    return out;
+  }
   out.calib.eye_to_hand = eye_to_hand;
   out.calib.method = to_string(method);
   const StationPoses poses = station_target_poses(d, mode);
@@ -133,13 +136,15 @@ ClosedFormRig calibrate_closed_form(const CalibDataset& d, HandEyeMethod method,
     o.eye_to_hand = eye_to_hand;
     const HandEyeResult r = solve_hand_eye(st, method, o);
     out.per_camera[name] = r;
-    if (!r.ok) {
+    if (!r.ok()) {
+      out.status = r.status;
       out.message = "camera " + name + ": " + r.message;
       return out;
     }
     out.calib.X_hand[name] = r.X;
   }
   out.calib.X_target = estimate_target(d, out.calib, poses);
+  out.status = CalibStatus::Ok;
   return out;
 }
 

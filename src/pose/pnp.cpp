@@ -35,7 +35,7 @@ Transform from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec) {
 // OpenCV solves on normalised ideal coordinates (identity K, no distortion): vgrip's camera model,
 // skew included, stays the one reference for pixels. Returns every solution OpenCV offers.
 std::vector<Transform> cv_solve_all(const std::vector<Vec3>& p_W, const std::vector<Vec2>& xn,
-                                    const std::vector<int>& idx, int flag) {
+                                    const std::vector<int>& idx, int flag, std::string* error = nullptr) {
   std::vector<cv::Point3d> obj;
   std::vector<cv::Point2d> img;
   for (int i : idx) {
@@ -46,8 +46,9 @@ std::vector<Transform> cv_solve_all(const std::vector<Vec3>& p_W, const std::vec
   try {
     cv::solvePnPGeneric(obj, img, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvecs, tvecs, false,
                         static_cast<cv::SolvePnPMethod>(flag));
-  } catch (const cv::Exception&) {
-    return {};  // OpenCV rejects some degenerate inputs by throwing: no seed, reported by the caller
+  } catch (const cv::Exception& e) {
+    if (error) *error = e.what();  // OpenCV rejects some degenerate inputs by throwing: no seed, and why
+    return {};
   }
   std::vector<Transform> out;
   for (std::size_t k = 0; k < rvecs.size(); ++k) {
@@ -83,71 +84,90 @@ PnpResult refine_pnp(const PinholeCamera& cam, const std::vector<Vec3>& p_W, con
   return res;
 }
 
-PnpResult solve_pnp(const PinholeCamera& cam, const std::vector<Vec3>& p_W, const std::vector<Vec2>& px,
-                    const PnpOptions& opt) {
-  PnpResult res;
-  res.covariance.setZero();
-  PoseFit& fit = res.fit;
+namespace {
+
+/// The inputs PnP needs, checked; the pixels undistorted into xn. Empty: fine, else why not (fit's status set).
+bool check_pnp_inputs(const PinholeCamera& cam, const std::vector<Vec3>& p_W, const std::vector<Vec2>& px,
+                      const PnpOptions& opt, std::vector<Vec2>& xn, PoseFit& fit) {
   if (p_W.size() != px.size()) {
     fit.message = "model points and pixels differ in number";
-    return res;
+    return false;
   }
   const std::size_t min_n = opt.seed == PnpSeed::SqPnP ? 3 : 4;
   if (p_W.size() < std::max<std::size_t>(min_n, opt.ransac ? 5 : min_n)) {
     fit.status = FitStatus::TooFewPoints;
     fit.message = "PnP needs at least " + std::to_string(opt.ransac ? 5 : min_n) + " points, got " +
                   std::to_string(p_W.size());
-    return res;
+    return false;
   }
   if (!all_finite(p_W)) {
     fit.message = "a model point is not finite";
-    return res;
+    return false;
   }
   for (const Vec2& u : px)
     if (!u.allFinite()) {
       fit.message = "a pixel is not finite";
-      return res;
+      return false;
     }
   if (second_spread(p_W) < 1e-9) {
     fit.status = FitStatus::Degenerate;
     fit.message = "model points are collinear or coincident";
-    return res;
+    return false;
   }
   if (opt.seed == PnpSeed::Ippe && !planar(p_W)) {
     fit.status = FitStatus::InvalidInput;
     fit.message = "IPPE needs coplanar model points";
-    return res;
+    return false;
   }
-  std::vector<Vec2> xn(px.size());
+  xn.resize(px.size());
   for (std::size_t i = 0; i < px.size(); ++i) {
     const auto x = cam.undistort(px[i]);
     if (!x) {
       fit.message = "pixel " + std::to_string(i) + " cannot be undistorted";
-      return res;
+      return false;
     }
     xn[i] = *x;
   }
+  return true;
+}
+
+/// RANSAC over minimal AP3P samples: the largest set of points within the threshold of one hypothesis.
+std::vector<int> ransac_inliers(const PinholeCamera& cam, const std::vector<Vec3>& p_W, const std::vector<Vec2>& px,
+                                const std::vector<Vec2>& xn, const std::vector<int>& idx, const PnpOptions& opt) {
+  std::mt19937 rng(opt.ransac_seed);
+  const double th2 = opt.ransac_threshold_px * opt.ransac_threshold_px;
+  std::vector<int> best;
+  for (int it = 0; it < opt.ransac_iterations; ++it) {
+    std::vector<int> sample = idx;
+    for (int k = 0; k < 4; ++k) std::swap(sample[k], sample[k + rng() % (sample.size() - k)]);
+    sample.resize(4);
+    for (const Transform& Xh : cv_solve_all(p_W, xn, sample, cv::SOLVEPNP_AP3P)) {
+      std::vector<int> in;
+      for (int i : idx)
+        if (sq_reproj(cam, Xh, p_W[i], px[i]) < th2) in.push_back(i);
+      if (in.size() > best.size()) best = in;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+PnpResult solve_pnp(const PinholeCamera& cam, const std::vector<Vec3>& p_W, const std::vector<Vec2>& px,
+                    const PnpOptions& opt) {
+  PnpResult res;
+  res.covariance.setZero();
+  PoseFit& fit = res.fit;
+  std::vector<Vec2> xn;
+  if (!check_pnp_inputs(cam, p_W, px, opt, xn, fit)) return res;
+  const std::size_t min_n = opt.seed == PnpSeed::SqPnP ? 3 : 4;
   const int flag = opt.seed == PnpSeed::SqPnP ? cv::SOLVEPNP_SQPNP
                    : opt.seed == PnpSeed::Ippe ? cv::SOLVEPNP_IPPE
                                                : cv::SOLVEPNP_EPNP;
   std::vector<int> idx(p_W.size());
   std::iota(idx.begin(), idx.end(), 0);
-
   if (opt.ransac) {
-    std::mt19937 rng(opt.ransac_seed);
-    const double th2 = opt.ransac_threshold_px * opt.ransac_threshold_px;
-    std::vector<int> best;
-    for (int it = 0; it < opt.ransac_iterations; ++it) {
-      std::vector<int> sample = idx;
-      for (int k = 0; k < 4; ++k) std::swap(sample[k], sample[k + rng() % (sample.size() - k)]);
-      sample.resize(4);
-      for (const Transform& Xh : cv_solve_all(p_W, xn, sample, cv::SOLVEPNP_AP3P)) {
-        std::vector<int> in;
-        for (int i : idx)
-          if (sq_reproj(cam, Xh, p_W[i], px[i]) < th2) in.push_back(i);
-        if (in.size() > best.size()) best = in;
-      }
-    }
+    const std::vector<int> best = ransac_inliers(cam, p_W, px, xn, idx, opt);
     if (best.size() < min_n + 1) {
       fit.status = FitStatus::NoConvergence;
       fit.message = "RANSAC found no consensus of at least " + std::to_string(min_n + 1) + " points";
@@ -158,12 +178,13 @@ PnpResult solve_pnp(const PinholeCamera& cam, const std::vector<Vec3>& p_W, cons
 
   // Few points admit several minima: every seed OpenCV offers (and EPnP's) is refined, the lowest
   // reprojection cost kept.
-  std::vector<Transform> seeds = cv_solve_all(p_W, xn, idx, flag);
+  std::string cv_error;
+  std::vector<Transform> seeds = cv_solve_all(p_W, xn, idx, flag, &cv_error);
   if (flag != cv::SOLVEPNP_EPNP && idx.size() >= 4)
-    for (const Transform& X : cv_solve_all(p_W, xn, idx, cv::SOLVEPNP_EPNP)) seeds.push_back(X);
+    for (const Transform& X : cv_solve_all(p_W, xn, idx, cv::SOLVEPNP_EPNP, cv_error.empty() ? &cv_error : nullptr)) seeds.push_back(X);
   if (seeds.empty()) {
     fit.status = FitStatus::NoConvergence;
-    fit.message = std::string("OpenCV ") + to_string(opt.seed) + " found no pose";
+    fit.message = std::string("OpenCV ") + to_string(opt.seed) + " found no pose" + (cv_error.empty() ? "" : ": " + cv_error);
     return res;
   }
   std::vector<Vec3> pw;

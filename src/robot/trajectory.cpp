@@ -115,6 +115,16 @@ Transform LinProfile::at(double t) const {
   return X;
 }
 
+const char* to_string(MotionStatus s) {
+  switch (s) {
+    case MotionStatus::NotRun: return "not run";
+    case MotionStatus::Ok: return "ok";
+    case MotionStatus::Unreachable: return "unreachable";
+    case MotionStatus::JointSpeed: return "joint speed";
+  }
+  return "?";
+}
+
 LinJointPath lin_joint_path(const ArmModel& arm, const Joints& q0, const Transform& X_RF1, const LinLimits& lim, double dt) {
   LinJointPath out;
   out.dt = dt;
@@ -126,11 +136,13 @@ LinJointPath lin_joint_path(const ArmModel& arm, const Joints& q0, const Transfo
     const double t = std::min(k * dt, prof.duration());
     const IkResult r = arm.inverse(prof.at(t), q);
     if (!r.ok()) {
+      out.status = MotionStatus::Unreachable;
       out.message = "LIN sample at t = " + std::to_string(t) + " s: " + to_string(r.status) + " " + r.message;
       return out;
     }
     for (int i = 0; i < 6; ++i)
       if (std::abs(r.q[i] - q[i]) > arm.limits().max_velocity[i] * dt * 1.0001) {
+        out.status = MotionStatus::JointSpeed;
         out.message = "LIN at t = " + std::to_string(t) + " s needs A" + std::to_string(i + 1) +
                       " faster than its limit (a singularity on the line?)";
         return out;
@@ -138,7 +150,7 @@ LinJointPath lin_joint_path(const ArmModel& arm, const Joints& q0, const Transfo
     q = r.q;
     out.q.push_back(q);
   }
-  out.ok = true;
+  out.status = MotionStatus::Ok;
   return out;
 }
 
@@ -167,6 +179,7 @@ TrackStep track_step(const ArmModel& arm, const Joints& q, const Transform& X_ta
   const IkResult r = arm.inverse(next, q);
   if (!r.ok()) {
     out.q = q;
+    out.status = MotionStatus::Unreachable;
     out.message = std::string("TRACK target step: ") + to_string(r.status) + " " + r.message;
     return out;
   }
@@ -175,7 +188,7 @@ TrackStep track_step(const ArmModel& arm, const Joints& q, const Transform& X_ta
     const double m = arm.limits().max_velocity[i] * dt;
     out.q[i] = q[i] + std::clamp(r.q[i] - q[i], -m, m);
   }
-  out.ok = true;
+  out.status = MotionStatus::Ok;
   return out;
 }
 

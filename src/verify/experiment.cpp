@@ -85,7 +85,15 @@ ObjectPose object_pose_from_points(const std::array<Vec3, 3>& P, const std::arra
   ObjectPose out;
   const Vec3 e1 = P[1] - P[0], e2 = P[2] - P[0];
   const Vec3 z = e1.cross(e2);
-  if (e1.norm() < 1e-9 || z.norm() < 1e-12 || !P[0].allFinite() || !P[1].allFinite() || !P[2].allFinite()) return out;
+  if (!P[0].allFinite() || !P[1].allFinite() || !P[2].allFinite()) {
+    out.message = "a point is not finite";
+    return out;
+  }
+  if (e1.norm() < 1e-9 || z.norm() < 1e-12) {
+    out.status = FitStatus::Degenerate;
+    out.message = "the 3 points are collinear or coincident";
+    return out;
+  }
   Mat3 R;
   R.col(0) = e1.normalized();
   R.col(2) = z.normalized();
@@ -115,7 +123,8 @@ ObjectPose object_pose_from_points(const std::array<Vec3, 3>& P, const std::arra
     if (step.norm() < 1e-12) break;
   }
   out.nlsf = to_pose(from_params(p));
-  out.ok = p.allFinite();
+  out.status = p.allFinite() ? FitStatus::Ok : FitStatus::NoConvergence;
+  if (!out.ok()) out.message = "NLSF diverged";
   return out;
 }
 

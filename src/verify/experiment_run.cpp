@@ -191,7 +191,7 @@ Rig Experiment::calibrate_rig(double baseline, BaselineResult& br) {
   LsqOptions lo;
   if (opt_.robot_noise_mm > 0 && opt_.robot_noise_deg > 0) lo.robot_sigma_mm = opt_.robot_noise_mm, lo.robot_sigma_deg = opt_.robot_noise_deg;
   rig.lsq = refine_lsq(rig.cal, rig.cf.calib, lo);
-  if (!rig.lsq.ok) throw std::runtime_error(head_ + std::string("least squares failed: ") + rig.lsq.message);
+  if (!rig.lsq.ok()) throw std::runtime_error(head_ + std::string("least squares failed: ") + rig.lsq.message);
   br.lsq_rms_px = rig.lsq.final_rms_px;
   say(head_ + "closed form (" + to_string(opt_.method) + ") and least squares done");
   return rig;
@@ -325,8 +325,8 @@ GaResult Experiment::run_ga(const Rig& rig, const std::vector<Vp>& first_positio
       }
     };
     const GaResult r = refine_ga(views, rig.cf.calib, go);
-    if (!r.ok) throw std::runtime_error(head_ + std::string("GA failed: ") + r.message);
-    if (!ga.ok || r.f_final_m < ga.f_final_m) ga = r;
+    if (!r.ok()) throw std::runtime_error(head_ + std::string("GA failed: ") + r.message);
+    if (!ga.ok() || r.f_final_m < ga.f_final_m) ga = r;
     ++br.ga_runs;
     if (views_worst_repeat_m(views, ga.calib) <= 1e-3) break;
   }
@@ -392,7 +392,7 @@ ObjectPose Experiment::measure_variant(const Calib& calib, const StereoTriangula
   }
   ObjectPose pose;
   if (ok) pose = object_pose_from_points(P, feat_);
-  if (!ok || !calib.stereo_fit || !pose.ok) return pose;
+  if (!ok || !calib.stereo_fit || !pose.ok()) return pose;
   const Transform X_RC1 = vp.X_RF * calib.X_FC1;
   const KukaFrame k{pose.nlsf.v[0], pose.nlsf.v[1], pose.nlsf.v[2], pose.nlsf.v[3], pose.nlsf.v[4], pose.nlsf.v[5]};
   const Transform X_C1O0 = X_RC1.inverse() * transform_from_kuka(k);
@@ -410,7 +410,8 @@ ObjectPose Experiment::measure_variant(const Calib& calib, const StereoTriangula
   if (fit.fit.ok()) {
     pose.nlsf = to_pose(X_RC1 * fit.fit.X);
   } else {
-    pose.ok = false;
+    pose.status = fit.fit.status;
+    pose.message = "stereo pose fit: " + fit.fit.message;
   }
   return pose;
 }
@@ -421,7 +422,7 @@ void Experiment::summarise(ObjectPositionResult& op, BaselineResult& br) const {
   for (int v = 0; v < kVariants; ++v) {
     std::vector<PoseKuka> measured;
     for (const VantageMeasurement& m : op.vps)
-      if (m.pose[v].ok) measured.push_back(m.pose[v].nlsf);
+      if (m.pose[v].ok()) measured.push_back(m.pose[v].nlsf);
     if (measured.size() < op.vps.size())
       say(head_ + "warning: " + std::to_string(op.vps.size() - measured.size()) + " vantage points without a pose (" +
           to_string(static_cast<Variant>(v)) + ")");

@@ -63,7 +63,7 @@ void write_fig11(const ExperimentResult& r, const std::string& path) {
       for (const auto& op : br.ops) {
         for (const auto& vp : op.vps) {
           for (int v = 0; v < kVariants; ++v) {
-            if (!vp.pose[v].ok || !op.vps[0].pose[v].ok) continue;
+            if (!vp.pose[v].ok() || !op.vps[0].pose[v].ok()) continue;
             double e = vp.pose[v].nlsf.v[c] - op.vps[0].pose[v].nlsf.v[c];
             if (c >= 3) e = std::remainder(e, 360.0);
             pts[v].emplace_back(idx, e);

@@ -35,7 +35,7 @@ nlohmann::json object_position_json(const ObjectPositionResult& op) {
   for (const VantageMeasurement& m : op.vps) {
     nlohmann::json jv{{"distance_mm", m.distance_mm}, {"yaw_deg", m.yaw_deg}, {"pitch_deg", m.pitch_deg}};
     for (int v = 0; v < kVariants; ++v)
-      jv["poses"].push_back(m.pose[v].ok ? nlohmann::json{{"nlsf", pose_json(m.pose[v].nlsf)}, {"eq16", pose_json(m.pose[v].eq16)}}
+      jv["poses"].push_back(m.pose[v].ok() ? nlohmann::json{{"nlsf", pose_json(m.pose[v].nlsf)}, {"eq16", pose_json(m.pose[v].eq16)}}
                                          : nlohmann::json(nullptr));
     jo["vantage_points"].push_back(jv);
   }

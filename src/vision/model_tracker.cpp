@@ -114,7 +114,11 @@ ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const Mod
                                     ("vgrip_box_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".cao");
   BoxPartModel box;
   box.size = box_size;
-  std::ofstream(cao) << box.cao();
+  {
+    std::ofstream f(cao);
+    f << box.cao();
+    if (!f) throw std::runtime_error("model tracker: cannot write its model to " + cao.string());
+  }
   {
     // loadModel prints the model's summary to std::cout even when not verbose: keep it off the output.
     // The file goes and std::cout comes back however loadModel ends.

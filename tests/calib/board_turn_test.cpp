@@ -118,7 +118,7 @@ TEST_CASE("rendered chessboard images: the dataset reader numbers every view of 
   const ClosedFormRig cf = calibrate_closed_form(d, HandEyeMethod::Park, true);
   REQUIRE(cf.ok());
   const LsqResult l = refine_lsq(d, cf.calib);
-  REQUIRE(l.ok);
+  REQUIRE(l.ok());
   for (const char* cam : {"C1", "C2"}) {
     // Measured: C1 0.017 deg 0.08 mm, C2 0.013 deg 0.07 mm (0.30 and 0.36 mm with the corners found in
     // the distorted images, whose scale the detector got 0.1 % short).

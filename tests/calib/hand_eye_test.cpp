@@ -72,7 +72,7 @@ TEST_CASE("closed-form hand-eye agrees with cv::calibrateHandEye and the truth o
     const auto st = stations(rng, 10, X_FC, X_RT, 30);
     for (HandEyeMethod m : kMethods) {
       const HandEyeResult r = solve_hand_eye(st, m);
-      REQUIRE(r.ok);
+      REQUIRE(r.ok());
       CHECK(max_abs_diff(r.X, X_FC) < 1e-9);
       CHECK(r.rot_residual_deg < 1e-7);
       CHECK(r.trans_residual_mm < 1e-6);
@@ -92,7 +92,7 @@ TEST_CASE("closed-form hand-eye stays accurate on noisy data where OpenCV 4.6 is
     auto st = stations(rng, 12, X_FC, X_RT, 6, 0.05, 0.3);
     for (HandEyeMethod m : kMethods) {
       const HandEyeResult r = solve_hand_eye(st, m);
-      REQUIRE(r.ok);
+      REQUIRE(r.ok());
       worst_ours = std::max(worst_ours, rotation_distance(r.X.linear(), X_FC.linear()) / kDeg);
     }
     worst_cv_dan = std::max(worst_cv_dan, rotation_distance(opencv_hand_eye(st, cv::CALIB_HAND_EYE_DANIILIDIS).linear(),
@@ -122,7 +122,7 @@ TEST_CASE("pairs rotating by nearly 180 deg do not break Tsai-Lenz (quaternion s
     }
     for (HandEyeMethod m : kMethods) {
       const HandEyeResult r = solve_hand_eye(st, m);
-      REQUIRE(r.ok);
+      REQUIRE(r.ok());
       worst = std::max(worst, rotation_distance(r.X.linear(), X_FC.linear()) / kDeg);
     }
   }
@@ -143,7 +143,7 @@ TEST_CASE("eye-to-hand solves X_RC from a target on the flange", "[calib]") {
   o.eye_to_hand = true;
   for (HandEyeMethod m : kMethods) {
     const HandEyeResult r = solve_hand_eye(st, m, o);
-    REQUIRE(r.ok);
+    REQUIRE(r.ok());
     CHECK(max_abs_diff(r.X, X_RC) < 1e-9);
   }
 }
@@ -161,7 +161,7 @@ TEST_CASE("degenerate station sets are refused with a reason", "[calib]") {
     one_axis.push_back({X_RF, (X_RF * X_FC).inverse() * X_RT});
   }
   const HandEyeResult r = solve_hand_eye(one_axis, HandEyeMethod::Park);
-  CHECK_FALSE(r.ok);
+  CHECK_FALSE(r.ok());
   CHECK_THAT(r.message, Catch::Contains("non-parallel"));
   st = stations(rng, 5, X_FC, X_RT, 30);
   st[3].X_CT.matrix()(0, 3) = NAN;

@@ -36,7 +36,7 @@ TEST_CASE("closed form and least squares meet the accuracy goals on seeded synth
     }
     const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park);
     const LsqResult r = refine_lsq(s.data, cf.calib);
-    REQUIRE(r.ok);
+    REQUIRE(r.ok());
     INFO("seed " << seed << " lsq: C1 " << rot_err_deg(r.calib.X_hand.at("C1"), s.X_FC1) << " deg "
                  << trans_err_mm(r.calib.X_hand.at("C1"), s.X_FC1) << " mm");
     for (const char* cam : {"C1", "C2"}) {
@@ -66,7 +66,7 @@ TEST_CASE("eye-to-hand datasets calibrate X_RC of both fixed cameras, closed for
   const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Daniilidis, true);
   REQUIRE(cf.ok());
   const LsqResult r = refine_lsq(s.data, cf.calib);
-  REQUIRE(r.ok);
+  REQUIRE(r.ok());
   for (const char* cam : {"C1", "C2"}) {
     INFO(cam);
     CHECK(rot_err_deg(cf.calib.X_hand.at(cam), s.hand(cam)) < 0.6);
@@ -95,14 +95,14 @@ TEST_CASE("the chapter's GA improves stereo repeatability over perturbed frames,
   GaOptions go;
   go.progress = [&](int, double) { ++calls; };
   const GaResult a = refine_ga(s.data, init, go);
-  REQUIRE(a.ok);
+  REQUIRE(a.ok());
   CHECK(calls == 300);
   CHECK(a.bits == 6 * 17 + 6 * 14);  // 10 mm and 1 deg at 1e-4
   CHECK(a.f_final_m < 0.8 * a.f_initial_m);
   // Eq. (19) measures against the first station, noise included: the GA fits that station's noise, so
   // the spread about the mean is not what it improves. vgrip's least squares does better on it.
   const LsqResult l = refine_lsq(s.data, init);
-  REQUIRE(l.ok);
+  REQUIRE(l.ok());
   const auto rep_ga = stereo_repeatability(s.data, a.calib), rep_lsq = stereo_repeatability(s.data, l.calib);
   REQUIRE(rep_ga);
   REQUIRE(rep_lsq);
@@ -170,7 +170,7 @@ TEST_CASE("ViSP's real Franka eye-in-hand data calibrates like ViSP, and the tar
   lo.robot_sigma_mm = 2.0;
   lo.robot_sigma_deg = 0.3;
   const LsqResult r = refine_lsq(d, calibrate_closed_form(d, HandEyeMethod::Daniilidis).calib, lo);
-  REQUIRE(r.ok);
+  REQUIRE(r.ok());
   const TargetScatter sc = target_scatter(d, r.calib, "C1");
   INFO("lsq scatter " << sc.rms_mm << " mm " << sc.rms_deg << " deg; best closed form " << best_mm << " mm "
                       << best_deg << " deg");
@@ -237,7 +237,7 @@ TEST_CASE("robot priors weigh against the corner noise the residuals show, and r
     lo.robot_sigma_mm = 0.1;
     lo.robot_sigma_deg = 0.01;
     const LsqResult r = refine_lsq(s.data, cf.calib, lo);
-    REQUIRE(r.ok);
+    REQUIRE(r.ok());
     CHECK(r.pixel_sigma == Approx(o.noise_px).epsilon(0.1));  // estimated: the synthetic corners have 0.5 px
     const double deg = rot_err_deg(r.calib.X_hand.at("C1"), s.X_FC1), mm = trans_err_mm(r.calib.X_hand.at("C1"), s.X_FC1);
     INFO("seed " << seed << ": " << deg << " deg " << mm << " mm");
@@ -248,7 +248,34 @@ TEST_CASE("robot priors weigh against the corner noise the residuals show, and r
     // Given the noise instead, the same answer.
     lo.pixel_sigma = r.pixel_sigma;
     const LsqResult g = refine_lsq(s.data, cf.calib, lo);
-    REQUIRE(g.ok);
+    REQUIRE(g.ok());
     CHECK(rot_err_deg(g.calib.X_hand.at("C1"), r.calib.X_hand.at("C1")) < 1e-3);
   }
+}
+
+TEST_CASE("eq. (19) on a rig that cannot triangulate a point counts it as 1 m off, not as the garbage of a failed ray",
+          "[calib]") {
+  // Two parallel cameras 0.2 m apart; the first point is seen at both principal points: parallel rays.
+  PinholeCamera cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.intr.fx = cam.intr.fy = 800;
+  cam.intr.cx = 320;
+  cam.intr.cy = 240;
+  StereoViews v;
+  v.c1 = v.c2 = cam;
+  RigCalibration c;
+  c.X_hand["C1"] = Transform::Identity();
+  c.X_hand["C2"] = make_transform(Mat3::Identity(), Vec3(0.2, 0, 0));
+  for (int k = 0; k < 3; ++k) {
+    v.X_RF.push_back(make_transform(Mat3::Identity(), Vec3(0.01 * k, 0, 0)));
+    // A point 0.5 m ahead on the first camera's axis (disparity 320 px), then the degenerate one.
+    v.pixels.push_back({{Vec2(320 - 800 * 0.01 * k / 0.5, 240), Vec2(320 - 800 * (0.2 + 0.01 * k) / 0.5, 240)},
+                        {Vec2(320, 240), Vec2(320, 240)}});
+  }
+  const double worst = views_worst_repeat_m(v, c);
+  CHECK(worst == Approx(1.0));
+  // Without the degenerate point the rig measures the other one exactly.
+  for (auto& p : v.pixels) p.pop_back();
+  CHECK(views_worst_repeat_m(v, c) < 1e-9);
 }

@@ -68,7 +68,7 @@ TEST_CASE("planned stations calibrate the rig as well as stations drawn at rando
       const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park);
       REQUIRE(cf.ok());
       const LsqResult l = refine_lsq(s.data, cf.calib);
-      REQUIRE(l.ok);
+      REQUIRE(l.ok());
       for (const char* cam : {"C1", "C2"}) {
         const Transform& gt = std::string(cam) == "C1" ? s.X_FC1 : s.X_FC2;
         (planned ? lsq_planned : lsq_random) += rot_err_deg(l.calib.X_hand.at(cam), gt) / (2 * seeds);
@@ -150,7 +150,7 @@ TEST_CASE("eye-to-hand: the plan carries the board to each view of the fixed cam
   const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park, true);
   REQUIRE(cf.ok());
   const LsqResult l = refine_lsq(s.data, cf.calib);
-  REQUIRE(l.ok);
+  REQUIRE(l.ok());
   CHECK(rot_err_deg(l.calib.X_hand.at("C1"), s.X_RC1) < 0.1);
   CHECK((l.calib.X_hand.at("C1").translation() - s.X_RC1.translation()).norm() < 0.5e-3);
 }

@@ -68,7 +68,7 @@ TEST_CASE("LIN: the flange stays on the straight line, within speed limits, and 
   const double dt = 0.004;
   const LinJointPath path = lin_joint_path(arm, q0, X1, lim, dt);
   INFO(path.message);
-  REQUIRE(path.ok);
+  REQUIRE(path.ok());
   const Vec3 dir = (X1.translation() - X0.translation()).normalized();
   Vec3 prev = X0.translation();
   for (const Joints& q : path.q) {
@@ -89,7 +89,7 @@ TEST_CASE("LIN refuses a line that leaves the workspace, and TRACK follows with 
   Transform far = arm.forward(q0);
   far.translation() += Vec3(1.5, 0, 0);
   const LinJointPath bad = lin_joint_path(arm, q0, far, {}, 0.004);
-  CHECK_FALSE(bad.ok);  // it stretches the elbow into its singularity before it runs out of reach
+  CHECK_FALSE(bad.ok());  // it stretches the elbow into its singularity before it runs out of reach
   CHECK_THAT(bad.message, Catch::Contains("LIN"));
   // TRACK: a target moving at 0.3 m/s along y. Without feed-forward the proportional law lags by
   // v / kTrackGain (12 mm); with the target's twist as feed-forward it stays within one step.
@@ -109,7 +109,7 @@ TEST_CASE("LIN refuses a line that leaves the workspace, and TRACK follows with 
       target.translation() += Vec3(0.0, 0.3 * k * 0.004, -0.1);
       const Vec3 before = arm.forward(q).translation();
       const TrackStep s = track_step(arm, q, target, lim, 0.004, twist);
-      REQUIRE(s.ok);
+      REQUIRE(s.ok());
       q = s.q;
       max_step = std::max(max_step, (arm.forward(q).translation() - before).norm());
       final_err = (arm.forward(q).translation() - target.translation()).norm();

@@ -38,7 +38,7 @@ TEST_CASE("object pose from 3 points: eq. (16) frame and NLSF recover the pose, 
   std::array<Vec3, 3> P;
   for (int i = 0; i < 3; ++i) P[i] = X * f[i];
   const ObjectPose exact = object_pose_from_points(P, f);
-  REQUIRE(exact.ok);
+  REQUIRE(exact.ok());
   const double t[6] = {truth.x_mm, truth.y_mm, truth.z_mm, truth.a_deg, truth.b_deg, truth.c_deg};
   for (int c = 0; c < 6; ++c) {
     CHECK(exact.eq16.v[c] == Approx(t[c]).margin(1e-9));
@@ -48,7 +48,7 @@ TEST_CASE("object pose from 3 points: eq. (16) frame and NLSF recover the pose, 
   std::normal_distribution<double> n(0.0, 3e-4);
   for (Vec3& p : P) p += Vec3(n(rng), n(rng), n(rng));
   const ObjectPose noisy = object_pose_from_points(P, f);
-  REQUIRE(noisy.ok);
+  REQUIRE(noisy.ok());
   const auto sse = [&](const PoseKuka& q) {
     const Transform Y = transform_from_kuka({q.v[0], q.v[1], q.v[2], q.v[3], q.v[4], q.v[5]});
     double s = 0;
@@ -57,7 +57,7 @@ TEST_CASE("object pose from 3 points: eq. (16) frame and NLSF recover the pose, 
   };
   CHECK(sse(noisy.nlsf) < sse(noisy.eq16));
   // Collinear points span no frame.
-  CHECK_FALSE(object_pose_from_points({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(2, 0, 0)}, f).ok);
+  CHECK_FALSE(object_pose_from_points({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(2, 0, 0)}, f).ok());
 }
 
 TEST_CASE("the experiment, reduced: one baseline, one object position, 4 vantage points", "[verify]") {
@@ -75,7 +75,7 @@ TEST_CASE("the experiment, reduced: one baseline, one object position, 4 vantage
   for (const VantageMeasurement& m : b.ops[0].vps) {
     CHECK(m.distance_mm >= 250);
     CHECK(m.distance_mm <= 600);
-    for (const ObjectPose& p : m.pose) CHECK(p.ok);
+    for (const ObjectPose& p : m.pose) CHECK(p.ok());
   }
   const int v1 = static_cast<int>(Variant::DistortionCorrected), v3 = static_cast<int>(Variant::DistortionUncorrected);
   const int vg = static_cast<int>(Variant::Vgrip), tv = static_cast<int>(Variant::TrueVgrip);

@@ -10,6 +10,18 @@
 namespace vgrip {
 
 enum class HandEyeMethod { Tsai, Park, Daniilidis };
+
+/// Why a calibration step gave no result: the one shape of an expected failure (status, ok(), message).
+enum class CalibStatus {
+  NotRun,            ///< nothing computed yet
+  Ok,
+  InsufficientData,  ///< too few stations or views, no corners
+  InvalidInput,      ///< a pose that is not finite or not rigid
+  Degenerate,        ///< motions about fewer than two non-parallel axes
+  InvalidOptions,    ///< options the method cannot run with
+  SolverFailed,      ///< the solver gave no (finite) solution
+};
+const char* to_string(CalibStatus s);
 const char* to_string(HandEyeMethod m);
 /// "tsai", "park", "daniilidis"; throws std::invalid_argument otherwise.
 HandEyeMethod hand_eye_method_from_string(const std::string& s);
@@ -21,8 +33,9 @@ struct HandEyeStation {
 };
 
 struct HandEyeResult {
-  bool ok = false;
-  std::string message;  ///< why not, when !ok
+  CalibStatus status = CalibStatus::NotRun;
+  std::string message;  ///< why not, when !ok()
+  bool ok() const { return status == CalibStatus::Ok; }
   Transform X;          ///< X_FC (eye-in-hand) or X_RC (eye-to-hand)
   double rot_residual_deg = 0;   ///< RMS over pairs of the rotation error of A X vs X B
   double trans_residual_mm = 0;  ///< RMS over pairs of the translation error of A X vs X B

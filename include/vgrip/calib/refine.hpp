@@ -25,8 +25,9 @@ struct LsqOptions {
 };
 struct LsqResult {
   RigCalibration calib;
-  bool ok = false;
+  CalibStatus status = CalibStatus::NotRun;
   std::string message;
+  bool ok() const { return status == CalibStatus::Ok; }
   double initial_rms_px = 0, final_rms_px = 0;
   double pixel_sigma = 0;  ///< the corner noise the priors were weighed against (given or estimated; 0 without priors)
   int iterations = 0;
@@ -45,8 +46,9 @@ struct GaOptions {
 };
 struct GaResult {
   RigCalibration calib;
-  bool ok = false;
+  CalibStatus status = CalibStatus::NotRun;
   std::string message;
+  bool ok() const { return status == CalibStatus::Ok; }
   double f_initial_m = 0, f_final_m = 0;  ///< eq. (19) before and after, metres
   double corrections[12] = {};            ///< mm and deg: dx dy dz dA dB dC for C1, then C2
   int bits = 0;

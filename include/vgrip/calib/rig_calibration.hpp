@@ -53,8 +53,9 @@ std::string check_dataset(const CalibDataset& d);
 struct ClosedFormRig {
   RigCalibration calib;
   std::map<std::string, HandEyeResult> per_camera;
-  std::string message;  ///< non-empty on failure
-  bool ok() const { return message.empty(); }
+  CalibStatus status = CalibStatus::NotRun;
+  std::string message;  ///< why not, when !ok()
+  bool ok() const { return status == CalibStatus::Ok; }
 };
 
 /// A closed-form hand-eye for every camera, and the target pose as the chordal mean over all views.

@@ -59,11 +59,21 @@ class LinProfile {
   Trapezoid s_;
 };
 
+/// Why a motion cannot be executed (the one shape of an expected failure: status, ok(), message).
+enum class MotionStatus {
+  NotRun,       ///< nothing computed yet
+  Ok,
+  Unreachable,  ///< a sample out of reach or outside the joint limits (IK failed; the message says how)
+  JointSpeed,   ///< a sample needs a joint faster than its limit (a singularity on the way)
+};
+const char* to_string(MotionStatus s);
+
 /// Joints along a LIN profile, solved by IK from the previous sample; reports the first sample that is
 /// unreachable, outside the limits, or faster than the joints allow.
 struct LinJointPath {
-  bool ok = false;
+  MotionStatus status = MotionStatus::NotRun;
   std::string message;
+  bool ok() const { return status == MotionStatus::Ok; }
   std::vector<Joints> q;  ///< one per dt
   double dt = 0;
 };
@@ -75,8 +85,9 @@ LinJointPath lin_joint_path(const ArmModel& arm, const Joints& q0, const Transfo
 /// constant 1 / kTrackGain), the correction never faster than lets it stop on the target within lim.a
 /// and lim.alpha, the whole within lim.v and lim.w; the joint step is clamped to the joint speed limits.
 struct TrackStep {
-  bool ok = false;
+  MotionStatus status = MotionStatus::NotRun;
   std::string message;
+  bool ok() const { return status == MotionStatus::Ok; }
   Joints q;
 };
 constexpr double kTrackGain = 25.0;  ///< 1/s

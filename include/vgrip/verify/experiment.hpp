@@ -13,6 +13,7 @@
 
 #include "vgrip/calib/hand_eye.hpp"
 #include "vgrip/geometry/transform.hpp"
+#include "vgrip/pose/absolute_orientation.hpp"
 
 namespace vgrip {
 
@@ -68,7 +69,9 @@ Iso9283 iso9283(const std::vector<PoseKuka>& measured, const PoseKuka& truth);
 /// chapter's NLSF (nonlinear least squares of kx..C over all three points, from the former).
 struct ObjectPose {
   PoseKuka eq16, nlsf;
-  bool ok = false;
+  FitStatus status = FitStatus::InvalidInput;  ///< Degenerate: collinear points; NoConvergence: no finite fit
+  std::string message;
+  bool ok() const { return status == FitStatus::Ok; }
 };
 ObjectPose object_pose_from_points(const std::array<Vec3, 3>& P_R, const std::array<Vec3, 3>& features_O);
 
