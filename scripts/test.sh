@@ -22,7 +22,10 @@ for p in "${presets[@]}"; do
   build=$p
   [ "$p" = unit ] && build=release
   start=$(date +%s)
-  cmake --preset "$build"
+  extra=()
+  # VGRIP_FUZZ_SECONDS in the environment: each fuzz target runs that long (the preset's default: 60 s).
+  [ "$p" = fuzz ] && [ -n "${VGRIP_FUZZ_SECONDS:-}" ] && extra=(-DVGRIP_FUZZ_SECONDS="$VGRIP_FUZZ_SECONDS")
+  cmake --preset "$build" "${extra[@]}"
   cmake --build --preset "$build"
   ctest --preset "$p" --output-on-failure
   echo "=== vgrip tests: preset $p took $(( $(date +%s) - start )) s (configure, build, test) ==="

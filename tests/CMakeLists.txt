@@ -5,20 +5,25 @@ add_library(vgrip_test_main STATIC support/catch_main.cpp)
 target_link_libraries(vgrip_test_main PUBLIC Catch2::Catch2)
 target_include_directories(vgrip_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
-# vgrip_add_test(module SOURCES ... DEPS ... [SCENARIO_TIMEOUT s]): one Catch2 executable per module, each
-# TEST_CASE a ctest. A test case tagged [scenario] (it runs the simulated cell) gets the ctest label
-# `scenario` and SCENARIO_TIMEOUT; every other one is a `unit` test: one process, well under 10 s.
+# vgrip_add_test(module SOURCES ... DEPS ... [SCENARIOS | ONLY_SCENARIOS] [SCENARIO_TIMEOUT s]): one Catch2
+# executable per module, each TEST_CASE a ctest. A test case tagged [scenario] (it runs the simulated cell, or
+# renders and detects whole scenes) gets the ctest label `scenario` and SCENARIO_TIMEOUT; every other one is a
+# `unit` test: one process, well under 10 s. SCENARIOS: the module has both; ONLY_SCENARIOS: only those.
 function(vgrip_add_test module)
-  cmake_parse_arguments(T "" "SCENARIO_TIMEOUT" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(T "SCENARIOS;ONLY_SCENARIOS" "SCENARIO_TIMEOUT" "SOURCES;DEPS" ${ARGN})
   if(NOT T_SCENARIO_TIMEOUT)
     set(T_SCENARIO_TIMEOUT 300)
   endif()
   add_executable(test_${module} ${T_SOURCES})
   target_link_libraries(test_${module} PRIVATE vgrip_test_main ${T_DEPS})
-  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "~[scenario]"
-    PROPERTIES LABELS unit TIMEOUT 60)
-  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "[scenario]"
-    PROPERTIES LABELS scenario TIMEOUT ${T_SCENARIO_TIMEOUT})
+  if(NOT T_ONLY_SCENARIOS)
+    catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "~[scenario]"
+      PROPERTIES LABELS unit TIMEOUT 60)
+  endif()
+  if(T_SCENARIOS OR T_ONLY_SCENARIOS)
+    catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "[scenario]"
+      PROPERTIES LABELS scenario TIMEOUT ${T_SCENARIO_TIMEOUT})
+  endif()
 endfunction()
 
 vgrip_add_test(geometry SOURCES geometry/rotation_test.cpp geometry/transform_test.cpp geometry/kuka_test.cpp
@@ -30,7 +35,7 @@ vgrip_add_test(stereo SOURCES stereo/triangulation_test.cpp stereo/epipolar_test
 vgrip_add_test(pose SOURCES pose/absolute_orientation_test.cpp pose/pnp_test.cpp
   DEPS vgrip::pose opencv_core opencv_calib3d)
 vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
-vgrip_add_test(calib SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp calib/station_plan_test.cpp calib/board_turn_test.cpp
+vgrip_add_test(calib SCENARIOS SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp calib/station_plan_test.cpp calib/board_turn_test.cpp
   DEPS vgrip::calib vgrip::vision opencv_core opencv_calib3d opencv_imgcodecs yaml-cpp)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp robot/envelope_test.cpp DEPS vgrip::robot)
@@ -38,13 +43,13 @@ vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp 
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp
     vision/tag_pose_test.cpp vision/model_tracker_test.cpp
   DEPS vgrip::vision vgrip::sim vgrip::nodes ${VISP_LIBRARIES})
-vgrip_add_test(verify SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
+vgrip_add_test(verify SCENARIOS SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/auth_test.cpp msgs/relay_test.cpp DEPS vgrip::msgs)
 vgrip_add_test(runtime SOURCES runtime/inbox_test.cpp runtime/lockstep_test.cpp DEPS vgrip::runtime)
 vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/tracker_node_test.cpp
     nodes/planner_node_test.cpp
   DEPS vgrip::nodes vgrip::sim ${VISP_LIBRARIES})
-vgrip_add_test(sim SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp
+vgrip_add_test(sim SCENARIOS SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp
     sim/pipeline_test.cpp sim/scenario_test.cpp
   DEPS vgrip::sim vgrip::nodes ${VISP_LIBRARIES})
 find_package(CLI11 REQUIRED)
@@ -189,7 +194,7 @@ add_test(NAME "package: install and find_package(vgrip)"
 set_tests_properties("package: install and find_package(vgrip)" PROPERTIES TIMEOUT 600)
 
 # Scenario tests of the whole cell (simulator, tracker, planner in lockstep): the slow ones, few and bounded.
-vgrip_add_test(demo SOURCES demo/conveyor_test.cpp DEPS vgrip::demo ${VISP_LIBRARIES} SCENARIO_TIMEOUT 400)
+vgrip_add_test(demo ONLY_SCENARIOS SOURCES demo/conveyor_test.cpp DEPS vgrip::demo ${VISP_LIBRARIES} SCENARIO_TIMEOUT 400)
 if(CMAKE_CXX_FLAGS MATCHES "sanitize")
   target_compile_definitions(test_demo PRIVATE VGRIP_SANITIZED)
 endif()

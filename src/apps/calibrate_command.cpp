@@ -109,25 +109,8 @@ nlohmann::json calib_json(const CalibDataset& d, const RigCalibration& c) {
   return j;
 }
 
-int run_hand_eye(const HandEyeArgs& a) {
-  const CalibDataset d = load_calib_dataset(a.dataset);
-  nlohmann::json report;
-  report["dataset"] = a.dataset;
-  std::vector<Transform> X_RF;
-  for (const auto& s : d.stations) X_RF.push_back(robot_chain(s.X_RF, a.eye_to_hand));
-  const StationDiversity div = station_diversity(X_RF);
-  report["station_diversity"] = {{"stations", div.stations},
-                                 {"axis_strength_deg", {div.axis_strength_deg[0], div.axis_strength_deg[1], div.axis_strength_deg[2]}},
-                                 {"adequate", div.adequate},
-                                 {"advice", div.advice}};
-  std::cerr << "stations: " << div.advice << "\n";
-  const std::string problem = check_dataset(d);
-  if (!problem.empty()) throw std::runtime_error(a.dataset + ": " + problem);
-  const StationPoses poses = station_target_poses(d, a.poses == "mono" ? TargetPoses::Mono : TargetPoses::Stereo);
-  report["station_poses"] = poses.X_C1C2 ? "stereo" : "mono";
-  if (poses.X_C1C2) report["X_C1C2"] = row_major(*poses.X_C1C2);
-  std::cerr << "station poses: " << (poses.X_C1C2 ? "one bundle over the pair C1-C2" : "each camera's PnP") << "\n";
-
+// The closed forms asked for, each into the report; the one with the lowest reprojection error wins.
+RigCalibration best_closed_form(const HandEyeArgs& a, const CalibDataset& d, nlohmann::json& report) {
   std::vector<HandEyeMethod> methods;
   if (a.method == "all")
     methods = {HandEyeMethod::Tsai, HandEyeMethod::Park, HandEyeMethod::Daniilidis};
@@ -152,8 +135,12 @@ int run_hand_eye(const HandEyeArgs& a) {
       best = r.calib;
     }
   }
-  RigCalibration result = *best;
-  const auto t0 = std::chrono::steady_clock::now();
+  return *best;
+}
+
+// --refine: lsq (the bundle, with robot priors if given) or ga (the chapter's), from the closed form.
+RigCalibration refine(const HandEyeArgs& a, const CalibDataset& d, const RigCalibration& start, nlohmann::json& report) {
+  RigCalibration result = start;
   if (a.refine == "lsq") {
     LsqOptions o;
     o.robot_sigma_mm = a.robot_sigma_mm;
@@ -184,6 +171,31 @@ int run_hand_eye(const HandEyeArgs& a) {
   } else if (a.refine != "none") {
     throw std::runtime_error("--refine must be none, ga or lsq");
   }
+  return result;
+}
+
+int run_hand_eye(const HandEyeArgs& a) {
+  const CalibDataset d = load_calib_dataset(a.dataset);
+  nlohmann::json report;
+  report["dataset"] = a.dataset;
+  std::vector<Transform> X_RF;
+  for (const auto& s : d.stations) X_RF.push_back(robot_chain(s.X_RF, a.eye_to_hand));
+  const StationDiversity div = station_diversity(X_RF);
+  report["station_diversity"] = {{"stations", div.stations},
+                                 {"axis_strength_deg", {div.axis_strength_deg[0], div.axis_strength_deg[1], div.axis_strength_deg[2]}},
+                                 {"adequate", div.adequate},
+                                 {"advice", div.advice}};
+  std::cerr << "stations: " << div.advice << "\n";
+  const std::string problem = check_dataset(d);
+  if (!problem.empty()) throw std::runtime_error(a.dataset + ": " + problem);
+  const StationPoses poses = station_target_poses(d, a.poses == "mono" ? TargetPoses::Mono : TargetPoses::Stereo);
+  report["station_poses"] = poses.X_C1C2 ? "stereo" : "mono";
+  if (poses.X_C1C2) report["X_C1C2"] = row_major(*poses.X_C1C2);
+  std::cerr << "station poses: " << (poses.X_C1C2 ? "one bundle over the pair C1-C2" : "each camera's PnP") << "\n";
+
+  const RigCalibration closed_form = best_closed_form(a, d, report);
+  const auto t0 = std::chrono::steady_clock::now();  // the refinement's time alone
+  const RigCalibration result = refine(a, d, closed_form, report);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report["result"] = calib_json(d, result);
   report["result"]["refine"] = a.refine;

@@ -113,6 +113,105 @@ std::optional<std::vector<Vec2>> detect_chessboard(const GrayImage& image, const
   return detect_chessboard(img, t, camera);
 }
 
+namespace {
+
+ChessboardTarget read_target(const YAML::Node& t, const std::string& path) {
+  if (!t) fail(path, "target", "missing");
+  if (!t["type"] || t["type"].as<std::string>() != "chessboard") fail(path, "target.type", "only chessboard is supported");
+  ChessboardTarget target;
+  target.cols = t["cols"].as<int>();
+  target.rows = t["rows"].as<int>();
+  target.square = t["square"].as<double>();
+  if (target.cols < 2 || target.rows < 2 || !(target.square > 0) || !std::isfinite(target.square))
+    fail(path, "target", "cols and rows must be >= 2 and square > 0");
+  return target;
+}
+
+PinholeCamera read_camera(const YAML::Node& n, const std::string& path, const std::string& where) {
+  PinholeCamera c;
+  c.width = n["width"].as<int>();
+  c.height = n["height"].as<int>();
+  const auto K = numbers(n["K"], path, where + ".K", 9);
+  const auto D = numbers(n["dist"], path, where + ".dist", 5);
+  Mat3 Km;
+  Km << K[0], K[1], K[2], K[3], K[4], K[5], K[6], K[7], K[8];
+  try {
+    c.intr = Intrinsics::from_K(Km);
+    c.dist = {D[0], D[1], D[2], D[3], D[4]};
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    fail(path, where, e.what());
+  }
+  return c;
+}
+
+// The station's robot pose: X_RF (16 numbers) or a KUKA frame (mm, deg).
+Transform read_station_pose(const YAML::Node& s, const std::string& path, const std::string& where) {
+  if (s["X_RF"]) {
+    const auto m = numbers(s["X_RF"], path, where + " X_RF", 16);
+    try {
+      return transform_from_row_major(m.data(), "X_RF");
+    } catch (const std::invalid_argument& e) {
+      fail(path, where, e.what());
+    }
+  }
+  if (!s["kuka"]) fail(path, where, "needs X_RF or kuka");
+  const YAML::Node k = s["kuka"];
+  const KukaFrame f{k["x"].as<double>(), k["y"].as<double>(), k["z"].as<double>(),
+                    k["a"].as<double>(), k["b"].as<double>(), k["c"].as<double>()};
+  for (double v : {f.x_mm, f.y_mm, f.z_mm, f.a_deg, f.b_deg, f.c_deg})
+    if (!std::isfinite(v)) fail(path, where + " kuka", "value is not finite");
+  return transform_from_kuka(f);
+}
+
+// The corners of each camera given as pixels.
+void read_station_pixels(const YAML::Node& s, const CalibDataset& d, const std::string& path, const std::string& where,
+                         CalibStation& cs) {
+  if (!s["pixels"]) return;
+  const std::size_t n_corners = static_cast<std::size_t>(d.target.cols * d.target.rows);
+  for (const auto& kv : s["pixels"]) {
+    const std::string cam = kv.first.as<std::string>();
+    if (!d.cameras.count(cam)) fail(path, where, "pixels for unknown camera " + cam);
+    if (!kv.second.IsSequence() || kv.second.size() != n_corners)
+      fail(path, where + " camera " + cam,
+           "expected " + std::to_string(n_corners) + " corners, got " + std::to_string(kv.second.size()));
+    std::vector<Vec2> px;
+    for (std::size_t k = 0; k < kv.second.size(); ++k) {
+      const auto uv = numbers(kv.second[k], path, where + " camera " + cam + " corner " + std::to_string(k), 2);
+      px.emplace_back(uv[0], uv[1]);
+    }
+    cs.pixels[cam] = px;
+  }
+}
+
+// The corners of each camera found in its image (relative to the dataset's folder); given pixels win.
+// `detected` gets the cameras whose corners came from an image (their order is aligned afterwards).
+void read_station_images(const YAML::Node& s, const CalibDataset& d, const std::string& path, const std::string& where,
+                         CalibStation& cs, std::set<std::string>& detected) {
+  if (!s["images"]) return;
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  for (const auto& kv : s["images"]) {
+    const std::string cam = kv.first.as<std::string>();
+    if (!d.cameras.count(cam)) fail(path, where, "image for unknown camera " + cam);
+    if (cs.pixels.count(cam)) continue;
+    if (d.target.cols == d.target.rows)
+      fail(path, where, "a square board's corners have no one order (it looks the same turned 90 deg): use cols != rows");
+    const std::filesystem::path img = std::filesystem::path(dir) / kv.second.as<std::string>();
+    std::optional<std::vector<Vec2>> px;
+    try {
+      px = detect_chessboard(img.string(), d.target, &d.cameras.at(cam));
+    } catch (const std::runtime_error& e) {
+      fail(path, where, e.what());
+    }
+    if (px) {  // a camera that saw no board is absent
+      cs.pixels[cam] = *px;
+      detected.insert(cam);
+    }
+  }
+}
+
+}  // namespace
+
 CalibDataset load_calib_dataset(const std::string& path) {
   YAML::Node root;
   try {
@@ -123,97 +222,23 @@ CalibDataset load_calib_dataset(const std::string& path) {
   CalibDataset d;
   try {
     if (!root["version"] || root["version"].as<int>() != 1) fail(path, "version", "must be 1");
-    const YAML::Node t = root["target"];
-    if (!t) fail(path, "target", "missing");
-    if (!t["type"] || t["type"].as<std::string>() != "chessboard") fail(path, "target.type", "only chessboard is supported");
-    d.target.cols = t["cols"].as<int>();
-    d.target.rows = t["rows"].as<int>();
-    d.target.square = t["square"].as<double>();
-    if (d.target.cols < 2 || d.target.rows < 2 || !(d.target.square > 0) || !std::isfinite(d.target.square))
-      fail(path, "target", "cols and rows must be >= 2 and square > 0");
+    d.target = read_target(root["target"], path);
     const YAML::Node cams = root["cameras"];
     if (!cams || !cams.IsMap() || cams.size() == 0) fail(path, "cameras", "missing or empty");
     for (const auto& kv : cams) {
       const std::string name = kv.first.as<std::string>();
-      const std::string where = "cameras." + name;
-      PinholeCamera c;
-      c.width = kv.second["width"].as<int>();
-      c.height = kv.second["height"].as<int>();
-      const auto K = numbers(kv.second["K"], path, where + ".K", 9);
-      const auto D = numbers(kv.second["dist"], path, where + ".dist", 5);
-      Mat3 Km;
-      Km << K[0], K[1], K[2], K[3], K[4], K[5], K[6], K[7], K[8];
-      try {
-        c.intr = Intrinsics::from_K(Km);
-        c.dist = {D[0], D[1], D[2], D[3], D[4]};
-        c.validate();
-      } catch (const std::invalid_argument& e) {
-        fail(path, where, e.what());
-      }
-      d.cameras[name] = c;
+      d.cameras[name] = read_camera(kv.second, path, "cameras." + name);
     }
     const YAML::Node st = root["stations"];
     if (!st || !st.IsSequence()) fail(path, "stations", "missing");
-    const std::size_t n_corners = static_cast<std::size_t>(d.target.cols * d.target.rows);
-    const std::string dir = std::filesystem::path(path).parent_path().string();
     std::vector<std::set<std::string>> detected;  // per station, the cameras whose corners came from an image
     for (std::size_t i = 0; i < st.size(); ++i) {
-      const YAML::Node s = st[i];
       const std::string where = "station " + std::to_string(i);
       CalibStation cs;
       detected.emplace_back();
-      if (s["X_RF"]) {
-        const auto m = numbers(s["X_RF"], path, where + " X_RF", 16);
-        try {
-          cs.X_RF = transform_from_row_major(m.data(), "X_RF");
-        } catch (const std::invalid_argument& e) {
-          fail(path, where, e.what());
-        }
-      } else if (s["kuka"]) {
-        const YAML::Node k = s["kuka"];
-        const KukaFrame f{k["x"].as<double>(), k["y"].as<double>(), k["z"].as<double>(),
-                          k["a"].as<double>(), k["b"].as<double>(), k["c"].as<double>()};
-        for (double v : {f.x_mm, f.y_mm, f.z_mm, f.a_deg, f.b_deg, f.c_deg})
-          if (!std::isfinite(v)) fail(path, where + " kuka", "value is not finite");
-        cs.X_RF = transform_from_kuka(f);
-      } else {
-        fail(path, where, "needs X_RF or kuka");
-      }
-      if (s["pixels"]) {
-        for (const auto& kv : s["pixels"]) {
-          const std::string cam = kv.first.as<std::string>();
-          if (!d.cameras.count(cam)) fail(path, where, "pixels for unknown camera " + cam);
-          if (!kv.second.IsSequence() || kv.second.size() != n_corners)
-            fail(path, where + " camera " + cam,
-                 "expected " + std::to_string(n_corners) + " corners, got " + std::to_string(kv.second.size()));
-          std::vector<Vec2> px;
-          for (std::size_t k = 0; k < kv.second.size(); ++k) {
-            const auto uv = numbers(kv.second[k], path, where + " camera " + cam + " corner " + std::to_string(k), 2);
-            px.emplace_back(uv[0], uv[1]);
-          }
-          cs.pixels[cam] = px;
-        }
-      }
-      if (s["images"]) {
-        for (const auto& kv : s["images"]) {
-          const std::string cam = kv.first.as<std::string>();
-          if (!d.cameras.count(cam)) fail(path, where, "image for unknown camera " + cam);
-          if (cs.pixels.count(cam)) continue;  // given pixels win over detection
-          if (d.target.cols == d.target.rows)
-            fail(path, where, "a square board's corners have no one order (it looks the same turned 90 deg): use cols != rows");
-          const std::filesystem::path img = std::filesystem::path(dir) / kv.second.as<std::string>();
-          std::optional<std::vector<Vec2>> px;
-          try {
-            px = detect_chessboard(img.string(), d.target, &d.cameras.at(cam));
-          } catch (const std::runtime_error& e) {
-            fail(path, where, e.what());
-          }
-          if (px) {  // a camera that saw no board is absent
-            cs.pixels[cam] = *px;
-            detected.back().insert(cam);
-          }
-        }
-      }
+      cs.X_RF = read_station_pose(st[i], path, where);
+      read_station_pixels(st[i], d, path, where, cs);
+      read_station_images(st[i], d, path, where, cs, detected.back());
       d.stations.push_back(cs);
     }
     align_board_turns(d, detected);

@@ -77,116 +77,151 @@ struct RobotPrior {
 
 }  // namespace
 
+namespace {
+
+// The bundle over every corner of every view: the hand-eye frames, the target and (with robot priors)
+// each station's flange correction as parameter blocks; the corner residuals Huber-weighted.
+class LsqBundle {
+ public:
+  LsqBundle(const CalibDataset& d, const RigCalibration& init, const LsqOptions& opt)
+      : d_(d), init_(init), opt_(opt), corr_(d.stations.size(), std::array<double, 6>{0, 0, 0, 0, 0, 0}),
+        priors_(opt.robot_sigma_mm > 0 && opt.robot_sigma_deg > 0), pixel_sigma_(opt.pixel_sigma > 0 ? opt.pixel_sigma : 0.5) {
+    for (const auto& [name, X] : init.X_hand) to_params(X, hand_[name].data());
+    to_params(init.X_target, target_.data());
+    for (std::size_t k = 0; k < d.stations.size(); ++k) add_station(k);
+    so_.linear_solver_type = ceres::DENSE_SCHUR;
+    so_.max_num_iterations = opt.max_iterations;
+    so_.function_tolerance = 1e-12;
+    so_.parameter_tolerance = 1e-12;
+    so_.num_threads = 1;
+    so_.logging_type = ceres::SILENT;
+  }
+  int residuals() const { return residuals_; }
+
+  /// Solves; with priors and no pixel noise given, estimates the noise from the residuals first.
+  void solve(LsqResult& out) {
+    if (priors_ && opt_.pixel_sigma <= 0) {
+      if (!solve_estimating_noise(out)) return;
+    } else {
+      ceres::Solve(so_, &problem_, &summary_);
+    }
+    out.iterations = static_cast<int>(summary_.iterations.size());
+    out.pixel_sigma = priors_ ? pixel_sigma_ : 0.0;
+    if (!summary_.IsSolutionUsable()) {
+      out.status = CalibStatus::SolverFailed;
+      out.message = "Ceres: " + summary_.message;
+      return;
+    }
+    for (auto& [name, p] : hand_) out.calib.X_hand[name] = from_params(p.data());
+    out.calib.X_target = from_params(target_.data());
+    out.status = CalibStatus::Ok;
+  }
+
+ private:
+  void add_station(std::size_t k) {
+    const std::vector<Vec3> corners = d_.target.corners();
+    const CalibStation& s = d_.stations[k];
+    bool used = false;
+    for (const auto& [name, px] : s.pixels) {
+      if (!hand_.count(name)) continue;
+      const PinholeCamera& cam = d_.cameras.at(name);
+      for (std::size_t i = 0; i < corners.size(); ++i) {
+        auto* cost = new ceres::AutoDiffCostFunction<CornerCost, 2, 6, 6, 6>(new CornerCost{
+            cam.intr, cam.dist, corners[i], px[i], s.X_RF.linear(), s.X_RF.translation(), init_.eye_to_hand});
+        corner_blocks_.push_back(problem_.AddResidualBlock(cost, new ceres::HuberLoss(opt_.huber_px), hand_[name].data(),
+                                                           target_.data(), corr_[k].data()));
+        ++residuals_;
+        used = true;
+      }
+    }
+    if (!used) return;
+    if (priors_) {
+      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<RobotPrior, 6, 6>(new RobotPrior{
+                                    1.0 / (opt_.robot_sigma_deg * kDeg), 1.0 / (opt_.robot_sigma_mm * 1e-3), &pixel_sigma_}),
+                                nullptr, corr_[k].data());
+    } else {
+      problem_.SetParameterBlockConstant(corr_[k].data());
+    }
+  }
+
+  // The corners' noise per axis from the residuals, with the degrees of freedom the fit took.
+  double residual_sigma(int params) {
+    ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = corner_blocks_;
+    eo.apply_loss_function = false;
+    std::vector<double> r;
+    problem_.Evaluate(eo, nullptr, &r, nullptr, nullptr);
+    double ss = 0;
+    for (double v : r) ss += v * v;
+    return std::sqrt(ss / std::max<double>(1, static_cast<double>(r.size()) - params));
+  }
+
+  // Priors weigh against the pixel noise, which the data must give: first the robot as recorded (its
+  // residuals hold pixel and robot noise: an upper bound), then with the corrections until it settles.
+  bool solve_estimating_noise(LsqResult& out) {
+    const int pose_params = 6 * static_cast<int>(hand_.size()) + 6;
+    int stations_used = 0;
+    for (std::size_t k = 0; k < corr_.size(); ++k)
+      stations_used += problem_.HasParameterBlock(corr_[k].data()) && !problem_.IsParameterBlockConstant(corr_[k].data());
+    for (auto& c : corr_)
+      if (problem_.HasParameterBlock(c.data())) problem_.SetParameterBlockConstant(c.data());
+    ceres::Solve(so_, &problem_, &summary_);
+    if (!summary_.IsSolutionUsable()) {
+      out.status = CalibStatus::SolverFailed;
+      out.message = "Ceres: " + summary_.message;
+      return false;
+    }
+    pixel_sigma_ = residual_sigma(pose_params);
+    for (auto& c : corr_)
+      if (problem_.HasParameterBlock(c.data())) problem_.SetParameterBlockVariable(c.data());
+    // Each solve starts where the last ended; the one whose residuals give back its own noise within 2 %
+    // is the answer.
+    for (int round = 0; round < 4; ++round) {
+      ceres::Solve(so_, &problem_, &summary_);
+      if (!summary_.IsSolutionUsable()) break;
+      const double s_new = residual_sigma(pose_params + 6 * stations_used);
+      if (std::abs(s_new - pixel_sigma_) < 0.02 * pixel_sigma_ || round == 3) break;  // pixel_sigma_: the one solved with
+      pixel_sigma_ = s_new;
+    }
+    return true;
+  }
+
+  const CalibDataset& d_;
+  const RigCalibration& init_;
+  const LsqOptions& opt_;
+  std::map<std::string, std::array<double, 6>> hand_;
+  std::array<double, 6> target_;
+  std::vector<std::array<double, 6>> corr_;
+  const bool priors_;
+  double pixel_sigma_;  ///< the corner noise the priors weigh against (RobotPrior reads it at every evaluation)
+  ceres::Problem problem_;
+  std::vector<ceres::ResidualBlockId> corner_blocks_;
+  int residuals_ = 0;
+  ceres::Solver::Options so_;
+  ceres::Solver::Summary summary_;
+};
+
+double rms_over_cameras(const CalibDataset& d, const RigCalibration& c) {
+  double sum = 0;
+  for (const auto& [name, X] : c.X_hand) sum += std::pow(reprojection_rms(d, c, name), 2);
+  return std::sqrt(sum / std::max<std::size_t>(1, c.X_hand.size()));
+}
+
+}  // namespace
+
 LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const LsqOptions& opt) {
   LsqResult out;
   out.calib = init;
   out.calib.method = init.method + "+lsq";
-  const std::vector<Vec3> corners = d.target.corners();
-  std::map<std::string, std::array<double, 6>> hand;
-  for (const auto& [name, X] : init.X_hand) to_params(X, hand[name].data());
-  std::array<double, 6> target;
-  to_params(init.X_target, target.data());
-  std::vector<std::array<double, 6>> corr(d.stations.size(), std::array<double, 6>{0, 0, 0, 0, 0, 0});
-  const bool priors = opt.robot_sigma_mm > 0 && opt.robot_sigma_deg > 0;
-
-  ceres::Problem problem;
-  int residuals = 0;
-  std::vector<ceres::ResidualBlockId> corner_blocks;
-  double pixel_sigma = opt.pixel_sigma > 0 ? opt.pixel_sigma : 0.5;  // estimated below when not given
-  for (std::size_t k = 0; k < d.stations.size(); ++k) {
-    const CalibStation& s = d.stations[k];
-    bool used = false;
-    for (const auto& [name, px] : s.pixels) {
-      if (!hand.count(name)) continue;
-      const PinholeCamera& cam = d.cameras.at(name);
-      for (std::size_t i = 0; i < corners.size(); ++i) {
-        auto* cost = new ceres::AutoDiffCostFunction<CornerCost, 2, 6, 6, 6>(new CornerCost{
-            cam.intr, cam.dist, corners[i], px[i], s.X_RF.linear(), s.X_RF.translation(), init.eye_to_hand});
-        corner_blocks.push_back(problem.AddResidualBlock(cost, new ceres::HuberLoss(opt.huber_px), hand[name].data(),
-                                                         target.data(), corr[k].data()));
-        ++residuals;
-        used = true;
-      }
-    }
-    if (!used) continue;
-    if (priors) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RobotPrior, 6, 6>(
-                                   new RobotPrior{1.0 / (opt.robot_sigma_deg * kDeg), 1.0 / (opt.robot_sigma_mm * 1e-3), &pixel_sigma}),
-                               nullptr, corr[k].data());
-    } else {
-      problem.SetParameterBlockConstant(corr[k].data());
-    }
-  }
-  if (residuals == 0) {
+  LsqBundle bundle(d, init, opt);
+  if (bundle.residuals() == 0) {
     out.status = CalibStatus::InsufficientData;
     out.message = "no corner observations";
     return out;
   }
-  double sum_init = 0;
-  for (const auto& [name, X] : init.X_hand) sum_init += std::pow(reprojection_rms(d, init, name), 2);
-  out.initial_rms_px = std::sqrt(sum_init / std::max<std::size_t>(1, init.X_hand.size()));
-
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.max_num_iterations = opt.max_iterations;
-  so.function_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  // The corners' noise per axis from the residuals, with the degrees of freedom the fit took.
-  const auto residual_sigma = [&](int params) {
-    ceres::Problem::EvaluateOptions eo;
-    eo.residual_blocks = corner_blocks;
-    eo.apply_loss_function = false;
-    std::vector<double> r;
-    problem.Evaluate(eo, nullptr, &r, nullptr, nullptr);
-    double ss = 0;
-    for (double v : r) ss += v * v;
-    return std::sqrt(ss / std::max<double>(1, static_cast<double>(r.size()) - params));
-  };
-  const int pose_params = 6 * static_cast<int>(hand.size()) + 6;
-  int stations_used = 0;
-  for (std::size_t k = 0; k < corr.size(); ++k) stations_used += problem.HasParameterBlock(corr[k].data()) && !problem.IsParameterBlockConstant(corr[k].data());
-  if (priors && opt.pixel_sigma <= 0) {
-    // Priors weigh against the pixel noise, which the data must give: first the robot as recorded (its
-    // residuals hold pixel and robot noise: an upper bound), then with the corrections until it settles.
-    for (auto& c : corr)
-      if (problem.HasParameterBlock(c.data())) problem.SetParameterBlockConstant(c.data());
-    ceres::Solve(so, &problem, &summary);
-    if (!summary.IsSolutionUsable()) {
-      out.status = CalibStatus::SolverFailed;
-      out.message = "Ceres: " + summary.message;
-      return out;
-    }
-    pixel_sigma = residual_sigma(pose_params);
-    for (auto& c : corr)
-      if (problem.HasParameterBlock(c.data())) problem.SetParameterBlockVariable(c.data());
-    // Each solve starts where the last ended; the one whose residuals give back its own noise within 2 %
-    // is the answer.
-    for (int round = 0; round < 4; ++round) {
-      ceres::Solve(so, &problem, &summary);
-      if (!summary.IsSolutionUsable()) break;
-      const double s_new = residual_sigma(pose_params + 6 * stations_used);
-      if (std::abs(s_new - pixel_sigma) < 0.02 * pixel_sigma || round == 3) break;  // pixel_sigma: the one solved with
-      pixel_sigma = s_new;
-    }
-  } else {
-    ceres::Solve(so, &problem, &summary);
-  }
-  out.iterations = static_cast<int>(summary.iterations.size());
-  out.pixel_sigma = priors ? pixel_sigma : 0.0;
-  if (!summary.IsSolutionUsable()) {
-    out.status = CalibStatus::SolverFailed;
-    out.message = "Ceres: " + summary.message;
-    return out;
-  }
-  for (auto& [name, p] : hand) out.calib.X_hand[name] = from_params(p.data());
-  out.calib.X_target = from_params(target.data());
-  double sum = 0;
-  for (const auto& [name, X] : out.calib.X_hand) sum += std::pow(reprojection_rms(d, out.calib, name), 2);
-  out.final_rms_px = std::sqrt(sum / out.calib.X_hand.size());
-  out.status = CalibStatus::Ok;
+  out.initial_rms_px = rms_over_cameras(d, init);
+  bundle.solve(out);
+  if (out.ok()) out.final_rms_px = rms_over_cameras(d, out.calib);
   return out;
 }
 
@@ -269,6 +304,81 @@ int bits_for(double range, double precision) {
   return b;
 }
 
+using Chromosome = std::vector<char>;
+
+// Eq. (20): the corrections as binary chains, translations of C1 (3 x a bits), angles of C1 (3 x b), then
+// the same for C2; a chain's value maps linearly onto [-range, +range).
+struct GaCoding {
+  explicit GaCoding(const GaOptions& opt)
+      : a(bits_for(2 * opt.range_mm, opt.precision)), b(bits_for(2 * opt.range_deg, opt.precision)), len(6 * a + 6 * b),
+        range_mm(opt.range_mm), range_deg(opt.range_deg) {}
+  void decode(const Chromosome& c, double* delta) const {
+    int pos = 0;
+    for (int cam = 0; cam < 2; ++cam)
+      for (int j = 0; j < 6; ++j) {
+        const int nb = j < 3 ? a : b;
+        const double range = j < 3 ? range_mm : range_deg;
+        double dec = 0;
+        for (int k = 0; k < nb; ++k) dec = 2 * dec + c[pos++];
+        delta[6 * cam + j] = -range + dec * 2 * range / std::ldexp(1.0, nb);
+      }
+  }
+  /// (Nearly) zero correction: the leading 1 of each chain is the midpoint.
+  Chromosome zero() const {
+    Chromosome c(len);
+    for (int pos = 0, cam = 0; cam < 2; ++cam)
+      for (int j = 0; j < 6; ++j) {
+        const int nb = j < 3 ? a : b;
+        for (int k = 0; k < nb; ++k) c[pos++] = static_cast<char>(k == 0);
+      }
+    return c;
+  }
+  int a, b, len;
+  double range_mm, range_deg;
+};
+
+// One generation: the elite pass unchanged, the rest by roulette selection on the fitness C - f (C the
+// generation's worst f: Michalewicz's windowing keeps it >= 0), one-point crossover and bit mutation.
+void next_generation(std::vector<Chromosome>& pop, std::vector<double>& f, const GaOptions& opt,
+                     const std::function<double(const Chromosome&)>& eval, std::mt19937& rng,
+                     std::uniform_real_distribution<double>& u01) {
+  const int len = static_cast<int>(pop[0].size());
+  std::vector<int> order(opt.population);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int x, int y) { return f[x] < f[y]; });
+  const double C = f[order.back()] + 1e-12;
+  std::vector<double> cum(opt.population);
+  double acc = 0;
+  for (int i = 0; i < opt.population; ++i) cum[i] = (acc += C - f[i]);
+  auto select = [&]() -> const Chromosome& {
+    const double r = u01(rng) * acc;
+    return pop[std::lower_bound(cum.begin(), cum.end(), r) - cum.begin()];
+  };
+  std::vector<Chromosome> next;
+  std::vector<double> nf;
+  for (int e = 0; e < opt.elite; ++e) {
+    next.push_back(pop[order[e]]);
+    nf.push_back(f[order[e]]);
+  }
+  while (static_cast<int>(next.size()) < opt.population) {
+    Chromosome x = select(), y = select();
+    if (u01(rng) < opt.p_crossover) {
+      const int cut = 1 + static_cast<int>(rng() % (len - 1));
+      std::swap_ranges(x.begin() + cut, x.end(), y.begin() + cut);
+    }
+    for (Chromosome* c : {&x, &y}) {
+      for (char& bit : *c)
+        if (u01(rng) < opt.p_mutation) bit ^= 1;
+      if (static_cast<int>(next.size()) < opt.population) {
+        nf.push_back(eval(*c));
+        next.push_back(*c);
+      }
+    }
+  }
+  pop.swap(next);
+  f.swap(nf);
+}
+
 }  // namespace
 
 StereoViews stereo_views(const CalibDataset& d) {
@@ -313,83 +423,31 @@ GaResult refine_ga(const StereoViews& views, const RigCalibration& init, const G
     return out;
   }
   const FrameParams f1 = frame_params(init.X_hand.at("C1")), f2 = frame_params(init.X_hand.at("C2"));
-  const int a = bits_for(2 * opt.range_mm, opt.precision), b = bits_for(2 * opt.range_deg, opt.precision);
-  const int len = 6 * a + 6 * b;
-  out.bits = len;
-  using Chromosome = std::vector<char>;
-  // Chains: translations of C1 (3 x a bits), angles of C1 (3 x b), then the same for C2. Eq. (20).
-  auto decode = [&](const Chromosome& c, double* delta) {
-    int pos = 0;
-    for (int cam = 0; cam < 2; ++cam)
-      for (int j = 0; j < 6; ++j) {
-        const int nb = j < 3 ? a : b;
-        const double range = j < 3 ? opt.range_mm : opt.range_deg;
-        double dec = 0;
-        for (int k = 0; k < nb; ++k) dec = 2 * dec + c[pos++];
-        delta[6 * cam + j] = -range + dec * 2 * range / std::ldexp(1.0, nb);
-      }
-  };
-  auto eval = [&](const Chromosome& c) {
+  const GaCoding code(opt);
+  out.bits = code.len;
+  const auto eval = [&](const Chromosome& c) {
     double delta[12];
-    decode(c, delta);
+    code.decode(c, delta);
     return crit(corrected(f1, delta), corrected(f2, delta + 6));
   };
   std::mt19937 rng(opt.seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
-  std::vector<Chromosome> pop(opt.population, Chromosome(len));
+  std::vector<Chromosome> pop(opt.population, Chromosome(code.len));
   for (Chromosome& c : pop)
     for (char& bit : c) bit = static_cast<char>(rng() & 1u);
-  // One chromosome starts at (nearly) zero correction — the leading 1 of each chain is the midpoint —
-  // so the result can never be worse than the frames it was given. (The chapter starts fully random.)
-  for (int pos = 0, cam = 0; cam < 2; ++cam)
-    for (int j = 0; j < 6; ++j) {
-      const int nb = j < 3 ? a : b;
-      for (int k = 0; k < nb; ++k) pop[0][pos++] = static_cast<char>(k == 0);
-    }
+  // One chromosome starts at (nearly) zero correction, so the result can never be worse than the frames it
+  // was given. (The chapter starts fully random.)
+  pop[0] = code.zero();
   const double zero[12] = {};
   out.f_initial_m = crit(corrected(f1, zero), corrected(f2, zero + 6));
   std::vector<double> f(opt.population);
   for (int i = 0; i < opt.population; ++i) f[i] = eval(pop[i]);
-  std::vector<int> order(opt.population);
   for (int g = 0; g < opt.generations; ++g) {
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](int x, int y) { return f[x] < f[y]; });
-    // Fitness g = C - f with C the generation's worst f (Michalewicz's windowing keeps g >= 0).
-    const double C = f[order.back()] + 1e-12;
-    std::vector<double> cum(opt.population);
-    double acc = 0;
-    for (int i = 0; i < opt.population; ++i) cum[i] = (acc += C - f[i]);
-    auto select = [&]() -> const Chromosome& {
-      const double r = u01(rng) * acc;
-      return pop[std::lower_bound(cum.begin(), cum.end(), r) - cum.begin()];
-    };
-    std::vector<Chromosome> next;
-    std::vector<double> nf;
-    for (int e = 0; e < opt.elite; ++e) {  // elitism: the best five pass unchanged
-      next.push_back(pop[order[e]]);
-      nf.push_back(f[order[e]]);
-    }
-    while (static_cast<int>(next.size()) < opt.population) {
-      Chromosome x = select(), y = select();
-      if (u01(rng) < opt.p_crossover) {  // one-point crossover
-        const int cut = 1 + static_cast<int>(rng() % (len - 1));
-        std::swap_ranges(x.begin() + cut, x.end(), y.begin() + cut);
-      }
-      for (Chromosome* c : {&x, &y}) {
-        for (char& bit : *c)
-          if (u01(rng) < opt.p_mutation) bit ^= 1;
-        if (static_cast<int>(next.size()) < opt.population) {
-          nf.push_back(eval(*c));
-          next.push_back(*c);
-        }
-      }
-    }
-    pop.swap(next);
-    f.swap(nf);
+    next_generation(pop, f, opt, eval, rng, u01);
     if (opt.progress) opt.progress(g + 1, *std::min_element(f.begin(), f.end()));
   }
   const int best = static_cast<int>(std::min_element(f.begin(), f.end()) - f.begin());
-  decode(pop[best], out.corrections);
+  code.decode(pop[best], out.corrections);
   out.f_final_m = f[best];
   out.calib.X_hand["C1"] = corrected(f1, out.corrections);
   out.calib.X_hand["C2"] = corrected(f2, out.corrections + 6);

@@ -25,17 +25,15 @@ PinholeCamera chapter_camera(double fx, double fy, double cx, double cy, const D
 }
 }  // namespace
 
-SynthDataset make_synth_dataset(const SynthOptions& opt) {
-  if (opt.poses < 1) throw std::invalid_argument("synth: poses must be >= 1");
-  std::mt19937 rng(opt.seed);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  std::normal_distribution<double> pxn(0.0, opt.noise_px > 0 ? opt.noise_px : 1.0);
-  std::normal_distribution<double> gauss(0.0, 1.0);
+namespace {
+
+// The cell: the chapter's cameras, the board flat on the table 1.2 m in front of the robot, camera 1
+// about 120 mm off the flange (eye-to-hand: on a stand above the table, the board 90 mm off the flange).
+SynthDataset synth_cell(const SynthOptions& opt) {
   SynthDataset s;
   CalibDataset& d = s.data;
   d.target = {8, 6, 0.012};
   d.cameras["C1"] = chapter_camera(2160, 2158, 321.3, 242.1, {-0.21, 0.15, 1e-3, -5e-4, 0.02});
-  // Cell: board flat on the table 1.2 m in front of the robot; camera about 120 mm off the flange.
   s.X_RT = make_transform(rotation_from_euler_zyx({0.3, 0.0, M_PI}), Vec3(1.2, -0.05, 0.02));  // z into the table
   s.X_FC1 = make_transform(rotation_from_euler_zyx({M_PI / 2 + 0.05, 0.04, -0.03}), Vec3(0.058, -0.112, 0.064));
   if (opt.baseline > 0) {
@@ -46,11 +44,46 @@ SynthDataset make_synth_dataset(const SynthOptions& opt) {
     s.X_FC2 = s.X_FC1;
   }
   s.eye_to_hand = opt.eye_to_hand;
-  // Eye-to-hand: camera 1 on a stand above the table looking down; the board 90 mm off the flange.
   s.X_RC1 = make_transform(rotation_from_euler_zyx({0.4, 0.0, M_PI}), Vec3(1.1, 0.2, 1.3));
   s.X_RC2 = s.X_RC1 * (s.X_FC1.inverse() * s.X_FC2);
   s.X_FT = make_transform(rotation_from_euler_zyx({0.2, 0.0, M_PI}), Vec3(-0.03, 0.02, 0.09));
-  const std::vector<Vec3> corners = d.target.corners();
+  return s;
+}
+
+// The board's corners in each camera at flange pose X_RF, with pixel noise; a camera that does not see
+// every corner is left out. False when camera 1 (or, in a stereo rig, camera 2) misses the board.
+bool observe(const SynthDataset& s, const Transform& X_RF, const SynthOptions& opt, std::mt19937& rng,
+             std::normal_distribution<double>& pxn, CalibStation& st) {
+  const std::vector<Vec3> corners = s.data.target.corners();
+  bool c1_ok = true;
+  for (const auto& [name, cam] : s.data.cameras) {
+    const Transform X_CT = opt.eye_to_hand ? s.hand(name).inverse() * X_RF * s.X_FT : (X_RF * s.hand(name)).inverse() * s.X_RT;
+    std::vector<Vec2> px;
+    bool all = true;
+    for (const Vec3& p : corners) {
+      const auto u = cam.project(X_CT * p);
+      if (!u || !cam.in_image(*u, 2.0)) {
+        all = false;
+        break;
+      }
+      px.push_back(*u + (opt.noise_px > 0 ? Vec2(pxn(rng), pxn(rng)) : Vec2::Zero()));
+    }
+    if (all) st.pixels[name] = px;
+    if (name == "C1") c1_ok = all;
+  }
+  return c1_ok && !(opt.baseline > 0 && !st.pixels.count("C2"));
+}
+
+}  // namespace
+
+SynthDataset make_synth_dataset(const SynthOptions& opt) {
+  if (opt.poses < 1) throw std::invalid_argument("synth: poses must be >= 1");
+  std::mt19937 rng(opt.seed);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  std::normal_distribution<double> pxn(0.0, opt.noise_px > 0 ? opt.noise_px : 1.0);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  SynthDataset s = synth_cell(opt);
+  CalibDataset& d = s.data;
   std::vector<Transform> planned;  // X_RF
   if (opt.planned) {
     StationPlanOptions po;
@@ -78,24 +111,7 @@ SynthDataset make_synth_dataset(const SynthOptions& opt) {
       X_RF = opt.eye_to_hand ? s.X_RC1 * X_C1T * s.X_FT.inverse() : s.X_RT * X_C1T.inverse() * s.X_FC1.inverse();
     }
     CalibStation st;
-    bool c1_ok = true;
-    for (const auto& [name, cam] : d.cameras) {
-      const Transform X_CT = opt.eye_to_hand ? s.hand(name).inverse() * X_RF * s.X_FT
-                                             : (X_RF * s.hand(name)).inverse() * s.X_RT;
-      std::vector<Vec2> px;
-      bool all = true;
-      for (const Vec3& p : corners) {
-        const auto u = cam.project(X_CT * p);
-        if (!u || !cam.in_image(*u, 2.0)) {
-          all = false;
-          break;
-        }
-        px.push_back(*u + (opt.noise_px > 0 ? Vec2(pxn(rng), pxn(rng)) : Vec2::Zero()));
-      }
-      if (all) st.pixels[name] = px;
-      if (name == "C1") c1_ok = all;
-    }
-    if (!c1_ok || (opt.baseline > 0 && !st.pixels.count("C2"))) continue;
+    if (!observe(s, X_RF, opt, rng, pxn, st)) continue;
     s.X_RF_true.push_back(X_RF);
     Transform noisy = X_RF;
     if (opt.robot_noise_mm > 0 || opt.robot_noise_deg > 0) {

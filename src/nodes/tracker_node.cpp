@@ -38,46 +38,57 @@ void TrackerNode::on_images(const stereo_image_t& m) {
     second.get();
   else
     d2 = det2_.detect(i2);
-  // The pose expected now: constant velocity in the base from the last two, seen from where the cameras are.
   const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.X_FC1;
-  std::optional<Transform> predicted;
-  if (past_.size() == 2 && m.utime - past_[1].utime <= cfg_.model_max_gap_us && past_[1].utime > past_[0].utime) {
-    const double s = static_cast<double>(m.utime - past_[0].utime) / static_cast<double>(past_[1].utime - past_[0].utime);
-    predicted = X_RC1.inverse() * interpolate_screw(past_[0].X_RW, past_[1].X_RW, s);
-  }
+  const std::optional<Transform> predicted = predicted_X_C1W(m.utime, X_RC1);
   TagPoseResult r = estimator_.estimate(d1, d2, &monitor_, predicted);
   bool from_model = false;
   double model_quality = 0;
   if (r.has_pose) {
     last_tag_cov_ = r.covariance;
   } else if (model_ && predicted) {
-    // No tag pose: the edges, searched around the predicted pose.
-    const Transform& X_C1W_pred = *predicted;
-    if (!model_->tracking()) model_->init(i1, i2, X_C1W_pred);
-    const std::optional<ModelTrack> t = model_->track(i1, i2, X_C1W_pred);
-    // Only a part wholly in both views: at the image's edge the edges pin the pose down too weakly.
-    bool whole = t.has_value();
-    for (const Vec3& p_W : cfg_.part.corners()) {
-      if (!whole) break;
-      const Vec3 p1 = t->X_C1W * p_W, p2 = cfg_.rig.X_C1C2.inverse() * p1;
-      const auto u1 = cfg_.rig.c1.project(p1), u2 = cfg_.rig.c2.project(p2);
-      whole = u1 && u2 && cfg_.rig.c1.in_image(*u1, 2) && cfg_.rig.c2.in_image(*u2, 2);
-    }
-    if (whole) {
-      r.has_pose = true;
-      r.X_C1W = t->X_C1W;
-      // ViSP's own covariance under-reports: the last tag pose's, four times wider.
-      r.covariance = 4.0 * last_tag_cov_;
-      from_model = true;
-      model_quality = cfg_.model_quality * std::clamp(1.0 - t->projection_error_deg / cfg_.model.max_projection_error_deg, 0.0, 1.0);
-      ++model_poses_;
-    }
+    from_model = pose_from_edges(i1, i2, *predicted, r, &model_quality);
   }
   if (r.has_pose) {
     past_.push_back({m.utime, X_RC1 * r.X_C1W});
     if (past_.size() > 2) past_.erase(past_.begin());
   }
   if (!from_model && model_ && model_->tracking()) model_->stop();  // the tags are back (or the part is gone)
+  features_t f = features_message(m, r, from_model, model_quality);
+  f.processing_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  msgs::publish(lcm_, cfg_.channels.features(), f);
+  if (last_health_utime_ == INT64_MIN || m.utime - last_health_utime_ >= 1000000) {
+    msgs::publish(lcm_, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
+    last_health_utime_ = m.utime;
+  }
+}
+
+std::optional<Transform> TrackerNode::predicted_X_C1W(std::int64_t utime, const Transform& X_RC1) const {
+  if (past_.size() != 2 || utime - past_[1].utime > cfg_.model_max_gap_us || past_[1].utime <= past_[0].utime) return std::nullopt;
+  const double s = static_cast<double>(utime - past_[0].utime) / static_cast<double>(past_[1].utime - past_[0].utime);
+  return X_RC1.inverse() * interpolate_screw(past_[0].X_RW, past_[1].X_RW, s);
+}
+
+bool TrackerNode::pose_from_edges(const GrayImage& i1, const GrayImage& i2, const Transform& X_C1W_pred, TagPoseResult& r,
+                                  double* quality) {
+  if (!model_->tracking()) model_->init(i1, i2, X_C1W_pred);
+  const std::optional<ModelTrack> t = model_->track(i1, i2, X_C1W_pred);
+  if (!t) return false;
+  // Only a part wholly in both views: at the image's edge the edges pin the pose down too weakly.
+  for (const Vec3& p_W : cfg_.part.corners()) {
+    const Vec3 p1 = t->X_C1W * p_W, p2 = cfg_.rig.X_C1C2.inverse() * p1;
+    const auto u1 = cfg_.rig.c1.project(p1), u2 = cfg_.rig.c2.project(p2);
+    if (!(u1 && u2 && cfg_.rig.c1.in_image(*u1, 2) && cfg_.rig.c2.in_image(*u2, 2))) return false;
+  }
+  r.has_pose = true;
+  r.X_C1W = t->X_C1W;
+  // ViSP's own covariance under-reports: the last tag pose's, four times wider.
+  r.covariance = 4.0 * last_tag_cov_;
+  *quality = cfg_.model_quality * std::clamp(1.0 - t->projection_error_deg / cfg_.model.max_projection_error_deg, 0.0, 1.0);
+  ++model_poses_;
+  return true;
+}
+
+features_t TrackerNode::features_message(const stereo_image_t& m, const TagPoseResult& r, bool from_model, double model_quality) {
   features_t f{};
   f.utime = m.utime;  // the exposure, not now
   f.seq = seq_++;
@@ -103,12 +114,7 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   for (int i = 0; i < 36; ++i) f.cov_X_C1W[i] = r.covariance(i / 6, i % 6);
   f.quality = from_model ? model_quality : r.has_pose ? std::clamp(1.0 - r.rms_px / cfg_.pose.max_rms_px, 0.0, 1.0) : 0.0;
   f.status = r.has_pose ? features_t::STATUS_OK : r.features.empty() ? features_t::STATUS_NO_OBJECT : features_t::STATUS_LOST;
-  f.processing_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  msgs::publish(lcm_, cfg_.channels.features(), f);
-  if (last_health_utime_ == INT64_MIN || m.utime - last_health_utime_ >= 1000000) {
-    msgs::publish(lcm_, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
-    last_health_utime_ = m.utime;
-  }
+  return f;
 }
 
 }  // namespace vgrip::nodes

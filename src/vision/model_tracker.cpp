@@ -78,6 +78,71 @@ struct ModelTracker::Impl {
   }
 };
 
+namespace {
+
+// ViSP reads its models from files only: the box's, written once to a private temporary file.
+void load_box_model(vpMbGenericTracker& tracker, const Vec3& box_size) {
+  static std::atomic<int> counter{0};
+  const std::filesystem::path cao = std::filesystem::temp_directory_path() /
+                                    ("vgrip_box_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".cao");
+  BoxPartModel box;
+  box.size = box_size;
+  {
+    std::ofstream f(cao);
+    f << box.cao();
+    if (!f) throw std::runtime_error("model tracker: cannot write its model to " + cao.string());
+  }
+  {
+    // loadModel prints the model's summary to std::cout even when not verbose: keep it off the output.
+    // The file goes and std::cout comes back however loadModel ends.
+    struct Restore {
+      std::filesystem::path file;
+      std::streambuf* out;
+      ~Restore() {
+        std::cout.rdbuf(out);
+        std::error_code ec;
+        std::filesystem::remove(file, ec);
+      }
+    };
+    std::ostringstream quiet;
+    const Restore restore{cao, std::cout.rdbuf(quiet.rdbuf())};
+    tracker.loadModel(cao.string(), cao.string(), false);
+  }
+}
+
+// The moving edges (and KLT points) as configured; faces appear at 70 deg, vanish at 80; clipped to 5 cm .. 5 m.
+void configure_tracking(vpMbGenericTracker& tracker, const ModelTrackerConfig& cfg) {
+  vpMe me;
+  me.setMaskSize(5);
+  me.setMaskNumber(180);
+  me.setRange(static_cast<unsigned>(cfg.edge_range_px));
+  me.setThreshold(10000);
+  me.setMu1(0.5);
+  me.setMu2(0.5);
+  me.setSampleStep(cfg.edge_step_px);
+  tracker.setMovingEdge(me);
+  if (cfg.klt) {
+    vpKltOpencv klt;
+    klt.setMaxFeatures(300);
+    klt.setWindowSize(5);
+    klt.setQuality(0.015);
+    klt.setMinDistance(8);
+    klt.setHarrisFreeParameter(0.01);
+    klt.setBlockSize(3);
+    klt.setPyramidLevels(3);
+    tracker.setKltOpencv(klt);
+    tracker.setKltMaskBorder(5);
+  }
+  tracker.setAngleAppear(vpMath::rad(70));
+  tracker.setAngleDisappear(vpMath::rad(80));
+  tracker.setNearClippingDistance(0.05);
+  tracker.setFarClippingDistance(5.0);
+  tracker.setClipping(vpPolygon3D::NEAR_CLIPPING | vpPolygon3D::FAR_CLIPPING);
+  tracker.setProjectionErrorComputation(true);
+}
+
+}  // namespace
+
 ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const ModelTrackerConfig& cfg)
     : impl_(std::make_unique<Impl>()) {
   rig.c1.validate();
@@ -108,65 +173,13 @@ ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const Mod
       }
     m.ideal[k].resize(static_cast<unsigned>(cam.height), static_cast<unsigned>(cam.width), 0);
   }
-  // ViSP reads its models from files only: write this box's once, to a private temporary file.
-  static std::atomic<int> counter{0};
-  const std::filesystem::path cao = std::filesystem::temp_directory_path() /
-                                    ("vgrip_box_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".cao");
-  BoxPartModel box;
-  box.size = box_size;
-  {
-    std::ofstream f(cao);
-    f << box.cao();
-    if (!f) throw std::runtime_error("model tracker: cannot write its model to " + cao.string());
-  }
-  {
-    // loadModel prints the model's summary to std::cout even when not verbose: keep it off the output.
-    // The file goes and std::cout comes back however loadModel ends.
-    struct Restore {
-      std::filesystem::path file;
-      std::streambuf* out;
-      ~Restore() {
-        std::cout.rdbuf(out);
-        std::error_code ec;
-        std::filesystem::remove(file, ec);
-      }
-    };
-    std::ostringstream quiet;
-    const Restore restore{cao, std::cout.rdbuf(quiet.rdbuf())};
-    tracker.loadModel(cao.string(), cao.string(), false);
-  }
+  load_box_model(tracker, box_size);
   tracker.setCameraParameters(K[0], K[1]);
   std::map<std::string, vpHomogeneousMatrix> X;
   X["Camera1"] = vpHomogeneousMatrix();
   X["Camera2"] = to_visp(rig.X_C1C2.inverse());
   tracker.setCameraTransformationMatrix(X);
-  vpMe me;
-  me.setMaskSize(5);
-  me.setMaskNumber(180);
-  me.setRange(static_cast<unsigned>(cfg.edge_range_px));
-  me.setThreshold(10000);
-  me.setMu1(0.5);
-  me.setMu2(0.5);
-  me.setSampleStep(cfg.edge_step_px);
-  tracker.setMovingEdge(me);
-  if (cfg.klt) {
-    vpKltOpencv klt;
-    klt.setMaxFeatures(300);
-    klt.setWindowSize(5);
-    klt.setQuality(0.015);
-    klt.setMinDistance(8);
-    klt.setHarrisFreeParameter(0.01);
-    klt.setBlockSize(3);
-    klt.setPyramidLevels(3);
-    tracker.setKltOpencv(klt);
-    tracker.setKltMaskBorder(5);
-  }
-  tracker.setAngleAppear(vpMath::rad(70));
-  tracker.setAngleDisappear(vpMath::rad(80));
-  tracker.setNearClippingDistance(0.05);
-  tracker.setFarClippingDistance(5.0);
-  tracker.setClipping(vpPolygon3D::NEAR_CLIPPING | vpPolygon3D::FAR_CLIPPING);
-  tracker.setProjectionErrorComputation(true);
+  configure_tracking(tracker, cfg);
 }
 
 ModelTracker::~ModelTracker() = default;

@@ -146,6 +146,14 @@ struct CameraRenderer::Impl {
   mutable std::vector<std::uint16_t> top, bottom;  // each pixel's 2x2 source neighbourhood (render's scratch)
   mutable vpImage<unsigned char> ideal;  // reused between frames (render is not reentrant per renderer)
   mutable vpMatrix zbuffer;               // depth of what is painted in `ideal`
+
+  /// The quads to draw, far to near (background planes first), culled; `bounds` gets the canvas box
+  /// (u0, u1, v0, v1) of the parts' quads.
+  std::vector<std::pair<double, const TexturedQuad*>> draw_order(const std::vector<TexturedQuad>& quads, double bounds[4]) const;
+  /// A part's face through vpImageSimulator, into `ideal` through the z-buffer.
+  void draw_face(const TexturedQuad& q, const vpCameraParameters& K0) const;
+  /// The ideal canvas warped through the lens (bilinear) with the frame's noise.
+  GrayImage warp(std::uint8_t background, double noise_sigma, std::mt19937& rng) const;
 };
 
 CameraRenderer::CameraRenderer(const PinholeCamera& cam) : impl_(std::make_unique<Impl>()) {
@@ -197,17 +205,9 @@ CameraRenderer::~CameraRenderer() = default;
 CameraRenderer::CameraRenderer(CameraRenderer&&) noexcept = default;
 const PinholeCamera& CameraRenderer::camera() const { return impl_->cam; }
 
-GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::uint8_t background, double noise_sigma,
-                                 std::mt19937& rng) const {
-  const Impl& m = *impl_;
-  vpImage<unsigned char>& ideal = m.ideal;
-  if (ideal.getHeight() != static_cast<unsigned>(m.ih) || ideal.getWidth() != static_cast<unsigned>(m.iw))
-    ideal.resize(static_cast<unsigned>(m.ih), static_cast<unsigned>(m.iw));
-  std::fill(ideal.bitmap, ideal.bitmap + ideal.getSize(), background);
-  // Faces meet at edges, where a painter's order by centroid fails: vpImageSimulator's z-buffer decides.
-  if (m.zbuffer.getRows() != static_cast<unsigned>(m.ih) || m.zbuffer.getCols() != static_cast<unsigned>(m.iw))
-    m.zbuffer.resize(static_cast<unsigned>(m.ih), static_cast<unsigned>(m.iw), false);
-  const vpCameraParameters K0(m.cam.intr.fx, m.cam.intr.fy, m.cam.intr.cx + m.ox, m.cam.intr.cy + m.oy);
+std::vector<std::pair<double, const TexturedQuad*>> CameraRenderer::Impl::draw_order(const std::vector<TexturedQuad>& quads,
+                                                                                    double bounds[4]) const {
+  const Impl& m = *this;
   // Background planes first, then front faces entirely in front of the camera, far to near.
   std::vector<std::pair<double, const TexturedQuad*>> order;
   double zu0 = INFINITY, zu1 = -INFINITY, zv0 = INFINITY, zv1 = -INFINITY;  // canvas bounds of the parts' quads
@@ -237,40 +237,39 @@ GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::ui
     order.emplace_back(q.background ? INFINITY : c.norm(), &q);
     if (!q.background) zu0 = std::min(zu0, u0), zu1 = std::max(zu1, u1), zv0 = std::min(zv0, v0), zv1 = std::max(zv1, v1);
   }
-  // The z-buffer matters only where vpImageSimulator draws (the parts, not the belt): reset it there.
-  if (zu0 <= zu1) {
-    const int c0 = std::max(0, static_cast<int>(std::floor(zu0)) - 2), c1 = std::min(m.iw - 1, static_cast<int>(std::ceil(zu1)) + 2);
-    const int r0 = std::max(0, static_cast<int>(std::floor(zv0)) - 2), r1 = std::min(m.ih - 1, static_cast<int>(std::ceil(zv1)) + 2);
-    for (int r = r0; r <= r1; ++r) std::fill(m.zbuffer[r] + c0, m.zbuffer[r] + c1 + 1, 1e9);
-  }
+  bounds[0] = zu0, bounds[1] = zu1, bounds[2] = zv0, bounds[3] = zv1;
   std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-  for (const auto& [depth, q] : order) {
-    const GrayImage& t = *q->texture;
-    if (q->background) {
-      fill_plane(ideal, K0, *q);
-      continue;
-    }
-    vpImage<unsigned char> tex(static_cast<unsigned>(t.height), static_cast<unsigned>(t.width));
-    std::copy(t.pixels.begin(), t.pixels.end(), tex.bitmap);
-    // vpImageSimulator pins the quad's corners to the centres of the corner texels and paints only
-    // inside them: move them half a texel inwards so the texture's content lands where it belongs (a
-    // tag's black square). A uniform texture (a face's paint) has no content to place: it keeps the
-    // quad's own corners, or a 4x4 paint would cover only 3/4 of its face.
-    auto at = [&](double a, double b) {
-      return (1 - a) * (1 - b) * q->corners_C[0] + a * (1 - b) * q->corners_C[1] + a * b * q->corners_C[2] +
-             (1 - a) * b * q->corners_C[3];
-    };
-    const bool uniform = std::all_of(t.pixels.begin(), t.pixels.end(), [&](std::uint8_t p) { return p == t.pixels.front(); });
-    const double ea = uniform ? 0.0 : 0.5 / t.width, eb = uniform ? 0.0 : 0.5 / t.height;
-    const Vec3 inset[4] = {at(ea, eb), at(1 - ea, eb), at(1 - ea, 1 - eb), at(ea, 1 - eb)};
-    std::vector<vpPoint> X;
-    for (const Vec3& p : inset) X.emplace_back(p.x(), p.y(), p.z());
-    vpImageSimulator sim(vpImageSimulator::GRAY_SCALED);
-    sim.setInterpolationType(vpImageSimulator::BILINEAR_INTERPOLATION);
-    sim.init(tex, X);
-    sim.setCameraPosition(vpHomogeneousMatrix());
-    sim.getImage(ideal, K0, m.zbuffer);
-  }
+  return order;
+}
+
+void CameraRenderer::Impl::draw_face(const TexturedQuad& quad, const vpCameraParameters& K0) const {
+  const Impl& m = *this;
+  const TexturedQuad* q = &quad;
+  const GrayImage& t = *q->texture;
+  vpImage<unsigned char> tex(static_cast<unsigned>(t.height), static_cast<unsigned>(t.width));
+  std::copy(t.pixels.begin(), t.pixels.end(), tex.bitmap);
+  // vpImageSimulator pins the quad's corners to the centres of the corner texels and paints only
+  // inside them: move them half a texel inwards so the texture's content lands where it belongs (a
+  // tag's black square). A uniform texture (a face's paint) has no content to place: it keeps the
+  // quad's own corners, or a 4x4 paint would cover only 3/4 of its face.
+  auto at = [&](double a, double b) {
+    return (1 - a) * (1 - b) * q->corners_C[0] + a * (1 - b) * q->corners_C[1] + a * b * q->corners_C[2] +
+           (1 - a) * b * q->corners_C[3];
+  };
+  const bool uniform = std::all_of(t.pixels.begin(), t.pixels.end(), [&](std::uint8_t p) { return p == t.pixels.front(); });
+  const double ea = uniform ? 0.0 : 0.5 / t.width, eb = uniform ? 0.0 : 0.5 / t.height;
+  const Vec3 inset[4] = {at(ea, eb), at(1 - ea, eb), at(1 - ea, 1 - eb), at(ea, 1 - eb)};
+  std::vector<vpPoint> X;
+  for (const Vec3& p : inset) X.emplace_back(p.x(), p.y(), p.z());
+  vpImageSimulator sim(vpImageSimulator::GRAY_SCALED);
+  sim.setInterpolationType(vpImageSimulator::BILINEAR_INTERPOLATION);
+  sim.init(tex, X);
+  sim.setCameraPosition(vpHomogeneousMatrix());
+  sim.getImage(ideal, K0, m.zbuffer);
+}
+
+GrayImage CameraRenderer::Impl::warp(std::uint8_t background, double noise_sigma, std::mt19937& rng) const {
+  const Impl& m = *this;
   GrayImage out(m.cam.width, m.cam.height, background);
   const int n = static_cast<int>(out.pixels.size());
   const std::size_t offset = std::uniform_int_distribution<std::size_t>(0, m.noise.size() - out.pixels.size() - 1)(rng);
@@ -316,6 +315,36 @@ GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::ui
     dst[k] = static_cast<std::uint8_t>(val < 0 ? 0 : val > 255 ? 255 : val);
   }
   return out;
+}
+
+GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::uint8_t background, double noise_sigma,
+                                 std::mt19937& rng) const {
+  const Impl& m = *impl_;
+  vpImage<unsigned char>& ideal = m.ideal;
+  if (ideal.getHeight() != static_cast<unsigned>(m.ih) || ideal.getWidth() != static_cast<unsigned>(m.iw))
+    ideal.resize(static_cast<unsigned>(m.ih), static_cast<unsigned>(m.iw));
+  std::fill(ideal.bitmap, ideal.bitmap + ideal.getSize(), background);
+  // Faces meet at edges, where a painter's order by centroid fails: vpImageSimulator's z-buffer decides.
+  if (m.zbuffer.getRows() != static_cast<unsigned>(m.ih) || m.zbuffer.getCols() != static_cast<unsigned>(m.iw))
+    m.zbuffer.resize(static_cast<unsigned>(m.ih), static_cast<unsigned>(m.iw), false);
+  const vpCameraParameters K0(m.cam.intr.fx, m.cam.intr.fy, m.cam.intr.cx + m.ox, m.cam.intr.cy + m.oy);
+  double bounds[4];
+  const auto order = m.draw_order(quads, bounds);
+  const double zu0 = bounds[0], zu1 = bounds[1], zv0 = bounds[2], zv1 = bounds[3];
+  // The z-buffer matters only where vpImageSimulator draws (the parts, not the belt): reset it there.
+  if (zu0 <= zu1) {
+    const int c0 = std::max(0, static_cast<int>(std::floor(zu0)) - 2), c1 = std::min(m.iw - 1, static_cast<int>(std::ceil(zu1)) + 2);
+    const int r0 = std::max(0, static_cast<int>(std::floor(zv0)) - 2), r1 = std::min(m.ih - 1, static_cast<int>(std::ceil(zv1)) + 2);
+    for (int r = r0; r <= r1; ++r) std::fill(m.zbuffer[r] + c0, m.zbuffer[r] + c1 + 1, 1e9);
+  }
+  for (const auto& [depth, q] : order) {
+    if (q->background) {
+      fill_plane(ideal, K0, *q);
+      continue;
+    }
+    m.draw_face(*q, K0);
+  }
+  return m.warp(background, noise_sigma, rng);
 }
 
 }  // namespace vgrip

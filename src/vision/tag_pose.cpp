@@ -1,10 +1,45 @@
 #include "vgrip/vision/tag_pose.hpp"
 
 #include <map>
+#include <optional>
 
 #include "vgrip/pose/absolute_orientation.hpp"
 
 namespace vgrip {
+
+namespace {
+
+// A first pose: 3D-3D on the triangulated corners, or PnP in the camera that sees most, where a planar
+// tag seen head on by one camera has its two poses told apart by the prior. None: out.message says why.
+std::optional<Transform> first_pose(const StereoRig& rig, const TagPoseConfig& cfg, const std::vector<Vec3>& p_C1,
+                                    const std::vector<Vec3>& p_W, const PoseView& v1, const PoseView& v2,
+                                    const std::optional<Transform>& prior, TagPoseResult& out) {
+  const PoseFit ao = absolute_orientation(p_C1, p_W);
+  if (ao.ok()) return ao.X;
+  const bool use1 = v1.p_W.size() >= v2.p_W.size();
+  const PoseView& v = use1 ? v1 : v2;
+  if (v.p_W.size() < 4) {
+    out.message = "fewer than one whole tag seen";
+    return std::nullopt;
+  }
+  const PnpResult r = solve_pnp(*v.camera, v.p_W, v.px);
+  if (!r.fit.ok()) {
+    out.message = "PnP: " + r.fit.message;
+    return std::nullopt;
+  }
+  Transform X0 = use1 ? r.fit.X : rig.X_C1C2 * r.fit.X;
+  out.mono = v1.p_W.empty() || v2.p_W.empty();
+  if (prior && out.mono) {
+    // The two poses fit almost equally: take the one near the prior unless it fits clearly worse (1.5x the
+    // RMS of PnP's, plus the assumed corner noise).
+    const Transform X_CW_prior = use1 ? *prior : rig.X_C1C2.inverse() * *prior;
+    const PnpResult q = refine_pnp(*v.camera, v.p_W, v.px, X_CW_prior, cfg.pixel_sigma);
+    if (q.fit.ok() && q.fit.rms <= 1.5 * r.fit.rms + cfg.pixel_sigma) X0 = use1 ? q.fit.X : rig.X_C1C2 * q.fit.X;
+  }
+  return X0;
+}
+
+}  // namespace
 
 TagPoseEstimator::TagPoseEstimator(const StereoRig& rig, const BoxPartModel& model, const TagPoseConfig& cfg)
     : rig_(rig), tri_(rig), model_(model), cfg_(cfg) {}
@@ -58,37 +93,12 @@ TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, co
     p_C1.push_back(t.p_C1);
     p_W.push_back(model_point[id]);
   }
-  // A first pose: 3D-3D on the triangulated corners, or PnP in the camera that sees most.
-  Transform X0;
-  const PoseFit ao = absolute_orientation(p_C1, p_W);
-  if (ao.ok()) {
-    X0 = ao.X;
-  } else {
-    const bool use1 = v1.p_W.size() >= v2.p_W.size();
-    const PoseView& v = use1 ? v1 : v2;
-    if (v.p_W.size() < 4) {
-      out.message = "fewer than one whole tag seen";
-      return out;
-    }
-    const PnpResult r = solve_pnp(*v.camera, v.p_W, v.px);
-    if (!r.fit.ok()) {
-      out.message = "PnP: " + r.fit.message;
-      return out;
-    }
-    X0 = use1 ? r.fit.X : rig_.X_C1C2 * r.fit.X;
-    out.mono = v1.p_W.empty() || v2.p_W.empty();
-    if (prior && out.mono) {
-      // A planar tag seen head on has two poses that fit almost equally: take the one near the prior
-      // unless it fits clearly worse (1.5x the RMS of PnP's, plus the assumed corner noise).
-      const Transform X_CW_prior = use1 ? *prior : rig_.X_C1C2.inverse() * *prior;
-      const PnpResult q = refine_pnp(*v.camera, v.p_W, v.px, X_CW_prior, cfg_.pixel_sigma);
-      if (q.fit.ok() && q.fit.rms <= 1.5 * r.fit.rms + cfg_.pixel_sigma) X0 = use1 ? q.fit.X : rig_.X_C1C2 * q.fit.X;
-    }
-  }
+  const std::optional<Transform> X0 = first_pose(rig_, cfg_, p_C1, p_W, v1, v2, prior, out);
+  if (!X0) return out;
   std::vector<PoseView> views;
   if (!v1.p_W.empty()) views.push_back(v1);
   if (!v2.p_W.empty()) views.push_back(v2);
-  const PnpResult r = refine_multiview(views, X0, cfg_.pixel_sigma);
+  const PnpResult r = refine_multiview(views, *X0, cfg_.pixel_sigma);
   out.features.reserve(feats.size());
   for (auto& [id, f] : feats) out.features.push_back(f);
   if (!r.fit.ok() || !(r.fit.rms <= cfg_.max_rms_px)) {

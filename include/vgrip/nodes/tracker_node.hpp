@@ -6,6 +6,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
+#include <optional>
 
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/runtime/inbox.hpp"
@@ -50,6 +51,13 @@ class TrackerNode {
 
  private:
   void on_images(const stereo_image_t& m);
+  /// The pose expected at utime: constant velocity in the base from the last two, seen from X_RC1.
+  std::optional<Transform> predicted_X_C1W(std::int64_t utime, const Transform& X_RC1) const;
+  /// No tag pose: the part's edges searched around the prediction, kept only with the whole part in
+  /// both views; true (and r filled, *quality set) when they gave the pose.
+  bool pose_from_edges(const GrayImage& i1, const GrayImage& i2, const Transform& X_C1W_pred, TagPoseResult& r,
+                       double* quality);
+  features_t features_message(const stereo_image_t& m, const TagPoseResult& r, bool from_model, double model_quality);
   lcm::LCM& lcm_;
   TrackerNodeConfig cfg_;
   runtime::Health health_{"tracker"};
