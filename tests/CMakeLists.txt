@@ -56,11 +56,11 @@ find_package(CLI11 REQUIRED)
 add_executable(make_seeds fuzz/make_seeds.cpp)
 target_link_libraries(make_seeds PRIVATE vgrip::msgs)
 add_test(NAME "fuzz: the seed corpus of every message type decodes" COMMAND make_seeds --check ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus)
-add_executable(lcm_peer msgs/lcm_peer.cpp)
-target_link_libraries(lcm_peer PRIVATE vgrip::nodes CLI11::CLI11)
-add_test(NAME "msgs: three processes over UDP multicast in a private network namespace"
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/msgs/multiprocess_udpm.sh $<TARGET_FILE:lcm_peer>)
-set_tests_properties("msgs: three processes over UDP multicast in a private network namespace" PROPERTIES
+add_executable(lcm_peer runtime/lcm_peer.cpp)
+target_link_libraries(lcm_peer PRIVATE vgrip::runtime CLI11::CLI11)
+add_test(NAME "runtime: three processes over UDP multicast in a private network namespace"
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/runtime/multiprocess_udpm.sh $<TARGET_FILE:lcm_peer>)
+set_tests_properties("runtime: three processes over UDP multicast in a private network namespace" PROPERTIES
   TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 # The shared folder beside the checkout holds the real ViSP dataset.
 get_filename_component(VGRIP_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)

@@ -79,14 +79,14 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   f.t0 = Clock::now();
   // Take up the turn for the time since the last command: the rate the twist below feeds forward.
   if (turn_utime_) {
-    const double step = cfg_.align_rad_s * duration_s(m.utime - *turn_utime_);
+    const double step = cfg_.align_rad_s * duration_s(since_us(m.utime, *turn_utime_));
     phi_ = std::abs(phi_goal_ - phi_) <= step ? phi_goal_ : phi_ + std::copysign(step, phi_goal_ - phi_);
     turn_utime_.reset();
   }
   const double t = seconds(m.utime);
   const Transform X_RF = msgs::from_lcm(m.X_RF, "X_RF");
   f.X_RGp = X_RF * cfg_.taught.X_FG;
-  f.age_us = m.utime - meas_utime_;
+  f.age_us = since_us(m.utime, meas_utime_);
   const double limit_s = state_ == State::Track ? cfg_.max_feature_age_s : cfg_.max_blind_s;
   if (!have_meas_ || f.age_us > us(limit_s)) {
     watchdog_hold("watchdog: features " + std::to_string(f.age_us / 1000) + " ms old: arm held");
@@ -94,7 +94,7 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   }
   // Alignment turn and the grip's progress.
   const double phi_rate = phi_ == phi_goal_ ? 0.0 : std::copysign(cfg_.align_rad_s, phi_goal_ - phi_);
-  f.grip_t_s = state_ == State::Track ? 0.0 : duration_s(m.utime - grip_start_utime_);
+  f.grip_t_s = state_ == State::Track ? 0.0 : duration_s(since_us(m.utime, grip_start_utime_));
   const double u = f.grip_t_s / grip_T_;
   const double s = state_ == State::Track ? 0.0 : smoothstep(u);
   const double s_rate = state_ == State::Track || f.grip_t_s >= grip_T_ ? 0.0 : 6 * u * (1 - u) / grip_T_;

@@ -124,7 +124,7 @@ void PlannerNode::on_features(const features_t& m) {
   last_features_utime_ = m.utime;  // the tracker is alive, whatever it saw
   // (In LIFT the planner streams nothing without arm status, and the arm's own TRACK watchdog stops it.)
   const bool following = state_ == State::Track || state_ == State::Grip || state_ == State::Closing;
-  const std::int64_t status_gap_us = m.utime - last_status_utime_;
+  const std::int64_t status_gap_us = since_us(m.utime, last_status_utime_);
   if (following && status_gap_us > us(cfg_.max_status_age_s)) {
     return watchdog_hold("watchdog: no arm status for " + std::to_string(status_gap_us / 1000) +
                          " ms: arm told to stop, held");
@@ -164,7 +164,7 @@ void PlannerNode::on_features(const features_t& m) {
 }
 
 bool PlannerNode::measurement_fresh(std::int64_t utime) const {
-  return have_meas_ && utime - meas_utime_ <= us(cfg_.max_feature_age_s);
+  return have_meas_ && since_us(utime, meas_utime_) <= us(cfg_.max_feature_age_s);
 }
 
 void PlannerNode::send(ArmCommand c, std::int8_t gripper) {
@@ -214,7 +214,7 @@ void PlannerNode::watchdog_hold(const std::string& why) {
 void PlannerNode::resend_unacked(const arm_status_t& m) {
   if (!unacked_) return;
   if (m.command_seq >= unacked_->seq) return unacked_.reset();
-  if (m.utime - unacked_sent_utime_ < cfg_.resend_us) return;
+  if (since_us(m.utime, unacked_sent_utime_) < cfg_.resend_us) return;
   // The same seq (the arm drops it as a duplicate if the first one did arrive), stamped and signed anew.
   arm_command_t again = *unacked_;
   again.utime = clock_.now_utime;
@@ -278,11 +278,11 @@ void PlannerNode::on_status(const arm_status_t& m) {
     case State::Release: release(m); break;
     case State::Hold: hold(m); break;
   }
-  if (last_health_utime_ == INT64_MIN || m.utime - last_health_utime_ >= cfg_.health_period_us) {
+  if (last_health_utime_ == INT64_MIN || since_us(m.utime, last_health_utime_) >= cfg_.health_period_us) {
     msgs::publish(lcm_, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
     last_health_utime_ = m.utime;
   }
-  if (last_grip_status_utime_ == INT64_MIN || m.utime - last_grip_status_utime_ >= cfg_.grip_status_period_us) {
+  if (last_grip_status_utime_ == INT64_MIN || since_us(m.utime, last_grip_status_utime_) >= cfg_.grip_status_period_us) {
     publish_status(m, seconds(m.utime));
     last_grip_status_utime_ = m.utime;
   }
@@ -342,7 +342,7 @@ void PlannerNode::track(const arm_status_t& m) {
   const bool aligned = std::abs(phi_goal_ - phi_) < kAlignedRad;
   settled_ = aligned && f->pos_err_m < cfg_.at_gb_m && f->rot_err_rad < cfg_.at_gb_rad ? settled_ + 1 : 0;
   send_follow(*f, arm_command_t::GRIPPER_KEEP, m);
-  if (settled_ >= cfg_.settle_samples && m.utime - track_start_utime_ >= us(cfg_.min_track_s)) {
+  if (settled_ >= cfg_.settle_samples && since_us(m.utime, track_start_utime_) >= us(cfg_.min_track_s)) {
     // smoothstep's peak speed is 1.5 times its mean: the motion takes 1.5 d / v_peak.
     const double d = grip_.X_GbGa.translation().norm();
     grip_T_ = std::max(cfg_.min_grip_s, 1.5 * d / cfg_.grip_speed_mps);
@@ -375,7 +375,7 @@ void PlannerNode::closing(const arm_status_t& m) {
   if (!f) return;
   // CLOSE again on every sample until the arm reports its jaws shut: one lost command must not cost the part.
   send_follow(*f, m.gripper_closed ? arm_command_t::GRIPPER_KEEP : arm_command_t::GRIPPER_CLOSE, m);
-  const std::int64_t waited = m.utime - state_utime_;
+  const std::int64_t waited = since_us(m.utime, state_utime_);
   if (!((waited >= us(cfg_.jaws_settle_s) && m.gripper_closed) || waited >= us(cfg_.jaws_timeout_s))) return;
   if (m.holding_part) {
     grasps_.back().held = true;
@@ -418,7 +418,7 @@ void PlannerNode::release(const arm_status_t& m) {
   // part in the jaws or the jaws shut for the next part.
   if (m.gripper_closed) {
     send(ArmCommand{}, arm_command_t::GRIPPER_OPEN);
-  } else if (m.utime - state_utime_ >= us(cfg_.release_s)) {
+  } else if (since_us(m.utime, state_utime_) >= us(cfg_.release_s)) {
     enter(State::LookStart, "back to Look");
   }
 }
@@ -429,7 +429,7 @@ void PlannerNode::hold(const arm_status_t& m) {
   if (measurement_fresh(m.utime) && good_in_row_ >= cfg_.resume_samples) {
     settled_ = 0;
     enter(State::Track, "features back: tracking again");
-  } else if (m.utime - state_utime_ > us(cfg_.give_up_s) && m.utime - last_features_utime_ < us(cfg_.tracker_alive_s) &&
+  } else if (since_us(m.utime, state_utime_) > us(cfg_.give_up_s) && since_us(m.utime, last_features_utime_) < us(cfg_.tracker_alive_s) &&
              at_rest(m) && !m.holding_part) {
     enter(State::LookStart, "part lost: back to Look");
   }

@@ -142,8 +142,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   nodes::PlannerNodeConfig pc = cell.config(method);
   nodes::PlannerNode planner(lcm, pc);
   Run run;
-  ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look};
-  arm.run = &run;
+  ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look, arm_command_t::MODE_HOLD, -1, false, false, {}, &run, 0};
   const Transform X_RW0 = make_transform(rotation_from_euler_zyx({sc.part_yaw_rad, 0, 0}), Vec3(1.2, -0.05, 0.5));
   double t = 0;
   arm.part_now = [&] {
