@@ -18,7 +18,7 @@ void run_sim_bench(const SimBenchOptions& opt) {
   const ArmModel model(wc.geometry, wc.limits);
   sim::ArmController ctl(model, wc.X_FG, wc.dt);
   std::vector<BoxPartModel> models;
-  for (int i = 0; i < opt.parts; ++i) models.push_back(BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 6 * i));
+  for (int i = 0; i < opt.parts; ++i) models.push_back(BoxPartModel::with_tags(kCellPartSize, 6 * i));
   for (int i = 0; i < opt.parts; ++i)
     world.add_part({models[i].size, 1.0, 0.8},
                    Transform(Eigen::Translation3d(wc.belt.centre + Vec3(0.05 * (i % 3 - 1), -0.6 + 0.35 * i, 0.031))));

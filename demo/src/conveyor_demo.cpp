@@ -63,10 +63,7 @@ void pump(lcm::LCM& lcm) {
 
 }  // namespace
 
-const Vec3& demo_part_size() {
-  static const Vec3 size(0.10, 0.08, 0.06);
-  return size;
-}
+const Vec3& demo_part_size() { return kCellPartSize; }
 
 Stats Stats::of(std::vector<double> v) {
   Stats s;

@@ -8,7 +8,6 @@
 namespace vgrip::sim {
 
 namespace {
-const Vec3 kPartSize(0.10, 0.08, 0.06);  // the cell's box part, metres
 }  // namespace
 
 const char* to_string(Placement p) {
@@ -46,7 +45,7 @@ void SimNode::spawn(int i, double along_m) {
   const Vec3 d = b.direction.normalized(), s = Vec3::UnitZ().cross(d);
   Transform X = Transform::Identity();
   X.linear() = Eigen::AngleAxisd(yaw(rng_), Vec3::UnitZ()).toRotationMatrix();
-  X.translation() = b.centre - d * (0.5 * b.length - along_m) + s * off(rng_) + Vec3(0, 0, 0.5 * kPartSize.z() + 0.002);
+  X.translation() = b.centre - d * (0.5 * b.length - along_m) + s * off(rng_) + Vec3(0, 0, 0.5 * kCellPartSize.z() + 0.002);
   place_part(i, X);
   ++spawned_;
 }
@@ -65,8 +64,8 @@ void SimNode::place_in_station(int i) {
 }
 
 int SimNode::place_part(int index, const Transform& X_RW, bool fixtured) {
-  part_models_.push_back(BoxPartModel::with_tags(kPartSize, cfg_.identical_parts ? 0 : 6 * index, cfg_.tag_fill));
-  PartSpec spec{kPartSize, 1.0, 0.8};
+  part_models_.push_back(BoxPartModel::with_tags(kCellPartSize, cfg_.identical_parts ? 0 : 6 * index, cfg_.tag_fill));
+  PartSpec spec{kCellPartSize, 1.0, 0.8};
   spec.fixtured = fixtured;
   return world_.add_part(spec, X_RW);
 }

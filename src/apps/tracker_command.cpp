@@ -16,7 +16,7 @@ namespace {
 struct TrackerArgs {
   NodeArgs node;
   std::string camera1, camera2, hand_eye;
-  std::vector<double> part_size{0.10, 0.08, 0.06};
+  std::vector<double> part_size{kCellPartSize.x(), kCellPartSize.y(), kCellPartSize.z()};
   double tag_fill = 0.5;
   int first_tag_id = 0;
   float quad_decimate = 3.0f;

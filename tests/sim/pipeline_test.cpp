@@ -20,7 +20,7 @@ TEST_CASE("simulator and tracker nodes over memq: features of a part on the movi
   SimNode sim(lcm, sc);
   nodes::TrackerNodeConfig tc;
   tc.rig = StereoRig{sc.rig.c1, sc.rig.c2, sc.rig.X_FC1.inverse() * sc.rig.X_FC2};
-  tc.part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);  // the sim's part 0
+  tc.part = BoxPartModel::with_tags(kCellPartSize, 0);  // the sim's part 0
   nodes::TrackerNode tracker(lcm, tc);
   runtime::Health h("test");
   runtime::MessageClock clock;
@@ -103,7 +103,7 @@ TEST_CASE("parts held tilted in a rack: still where their fixtures hold them, th
   CHECK(most_tilt > 2 * M_PI / 180);  // the deviations are there
   nodes::TrackerNodeConfig tc;
   tc.rig = StereoRig{sc.rig.c1, sc.rig.c2, sc.rig.X_FC1.inverse() * sc.rig.X_FC2};
-  tc.part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 6);  // the sim's part 1 (tags 6..11)
+  tc.part = BoxPartModel::with_tags(kCellPartSize, 6);  // the sim's part 1 (tags 6..11)
   nodes::TrackerNode tracker(lcm, tc);
   runtime::Health h("test");
   runtime::MessageClock clock;

@@ -17,7 +17,7 @@ namespace vgrip::nodes {
 
 struct TrackerNodeConfig {
   StereoRig rig;
-  BoxPartModel part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);
+  BoxPartModel part = BoxPartModel::with_tags(kCellPartSize, 0);
   /// Quads searched on a 3x decimated image (the part's tags are 100+ px wide at the working distance;
   /// AprilTag refines the edges on the full image): 4.3 ms instead of 27 ms a stereo pair in the demo,
   /// grasp errors unchanged (0.29 vs 0.28 mm median over the same two parts).

@@ -24,8 +24,12 @@ struct TagPlacement {
   std::array<Vec3, 4> corners_W() const;
 };
 
+/// The cell's part, the one place its size is set: a box of 100 x 80 x 60 mm (the simulator's parts, the
+/// tracker's default model, the demo's part), metres.
+inline const Vec3 kCellPartSize(0.10, 0.08, 0.06);
+
 struct BoxPartModel {
-  Vec3 size = Vec3(0.10, 0.08, 0.06);  ///< edges along W's x, y, z; W at the box centre
+  Vec3 size = kCellPartSize;  ///< edges along W's x, y, z; W at the box centre
   std::uint8_t face_gray = 70;          ///< the box's paint
   std::shared_ptr<const GrayImage> face_texture;  ///< printed on every face instead of the paint (optional)
   std::vector<TagPlacement> tags;

@@ -91,7 +91,7 @@ struct ConveyorDemoReport {
   std::string to_json() const;
 };
 
-/// The demo's part: a box of 100 x 80 x 60 mm with an AprilTag on each face (the one place its size is set).
+/// The demo's part: the cell's box (kCellPartSize, 100 x 80 x 60 mm) with an AprilTag on each face.
 const Vec3& demo_part_size();
 
 /// The demo cell: the simulated KR 60-3, the belt and the chapter's stereo rig.

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "vgrip/robot/arm_model.hpp"
+#include "vgrip/vision/part_model.hpp"
 
 namespace vgrip::sim {
 
@@ -39,7 +40,7 @@ struct GripperContact {
 };
 
 struct PartSpec {
-  Vec3 size = Vec3(0.10, 0.08, 0.06);  ///< box edges along the part frame's x, y, z, metres
+  Vec3 size = kCellPartSize;  ///< box edges along the part frame's x, y, z, metres
   double mass = 1.0;
   double friction = 0.8;
   /// Held where it is put by a fixture (a rack slot, a pallet nest: still, tilted as placed, whatever
