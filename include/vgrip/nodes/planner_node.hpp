@@ -188,7 +188,6 @@ class PlannerNode {
   void publish_status(const arm_status_t& m, double t);
   void start_part();
   void forget_part();
-  std::int64_t since(std::int64_t utime) const { return clock_.now_utime - utime; }
 
   lcm::LCM& lcm_;
   PlannerNodeConfig cfg_;
