@@ -84,7 +84,7 @@ namespace {
 class LsqBundle {
  public:
   LsqBundle(const CalibDataset& d, const RigCalibration& init, const LsqOptions& opt)
-      : d_(d), init_(init), opt_(opt), corr_(d.stations.size(), std::array<double, 6>{0, 0, 0, 0, 0, 0}),
+      : d_(d), init_(init), opt_(opt), corners_(d.target.corners()), corr_(d.stations.size(), std::array<double, 6>{0, 0, 0, 0, 0, 0}),
         priors_(opt.robot_sigma_mm > 0 && opt.robot_sigma_deg > 0), pixel_sigma_(opt.pixel_sigma > 0 ? opt.pixel_sigma : 0.5) {
     for (const auto& [name, X] : init.X_hand) to_params(X, hand_[name].data());
     to_params(init.X_target, target_.data());
@@ -119,7 +119,7 @@ class LsqBundle {
 
  private:
   void add_station(std::size_t k) {
-    const std::vector<Vec3> corners = d_.target.corners();
+    const std::vector<Vec3>& corners = corners_;
     const CalibStation& s = d_.stations[k];
     bool used = false;
     for (const auto& [name, px] : s.pixels) {
@@ -189,6 +189,7 @@ class LsqBundle {
   const CalibDataset& d_;
   const RigCalibration& init_;
   const LsqOptions& opt_;
+  const std::vector<Vec3> corners_;  ///< the board's corners in T, once
   std::map<std::string, std::array<double, 6>> hand_;
   std::array<double, 6> target_;
   std::vector<std::array<double, 6>> corr_;
