@@ -138,11 +138,11 @@ endif()
 vgrip_add_module(msgs
   SOURCES src/msgs/wire.cpp src/msgs/convert.cpp src/msgs/log_recorder.cpp src/msgs/auth.cpp src/msgs/relay.cpp ${VGRIP_GEN_HEADERS}
   PUBLIC_DEPS vgrip::geometry vgrip::camera vgrip::robot PkgConfig::LCM
-  PRIVATE_DEPS OpenSSL::Crypto)
+  PRIVATE_DEPS OpenSSL::Crypto spdlog::spdlog)
 target_include_directories(vgrip_msgs SYSTEM PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)
 add_dependencies(vgrip_msgs vgrip_lcm_headers)
 vgrip_add_module(runtime
-  SOURCES src/runtime/health.cpp src/runtime/inbox.cpp src/runtime/lockstep.cpp src/runtime/command_guard.cpp
+  SOURCES src/runtime/health.cpp src/runtime/inbox.cpp src/runtime/order.cpp src/runtime/lockstep.cpp src/runtime/command_guard.cpp
   PUBLIC_DEPS vgrip::msgs
   PRIVATE_DEPS spdlog::spdlog)
 vgrip_add_module(nodes
@@ -160,7 +160,7 @@ if(VGRIP_BUILD_APPS)
   add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp
     src/apps/sim_command.cpp src/apps/demo_command.cpp src/apps/planner_command.cpp src/apps/yaml_config.cpp
     src/apps/tracker_command.cpp src/apps/node_runner.cpp src/apps/cell_files.cpp src/apps/verify_command.cpp
-    src/apps/command_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp)
+    src/apps/bus_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp)
   target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::verify vgrip::sim vgrip::demo vgrip_bench CLI11::CLI11
     nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -55,7 +55,9 @@ vgrip_add_test(sim SCENARIOS SOURCES sim/world_test.cpp sim/stereo_camera_test.c
 find_package(CLI11 REQUIRED)
 add_executable(make_seeds fuzz/make_seeds.cpp)
 target_link_libraries(make_seeds PRIVATE vgrip::msgs)
-add_test(NAME "fuzz: the seed corpus of every message type decodes" COMMAND make_seeds --check ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus)
+add_test(NAME "fuzz: every seed of the corpus gets the verdict its name says" COMMAND make_seeds --check ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus)
+add_executable(bus_player runtime/bus_player.cpp)
+target_link_libraries(bus_player PRIVATE vgrip::msgs CLI11::CLI11)
 add_executable(lcm_peer runtime/lcm_peer.cpp)
 target_link_libraries(lcm_peer PRIVATE vgrip::runtime CLI11::CLI11)
 add_test(NAME "runtime: three processes over UDP multicast in a private network namespace"
@@ -137,7 +139,7 @@ if(VGRIP_BUILD_APPS)
   set_tests_properties("apps: --config refuses a key that is a mapping with a message, not an abort (a fuzzer find)" PROPERTIES
     PASS_REGULAR_EXPRESSION "option names must be plain words" FAIL_REGULAR_EXPRESSION "terminate called|exit 134|exit 0")
   add_test(NAME "apps: tracker refuses --replay-out without a log to replay"
-    COMMAND vgrip tracker --lcm-url memq:// --replay-out x.lcmlog)
+    COMMAND vgrip tracker --lcm-url memq:// --replay-out x.lcmlog --insecure)
   set_tests_properties("apps: tracker refuses --replay-out without a log to replay" PROPERTIES WILL_FAIL TRUE)
   add_test(NAME "apps: planner run refuses a place position of five joints"
     COMMAND vgrip planner run --taught does-not-matter.yaml --place-deg "0 0 0 0 0" --lcm-url memq://)
@@ -217,6 +219,10 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   add_test(NAME "demo: simulator, tracker and planner as three processes over UDP multicast grip a part"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip>)
   set_tests_properties("demo: simulator, tracker and planner as three processes over UDP multicast grip a part"
+    PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+  add_test(NAME "demo: tracker and planner processes answer real traffic within 0.5 s after a forged far-future message and a hostile burst on each input"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/forged_inputs.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:bus_player>)
+  set_tests_properties("demo: tracker and planner processes answer real traffic within 0.5 s after a forged far-future message and a hostile burst on each input"
     PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
   add_test(NAME "demo: the three processes through vgrip relay losing 20 % of the commands grip a part"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> relay)

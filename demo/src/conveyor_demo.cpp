@@ -82,6 +82,7 @@ nodes::TrackerNodeConfig demo_tracker_config(const SimNodeConfig& sc) {
   tc.X_FC1 = sc.rig.X_FC1;
   tc.part = BoxPartModel::with_tags(demo_part_size(), 0, sc.tag_fill);
   tc.channels = sc.channels;
+  tc.auth = sc.auth;
   return tc;
 }
 
@@ -94,6 +95,7 @@ nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, cons
   pc.geometry = sc.world.geometry;
   pc.limits = sc.world.limits;
   pc.channels = sc.channels;
+  pc.auth = sc.auth;
   pc.envelope = sc.envelope;
   pc.q_place = taught.q_look;
   pc.q_place[0] -= 1.2;  // swing A1 away from the belt and drop the part beside the robot
@@ -137,7 +139,7 @@ DemoTeaching teach_demo_grip(const ConveyorDemoConfig& cfg) {
   SimNode sim(lcm, sc);
   sim.add_part(teach_part_pose(sc));
   nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
-  nodes::TeachRecorder rec(lcm, sc.channels, sc.rig.X_FC1, sc.world.X_FG, 15);
+  nodes::TeachRecorder rec(lcm, sc.auth, sc.channels, sc.rig.X_FC1, sc.world.X_FG, 15);
   const auto run_until = [&](double t_max, const std::function<bool()>& done) {
     while (sim.time() < t_max && !done()) {
       sim.step();

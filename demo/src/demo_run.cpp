@@ -144,6 +144,7 @@ class ConveyorRun {
   DemoTeaching teaching_;
   Transform X_WGa_true_ = Transform::Identity();  ///< the taught grip relative to the part's true pose
   SimNodeConfig sc_;
+  msgs::BusAuth auth_;  ///< every node's (set_up_buses_and_nodes)
   std::unique_ptr<lcm::LCM> lcm_;
   std::unique_ptr<DemoBuses> buses_;
   std::unique_ptr<SimNode> sim_;
@@ -204,10 +205,10 @@ void ConveyorRun::teach() {
 
 void ConveyorRun::set_up_buses_and_nodes() {
   sc_ = demo_cell(cfg_);
-  if (!cfg_.command_key && cfg_.node == DemoNode::All) cfg_.command_key = msgs::CommandKey::random();
-  if (!cfg_.command_key && !cfg_.insecure)
-    throw std::invalid_argument("the simulator alone needs the cell's command key (or insecure, to take unsigned commands)");
-  sc_.command_guard.key = cfg_.command_key;
+  if (!cfg_.auth && cfg_.node == DemoNode::All) cfg_.auth = msgs::BusAuth({msgs::CellKey::random()});
+  if (!cfg_.auth) throw std::invalid_argument("the simulator alone needs the cell's key (or an insecure BusAuth)");
+  auth_ = *cfg_.auth;
+  sc_.auth = auth_;
   lcm_ = std::make_unique<lcm::LCM>(cfg_.lcm_url);
   if (!lcm_->good()) throw std::runtime_error("cannot open LCM at '" + cfg_.lcm_url + "'");
   // With faults every node has a bus of its own (the planner's is lcm_), joined by relays on simulation time.
@@ -217,7 +218,6 @@ void ConveyorRun::set_up_buses_and_nodes() {
   // In one process all three nodes; with node = Sim the tracker and planner are other processes.
   live_ = std::make_unique<DemoNodes>(buses_->tracker(), *lcm_, demo_tracker_config(sc_),
                                       demo_planner_config(cfg_, teaching_.cell, sc_));
-  live_->planner_cfg.command_key = cfg_.command_key;
   if (cfg_.node == DemoNode::All) {
     live_->start("tracker");
     live_->start("planner");
@@ -227,7 +227,7 @@ void ConveyorRun::set_up_buses_and_nodes() {
   if (!cfg_.record.empty())
     recorder_ = std::make_unique<msgs::LogRecorder>(*lcm_, cfg_.record, std::vector<std::string>{".*"});
   if (cfg_.node == DemoNode::Sim && cfg_.lockstep) {
-    gate_ = std::make_unique<runtime::LockstepGate>(*lcm_, sc_.channels, runtime::cell_lockstep_peers(sc_.channels),
+    gate_ = std::make_unique<runtime::LockstepGate>(*lcm_, auth_, sc_.channels, runtime::cell_lockstep_peers(sc_.channels),
                                                     cfg_.lockstep_timeout_s);
     say("lockstep: waiting for vgrip tracker and vgrip planner run, started with --lockstep ...");
     if (!gate_->wait_for_peers(60, cfg_.should_stop)) throw std::runtime_error("lockstep: the tracker or planner is not there");
@@ -236,12 +236,12 @@ void ConveyorRun::set_up_buses_and_nodes() {
 }
 
 void ConveyorRun::set_up_outputs() {
-  in_img_ = std::make_unique<runtime::Inbox<stereo_image_t>>(buses_->tracker(), sc_.channels.stereo(), rec_health_, rec_clock_,
+  in_img_ = std::make_unique<runtime::Inbox<stereo_image_t>>(buses_->tracker(), auth_, sc_.channels.stereo(), rec_health_, rec_clock_,
                                                              [this](const stereo_image_t& m) {
                                                                last_images_ = m;
                                                                have_images_ = true;
                                                              });
-  in_feat_ = std::make_unique<runtime::Inbox<features_t>>(*lcm_, sc_.channels.features(), rec_health_, rec_clock_,
+  in_feat_ = std::make_unique<runtime::Inbox<features_t>>(*lcm_, auth_, sc_.channels.features(), rec_health_, rec_clock_,
                                                           [this](const features_t& m) { last_features_ = m; });
   // Ground truth next to the run, at the arm status rate: the flange and every part, long format.
   if (write_) truth_ = std::make_unique<TruthLog>(file("truth.csv"));

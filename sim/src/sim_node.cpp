@@ -32,9 +32,10 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
     for (int i = 0; i < cfg.parts; ++i) place_in_station(i);
   else if (cfg.spawn_period_s <= 0)
     for (int i = 0; i < cfg.parts; ++i) spawn(i, cfg.spawn_along_m + i * cfg.part_spacing);
-  commands_ = std::make_unique<runtime::Inbox<arm_command_t>>(lcm, cfg.channels.arm_command(), health_, clock_,
-                                                            [this](const arm_command_t& m) { on_command(m); },
-                                                            runtime::InboxConfig{},
+  runtime::InboxConfig ic;
+  ic.order = runtime::OrderConfig::strict();
+  commands_ = std::make_unique<runtime::Inbox<arm_command_t>>(lcm, cfg.auth, cfg.channels.arm_command(), health_, clock_,
+                                                            [this](const arm_command_t& m) { on_command(m); }, ic,
                                                             runtime::command_guard(cfg.command_guard, [this] { return utime(); }));
 }
 
@@ -120,14 +121,14 @@ void SimNode::step() {
     if (g.part >= 0) g.X_RW = world_.part_pose(g.part);
     closes_.push_back(g);
   }
-  clock_.observe(utime());
+  clock_.advance(utime());
   const auto every = [&](double hz) {
     const long n = std::max(1L, std::lround(1.0 / (hz * cfg_.world.dt)));
     return steps_ % n == 0;
   };
   if (every(cfg_.status_hz)) publish_status();
   if (every(cfg_.camera_hz)) publish_images();
-  if (every(1.0)) msgs::publish(lcm_, cfg_.channels.health(), health_.to_lcm(utime(), health_seq_++));
+  if (every(1.0)) msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(utime(), health_seq_++));
 }
 
 void SimNode::publish_status() {
@@ -142,7 +143,7 @@ void SimNode::publish_status() {
   m.holding_part = world_.held_part() >= 0;
   m.mode = msgs::to_lcm_mode(ctl_.status().mode);
   m.command_seq = last_command_seq_;
-  msgs::publish(lcm_, cfg_.channels.arm_status(), m);
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.arm_status(), m);
 }
 
 void SimNode::publish_images() {
@@ -156,7 +157,7 @@ void SimNode::publish_images() {
   msgs::to_lcm(X_RF, m.X_RF);
   m.c1 = msgs::to_lcm(a, m.utime, m.seq);
   m.c2 = msgs::to_lcm(b, m.utime, m.seq);
-  msgs::publish(lcm_, cfg_.channels.stereo(), m);
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.stereo(), m);
   sim_truth_t t{};
   t.utime = m.utime;
   t.seq = m.seq;
@@ -173,7 +174,7 @@ void SimNode::publish_images() {
     t.contact_depth_m.push_back(c.depth_m);
   }
   t.num_contacts = static_cast<int>(t.contact_with.size());
-  msgs::publish(lcm_, cfg_.channels.sim_truth(), t);
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.sim_truth(), t);
 }
 
 bool step_in_lockstep(SimNode& sim, runtime::LockstepGate& gate, const std::function<bool()>& stop) {

@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <memory>
 
-#include "command_key_args.hpp"
+#include "bus_key_args.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
 #include "vgrip/demo/conveyor_demo.hpp"
@@ -16,7 +16,7 @@ struct DemoArgs {
   demo::ConveyorDemoConfig cfg;
   std::string method = "15a", node = "all";
   bool no_predict = false, no_video = false;
-  CommandKeyArgs key;
+  BusKeyArgs key;
   std::vector<std::string> faults, restarts;
 };
 
@@ -44,18 +44,23 @@ int run_demo(DemoArgs& a) {
   a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };
   a.cfg.node = a.node == "sim" ? demo::DemoNode::Sim : demo::DemoNode::All;
   catch_stop_signals();
+  BusKey key;
   if (a.cfg.node == demo::DemoNode::Sim) {
-    a.cfg.command_key = a.key.load("demo (simulator)");
-    a.cfg.insecure = !a.cfg.command_key;
+    key = a.key.load("demo (simulator)");
+    a.cfg.auth = key.auth;
   } else {
     if (a.key.insecure) throw std::invalid_argument("--insecure is for --node sim (one process signs with a fresh key of its own)");
-    if (!a.key.key_file.empty()) a.cfg.command_key = msgs::CommandKey::from_file(a.key.key_file);
+    if (!a.key.key_file.empty()) {
+      key = a.key.load("demo");
+      a.cfg.auth = key.auth;
+    }
   }
   for (const std::string& f : a.faults) a.cfg.faults.push_back(msgs::parse_fault(f));
   for (const std::string& r : a.restarts) a.cfg.restarts.push_back(parse_restart(r));
-  auto warn = std::make_shared<InsecureWarning>("demo", a.cfg.insecure);
-  a.cfg.should_stop = [warn] {
+  auto warn = std::make_shared<InsecureWarning>("demo", a.cfg.auth && !a.cfg.auth->secure());
+  a.cfg.should_stop = [warn, key] {
     warn->tick();
+    key.poll();
     return stop_requested();
   };
   if (a.cfg.node != demo::DemoNode::All && a.cfg.lcm_url == "memq://")

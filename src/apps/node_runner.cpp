@@ -7,9 +7,9 @@
 #include <memory>
 #include <stdexcept>
 
-#include "command_key_args.hpp"
 #include "stop_signal.hpp"
 #include "vgrip/msgs/log_recorder.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "vgrip/runtime/lockstep.hpp"
 
 namespace vgrip::apps {
@@ -73,16 +73,17 @@ int live(const NodeRun& r, const std::function<std::function<std::string()>(lcm:
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + r.lcm_url + "'");
   const auto status = make(lcm);
   std::unique_ptr<runtime::LockstepAcker> acker;
-  if (r.lockstep) acker = std::make_unique<runtime::LockstepAcker>(lcm, r.channels, r.name, r.stepping_channel);
+  if (r.lockstep) acker = std::make_unique<runtime::LockstepAcker>(lcm, r.key.auth, r.channels, r.name, r.stepping_channel);
   std::fprintf(stderr, "%s running on %s%s\n", r.name.c_str(), r.lcm_url.empty() ? "LCM's default URL" : r.lcm_url.c_str(),
                r.lockstep ? ", answering the simulator's lockstep" : "");
   const auto t0 = Clock::now();
   double next = 5;
-  InsecureWarning warn(r.name, r.insecure);
+  InsecureWarning warn(r.name, !r.key.auth.secure());
   while (!stop_requested() && (r.duration <= 0 || since(t0) < r.duration)) {
     lcm.handleTimeout(50);
     if (acker) acker->idle();
     warn.tick();
+    r.key.poll();
     if (since(t0) >= next) {
       next += 5;
       std::fprintf(stderr, "%s: %s\n", r.name.c_str(), status().c_str());
@@ -99,6 +100,7 @@ void NodeArgs::add_to(CLI::App* c, const std::string& stepping_what) {
   c->add_option("--duration", duration, "wall seconds to run (default: until SIGTERM)");
   c->add_flag("--lockstep", lockstep, "answer each " + stepping_what + " on VGRIP_LOCKSTEP (for vgrip sim --lockstep)");
   c->add_option("--replay-out", replay_out, "with a file:// --lcm-url: the LCM log the replayed node's outputs go to");
+  key.add_to(c);
 }
 
 NodeRun NodeArgs::run(const std::string& name, const msgs::Channels& channels, const std::string& stepping_channel,
@@ -109,10 +111,16 @@ NodeRun NodeArgs::run(const std::string& name, const msgs::Channels& channels, c
   r.replay_out = replay_out;
   r.duration = duration;
   r.lockstep = lockstep;
+  r.key = key.load(name);
   r.channels = channels;
   r.stepping_channel = stepping_channel;
   r.outputs = std::move(outputs);
   return r;
+}
+
+std::string stalled_inputs(const runtime::Health& h) {
+  const std::string s = h.stalled(runtime::steady_now_us(), 1000000);
+  return s.empty() ? "" : " STALLED: " + s;
 }
 
 int run_node(const NodeRun& r, const std::function<std::function<std::string()>(lcm::LCM&)>& make) {

@@ -10,7 +10,6 @@
 
 #include "cell_files.hpp"
 #include "vgrip/calib/calib_file.hpp"
-#include "command_key_args.hpp"
 #include "envelope_args.hpp"
 #include "node_runner.hpp"
 #include "report_errors.hpp"
@@ -23,7 +22,6 @@ namespace vgrip::apps {
 namespace {
 struct PlannerArgs {
   NodeArgs node;
-  CommandKeyArgs key;
   EnvelopeArgs envelope;
   std::string taught, out, hand_eye, X_FC1, tool = "1 0 0 0 0 1 0 0 0 0 1 0.2 0 0 0 1";
   std::string method = "15a";
@@ -40,7 +38,9 @@ int run_teach(const PlannerArgs& a) {
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.node.lcm_url + "'");
   msgs::Channels ch;
   ch.prefix = a.node.prefix;
-  nodes::TeachRecorder rec(lcm, ch, X_FC1, parse16(a.tool, "--tool"), a.frames);
+  const BusKey key = a.node.key.load("planner teach");
+  InsecureWarning warn("planner teach", !key.auth.secure());
+  nodes::TeachRecorder rec(lcm, key.auth, ch, X_FC1, parse16(a.tool, "--tool"), a.frames);
   catch_stop_signals();
   std::atomic<int> enters{0};
   std::thread([&enters] {
@@ -55,6 +55,8 @@ int run_teach(const PlannerArgs& a) {
   std::fprintf(stderr, "planner teach: %s\n", prompts[0]);
   while (!stop_requested() && step < 4) {
     lcm.handleTimeout(50);
+    warn.tick();
+    key.poll();
     if (enters.load() > seen) {
       ++seen;
       if (!rec.has_status()) {
@@ -100,18 +102,16 @@ int run_planner(const PlannerArgs& a) {
   if (!lim.empty()) throw std::invalid_argument("place position: " + lim);
   cfg.taught = nodes::load_taught_cell(a.taught);
   cfg.envelope = a.envelope.apply(cfg.envelope);
-  // A replay moves no arm: without a key its commands are written unsigned.
-  if (!(a.node.replaying() && a.key.key_file.empty())) cfg.command_key = a.key.load("planner");
-  NodeRun r = a.node.run("planner", cfg.channels, cfg.channels.arm_status(),
-                         {cfg.channels.arm_command(), cfg.channels.grip_status(), cfg.channels.health()});
-  r.insecure = !cfg.command_key && !a.node.replaying();
+  const NodeRun r = a.node.run("planner", cfg.channels, cfg.channels.arm_status(),
+                               {cfg.channels.arm_command(), cfg.channels.grip_status(), cfg.channels.health()});
+  cfg.auth = r.key.auth;
   return run_node(r, [&](lcm::LCM& lcm) {
     auto node = std::make_shared<nodes::PlannerNode>(lcm, cfg);
     return [node] {
       const nodes::PlannerNode& n = *node;
       return std::string(nodes::to_string(n.phase())) + ": " + n.last_message() + " (grasps " + std::to_string(n.grasps().size()) +
              ", refused " + std::to_string(n.refused()) + ", watchdog holds " + std::to_string(n.watchdog_holds()) +
-             ", rejected " + std::to_string(n.health().rejected_count()) + ")";
+             ", rejected " + std::to_string(n.health().rejected_count()) + ")" + stalled_inputs(n.health());
     };
   });
 }
@@ -124,6 +124,7 @@ void add_planner_command(CLI::App& app, int& exit_code) {
   CLI::App* teach = p->add_subcommand("teach", "Record Look, Gb and Ga from a live cell (arm status and tracker) into a YAML file");
   teach->add_option("--lcm-url", a->node.lcm_url, "LCM URL (default: LCM's own, UDP multicast with ttl=0)");
   teach->add_option("--channel-prefix", a->node.prefix, "prefix of every channel");
+  a->node.key.add_to(teach);
   teach->add_option("--out", a->out, "taught cell YAML to write")->required();
   teach->add_option("--hand-eye", a->hand_eye, "calib.yaml from vgrip calibrate hand-eye (its X_FC1)");
   teach->add_option("--X-FC1", a->X_FC1, "camera 1 on the flange: 16 numbers, row-major, metres");
@@ -132,7 +133,6 @@ void add_planner_command(CLI::App& app, int& exit_code) {
   teach->callback([a, &exit_code] { exit_code = report_errors("planner teach", [&] { return run_teach(*a); }); });
   CLI::App* run = p->add_subcommand("run", "Run the planner with a taught cell");
   a->node.add_to(run, "arm status");
-  a->key.add_to(run);
   a->envelope.add_to(run);
   run->add_option("--taught", a->taught, "taught cell YAML (vgrip planner teach, or a demo's taught_cell.yaml)")->required();
   run->add_option("--method", a->method, "15a (exterior orientation) or 15b (relative orientation)")->check(CLI::IsMember({"15a", "15b"}));

@@ -1,7 +1,7 @@
 #include "sim_command.hpp"
 #include "cell_files.hpp"
 #include "vgrip/calib/calib_file.hpp"
-#include "command_key_args.hpp"
+#include "bus_key_args.hpp"
 #include "envelope_args.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
@@ -25,7 +25,7 @@ struct SimArgs {
   bool fast = false, lockstep = false;
   double lockstep_timeout = 5;
   sim::SimNodeConfig cfg;
-  CommandKeyArgs key;
+  BusKeyArgs key;
   EnvelopeArgs envelope;
   double command_window = 0.25;
   std::string placement = "belt";
@@ -58,20 +58,21 @@ int run_sim(const SimArgs& a) {
   }
   cfg.deviation_m = a.deviation_mm * 1e-3;
   cfg.deviation_rad = a.deviation_deg * M_PI / 180;
-  cfg.command_guard.key = a.key.load("sim");
+  const BusKey key = a.key.load("sim");
+  cfg.auth = key.auth;
   cfg.command_guard.window_s = a.command_window;
   cfg.envelope = a.envelope.apply(cfg.envelope);
   cfg.belt_profile = sim::BeltProfile::parse(a.belt_profile);
   std::unique_ptr<sim::TruthLog> truth;
   if (!a.truth_out.empty()) truth = std::make_unique<sim::TruthLog>(a.truth_out);
-  InsecureWarning warn("sim", !cfg.command_guard.key);
+  InsecureWarning warn("sim", !key.auth.secure());
   lcm::LCM lcm(a.lcm_url);
   if (!lcm.good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
   catch_stop_signals();
   sim::SimNode node(lcm, cfg);
   std::unique_ptr<runtime::LockstepGate> gate;
   if (a.lockstep) {
-    gate = std::make_unique<runtime::LockstepGate>(lcm, cfg.channels, runtime::cell_lockstep_peers(cfg.channels), a.lockstep_timeout);
+    gate = std::make_unique<runtime::LockstepGate>(lcm, cfg.auth, cfg.channels, runtime::cell_lockstep_peers(cfg.channels), a.lockstep_timeout);
     std::fprintf(stderr, "sim: lockstep: waiting for a tracker and a planner started with --lockstep ...\n");
     if (!gate->wait_for_peers(60, stop_requested)) throw std::runtime_error("lockstep: the tracker or planner is not there");
   }
@@ -79,6 +80,7 @@ int run_sim(const SimArgs& a) {
   long next_report = 1;
   while (!stop_requested() && node.time() < a.duration) {
     warn.tick();
+    key.poll();
     if (gate) {
       sim::step_in_lockstep(node, *gate, stop_requested);
     } else {

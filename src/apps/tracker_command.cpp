@@ -38,6 +38,7 @@ int run_tracker(const TrackerArgs& a) {
   cfg.detector.quad_decimate = a.quad_decimate;
   cfg.channels.prefix = a.node.prefix;
   const NodeRun r = a.node.run("tracker", cfg.channels, cfg.channels.stereo(), {cfg.channels.features(), cfg.channels.health()});
+  cfg.auth = r.key.auth;
   return run_node(r, [&](lcm::LCM& lcm) {
     auto node = std::make_shared<nodes::TrackerNode>(lcm, cfg);
     return [node] {

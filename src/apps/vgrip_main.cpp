@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "calibrate_command.hpp"
-#include "command_key_args.hpp"
+#include "bus_key_args.hpp"
 #include "demo_command.hpp"
 #include "frame_command.hpp"
 #include "planner_command.hpp"

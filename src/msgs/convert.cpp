@@ -1,5 +1,7 @@
 #include "vgrip/msgs/convert.hpp"
 
+#include <tuple>
+
 #include <algorithm>
 
 namespace vgrip::msgs {
@@ -65,7 +67,6 @@ arm_command_t to_lcm(const ArmCommand& c, std::int64_t utime, std::int64_t seq) 
   m.gripper = arm_command_t::GRIPPER_KEEP;
   m.features_seq = -1;
   m.features_utime = 0;
-  m.auth_size = 0;
   return m;
 }
 
@@ -87,13 +88,22 @@ std::string length_mismatch(const stereo_image_t& m) {
 }
 
 std::string length_mismatch(const arm_status_t&) { return ""; }
-std::string length_mismatch(const arm_command_t& m) { return mismatch("auth_size", m.auth_size, m.auth.size()); }
+std::string length_mismatch(const arm_command_t&) { return ""; }
 std::string length_mismatch(const features_t& m) { return mismatch("num_features", m.num_features, m.features.size()); }
 std::string length_mismatch(const grip_status_t&) { return ""; }
 
 std::string length_mismatch(const health_t& m) {
-  std::string e = mismatch("num_reasons", m.num_reasons, m.reasons.size());
-  return e.empty() ? mismatch("num_reasons (counts)", m.num_reasons, m.reason_counts.size()) : e;
+  for (const auto& [what, claimed, actual] :
+       {std::make_tuple("num_reasons", m.num_reasons, m.reasons.size()), std::make_tuple("num_reasons (counts)", m.num_reasons, m.reason_counts.size()),
+        std::make_tuple("num_drops (channels)", m.num_drops, m.drop_channel.size()), std::make_tuple("num_drops (reasons)", m.num_drops, m.drop_reason.size()),
+        std::make_tuple("num_drops (counts)", m.num_drops, m.drop_count.size()), std::make_tuple("num_inputs", m.num_inputs, m.input_channel.size()),
+        std::make_tuple("num_inputs (accepted)", m.num_inputs, m.input_accepted.size()),
+        std::make_tuple("num_inputs (resyncs)", m.num_inputs, m.input_resyncs.size()),
+        std::make_tuple("num_inputs (utimes)", m.num_inputs, m.input_last_utime.size())}) {
+    const std::string e = mismatch(what, claimed, actual);
+    if (!e.empty()) return e;
+  }
+  return "";
 }
 
 std::string length_mismatch(const sim_truth_t& m) {

@@ -20,7 +20,10 @@ const char* to_string(Reject r) {
     case Reject::Invalid: return "invalid";
     case Reject::Duplicate: return "duplicate";
     case Reject::OutOfOrder: return "out_of_order";
+    case Reject::Held: return "held";
     case Reject::Stale: return "stale";
+    case Reject::Unsigned: return "unsigned";
+    case Reject::UnknownKey: return "unknown_key";
     case Reject::Unauthenticated: return "unauthenticated";
     case Reject::Handler: return "handler_error";
   }
@@ -169,7 +172,6 @@ Reject check_wire<arm_command_t>(const void* buf, int len, const WireLimits& lim
   Walker w(buf, len, lim);
   w.fingerprint(arm_command_t::getHash());
   w.skip(2 * kI64 + 2 * kI8 + (16 + 6 + 3 + 6) * kD + kI8 + 2 * kI64 + kD);
-  w.skip(w.length(lim.max_auth));
   return w.finish();
 }
 
@@ -203,6 +205,12 @@ Reject check_wire<health_t>(const void* buf, int len, const WireLimits& lim) {
   const int n = w.length(lim.max_reasons);
   for (int i = 0; i < n && w.ok(); ++i) w.string();
   w.skip(n * kI64);
+  const int d = w.length(lim.max_reasons);
+  for (int i = 0; i < 2 * d && w.ok(); ++i) w.string();
+  w.skip(d * kI64);
+  const int in = w.length(lim.max_reasons);
+  for (int i = 0; i < in && w.ok(); ++i) w.string();
+  w.skip(3 * in * kI64);
   w.string();
   return w.finish();
 }

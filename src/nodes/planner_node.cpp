@@ -105,12 +105,11 @@ PlannerNode::PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg)
   if (cfg.taught.point_ids.size() != cfg.taught.p_C1.size())
     throw std::invalid_argument("planner: taught point ids and points differ in number");
   for (int id : cfg.taught.point_ids) points_.emplace(id, PointFilter(cfg.point_filter));
-  runtime::InboxConfig ic;
-  ic.accept_restarts = true;  // a tracker or arm driver that restarts is taken back
-  features_in_ = std::make_unique<runtime::Inbox<features_t>>(lcm, cfg.channels.features(), health_, clock_,
-                                                     [this](const features_t& m) { on_features(m); }, ic);
-  status_in_ = std::make_unique<runtime::Inbox<arm_status_t>>(lcm, cfg.channels.arm_status(), health_, clock_,
-                                                     [this](const arm_status_t& m) { on_status(m); }, ic);
+  // A tracker or arm driver that restarts is taken back once its stream has been older for a while.
+  features_in_ = std::make_unique<runtime::Inbox<features_t>>(lcm, cfg.auth, cfg.channels.features(), health_, clock_,
+                                                     [this](const features_t& m) { on_features(m); }, cfg.inbox);
+  status_in_ = std::make_unique<runtime::Inbox<arm_status_t>>(lcm, cfg.auth, cfg.channels.arm_status(), health_, clock_,
+                                                     [this](const arm_status_t& m) { on_status(m); }, cfg.inbox);
 }
 
 void PlannerNode::on_features(const features_t& m) {
@@ -176,13 +175,12 @@ void PlannerNode::send(ArmCommand c, std::int8_t gripper) {
     c.mode = ArmMode::Stop;
     gripper = arm_command_t::GRIPPER_KEEP;
   }
-  arm_command_t m = msgs::to_lcm(c, clock_.now_utime, cmd_seq_++);
+  arm_command_t m = msgs::to_lcm(c, clock_.now(), cmd_seq_++);
   m.gripper = gripper;
   m.features_seq = meas_seq_;
   m.features_utime = have_meas_ ? meas_utime_ : 0;
   m.horizon_s = last_horizon_;
-  if (cfg_.command_key) msgs::sign(m, *cfg_.command_key);
-  msgs::publish(lcm_, cfg_.channels.arm_command(), m);
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.arm_command(), m);
   if (c.mode != ArmMode::Track) sent_seq_ = m.seq;
   // A one-shot command (PTP, STOP, HOLD) is sent again until the arm reports it; a streamed TRACK
   // command is followed by the next one anyway, and supersedes any one-shot before it.
@@ -217,9 +215,8 @@ void PlannerNode::resend_unacked(const arm_status_t& m) {
   if (since_us(m.utime, unacked_sent_utime_) < cfg_.resend_us) return;
   // The same seq (the arm drops it as a duplicate if the first one did arrive), stamped and signed anew.
   arm_command_t again = *unacked_;
-  again.utime = clock_.now_utime;
-  if (cfg_.command_key) msgs::sign(again, *cfg_.command_key);
-  msgs::publish(lcm_, cfg_.channels.arm_command(), again);
+  again.utime = clock_.now();
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.arm_command(), again);
   unacked_sent_utime_ = m.utime;
   ++resent_;
 }
@@ -238,7 +235,7 @@ bool PlannerNode::ptp_done(const arm_status_t& m, const Joints& target) const {
 void PlannerNode::enter(State s, const std::string& why) {
   state_ = s;
   if (!why.empty()) message_ = why;
-  state_utime_ = clock_.now_utime;
+  state_utime_ = clock_.now();
 }
 
 void PlannerNode::start_part() {
@@ -246,7 +243,7 @@ void PlannerNode::start_part() {
   // nearest symmetric one), taken up gradually so the cameras stay on the part.
   phi_ = phi_goal_ = 0;
   turn_utime_.reset();
-  track_start_utime_ = clock_.now_utime;
+  track_start_utime_ = clock_.now();
   settled_ = 0;
 }
 
@@ -259,10 +256,12 @@ void PlannerNode::forget_part() {
 }
 
 void PlannerNode::on_status(const arm_status_t& m) {
+  // Command seq from the arm's clock at start: a restarted planner's commands stay newer than its last
+  // ones, so the arm, which takes only increasing seq, accepts them (and never a replay); runtime/
+  // command_guard.hpp. An arm status older than the last one means the arm side restarted (its stream
+  // was re-synchronised): its clock began again, and so do the commands' seq.
+  if (cmd_seq_ == 0 || m.utime < last_status_utime_) cmd_seq_ = std::max<std::int64_t>(1, m.utime);
   last_status_utime_ = m.utime;
-  // Command seq from the message clock at start: a restarted planner's commands stay newer than its
-  // last ones, so the arm, which takes only increasing seq, accepts them (and never a replay).
-  if (cmd_seq_ == 0) cmd_seq_ = std::max<std::int64_t>(1, m.utime);
   resend_unacked(m);
   switch (state_) {
     case State::LookStart: look_start(m); break;
@@ -279,7 +278,7 @@ void PlannerNode::on_status(const arm_status_t& m) {
     case State::Hold: hold(m); break;
   }
   if (last_health_utime_ == INT64_MIN || since_us(m.utime, last_health_utime_) >= cfg_.health_period_us) {
-    msgs::publish(lcm_, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
+    msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
     last_health_utime_ = m.utime;
   }
   if (last_grip_status_utime_ == INT64_MIN || since_us(m.utime, last_grip_status_utime_) >= cfg_.grip_status_period_us) {
@@ -450,7 +449,7 @@ void PlannerNode::publish_status(const arm_status_t& m, double t) {
   g.features_seq = meas_seq_;
   g.horizon_s = last_horizon_;
   g.message = message_;
-  msgs::publish(lcm_, cfg_.channels.grip_status(), g);
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.grip_status(), g);
 }
 
 }  // namespace vgrip::nodes

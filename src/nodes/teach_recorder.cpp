@@ -4,19 +4,17 @@
 
 namespace vgrip::nodes {
 
-TeachRecorder::TeachRecorder(lcm::LCM& lcm, const msgs::Channels& ch, const Transform& X_FC1, const Transform& X_FG,
-                             int frames)
+TeachRecorder::TeachRecorder(lcm::LCM& lcm, const msgs::BusAuth& auth, const msgs::Channels& ch, const Transform& X_FC1,
+                             const Transform& X_FG, int frames)
     : frames_(std::max(1, frames)) {
   cell_.X_FC1 = X_FC1;
   cell_.X_FG = X_FG;
-  runtime::InboxConfig ic;
-  ic.accept_restarts = true;
-  features_in_ = std::make_unique<runtime::Inbox<features_t>>(lcm, ch.features(), health_, clock_,
-                                                     [this](const features_t& m) { on_features(m); }, ic);
-  status_in_ = std::make_unique<runtime::Inbox<arm_status_t>>(lcm, ch.arm_status(), health_, clock_, [this](const arm_status_t& m) {
+  features_in_ = std::make_unique<runtime::Inbox<features_t>>(lcm, auth, ch.features(), health_, clock_,
+                                                     [this](const features_t& m) { on_features(m); });
+  status_in_ = std::make_unique<runtime::Inbox<arm_status_t>>(lcm, auth, ch.arm_status(), health_, clock_, [this](const arm_status_t& m) {
     status_ = m;
     have_status_ = true;
-  }, ic);
+  });
 }
 
 void TeachRecorder::mark_look() {

@@ -17,9 +17,8 @@ TrackerNode::TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg)
       monitor_(cfg.epipolar) {
   runtime::InboxConfig ic;
   ic.max_age_us = cfg.max_image_age_us;
-  ic.accept_restarts = true;  // a camera driver that restarts is taken back
   if (cfg.model_tracking) model_ = std::make_unique<ModelTracker>(cfg.rig, cfg.part.size, cfg.model);
-  images_ = std::make_unique<runtime::Inbox<stereo_image_t>>(lcm, cfg.channels.stereo(), health_, clock_,
+  images_ = std::make_unique<runtime::Inbox<stereo_image_t>>(lcm, cfg.auth, cfg.channels.stereo(), health_, clock_,
                                                     [this](const stereo_image_t& m) { on_images(m); }, ic);
 }
 
@@ -55,9 +54,9 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   if (!from_model && model_ && model_->tracking()) model_->stop();  // the tags are back (or the part is gone)
   features_t f = features_message(m, r, from_model, model_quality);
   f.processing_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  msgs::publish(lcm_, cfg_.channels.features(), f);
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), f);
   if (last_health_utime_ == INT64_MIN || m.utime - last_health_utime_ >= 1000000) {
-    msgs::publish(lcm_, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
+    msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
     last_health_utime_ = m.utime;
   }
 }

@@ -12,4 +12,8 @@ void run_guarded(Health& health, const std::string& channel, const std::function
   }
 }
 
+std::int64_t steady_now_us() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
 }  // namespace vgrip::runtime

@@ -12,9 +12,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 // Every vgrip message begins with its 8-byte fingerprint, then utime and seq (big-endian int64).
-bool read_header(const lcm_recv_buf_t* b, std::int64_t& utime, std::int64_t& seq) {
-  if (b->data_size < 24) return false;
-  const auto* p = static_cast<const std::uint8_t*>(b->data);
+bool read_header(const void* data, int size, std::int64_t& utime, std::int64_t& seq) {
+  if (size < 24) return false;
+  const auto* p = static_cast<const std::uint8_t*>(data);
   const auto be64 = [&](int at) {
     std::uint64_t v = 0;
     for (int i = 0; i < 8; ++i) v = (v << 8) | p[at + i];
@@ -26,8 +26,9 @@ bool read_header(const lcm_recv_buf_t* b, std::int64_t& utime, std::int64_t& seq
 }
 }  // namespace
 
-LockstepAcker::LockstepAcker(lcm::LCM& lcm, const msgs::Channels& channels, std::string node, std::string stepping_channel)
-    : lcm_(lcm), ack_channel_(channels.lockstep()), node_(std::move(node)), stepping_(std::move(stepping_channel)) {
+LockstepAcker::LockstepAcker(lcm::LCM& lcm, const msgs::BusAuth& auth, const msgs::Channels& channels, std::string node,
+                             std::string stepping_channel)
+    : lcm_(lcm), auth_(auth), ack_channel_(channels.lockstep()), node_(std::move(node)), stepping_(std::move(stepping_channel)) {
   sub_ = lcm_subscribe(lcm_.getUnderlyingLCM(), stepping_.c_str(), &LockstepAcker::on_c_message, this);
 }
 
@@ -36,8 +37,12 @@ LockstepAcker::~LockstepAcker() {
 }
 
 void LockstepAcker::on_c_message(const lcm_recv_buf_t* rbuf, const char*, void* self) {
+  auto* a = static_cast<LockstepAcker*>(self);
   std::int64_t utime = 0, seq = 0;
-  if (read_header(rbuf, utime, seq)) static_cast<LockstepAcker*>(self)->ack(utime, seq);
+  int n = 0;
+  std::string detail;
+  if (a->auth_.open(a->stepping_, rbuf->data, static_cast<int>(rbuf->data_size), &n, &detail) != msgs::Reject::None) return;
+  if (read_header(rbuf->data, n, utime, seq)) a->ack(utime, seq);
 }
 
 void LockstepAcker::ack(std::int64_t utime, std::int64_t acked_seq) {
@@ -47,7 +52,7 @@ void LockstepAcker::ack(std::int64_t utime, std::int64_t acked_seq) {
   a.node = node_;
   a.channel = stepping_;
   a.acked_seq = acked_seq;
-  msgs::publish(lcm_, ack_channel_, a);
+  msgs::publish(lcm_, auth_, ack_channel_, a);
   if (acked_seq >= 0) ++answered_;
 }
 
@@ -61,8 +66,9 @@ std::vector<LockstepPeer> cell_lockstep_peers(const msgs::Channels& channels) {
   return {{"tracker", channels.stereo()}, {"planner", channels.arm_status()}};
 }
 
-LockstepGate::LockstepGate(lcm::LCM& lcm, const msgs::Channels& channels, std::vector<LockstepPeer> peers, double timeout_s)
-    : lcm_(lcm), channel_(channels.lockstep()), peers_(std::move(peers)), timeout_s_(timeout_s) {
+LockstepGate::LockstepGate(lcm::LCM& lcm, const msgs::BusAuth& auth, const msgs::Channels& channels,
+                           std::vector<LockstepPeer> peers, double timeout_s)
+    : lcm_(lcm), auth_(auth), channel_(channels.lockstep()), peers_(std::move(peers)), timeout_s_(timeout_s) {
   sub_ = lcm_subscribe(lcm_.getUnderlyingLCM(), channel_.c_str(), &LockstepGate::on_c_message, this);
 }
 
@@ -75,7 +81,10 @@ void LockstepGate::on_c_message(const lcm_recv_buf_t* rbuf, const char*, void* s
   g->health_.received();
   step_ack_t a;
   std::string detail;
-  const msgs::Reject r = msgs::decode(rbuf->data, static_cast<int>(rbuf->data_size), a, msgs::WireLimits{}, &detail);
+  int n = 0;
+  msgs::Reject r = g->auth_.open(g->channel_, rbuf->data, static_cast<int>(rbuf->data_size), &n, &detail);
+  if (r != msgs::Reject::None) return g->health_.reject(r, g->channel_, detail);
+  r = msgs::decode(rbuf->data, n, a, msgs::WireLimits{}, &detail);
   if (r != msgs::Reject::None) return g->health_.reject(r, g->channel_, detail);
   auto [it, fresh] = g->answered_.try_emplace({a.node, a.channel}, a.acked_seq);
   if (!fresh) it->second = std::max(it->second, a.acked_seq);

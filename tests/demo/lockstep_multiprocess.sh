@@ -18,7 +18,7 @@ cell=(--parts 1 --speed 0.25 --seed 5 --no-video)
 "$vgrip" demo conveyor "${cell[@]}" --out "$work/ref" > "$work/ref.log" 2>&1 || fail "the one-process run"
 "$vgrip" keygen "$work/cell.key" > /dev/null
 lcm-logger --lcm-url="$url" --quiet "$work/wire.lcmlog" > "$work/logger.log" 2>&1 & logger=$!
-"$vgrip" tracker --config "$work/ref/tracker.yaml" --lcm-url "$url" --lockstep > "$work/tracker.log" 2>&1 & tracker=$!
+"$vgrip" tracker --config "$work/ref/tracker.yaml" --lcm-url "$url" --lockstep --key-file "$work/cell.key" > "$work/tracker.log" 2>&1 & tracker=$!
 "$vgrip" planner run --config "$work/ref/planner.yaml" --lcm-url "$url" --lockstep --key-file "$work/cell.key" > "$work/planner.log" 2>&1 & planner=$!
 "$vgrip" demo conveyor "${cell[@]}" --out "$work/steps" --node sim --lockstep --lcm-url "$url" --key-file "$work/cell.key" > "$work/sim.log" 2>&1 \
   || fail "the simulator process"
@@ -34,8 +34,8 @@ rows=$(wc -l < "$work/steps/truth.csv")
 [ "$rows" -gt 2000 ] || fail "the lockstep run's truth has only $rows rows"
 head -n "$rows" "$work/ref/truth.csv" | cmp - "$work/steps/truth.csv" || fail "the runs differ"
 echo "truth.csv: $rows rows ($(tail -1 "$work/steps/truth.csv" | cut -d, -f1) s), identical"
-"$vgrip" tracker --config "$work/ref/tracker.yaml" --lcm-url "file://$work/wire.lcmlog" --replay-out "$work/tracker.lcmlog"
-"$vgrip" planner run --config "$work/ref/planner.yaml" --lcm-url "file://$work/wire.lcmlog" --replay-out "$work/planner.lcmlog"
+"$vgrip" tracker --config "$work/ref/tracker.yaml" --lcm-url "file://$work/wire.lcmlog" --replay-out "$work/tracker.lcmlog" --key-file "$work/cell.key"
+"$vgrip" planner run --config "$work/ref/planner.yaml" --lcm-url "file://$work/wire.lcmlog" --replay-out "$work/planner.lcmlog" --key-file "$work/cell.key"
 "$log_diff" "$work/wire.lcmlog" "$work/tracker.lcmlog" VGRIP_FEATURES || fail "the tracker replayed from lcm-logger's log differs"
 "$log_diff" "$work/wire.lcmlog" "$work/planner.lcmlog" VGRIP_ARM_COMMAND || fail "the planner replayed from lcm-logger's log differs"
 echo PASS

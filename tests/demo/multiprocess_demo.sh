@@ -20,7 +20,7 @@ fi
 cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$sim_url")
 
 "$vgrip" keygen "$work/cell.key" > /dev/null
-"$vgrip" tracker --lcm-url "$url" > "$work/tracker.log" 2>&1 & tracker=$!
+"$vgrip" tracker --lcm-url "$url" --key-file "$work/cell.key" > "$work/tracker.log" 2>&1 & tracker=$!
 # The simulator process teaches the cell first and writes taught_cell.yaml; the plant-side planner
 # command then runs with that file (its place position: A1 swung away from the belt).
 "$vgrip" demo conveyor "${cell[@]}" --node sim --no-video --out "$work/out" --key-file "$work/cell.key" > "$work/sim.log" 2>&1 & sim=$!

@@ -1,6 +1,6 @@
 // Test helper: do two LCM logs hold the same messages, in the same order, on the given channels?
-// features_t are compared without processing_ms (a wall-clock time), arm_command_t without their
-// authentication tag (the demo signs with a fresh key per run; a replay writes them unsigned). Exit 0 when they do, 1 with the
+// Messages are compared without their seal (the demo signs with a fresh key per run; a replay writes
+// them unsigned), features_t without processing_ms (a wall-clock time). Exit 0 when they do, 1 with the
 // first difference when not, 2 on bad arguments.
 // Usage: log_diff A.log B.log CHANNEL [CHANNEL ...]
 #include <lcm/lcm-cpp.hpp>
@@ -17,16 +17,11 @@ namespace {
 using Bytes = std::vector<std::uint8_t>;
 
 Bytes comparable(const std::uint8_t* data, int len) {
+  if (vgrip::msgs::has_seal(data, len)) len -= vgrip::msgs::kSealBytes;
   vgrip::features_t f;
   if (vgrip::msgs::decode(data, len, f, vgrip::msgs::WireLimits{}) == vgrip::msgs::Reject::None) {
     f.processing_ms = 0;
     return vgrip::msgs::encode(f);
-  }
-  vgrip::arm_command_t c;
-  if (vgrip::msgs::decode(data, len, c, vgrip::msgs::WireLimits{}) == vgrip::msgs::Reject::None) {
-    c.auth_size = 0;
-    c.auth.clear();
-    return vgrip::msgs::encode(c);
   }
   return Bytes(data, data + len);
 }

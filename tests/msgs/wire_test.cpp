@@ -162,8 +162,9 @@ TEST_CASE("encode refuses messages whose length fields disagree with their vecto
   f.num_features = 4;  // LCM 1.3 would read past the vector and overflow the heap
   CHECK_THROWS_WITH(encode(f), Catch::Contains("num_features"));
   arm_command_t c = arm_command();
-  c.auth_size = 64;
-  CHECK_THROWS_AS(encode(c), std::invalid_argument);
+  health_t h = health();
+  h.num_inputs = 3;
+  CHECK_THROWS_WITH(encode(h), Catch::Contains("num_inputs"));
   sim_truth_t t = sim_truth();
   t.X_RW[1].resize(15);
   CHECK_THROWS_AS(encode(t), std::invalid_argument);

@@ -77,6 +77,7 @@ struct Cell {
     pc.method = method;
     pc.q_place = taught.q_look;
     pc.q_place[0] -= 1.2;
+    pc.auth = msgs::BusAuth({msgs::CellKey(std::vector<std::uint8_t>(32, 0x31))});  // a signed cell, as in a plant
     return pc;
   }
 };
@@ -152,8 +153,10 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   };
   runtime::Health health("arm");
   runtime::MessageClock clock;
-  runtime::Inbox<arm_command_t> commands(lcm, pc.channels.arm_command(), health, clock,
-                                         [&](const arm_command_t& m) { arm.on_command(m); });
+  runtime::InboxConfig strict;  // as the arm side takes commands: never a lower seq
+  strict.order = runtime::OrderConfig::strict();
+  runtime::Inbox<arm_command_t> commands(lcm, pc.auth, pc.channels.arm_command(), health, clock,
+                                         [&](const arm_command_t& m) { arm.on_command(m); }, strict);
   const auto pump = [&] {
     while (lcm.handleTimeout(0) > 0) {
     }
@@ -188,11 +191,11 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
         }
       }
       f.num_features = static_cast<std::int32_t>(f.features.size());
-      msgs::publish(lcm, pc.channels.features(), f);
+      msgs::publish(lcm, pc.auth, pc.channels.features(), f);
       pump();
     }
     arm.answering_utime = utime;
-    msgs::publish(lcm, pc.channels.arm_status(), arm.status(utime, status_seq++));
+    msgs::publish(lcm, pc.auth, pc.channels.arm_status(), arm.status(utime, status_seq++));
     pump();
     if (planner.state() != run.states.back()) run.states.push_back(planner.state());
   }
@@ -200,6 +203,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   run.refused = planner.refused();
   run.holds = planner.watchdog_holds();
   CHECK(planner.health().rejected_count() == 0);
+  CHECK(health.rejected_count() == 0);  // every command the arm got was authentic and in order
   return run;
 }
 

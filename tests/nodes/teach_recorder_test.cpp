@@ -45,7 +45,8 @@ TEST_CASE("teach recorder: Look from arm status and the mean of the tracker's fr
   const msgs::Channels ch;
   const Transform X_FC1 = make_transform(rotation_from_euler_zyx({M_PI / 2, 0, 0}), Vec3(0, -0.11, 0.12));
   const Transform X_FG = make_transform(Mat3::Identity(), Vec3(0, 0, 0.2));
-  TeachRecorder rec(lcm, ch, X_FC1, X_FG, 4);
+  const msgs::BusAuth auth({msgs::CellKey::random()});
+  TeachRecorder rec(lcm, auth, ch, X_FC1, X_FG, 4);
   const auto pump = [&] {
     while (lcm.handleTimeout(0) > 0) {
     }
@@ -54,22 +55,27 @@ TEST_CASE("teach recorder: Look from arm status and the mean of the tracker's fr
   CHECK_THAT(rec.error(), Catch::Contains("arm status"));
   CHECK_FALSE(rec.cell());
   const Transform X_RF_look = make_transform(rotation_from_euler_zyx({0.2, 0, M_PI}), Vec3(1.1, -0.5, 1.1));
-  msgs::publish(lcm, ch.arm_status(), status(1, X_RF_look));
+  msgs::publish(lcm, auth, ch.arm_status(), status(0, X_RF_look));  // begins the stream (held)
+  msgs::publish(lcm, msgs::BusAuth::insecure(), ch.arm_status(), status(1, X_RF_look * X_FG));  // unsigned: dropped
+  pump();
+  CHECK_FALSE(rec.has_status());
+  msgs::publish(lcm, auth, ch.arm_status(), status(1, X_RF_look));
   pump();
   REQUIRE(rec.has_status());
   rec.mark_look();
   // Four frames around a true pose, +-1 mm and +-0.01 rad: their mean is the truth.
   const Transform X_C1W = make_transform(rotation_from_euler_zyx({0.3, 0, M_PI}), Vec3(0.01, 0.02, 0.45));
+  msgs::publish(lcm, auth, ch.features(), features(0, X_C1W, Vec3(0.02, 0.02, 0.45)));  // begins the stream (held)
   for (int k = 0; k < 4; ++k) {
     const double s = k % 2 ? 1 : -1;
     const Transform X = X_C1W * make_transform(rotation_exp(Vec3(0, 0, 0.01 * s)), Vec3(0.001 * s, 0, 0));
-    msgs::publish(lcm, ch.features(), features(k, X, Vec3(0.02, 0.02, 0.45 + 0.001 * s)));
+    msgs::publish(lcm, auth, ch.features(), features(k + 1, X, Vec3(0.02, 0.02, 0.45 + 0.001 * s)));
   }
   pump();
   CHECK(rec.look_done());
   CHECK_THAT(std::string(rec.cell() ? "" : rec.error()), Catch::Contains("Gb"));
   const Transform X_RF_gb = X_RF_look * make_transform(Mat3::Identity(), Vec3(0, 0, 0.05));
-  msgs::publish(lcm, ch.arm_status(), status(2, X_RF_gb));
+  msgs::publish(lcm, auth, ch.arm_status(), status(2, X_RF_gb));
   pump();
   rec.mark_gb();
   const Transform X_RGa = X_RF_gb * X_FG * make_transform(Mat3::Identity(), Vec3(0.11, 0, 0.3));

@@ -48,6 +48,13 @@ struct Cell {
     }
   }
 };
+
+// The test's own listener takes every features_t the tracker publishes, the first included.
+runtime::InboxConfig listener() {
+  runtime::InboxConfig c;
+  c.order.confirm_first = false;
+  return c;
+}
 }  // namespace
 
 TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and counted, and the next good one is measured", "[nodes]") {
@@ -56,17 +63,19 @@ TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and c
   runtime::Health h("test");
   runtime::MessageClock clock;
   std::vector<features_t> out;
-  runtime::Inbox<features_t> in(c.lcm, "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); });
+  runtime::Inbox<features_t> in(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); }, listener());
   const auto [a, b] = c.cams.render(c.X_RF, {{&c.part, c.X_RW}}, nullptr, c.rng);
+  // The camera's stream begins (its first pair is held until the next follows it).
+  msgs::publish(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", c.message(a, b, 0));
   // Half-size images (a camera in another mode): not the calibrated ones.
   GrayImage small(320, 240, 100);
-  msgs::publish(c.lcm, "VGRIP_STEREO", c.message(small, small, 1));
+  msgs::publish(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", c.message(small, small, 1));
   c.pump();
   CHECK(tracker.health().count(msgs::Reject::Invalid) == 1);
   // A NaN in the flange pose at exposure.
   stereo_image_t nan = c.message(a, b, 2);
   nan.X_RF[3] = std::nan("");
-  msgs::publish(c.lcm, "VGRIP_STEREO", nan);
+  msgs::publish(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", nan);
   c.pump();
   CHECK(tracker.health().count(msgs::Reject::NotFinite) == 1);
   // A frame cut short in transit.
@@ -75,7 +84,7 @@ TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and c
   c.pump();
   CHECK(tracker.health().count(msgs::Reject::Truncated) == 1);
   CHECK(out.empty());  // nothing published for any of them
-  msgs::publish(c.lcm, "VGRIP_STEREO", c.message(a, b, 4));
+  msgs::publish(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", c.message(a, b, 4));
   c.pump();
   REQUIRE(out.size() == 1);
   CHECK(out[0].has_pose);
@@ -90,12 +99,13 @@ TEST_CASE("tracker node: random textures, half-covered tags and tags of another 
   runtime::Health h("test");
   runtime::MessageClock clock;
   std::vector<features_t> out;
-  runtime::Inbox<features_t> in(c.lcm, "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); });
+  runtime::Inbox<features_t> in(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_FEATURES", h, clock, [&](const features_t& f) { out.push_back(f); }, listener());
   std::int64_t seq = 0;
   const auto send = [&](const GrayImage& a, const GrayImage& b) {
-    msgs::publish(c.lcm, "VGRIP_STEREO", c.message(a, b, seq++));
+    msgs::publish(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", c.message(a, b, seq++));
     c.pump();
   };
+  send(GrayImage(640, 480, 128), GrayImage(640, 480, 128));  // begins the stream (held)
   // Random textures: pixel noise, and random black-and-white blocks the size of tag bits.
   std::uniform_int_distribution<int> u(0, 255);
   for (int trial = 0; trial < 10; ++trial) {

@@ -1,6 +1,6 @@
-// A test peer for multi-process LCM tests: a source of features_t (with some junk packets), a relay
-// built on the guarded Inbox that republishes what it accepts and publishes its health, and a sink
-// that checks order and reports what arrived.
+// A test peer for multi-process LCM tests: a source of features_t (with some junk packets, unsigned),
+// a relay built on the guarded Inbox that republishes what it accepts and publishes its health, and a
+// sink that checks order and reports what arrived; with --key-file all of it sealed with the cell's key.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <csignal>
@@ -40,7 +40,7 @@ vgrip::features_t sample(std::int64_t seq) {
 
 int main(int argc, char** argv) {
   CLI::App app{"vgrip LCM test peer"};
-  std::string role, url, in = "PEER_IN", out = "PEER_OUT";
+  std::string role, url, in = "PEER_IN", out = "PEER_OUT", key_file;
   int count = 200, junk_every = 0;
   double rate = 200, timeout = 10;
   app.add_option("--role", role)->required()->check(CLI::IsMember({"source", "relay", "sink"}));
@@ -51,7 +51,10 @@ int main(int argc, char** argv) {
   app.add_option("--rate", rate);
   app.add_option("--junk-every", junk_every, "source: a malformed packet after every N messages");
   app.add_option("--timeout", timeout, "sink: seconds without traffic before giving up");
+  app.add_option("--key-file", key_file, "the cell's key: seal what is sent, take only what is sealed with it");
   CLI11_PARSE(app, argc, argv);
+  const vgrip::msgs::BusAuth auth = key_file.empty() ? vgrip::msgs::BusAuth::insecure()
+                                                     : vgrip::msgs::BusAuth({vgrip::msgs::CellKey::from_file(key_file)});
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
   lcm::LCM lcm(url);
@@ -64,7 +67,7 @@ int main(int argc, char** argv) {
     const auto period = std::chrono::microseconds(static_cast<long>(1e6 / rate));
     auto next = std::chrono::steady_clock::now();
     for (int i = 0; i < count && !g_stop; ++i) {
-      vgrip::msgs::publish(lcm, in, sample(i));
+      vgrip::msgs::publish(lcm, auth, in, sample(i));
       if (junk_every > 0 && i % junk_every == junk_every - 1) {
         std::vector<std::uint8_t> junk = vgrip::msgs::encode(sample(i));
         junk[8 + 24] = 0x7f;  // num_features now claims about 2^31 features: hostile
@@ -79,19 +82,19 @@ int main(int argc, char** argv) {
   vgrip::runtime::Health health(role);
   vgrip::runtime::MessageClock clock;
   if (role == "relay") {
-    vgrip::runtime::Inbox<vgrip::features_t> inbox(lcm, in, health, clock,
-                                                 [&](const vgrip::features_t& m) { vgrip::msgs::publish(lcm, out, m); });
+    vgrip::runtime::Inbox<vgrip::features_t> inbox(lcm, auth, in, health, clock,
+                                                 [&](const vgrip::features_t& m) { vgrip::msgs::publish(lcm, auth, out, m); });
     std::int64_t last_health = wall_us(), hseq = 0;
     std::printf("relay ready\n");  // subscribed: the test may start the stream
     std::fflush(stdout);
     while (!g_stop) {
       lcm.handleTimeout(50);
       if (wall_us() - last_health > 200000) {  // health several times a second, so short tests see it
-        vgrip::msgs::publish(lcm, ch.health(), health.to_lcm(clock.now_utime, hseq++));
+        vgrip::msgs::publish(lcm, auth, ch.health(), health.to_lcm(clock.now(), hseq++));
         last_health = wall_us();
       }
     }
-    vgrip::msgs::publish(lcm, ch.health(), health.to_lcm(clock.now_utime, hseq++));
+    vgrip::msgs::publish(lcm, auth, ch.health(), health.to_lcm(clock.now(), hseq++));
     std::printf("relay accepted %lld rejected %lld\n", static_cast<long long>(inbox.accepted()),
                 static_cast<long long>(health.rejected_count()));
     return 0;
@@ -99,7 +102,7 @@ int main(int argc, char** argv) {
   // sink
   std::int64_t received = 0, last = -1, relay_rejected = 0, gaps = 0;
   bool ordered = true;
-  vgrip::runtime::Inbox<vgrip::features_t> inbox(lcm, out, health, clock, [&](const vgrip::features_t& m) {
+  vgrip::runtime::Inbox<vgrip::features_t> inbox(lcm, auth, out, health, clock, [&](const vgrip::features_t& m) {
     if (m.seq <= last) ordered = false;
     if (last >= 0 && m.seq != last + 1) ++gaps;
     last = m.seq;
@@ -107,7 +110,7 @@ int main(int argc, char** argv) {
   });
   vgrip::runtime::MessageClock hclock;
   vgrip::runtime::Health hhealth("sink-health");
-  vgrip::runtime::Inbox<vgrip::health_t> hin(lcm, ch.health(), hhealth, hclock, [&](const vgrip::health_t& h) {
+  vgrip::runtime::Inbox<vgrip::health_t> hin(lcm, auth, ch.health(), hhealth, hclock, [&](const vgrip::health_t& h) {
     if (h.node == "relay") relay_rejected = std::max<std::int64_t>(relay_rejected, h.rejected);
   });
   std::int64_t quiet_since = wall_us();

@@ -26,8 +26,8 @@ TEST_CASE("simulator and tracker nodes over memq: features of a part on the movi
   runtime::MessageClock clock;
   std::vector<features_t> feats;
   std::vector<sim_truth_t> truth;
-  runtime::Inbox<features_t> in_f(lcm, sc.channels.features(), h, clock, [&](const features_t& m) { feats.push_back(m); });
-  runtime::Inbox<sim_truth_t> in_t(lcm, sc.channels.sim_truth(), h, clock, [&](const sim_truth_t& m) { truth.push_back(m); });
+  runtime::Inbox<features_t> in_f(lcm, vgrip::msgs::BusAuth::insecure(), sc.channels.features(), h, clock, [&](const features_t& m) { feats.push_back(m); });
+  runtime::Inbox<sim_truth_t> in_t(lcm, vgrip::msgs::BusAuth::insecure(), sc.channels.sim_truth(), h, clock, [&](const sim_truth_t& m) { truth.push_back(m); });
   auto run = [&](double seconds) {
     for (double t = 0; t < seconds; t += sc.world.dt) {
       sim.step();
@@ -49,7 +49,7 @@ TEST_CASE("simulator and tracker nodes over memq: features of a part on the movi
   hold.mode = ArmMode::Ptp;
   hold.joint_target = true;
   hold.q = ik.q;
-  msgs::publish(lcm, sc.channels.arm_command(), msgs::to_lcm(hold, sim.utime(), 1));
+  msgs::publish(lcm, vgrip::msgs::BusAuth::insecure(), sc.channels.arm_command(), msgs::to_lcm(hold, sim.utime(), 1));
   feats.clear();
   truth.clear();
   run(1.0);
@@ -108,7 +108,7 @@ TEST_CASE("parts held tilted in a rack: still where their fixtures hold them, th
   runtime::Health h("test");
   runtime::MessageClock clock;
   std::vector<features_t> feats;
-  runtime::Inbox<features_t> in_f(lcm, sc.channels.features(), h, clock, [&](const features_t& m) { feats.push_back(m); });
+  runtime::Inbox<features_t> in_f(lcm, vgrip::msgs::BusAuth::insecure(), sc.channels.features(), h, clock, [&](const features_t& m) { feats.push_back(m); });
   // The middle part where the cameras' axes meet, 0.45 m below camera 1, looking down.
   Transform X_RC1 = Transform::Identity();
   X_RC1.linear() = rotation_from_euler_zyx({0.0, 0.0, M_PI});
@@ -121,7 +121,7 @@ TEST_CASE("parts held tilted in a rack: still where their fixtures hold them, th
   hold.mode = ArmMode::Ptp;
   hold.joint_target = true;
   hold.q = ik.q;
-  msgs::publish(lcm, sc.channels.arm_command(), msgs::to_lcm(hold, sim.utime(), 1));
+  msgs::publish(lcm, vgrip::msgs::BusAuth::insecure(), sc.channels.arm_command(), msgs::to_lcm(hold, sim.utime(), 1));
   for (double t = 0; t < 0.7; t += sc.world.dt) {
     sim.step();
     while (lcm.handleTimeout(0) > 0) {

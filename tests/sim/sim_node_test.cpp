@@ -22,8 +22,8 @@ TEST_CASE("the simulator node over memq: status, images, commands, refusals and 
   std::vector<arm_status_t> status;
   std::vector<std::int64_t> image_utimes;
   int image_w = 0;
-  runtime::Inbox<arm_status_t> in_status(lcm, ch.arm_status(), h, clock, [&](const arm_status_t& m) { status.push_back(m); });
-  runtime::Inbox<stereo_image_t> in_img(lcm, ch.stereo(), h, clock, [&](const stereo_image_t& m) {
+  runtime::Inbox<arm_status_t> in_status(lcm, vgrip::msgs::BusAuth::insecure(), ch.arm_status(), h, clock, [&](const arm_status_t& m) { status.push_back(m); });
+  runtime::Inbox<stereo_image_t> in_img(lcm, vgrip::msgs::BusAuth::insecure(), ch.stereo(), h, clock, [&](const stereo_image_t& m) {
     image_utimes.push_back(m.utime);
     image_w = m.c1.width;
   });
@@ -35,8 +35,8 @@ TEST_CASE("the simulator node over memq: status, images, commands, refusals and 
     }
   };
   run(0.2);
-  CHECK(status.size() == 50);        // 250 Hz
-  CHECK(image_utimes.size() == 6);   // 30 Hz (every 33 steps)
+  CHECK(status.size() == 49);        // 250 Hz (the first began the stream: held until the next followed it)
+  CHECK(image_utimes.size() == 5);   // 30 Hz (every 33 steps), the first likewise
   CHECK(image_w == 640);
   CHECK(status.back().utime == 200000);
   CHECK(h.rejected_count() == 0);
@@ -47,7 +47,7 @@ TEST_CASE("the simulator node over memq: status, images, commands, refusals and 
   ptp.X_RG = X_RF0 * cfg.world.X_FG;
   ptp.X_RG.translation() += Vec3(0, 0.2, -0.2);
   int64_t seq = 1;
-  REQUIRE(msgs::publish(lcm, ch.arm_command(), msgs::to_lcm(ptp, sim.utime(), seq++)) == 0);
+  REQUIRE(msgs::publish(lcm, vgrip::msgs::BusAuth::insecure(), ch.arm_command(), msgs::to_lcm(ptp, sim.utime(), seq++)) == 0);
   run(3.0);
   CHECK(status.back().command_seq == 1);
   const Transform X_RF1 = msgs::from_lcm(status.back().X_RF, "X_RF");
@@ -55,7 +55,7 @@ TEST_CASE("the simulator node over memq: status, images, commands, refusals and 
   // Out of reach: refused, counted, the arm holds where it is.
   ArmCommand far = ptp;
   far.X_RG.translation() = Vec3(4.0, 0, 1.0);
-  msgs::publish(lcm, ch.arm_command(), msgs::to_lcm(far, sim.utime(), seq++));
+  msgs::publish(lcm, vgrip::msgs::BusAuth::insecure(), ch.arm_command(), msgs::to_lcm(far, sim.utime(), seq++));
   run(0.5);
   CHECK(sim.health().count(msgs::Reject::Invalid) == 1);
   CHECK_THAT(sim.health().last_error(), Catch::Contains("out of reach"));
@@ -64,14 +64,14 @@ TEST_CASE("the simulator node over memq: status, images, commands, refusals and 
   std::vector<uint8_t> junk = msgs::encode(msgs::to_lcm(ptp, sim.utime(), seq));
   junk.resize(junk.size() / 2);
   lcm.publish(ch.arm_command(), junk.data(), static_cast<unsigned>(junk.size()));
-  msgs::publish(lcm, ch.arm_command(), msgs::to_lcm(ptp, sim.utime(), 1));  // an old seq again
+  msgs::publish(lcm, vgrip::msgs::BusAuth::insecure(), ch.arm_command(), msgs::to_lcm(ptp, sim.utime(), 1));  // an old seq again
   run(0.1);
   CHECK(sim.health().count(msgs::Reject::Truncated) == 1);
   CHECK(sim.health().count(msgs::Reject::OutOfOrder) == 1);
   // TRACK without fresh commands: the watchdog stops the arm.
   ArmCommand track = ptp;
   track.mode = ArmMode::Track;
-  msgs::publish(lcm, ch.arm_command(), msgs::to_lcm(track, sim.utime(), seq++));
+  msgs::publish(lcm, vgrip::msgs::BusAuth::insecure(), ch.arm_command(), msgs::to_lcm(track, sim.utime(), seq++));
   run(0.5);
   CHECK(sim.controller().status().mode == ArmMode::Hold);
   CHECK(sim.health().count(msgs::Reject::Stale) == 1);
@@ -80,17 +80,18 @@ TEST_CASE("the simulator node over memq: status, images, commands, refusals and 
 TEST_CASE("signed commands: forged, tampered, unsigned, replayed, reordered and stale ones change nothing", "[sim]") {
   lcm::LCM lcm("memq://");
   REQUIRE(lcm.good());
-  const msgs::CommandKey key(std::vector<std::uint8_t>(32, 0x5a)), wrong(std::vector<std::uint8_t>(32, 0xa5));
+  const msgs::BusAuth key({msgs::CellKey(std::vector<std::uint8_t>(32, 0x5a))}),
+      wrong({msgs::CellKey(std::vector<std::uint8_t>(32, 0xa5))}), plain;
   SimNodeConfig cfg;
   cfg.parts = 0;
-  cfg.command_guard.key = key;
+  cfg.auth = key;
   cfg.command_guard.window_s = 0.25;
   SimNode sim(lcm, cfg);
   const msgs::Channels& ch = cfg.channels;
   runtime::Health h("test");
   runtime::MessageClock clock;
   arm_status_t last{};
-  runtime::Inbox<arm_status_t> in_status(lcm, ch.arm_status(), h, clock, [&](const arm_status_t& m) { last = m; });
+  runtime::Inbox<arm_status_t> in_status(lcm, key, ch.arm_status(), h, clock, [&](const arm_status_t& m) { last = m; });
   auto run = [&](double seconds) {
     for (double t = 0; t < seconds; t += cfg.world.dt) {
       sim.step();
@@ -101,16 +102,16 @@ TEST_CASE("signed commands: forged, tampered, unsigned, replayed, reordered and 
   const auto tcp = [&]() -> Vec3 { return (msgs::from_lcm(last.X_RF, "X_RF") * cfg.world.X_FG).translation(); };
   run(0.2);
   const Vec3 p0 = tcp();
-  const auto ptp_to = [&](const Vec3& d, std::int64_t seq, std::int64_t utime, const msgs::CommandKey* k) {
+  const auto ptp_to = [&](const Vec3& d, std::int64_t seq, std::int64_t utime) {
     ArmCommand c;
     c.mode = ArmMode::Ptp;
     c.X_RG = msgs::from_lcm(last.X_RF, "X_RF") * cfg.world.X_FG;
     c.X_RG.translation() = p0 + d;
-    arm_command_t m = msgs::to_lcm(c, utime, seq);
-    if (k) msgs::sign(m, *k);
-    return m;
+    return msgs::to_lcm(c, utime, seq);
   };
-  const auto send = [&](const arm_command_t& m) { REQUIRE(msgs::publish(lcm, ch.arm_command(), m) == 0); };
+  const auto send = [&](const arm_command_t& m, const msgs::BusAuth& a) {
+    REQUIRE(msgs::publish(lcm, a, ch.arm_command(), m) == 0);
+  };
   const auto unmoved = [&] {
     run(0.3);
     CHECK(last.command_seq == -1);
@@ -119,47 +120,52 @@ TEST_CASE("signed commands: forged, tampered, unsigned, replayed, reordered and 
   const Vec3 a(0, 0.1, -0.1), b(0, -0.1, -0.1), evil(0.3, 0.3, 0.3);
 
   // A forged tag (another key), a command with a huge seq among them so that it would shut out the rest.
-  send(ptp_to(evil, 1000000, sim.utime(), &wrong));
-  // A valid command altered on the way.
-  arm_command_t tampered = ptp_to(a, 3, sim.utime(), &key);
-  tampered.X_RG[3] += 0.3;
-  send(tampered);
+  send(ptp_to(evil, 1000000, sim.utime()), wrong);
+  // A valid command altered on the way (its target moved 0.3 m).
+  std::vector<std::uint8_t> tampered = key.seal(ch.arm_command(), msgs::encode(ptp_to(a, 3, sim.utime())));
+  tampered[8 + 16 + 2 + 3 * 8] ^= 0x40;
+  lcm.publish(ch.arm_command(), tampered.data(), static_cast<unsigned>(tampered.size()));
   // Unsigned.
-  send(ptp_to(evil, 4, sim.utime(), nullptr));
+  send(ptp_to(evil, 4, sim.utime()), plain);
   unmoved();
-  CHECK(sim.health().count(msgs::Reject::Unauthenticated) == 3);
-  // Signed but stale (1 s behind the arm's clock) or from the future.
-  send(ptp_to(evil, 5, sim.utime() - 1000000, &key));
-  send(ptp_to(evil, 6, sim.utime() + 1000000, &key));
+  CHECK(sim.health().count(msgs::Reject::UnknownKey) == 1);
+  CHECK(sim.health().count(msgs::Reject::Unauthenticated) == 1);
+  CHECK(sim.health().count(msgs::Reject::Unsigned) == 1);
+  // Signed but stale (1 s behind the arm's clock) or from the future; a seq ahead of the arm's clock
+  // (no planner counts that fast: it would shut out every later command).
+  send(ptp_to(evil, 5, sim.utime() - 1000000), key);
+  send(ptp_to(evil, 6, sim.utime() + 1000000), key);
+  send(ptp_to(evil, sim.utime() + 10000000, sim.utime()), key);
   unmoved();
   CHECK(sim.health().count(msgs::Reject::Stale) == 2);
+  CHECK(sim.health().count(msgs::Reject::Invalid) == 1);
 
-  // A valid one moves the arm (the forged seq 1000000 did not raise the bar).
-  const arm_command_t good = ptp_to(a, 10, sim.utime(), &key);
-  send(good);
+  // A valid one moves the arm (neither forged seq raised the bar).
+  const arm_command_t good = ptp_to(a, 10, sim.utime());
+  send(good, key);
   run(0.05);
   CHECK(last.command_seq == 10);
   // Replayed at once (inside the window: caught by its seq) and an older command after it (reordered).
-  send(good);
-  send(ptp_to(evil, 9, sim.utime(), &key));
+  send(good, key);
+  send(ptp_to(evil, 9, sim.utime()), key);
   run(3.0);
   CHECK(sim.health().count(msgs::Reject::Duplicate) == 1);
   CHECK(sim.health().count(msgs::Reject::OutOfOrder) == 1);
   CHECK(last.command_seq == 10);
   CHECK((tcp() - (p0 + a)).norm() < 1e-4);
   // Replayed much later: outside the window.
-  send(good);
+  send(good, key);
   run(0.1);
   CHECK(sim.health().count(msgs::Reject::Stale) == 3);
-  // The next valid command is still taken.
-  send(ptp_to(b, 11, sim.utime(), &key));
+  // A restarted planner: its seq starts at the arm's utime now, a jump forward the arm takes.
+  send(ptp_to(b, sim.utime(), sim.utime()), key);
   run(3.0);
-  CHECK(last.command_seq == 11);
+  CHECK(last.command_seq > 10);
   CHECK((tcp() - (p0 + b)).norm() < 1e-4);
-  CHECK(sim.health().count(msgs::Reject::Unauthenticated) == 3);
-  // What health_t reports.
+  // What health_t reports, per input.
   const health_t hm = sim.health().to_lcm(sim.utime(), 0);
   bool listed = false;
-  for (int i = 0; i < hm.num_reasons; ++i) listed = listed || (hm.reasons[i] == "unauthenticated" && hm.reason_counts[i] == 3);
+  for (int i = 0; i < hm.num_drops; ++i)
+    listed = listed || (hm.drop_channel[i] == ch.arm_command() && hm.drop_reason[i] == "unknown_key" && hm.drop_count[i] == 1);
   CHECK(listed);
 }

@@ -65,8 +65,6 @@ inline arm_command_t arm_command() {
   c.features_seq = 17;
   c.features_utime = 10;
   c.horizon_s = 0.08;
-  c.auth_size = 32;
-  c.auth.assign(32, 0xab);
   return c;
 }
 
@@ -113,6 +111,15 @@ inline health_t health() {
   h.reasons = {"nan", "stale"};
   h.reason_counts = {1, 2};
   h.num_reasons = 2;
+  h.drop_channel = {"VGRIP_FEATURES"};
+  h.drop_reason = {"held"};
+  h.drop_count = {3};
+  h.num_drops = 1;
+  h.input_channel = {"VGRIP_FEATURES", "VGRIP_ARM_STATUS"};
+  h.input_accepted = {40, 250};
+  h.input_resyncs = {1, 0};
+  h.input_last_utime = {17, 19};
+  h.num_inputs = 2;
   h.last_error = "x";
   return h;
 }

@@ -131,21 +131,25 @@ TEST_CASE("tracker node: where the tags are hidden, the part's edges keep the po
     runtime::Health h("test");
     runtime::MessageClock clock;
     std::vector<features_t> out;
-    runtime::Inbox<features_t> in(lcm, tc.channels.features(), h, clock, [&](const features_t& f) { out.push_back(f); });
+    runtime::InboxConfig listener;  // takes every features_t, the first included
+    listener.order.confirm_first = false;
+    runtime::Inbox<features_t> in(lcm, vgrip::msgs::BusAuth::insecure(), tc.channels.features(), h, clock,
+                                  [&](const features_t& f) { out.push_back(f); }, listener);
     BoxPartModel hidden = s.part;
     hidden.tags.clear();  // the same box, its tags covered
     const double v = 0.25, dt = 1.0 / 30;
     const Transform X_RF = s.X_RC1 * s.rc.X_FC1.inverse();
-    for (int k = 0; k < 8; ++k) {
-      const double x = -0.065 + v * dt * k;
+    // k = -1: the camera's first pair, as frame 0; it begins the stream and is held (runtime/order.hpp).
+    for (int k = -1; k < 8; ++k) {
+      const double x = -0.065 + v * dt * std::max(k, 0);
       const auto [a, b] = s.cams.render(X_RF, {{k < 3 ? &s.part : &hidden, s.X_RW(x)}}, nullptr, s.rng);
       stereo_image_t m;
       m.utime = 1000000 + static_cast<std::int64_t>(std::lround(k * dt * 1e6));
-      m.seq = k;
+      m.seq = k + 1;
       msgs::to_lcm(X_RF, m.X_RF);
       m.c1 = msgs::to_lcm(a, m.utime, m.seq);
       m.c2 = msgs::to_lcm(b, m.utime, m.seq);
-      msgs::publish(lcm, tc.channels.stereo(), m);
+      msgs::publish(lcm, vgrip::msgs::BusAuth::insecure(), tc.channels.stereo(), m);
       while (lcm.handleTimeout(0) > 0) {
       }
     }

@@ -9,6 +9,7 @@
 
 #include "vgrip/camera/image.hpp"
 #include "vgrip/geometry/transform.hpp"
+#include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/wire.hpp"
 #include "vgrip/robot/arm_command.hpp"
 
@@ -52,10 +53,11 @@ std::vector<std::uint8_t> encode(const T& m) {
   return buf;
 }
 
-/// Publishes m on channel after the length check; returns LCM's status (0 on success).
+/// Publishes m on channel after the length check, sealed under auth's key (msgs/auth.hpp); returns
+/// LCM's status (0 on success).
 template <class T>
-int publish(lcm::LCM& lcm, const std::string& channel, const T& m) {
-  const std::vector<std::uint8_t> buf = encode(m);
+int publish(lcm::LCM& lcm, const BusAuth& auth, const std::string& channel, const T& m) {
+  const std::vector<std::uint8_t> buf = auth.seal(channel, encode(m));
   return lcm.publish(channel, buf.data(), static_cast<unsigned>(buf.size()));
 }
 

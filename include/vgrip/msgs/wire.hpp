@@ -23,8 +23,7 @@ struct WireLimits {
   int max_features = 4096;
   int max_string = 4096;                  ///< bytes, terminating NUL included
   int max_parts = 256;
-  int max_reasons = 64;
-  int max_auth = 64;
+  int max_reasons = 64;  ///< also health_t's inputs and drops
 };
 
 /// Why a message was turned away. Kept as a closed set so health counters have stable names.
@@ -39,8 +38,11 @@ enum class Reject {
   Invalid,      ///< values that cannot be right: a non-rigid transform, size != stride * height, ...
   Duplicate,    ///< seq seen already
   OutOfOrder,   ///< seq or utime older than one already accepted
+  Held,         ///< seq or utime jumps ahead of the stream: held until following messages confirm it (runtime/order.hpp)
   Stale,        ///< utime too far behind the node's message clock (or, for arm commands, outside the arm's window)
-  Unauthenticated,  ///< an arm command without a valid authentication tag (msgs/auth.hpp)
+  Unsigned,         ///< no seal, at a node that holds the cell's key (msgs/auth.hpp)
+  UnknownKey,       ///< sealed with a key the node does not hold
+  Unauthenticated,  ///< its authentication tag does not verify
   Handler,      ///< the handler itself failed on it
 };
 const char* to_string(Reject r);

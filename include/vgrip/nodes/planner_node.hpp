@@ -41,7 +41,8 @@ struct PlannerNodeConfig {
   JointLimits limits = JointLimits::kr60_3();
   Joints q_place = Joints::Zero();      ///< where gripped parts are put down (joint target)
   msgs::Channels channels;
-  std::optional<msgs::CommandKey> command_key;  ///< signs every arm command; none: sent unsigned
+  msgs::BusAuth auth;                   ///< the cell's key: seals what it sends, checks what it takes (default insecure)
+  runtime::InboxConfig inbox;           ///< how its inputs are ordered (runtime/order.hpp)
 
   bool predict = true;                  ///< false: use the newest measurement as it is (horizon 0, no feed-forward)
   /// Predict this far past the arm status a command answers: the command's transport delay to the arm

@@ -19,7 +19,8 @@ namespace vgrip::nodes {
 class TeachRecorder {
  public:
   /// X_FC1: camera 1 on the flange (hand-eye); X_FG: the tool. frames: measurements averaged at Look.
-  TeachRecorder(lcm::LCM& lcm, const msgs::Channels& ch, const Transform& X_FC1, const Transform& X_FG, int frames = 10);
+  TeachRecorder(lcm::LCM& lcm, const msgs::BusAuth& auth, const msgs::Channels& ch, const Transform& X_FC1,
+                const Transform& X_FG, int frames = 10);
   bool has_status() const { return have_status_; }
   /// Look: the arm's pose now, and from now on the next `frames` measurements with a pose.
   void mark_look();

@@ -29,6 +29,7 @@ struct TrackerNodeConfig {
   TagPoseConfig pose;
   EpipolarMonitorConfig epipolar;
   msgs::Channels channels;
+  msgs::BusAuth auth;  ///< the cell's key: seals the features, checks the images (default insecure)
   std::int64_t max_image_age_us = 200000;  ///< older images than this behind the newest are dropped
   bool parallel_cameras = true;            ///< detect in the two images on two threads
   /// When the tags give no pose (occluded, blurred, out of view), the part's edges are tracked

@@ -3,7 +3,8 @@
 // message of the channel it steps on (the tracker each stereo pair, the planner each arm status) with a
 // step_ack_t on VGRIP_LOCKSTEP, after its own handler has published what it makes of the message: LCM
 // runs a channel's handlers in subscription order, and one sender's packets arrive in order, so the
-// simulator has the node's outputs before the answer.
+// simulator has the node's outputs before the answer. Answers are sealed like every message, and a node
+// answers only messages that are authentic (a forged step cannot make it answer ahead).
 #pragma once
 
 #include <lcm/lcm.h>
@@ -17,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/runtime/health.hpp"
 
@@ -25,7 +27,8 @@ namespace vgrip::runtime {
 /// The node's side. Construct it after the node, so that its subscription runs after the node's.
 class LockstepAcker {
  public:
-  LockstepAcker(lcm::LCM& lcm, const msgs::Channels& channels, std::string node, std::string stepping_channel);
+  LockstepAcker(lcm::LCM& lcm, const msgs::BusAuth& auth, const msgs::Channels& channels, std::string node,
+                std::string stepping_channel);
   ~LockstepAcker();
   LockstepAcker(const LockstepAcker&) = delete;
   LockstepAcker& operator=(const LockstepAcker&) = delete;
@@ -38,6 +41,7 @@ class LockstepAcker {
   static void on_c_message(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
   void ack(std::int64_t utime, std::int64_t acked_seq);
   lcm::LCM& lcm_;
+  msgs::BusAuth auth_;
   std::string ack_channel_, node_, stepping_;
   lcm_subscription_t* sub_ = nullptr;
   std::int64_t seq_ = 0, answered_ = 0;
@@ -55,7 +59,8 @@ std::vector<LockstepPeer> cell_lockstep_peers(const msgs::Channels& channels);
 /// The simulator's side: after a step, expect() what it published, then wait() for the answers.
 class LockstepGate {
  public:
-  LockstepGate(lcm::LCM& lcm, const msgs::Channels& channels, std::vector<LockstepPeer> peers, double timeout_s);
+  LockstepGate(lcm::LCM& lcm, const msgs::BusAuth& auth, const msgs::Channels& channels, std::vector<LockstepPeer> peers,
+               double timeout_s);
   ~LockstepGate();
   LockstepGate(const LockstepGate&) = delete;
   LockstepGate& operator=(const LockstepGate&) = delete;
@@ -74,6 +79,7 @@ class LockstepGate {
   static void on_c_message(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
   bool all_answered() const;
   lcm::LCM& lcm_;
+  msgs::BusAuth auth_;
   std::string channel_;
   std::vector<LockstepPeer> peers_;
   double timeout_s_;

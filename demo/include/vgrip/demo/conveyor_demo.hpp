@@ -27,10 +27,10 @@ struct ConveyorDemoConfig {
   bool lockstep = false;      ///< node = Sim: step only when the tracker and planner processes have answered
   double lockstep_timeout_s = 5;
   std::string record;         ///< an LCM log of every message of the run ("" = none)
-  /// The key arm commands are signed with and checked against. None: node = All makes a fresh random one
-  /// for the run (its planner and simulator share the process); node = Sim needs one, or insecure.
-  std::optional<msgs::CommandKey> command_key;
-  bool insecure = false;      ///< node = Sim without a key: the simulator takes unsigned commands
+  /// The cell's key: every message of the run is sealed with it and checked against it. None: node = All
+  /// makes a fresh random one for the run (its nodes share the process); node = Sim needs one (an
+  /// insecure BusAuth runs it unauthenticated).
+  std::optional<msgs::BusAuth> auth;
   /// Faults between the nodes (node = All): simulator, tracker and planner each get a memq bus of their own,
   /// joined by four relays on simulation time (images to the tracker, arm status and features to the
   /// planner, commands to the arm); each channel takes the faults of the first pattern that matches it.

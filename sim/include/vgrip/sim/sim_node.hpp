@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 
+#include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/runtime/command_guard.hpp"
 #include "vgrip/runtime/inbox.hpp"
@@ -47,8 +48,10 @@ struct SimNodeConfig {
   double deviation_rad = 0.05;   ///< and turned by a uniform +-this about x and y (tilt), +-spawn_yaw_rad about z
   unsigned seed = 1;
   double track_timeout_s = 0.1;  ///< TRACK with no fresh command for this long: the arm stops
-  /// Which commands move the arm: the cell's key (none: unauthenticated, --insecure) and the utime window.
-  runtime::CommandGuardConfig command_guard;
+  /// The cell's key: seals what the simulator publishes, and only commands sealed with it move the arm
+  /// (default insecure: any well-formed command does).
+  msgs::BusAuth auth;
+  runtime::CommandGuardConfig command_guard;  ///< which authentic commands move the arm: the utime window
   Envelope envelope;  ///< where and how fast commands may move the TCP (refused otherwise, the arm holds)
 };
 
