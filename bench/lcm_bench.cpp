@@ -197,12 +197,12 @@ CryptoRow crypto_row(const msgs::BusAuth& auth, const T& msg, int n, const std::
 void print_crypto(const std::vector<CryptoRow>& rows) {
   std::cout << "cost of authentication per message (one thread; HMAC-SHA256 seal = 48 bytes)\n"
             << std::left << std::setw(38) << "message" << std::right << std::setw(10) << "bytes" << std::setw(11) << "encode us"
-            << std::setw(11) << "decode us" << std::setw(10) << "seal us" << std::setw(10) << "open us" << std::setw(12)
+            << std::setw(11) << "decode us" << std::setw(10) << "seal us" << std::setw(10) << "open us" << std::setw(14)
             << "signed/plain" << "\n";
   for (const CryptoRow& r : rows)
     std::cout << std::left << std::setw(38) << r.what << std::right << std::setw(10) << r.bytes << std::fixed
               << std::setprecision(2) << std::setw(11) << r.encode_us << std::setw(11) << r.decode_us << std::setw(10)
-              << r.seal_us << std::setw(10) << r.open_us << std::setw(12)
+              << r.seal_us << std::setw(10) << r.open_us << std::setw(14)
               << (r.encode_us + r.decode_us + r.seal_us + r.open_us) / (r.encode_us + r.decode_us) << "\n";
 }
 

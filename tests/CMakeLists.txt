@@ -247,3 +247,14 @@ foreach(t ${vgrip_script_tests})
   endif()
   set_tests_properties("${t}" PROPERTIES LABELS ${label})
 endforeach()
+if(VGRIP_BUILD_APPS)
+  # Label realtime: a pass that depends on wall-clock time (the soak's 3-minute version, against the
+  # clock; the 0.5 s recovery after forged input), left out by the asan preset, whose sanitized binaries
+  # run several times slower. scripts/soak.sh MINUTES runs the soak for as long as asked.
+  add_test(NAME "demo: soak: the cell as four processes over UDP multicast for 3 minutes, with relay faults and restarts"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh 3 --vgrip $<TARGET_FILE:vgrip> --out ${CMAKE_CURRENT_BINARY_DIR}/soak-output)
+  set_tests_properties("demo: soak: the cell as four processes over UDP multicast for 3 minutes, with relay faults and restarts"
+    PROPERTIES LABELS "multiprocess;realtime" TIMEOUT 420 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+  set_tests_properties("demo: tracker and planner processes answer real traffic within 0.5 s after a forged far-future message and a hostile burst on each input"
+    PROPERTIES LABELS "multiprocess;realtime")
+endif()

@@ -186,7 +186,7 @@ std::string ConveyorDemoReport::to_json() const {
   j["watchdog_holds"] = watchdog_holds;
   j["resent_commands"] = resent_commands;
   j["rejected_messages"] = rejected_messages;
-  j["collisions"] = {{"samples", collision_samples}, {"first", first_collision},
+  j["collisions"] = {{"samples", collision_samples}, {"first", first_collision}, {"deepest_mm", deepest_collision_m * 1e3},
                      {"what", "4 ms truth samples in which the gripper body touched the belt, the floor or a part it did not hold"}};
   j["planner_kill_to_rest_s"] = planner_kill_to_rest_s;
   if (!config.faults.empty() || !config.restarts.empty()) {

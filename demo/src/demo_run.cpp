@@ -392,6 +392,7 @@ void ConveyorRun::log_truth() {
     say("COLLISION " + rep_.first_collision);
   }
   ++rep_.collision_samples;
+  for (const GripperContact& c : touch) rep_.deepest_collision_m = std::max(rep_.deepest_collision_m, c.depth_m);
 }
 
 void ConveyorRun::video_frame() {

@@ -4,11 +4,9 @@
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
 
 namespace vgrip::sim {
-
-namespace {
-}  // namespace
 
 const char* to_string(Placement p) {
   switch (p) {
@@ -38,6 +36,8 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
                                                             [this](const arm_command_t& m) { on_command(m); }, ic,
                                                             runtime::command_guard(cfg.command_guard, [this] { return utime(); }));
 }
+
+SimNode::~SimNode() = default;
 
 void SimNode::spawn(int i, double along_m) {
   std::uniform_real_distribution<double> off(-cfg_.spawn_offset_m, cfg_.spawn_offset_m),

@@ -7,6 +7,7 @@
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "planner_time.hpp"
 #include "vgrip/nodes/planner_node.hpp"
 

@@ -7,6 +7,7 @@
 #include "vgrip/geometry/kuka.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "planner_time.hpp"
 
 namespace vgrip::nodes {
@@ -112,6 +113,8 @@ PlannerNode::PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg)
                                                      [this](const arm_status_t& m) { on_status(m); }, cfg.inbox);
 }
 
+PlannerNode::~PlannerNode() = default;
+
 void PlannerNode::on_features(const features_t& m) {
   const auto t0 = Clock::now();
   const double t = seconds(m.utime);
@@ -185,7 +188,7 @@ void PlannerNode::send(ArmCommand c, std::int8_t gripper) {
   // A one-shot command (PTP, STOP, HOLD) is sent again until the arm reports it; a streamed TRACK
   // command is followed by the next one anyway, and supersedes any one-shot before it.
   unacked_.reset();
-  if (c.mode != ArmMode::Track) unacked_ = m, unacked_sent_utime_ = m.utime;
+  if (c.mode != ArmMode::Track) unacked_ = std::make_unique<arm_command_t>(m), unacked_sent_utime_ = m.utime;
 }
 
 void PlannerNode::send_stop(std::int8_t gripper) {

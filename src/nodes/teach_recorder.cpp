@@ -1,6 +1,7 @@
 #include "vgrip/nodes/teach_recorder.hpp"
 
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
 
 namespace vgrip::nodes {
 
@@ -12,18 +13,21 @@ TeachRecorder::TeachRecorder(lcm::LCM& lcm, const msgs::BusAuth& auth, const msg
   features_in_ = std::make_unique<runtime::Inbox<features_t>>(lcm, auth, ch.features(), health_, clock_,
                                                      [this](const features_t& m) { on_features(m); });
   status_in_ = std::make_unique<runtime::Inbox<arm_status_t>>(lcm, auth, ch.arm_status(), health_, clock_, [this](const arm_status_t& m) {
-    status_ = m;
+    for (int i = 0; i < 6; ++i) q_[i] = m.q[i];
+    X_RF_ = msgs::from_lcm(m.X_RF, "X_RF");
     have_status_ = true;
   });
 }
+
+TeachRecorder::~TeachRecorder() = default;
 
 void TeachRecorder::mark_look() {
   if (!have_status_) {
     error_ = "no arm status yet";
     return;
   }
-  for (int i = 0; i < 6; ++i) cell_.q_look[i] = status_.q[i];
-  cell_.X_RF_look = msgs::from_lcm(status_.X_RF, "X_RF");
+  cell_.q_look = q_;
+  cell_.X_RF_look = X_RF_;
   have_look_ = true;
   collecting_ = true;
   look_frames_ = 0;
@@ -60,7 +64,7 @@ std::optional<Transform> TeachRecorder::tcp_now() const {
     error_ = "no arm status yet";
     return std::nullopt;
   }
-  return msgs::from_lcm(status_.X_RF, "X_RF") * cell_.X_FG;
+  return X_RF_ * cell_.X_FG;
 }
 
 void TeachRecorder::mark_gb() {

@@ -5,6 +5,7 @@
 
 #include "vgrip/geometry/se3.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
 
 namespace vgrip::nodes {
 
@@ -21,6 +22,8 @@ TrackerNode::TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg)
   images_ = std::make_unique<runtime::Inbox<stereo_image_t>>(lcm, cfg.auth, cfg.channels.stereo(), health_, clock_,
                                                     [this](const stereo_image_t& m) { on_images(m); }, ic);
 }
+
+TrackerNode::~TrackerNode() = default;
 
 void TrackerNode::on_images(const stereo_image_t& m) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "vgrip/arm_command_t.hpp"
 #include "vgrip/runtime/order.hpp"
 
 namespace vgrip::runtime {

@@ -1,5 +1,7 @@
 #include "vgrip/runtime/health.hpp"
 
+#include "vgrip/health_t.hpp"
+
 #include <spdlog/spdlog.h>
 
 #include <cstdio>

@@ -3,6 +3,7 @@
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "vgrip/nodes/teach_recorder.hpp"
 
 using namespace vgrip;

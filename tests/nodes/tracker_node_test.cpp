@@ -7,6 +7,7 @@
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "vgrip/nodes/tracker_node.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
 

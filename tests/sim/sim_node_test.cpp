@@ -4,6 +4,7 @@
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "vgrip/sim/sim_node.hpp"
 
 using namespace vgrip;

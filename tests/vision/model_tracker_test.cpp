@@ -7,6 +7,7 @@
 #include "vgrip/sim/stereo_camera.hpp"
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "vgrip/nodes/tracker_node.hpp"
 #include "vgrip/vision/tag_pose.hpp"
 

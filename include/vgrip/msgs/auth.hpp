@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "vgrip/msgs/wire.hpp"
+#include "vgrip/msgs/reject.hpp"
 
 namespace vgrip::msgs {
 

@@ -16,16 +16,26 @@
 #include <string>
 #include <vector>
 
-#include "vgrip/arm_status_t.hpp"
-#include "vgrip/features_t.hpp"
-#include "vgrip/grip_status_t.hpp"
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/channels.hpp"
-#include "vgrip/runtime/inbox.hpp"
+#include "vgrip/runtime/health.hpp"
+#include "vgrip/runtime/inbox_config.hpp"
 #include "vgrip/nodes/taught_cell.hpp"
 #include "vgrip/robot/arm_command.hpp"
 #include "vgrip/robot/envelope.hpp"
 #include "vgrip/track/pose_filter.hpp"
+
+namespace vgrip {
+class arm_command_t;
+class arm_status_t;
+class features_t;
+class stereo_image_t;
+}  // namespace vgrip
+
+namespace vgrip::runtime {
+template <class T>
+class Inbox;
+}  // namespace vgrip::runtime
 
 namespace vgrip::nodes {
 
@@ -127,6 +137,7 @@ class PlannerNode {
   static Phase phase_of(State s);
 
   PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg);
+  ~PlannerNode();
   Phase phase() const { return phase_of(state_); }
   State state() const { return state_; }
   const runtime::Health& health() const { return health_; }
@@ -229,7 +240,7 @@ class PlannerNode {
   std::vector<GraspEvent> grasps_;
   std::vector<double> latency_ms_;
   int refused_ = 0, watchdog_holds_ = 0, resent_ = 0;
-  std::optional<arm_command_t> unacked_;
+  std::unique_ptr<arm_command_t> unacked_;
   std::int64_t unacked_sent_utime_ = 0;
   std::string message_;
 };

@@ -11,8 +11,22 @@
 #include <string>
 
 #include "vgrip/msgs/channels.hpp"
-#include "vgrip/runtime/inbox.hpp"
+#include "vgrip/msgs/auth.hpp"
+#include "vgrip/runtime/health.hpp"
+#include "vgrip/runtime/order.hpp"
 #include "vgrip/nodes/taught_cell.hpp"
+
+namespace vgrip {
+class arm_command_t;
+class arm_status_t;
+class features_t;
+class stereo_image_t;
+}  // namespace vgrip
+
+namespace vgrip::runtime {
+template <class T>
+class Inbox;
+}  // namespace vgrip::runtime
 
 namespace vgrip::nodes {
 
@@ -21,6 +35,7 @@ class TeachRecorder {
   /// X_FC1: camera 1 on the flange (hand-eye); X_FG: the tool. frames: measurements averaged at Look.
   TeachRecorder(lcm::LCM& lcm, const msgs::BusAuth& auth, const msgs::Channels& ch, const Transform& X_FC1,
                 const Transform& X_FG, int frames = 10);
+  ~TeachRecorder();
   bool has_status() const { return have_status_; }
   /// Look: the arm's pose now, and from now on the next `frames` measurements with a pose.
   void mark_look();
@@ -42,7 +57,8 @@ class TeachRecorder {
   TaughtCell cell_;
   int frames_;
   bool have_status_ = false, have_look_ = false, have_gb_ = false, have_ga_ = false, collecting_ = false;
-  arm_status_t status_{};
+  Joints q_{};                                 ///< of the newest arm status
+  Transform X_RF_ = Transform::Identity();
   int look_frames_ = 0;
   Vec3 t_sum_ = Vec3::Zero();
   Eigen::Vector4d q_sum_ = Eigen::Vector4d::Zero();

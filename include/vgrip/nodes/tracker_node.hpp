@@ -9,9 +9,23 @@
 #include <optional>
 
 #include "vgrip/msgs/channels.hpp"
-#include "vgrip/runtime/inbox.hpp"
+#include "vgrip/msgs/auth.hpp"
+#include "vgrip/runtime/health.hpp"
+#include "vgrip/runtime/order.hpp"
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/tag_pose.hpp"
+
+namespace vgrip {
+class arm_command_t;
+class arm_status_t;
+class features_t;
+class stereo_image_t;
+}  // namespace vgrip
+
+namespace vgrip::runtime {
+template <class T>
+class Inbox;
+}  // namespace vgrip::runtime
 
 namespace vgrip::nodes {
 
@@ -45,6 +59,7 @@ struct TrackerNodeConfig {
 class TrackerNode {
  public:
   TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg);
+  ~TrackerNode();
   const runtime::Health& health() const { return health_; }
   const EpipolarMonitor& epipolar() const { return monitor_; }
   std::int64_t published() const { return seq_; }

@@ -12,8 +12,11 @@
 #include <functional>
 #include <string>
 
-#include "vgrip/arm_command_t.hpp"
-#include "vgrip/msgs/wire.hpp"
+#include "vgrip/msgs/reject.hpp"
+
+namespace vgrip {
+class arm_command_t;
+}
 
 namespace vgrip::runtime {
 

@@ -8,8 +8,11 @@
 #include <string>
 #include <utility>
 
-#include "vgrip/health_t.hpp"
-#include "vgrip/msgs/wire.hpp"
+#include "vgrip/msgs/reject.hpp"
+
+namespace vgrip {
+class health_t;
+}
 
 namespace vgrip::runtime {
 

@@ -14,6 +14,7 @@
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/wire.hpp"
 #include "vgrip/runtime/health.hpp"
+#include "vgrip/runtime/inbox_config.hpp"
 #include "vgrip/runtime/order.hpp"
 
 namespace vgrip::runtime {
@@ -21,17 +22,6 @@ namespace vgrip::runtime {
 /// Runs f; anything it throws is counted as Reject::Handler in health (a node's handler catches
 /// everything, ARCHITECTURE.md) and logged once.
 void run_guarded(Health& health, const std::string& channel, const std::function<void()>& f);
-
-/// The receiver's own monotonic clock, us (steady_clock).
-std::int64_t steady_now_us();
-
-struct InboxConfig {
-  msgs::WireLimits limits;
-  OrderConfig order;
-  std::int64_t max_age_us = 0;  ///< > 0: drop messages older than clock - max_age_us as stale
-  /// The receiver's clock for the order's quiet spell (tests script it); default steady_now_us.
-  std::function<std::int64_t()> steady_us;
-};
 
 template <class T>
 class Inbox {

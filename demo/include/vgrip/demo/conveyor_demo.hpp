@@ -82,6 +82,7 @@ struct ConveyorDemoReport {
   /// Truth samples (every 4 ms) in which the gripper body touched the belt, the floor or a part it did not
   /// hold, and the first such touch.
   int collision_samples = 0;
+  double deepest_collision_m = 0;  ///< the deepest the gripper body went into anything it touched
   std::string first_collision;
   /// After each kill of the planner: seconds until the arm was at rest (the arm's TRACK watchdog).
   std::vector<double> planner_kill_to_rest_s;

@@ -12,11 +12,24 @@
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/runtime/command_guard.hpp"
-#include "vgrip/runtime/inbox.hpp"
+#include "vgrip/runtime/health.hpp"
+#include "vgrip/runtime/order.hpp"
 #include "vgrip/runtime/lockstep.hpp"
 #include "vgrip/sim/arm_controller.hpp"
 #include "vgrip/sim/scenario.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
+
+namespace vgrip {
+class arm_command_t;
+class arm_status_t;
+class features_t;
+class stereo_image_t;
+}  // namespace vgrip
+
+namespace vgrip::runtime {
+template <class T>
+class Inbox;
+}  // namespace vgrip::runtime
 
 namespace vgrip::sim {
 
@@ -68,6 +81,7 @@ struct GripperClose {
 class SimNode {
  public:
   SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg);
+  ~SimNode();
   /// One physics step; publishes what is due. Handle LCM traffic between steps (handleTimeout(0)).
   void step();
   double time() const { return world_.time(); }
