@@ -27,6 +27,7 @@ done
 [ -x "$vgrip" ] || { echo "soak: no vgrip binary at $vgrip (build it: cmake --preset release && cmake --build --preset release)" >&2; exit 2; }
 source "$here/tests/support/cell_procs.sh"
 mkdir -p "$out"
+fail() { echo "FAIL: $*"; for f in "$out"/*.log; do echo "--- $f"; tail -20 "$f"; done; exit 1; }
 total_s=$((minutes * 60))
 period_s=$((minutes >= 60 ? 900 : total_s / 4))
 warm_s=$((minutes >= 15 ? 300 : total_s / 3))

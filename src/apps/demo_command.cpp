@@ -95,7 +95,7 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<DemoArgs>();
   CLI::App* c = demo->add_subcommand("conveyor", "Grip parts off a moving conveyor: simulator, tracker and planner over LCM");
   c->add_option("--speed", a->cfg.belt_speed, "belt speed, m/s")->check(CLI::Range(0.0, 0.6));
-  c->add_option("--parts", a->cfg.parts, "parts fed onto the belt")->check(CLI::Range(1, 100));
+  c->add_option("--parts", a->cfg.parts, "parts fed onto the belt")->check(CLI::Range(1, 2000));
   c->add_option("--seed", a->cfg.seed, "scenario seed (part offsets and yaw, image noise)");
   c->add_option("--method", a->method, "loop equation: 15a (exterior orientation) or 15b (relative orientation)")
       ->check(CLI::IsMember({"15a", "15b"}));

@@ -4,8 +4,10 @@
 # states (bus_player). Before the real messages come, on each input: case `forge`, one far-future copy
 # (seq + 1e6, utime + 1e12 us, sealed with the cell's key: a sender with a wrong clock); case `burst`,
 # the hostile burst (truncations, hostile lengths, corruptions half sealed and half not, another type,
-# duplicates) and the forged copy after it. Both nodes must live through it, stay small, and answer the
-# real traffic within 0.5 s of its coming: features of a real pair, a command stamped with a real status.
+# duplicates) and the forged copy after it. The planner's features input gets them too, its real
+# features then coming from the live tracker. Both nodes must live through it, stay small, and answer
+# the real traffic within 0.5 s of its coming (features of a real pair, a command stamped with a real
+# status), and the planner must track the part on the live features before the 3 s played are over.
 # Usage: forged_inputs.sh VGRIP_BINARY BUS_PLAYER_BINARY
 set -euo pipefail
 vgrip=$1
@@ -25,7 +27,7 @@ for case in forge burst; do
     sleep 0.1
   done
   "$player" --log "$work/run.log" --url "$url" --key-file "$work/cell.key" --play VGRIP_STEREO,VGRIP_ARM_STATUS \
-    --watch VGRIP_FEATURES,VGRIP_ARM_COMMAND "${flags[@]}" --seconds 3 > "$work/player-$case.log" 2>&1 || fail "$case: player"
+    --attack-only VGRIP_FEATURES --watch VGRIP_FEATURES,VGRIP_ARM_COMMAND,VGRIP_GRIP_STATUS "${flags[@]}" --seconds 3 > "$work/player-$case.log" 2>&1 || fail "$case: player"
   echo "== $case: $(grep recovered "$work/player-$case.log" | tr '\n' ' ')"
   kill -0 $tracker && kill -0 $planner || fail "$case: a node died"
   for p in $tracker $planner; do
@@ -41,5 +43,6 @@ for case in forge burst; do
     [ "$ms" != never ] || fail "$case: nothing on $c answered the real traffic"
     awk -v m="$ms" 'BEGIN {exit !(m < 500)}' || fail "$case: $c answered the real traffic only after $ms ms"
   done
+  grep -q "recovered VGRIP_GRIP_STATUS [0-9.]* ms" "$work/player-$case.log" || fail "$case: the planner never tracked the part" 
 done
 echo PASS

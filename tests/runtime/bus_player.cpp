@@ -6,14 +6,17 @@
 // far-future copy (seq + 1e6, utime + 1e12 us, sealed); then a quiet spell; then the real messages at
 // the pace of their utime. It watches the nodes' outputs and prints, per watched channel, how long after
 // the real traffic began the first output that answers real traffic came (features of a real stereo
-// pair, a command stamped with a real arm status's time), or "never".
-// Usage: bus_player --log run.log --url URL --key-file K --play C1,C2 [--watch C3,C4] [--forge] [--burst]
-//                   [--quiet 0.3] [--seconds 3] [--seed 1]
+// pair, a command stamped with a real arm status's time, a grip status in TRACK), or "never". Channels
+// given to --attack-only get the forged and hostile messages but none of their real ones (a live node
+// publishes those).
+// Usage: bus_player --log run.log --url URL --key-file K --play C1,C2 [--attack-only C3] [--watch C4,C5]
+//                   [--forge] [--burst] [--quiet 0.3] [--seconds 3] [--seed 1]
 #include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <cstdio>
 #include <lcm/lcm-cpp.hpp>
+#include <algorithm>
 #include <map>
 #include <random>
 #include <sstream>
@@ -70,7 +73,12 @@ struct Watch {
       return;
     }
     vgrip::arm_command_t c;
-    if (vgrip::msgs::decode(rb->data, n, c, {}) == vgrip::msgs::Reject::None && c.utime < kUtimeAhead / 2)
+    if (vgrip::msgs::decode(rb->data, n, c, {}) == vgrip::msgs::Reject::None && c.utime < kUtimeAhead / 2) {
+      w->first[channel] = Clock::now();
+      return;
+    }
+    vgrip::grip_status_t g;  // the planner tracks the part: it took the live tracker's features
+    if (vgrip::msgs::decode(rb->data, n, g, {}) == vgrip::msgs::Reject::None && g.phase == vgrip::grip_status_t::PHASE_TRACK)
       w->first[channel] = Clock::now();
   }
 };
@@ -102,7 +110,7 @@ std::vector<Bytes> burst(const Bytes& enc, const std::string& channel, const Byt
 
 int main(int argc, char** argv) {
   CLI::App app{"vgrip test: play a recording's inputs to live nodes, with forged and hostile messages first"};
-  std::string log_path, url, key_file, play_s, watch_s;
+  std::string log_path, url, key_file, play_s, watch_s, attack_s;
   bool forge = false, hostile = false;
   double quiet_s = 0.3, seconds = 3;
   unsigned seed = 1;
@@ -110,6 +118,7 @@ int main(int argc, char** argv) {
   app.add_option("--url", url)->required();
   app.add_option("--key-file", key_file)->required();
   app.add_option("--play", play_s, "channels to play, comma-separated")->required();
+  app.add_option("--attack-only", attack_s, "channels that get the forged and hostile messages, not their real ones");
   app.add_option("--watch", watch_s, "output channels to watch, comma-separated");
   app.add_flag("--forge", forge, "a forged far-future copy of each channel's first message first");
   app.add_flag("--burst", hostile, "a hostile burst on each channel first");
@@ -118,13 +127,14 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed);
   CLI11_PARSE(app, argc, argv);
   const vgrip::msgs::BusAuth auth({vgrip::msgs::CellKey::from_file(key_file)});
-  const std::vector<std::string> play = split(play_s), watch = split(watch_s);
+  const std::vector<std::string> play = split(play_s), watch = split(watch_s), attack_only = split(attack_s);
+  const auto listed = [](const std::vector<std::string>& v, const std::string& c) { return std::find(v.begin(), v.end(), c) != v.end(); };
 
   lcm::LogFile in(log_path, "r");
   if (!in.good()) return std::fprintf(stderr, "bus_player: cannot read %s\n", log_path.c_str()), 2;
   std::vector<Played> msgs;
   while (const lcm::LogEvent* ev = in.readNextEvent()) {
-    if (std::find(play.begin(), play.end(), ev->channel) == play.end()) continue;
+    if (!listed(play, ev->channel) && !listed(attack_only, ev->channel)) continue;
     const auto* p = static_cast<const std::uint8_t*>(ev->data);
     int n = ev->datalen;
     if (vgrip::msgs::has_seal(p, n)) n -= vgrip::msgs::kSealBytes;
@@ -167,11 +177,14 @@ int main(int argc, char** argv) {
   const auto quiet_until = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(quiet_s));
   while (Clock::now() < quiet_until) lcm.handleTimeout(10);
 
-  const std::int64_t u0 = be64(msgs.front().encoding, 8);
+  const auto first_real = std::find_if(msgs.begin(), msgs.end(), [&](const Played& m) { return listed(play, m.channel); });
+  if (first_real == msgs.end()) return std::fprintf(stderr, "bus_player: nothing real to play\n"), 2;
+  const std::int64_t u0 = be64(first_real->encoding, 8);
   w.real = true;
   w.real_start = Clock::now();
   int played = 0;
   for (const Played& m : msgs) {
+    if (!listed(play, m.channel)) continue;
     const std::int64_t du = be64(m.encoding, 8) - u0;
     if (du > static_cast<std::int64_t>(seconds * 1e6)) break;
     const auto due = w.real_start + std::chrono::microseconds(du);
