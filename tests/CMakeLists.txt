@@ -247,10 +247,11 @@ foreach(t ${vgrip_script_tests})
   endif()
   set_tests_properties("${t}" PROPERTIES LABELS ${label})
 endforeach()
-if(VGRIP_BUILD_APPS)
+if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   # Label realtime: a pass that depends on wall-clock time (the soak's 3-minute version, against the
-  # clock; the 0.5 s recovery after forged input), left out by the asan preset, whose sanitized binaries
-  # run several times slower. scripts/soak.sh MINUTES runs the soak for as long as asked.
+  # clock; the 0.5 s recovery after forged input). Like the other multi-process cell tests they are not
+  # built under the sanitizers, whose binaries run several times slower. scripts/soak.sh MINUTES runs the
+  # soak for as long as asked.
   add_test(NAME "demo: soak: the cell as four processes over UDP multicast for 3 minutes, with relay faults and restarts"
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh 3 --vgrip $<TARGET_FILE:vgrip> --out ${CMAKE_CURRENT_BINARY_DIR}/soak-output)
   set_tests_properties("demo: soak: the cell as four processes over UDP multicast for 3 minutes, with relay faults and restarts"

@@ -19,23 +19,12 @@
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/runtime/health.hpp"
+#include "vgrip/runtime/inbox_fwd.hpp"
 #include "vgrip/runtime/inbox_config.hpp"
 #include "vgrip/nodes/taught_cell.hpp"
 #include "vgrip/robot/arm_command.hpp"
 #include "vgrip/robot/envelope.hpp"
 #include "vgrip/track/pose_filter.hpp"
-
-namespace vgrip {
-class arm_command_t;
-class arm_status_t;
-class features_t;
-class stereo_image_t;
-}  // namespace vgrip
-
-namespace vgrip::runtime {
-template <class T>
-class Inbox;
-}  // namespace vgrip::runtime
 
 namespace vgrip::nodes {
 

@@ -13,20 +13,9 @@
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/runtime/health.hpp"
+#include "vgrip/runtime/inbox_fwd.hpp"
 #include "vgrip/runtime/order.hpp"
 #include "vgrip/nodes/taught_cell.hpp"
-
-namespace vgrip {
-class arm_command_t;
-class arm_status_t;
-class features_t;
-class stereo_image_t;
-}  // namespace vgrip
-
-namespace vgrip::runtime {
-template <class T>
-class Inbox;
-}  // namespace vgrip::runtime
 
 namespace vgrip::nodes {
 

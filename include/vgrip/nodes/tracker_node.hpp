@@ -11,21 +11,10 @@
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/runtime/health.hpp"
+#include "vgrip/runtime/inbox_fwd.hpp"
 #include "vgrip/runtime/order.hpp"
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/tag_pose.hpp"
-
-namespace vgrip {
-class arm_command_t;
-class arm_status_t;
-class features_t;
-class stereo_image_t;
-}  // namespace vgrip
-
-namespace vgrip::runtime {
-template <class T>
-class Inbox;
-}  // namespace vgrip::runtime
 
 namespace vgrip::nodes {
 

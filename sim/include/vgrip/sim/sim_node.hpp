@@ -13,23 +13,12 @@
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/runtime/command_guard.hpp"
 #include "vgrip/runtime/health.hpp"
+#include "vgrip/runtime/inbox_fwd.hpp"
 #include "vgrip/runtime/order.hpp"
 #include "vgrip/runtime/lockstep.hpp"
 #include "vgrip/sim/arm_controller.hpp"
 #include "vgrip/sim/scenario.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
-
-namespace vgrip {
-class arm_command_t;
-class arm_status_t;
-class features_t;
-class stereo_image_t;
-}  // namespace vgrip
-
-namespace vgrip::runtime {
-template <class T>
-class Inbox;
-}  // namespace vgrip::runtime
 
 namespace vgrip::sim {
 
