@@ -9,7 +9,8 @@
 # pushed 1 mm into the belt, the floor or a part), at least one was gripped, and no
 # process grew by 10 % or more after its warm-up (5 minutes, a third of the run when shorter).
 # Writes soak.md (the result table), rss.csv and the simulator's report into OUT (default soak-output).
-# Usage: scripts/soak.sh MINUTES [--vgrip BINARY] [--out DIR]
+# --kill tracker: only the tracker is killed (the suite's short version; see tests/CMakeLists.txt).
+# Usage: scripts/soak.sh MINUTES [--vgrip BINARY] [--out DIR] [--kill both|tracker]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 source "$here/tests/support/netns.sh"  # first: it runs this script again inside the namespace
@@ -17,10 +18,12 @@ minutes=${1:?usage: scripts/soak.sh MINUTES [--vgrip BINARY] [--out DIR]}
 shift
 vgrip="$here/build/release/vgrip"
 out="$PWD/soak-output"
+kill_what=both
 while [ $# -gt 0 ]; do
   case $1 in
     --vgrip) vgrip=$(realpath "$2"); shift 2 ;;
     --out) out=$(realpath -m "$2"); shift 2 ;;
+    --kill) kill_what=$2; shift 2 ;;
     *) echo "soak: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -36,7 +39,7 @@ parts=$(( (total_s - 12) / 7 ))
 sim_url="udpm://239.255.76.67:7668?ttl=0&recv_buf_size=4194304"
 key="$work/cell.key"
 "$vgrip" keygen "$key" > /dev/null
-echo "soak: $minutes min, $parts parts at 0.25 m/s, restarts every $period_s s, warm-up $warm_s s; output in $out"
+echo "soak: $minutes min, $parts parts at 0.25 m/s, restarts ($kill_what) every $period_s s, warm-up $warm_s s; output in $out"
 
 "$vgrip" relay --from "$sim_url" --to "$url" --channels "VGRIP_(STEREO|ARM_STATUS|SIM_TRUTH)" --back "VGRIP_(ARM_COMMAND|FEATURES|GRIP_STATUS)" \
   --fault "VGRIP_.*:drop=0.05,jitter=0.003" --seed 1 > "$out/relay.log" 2>&1 & relay=$!
@@ -73,7 +76,7 @@ while kill -0 $sim 2>/dev/null; do
     start_tracker; restarts=$((restarts + 1)); next_tracker=$((next_tracker + period_s))
     echo "soak: t = $t s: tracker killed and started anew"
   fi
-  if [ "$t" -ge "$next_planner" ]; then
+  if [ "$kill_what" = both ] && [ "$t" -ge "$next_planner" ]; then
     kill -KILL $planner; wait $planner 2>/dev/null || true
     start_planner; restarts=$((restarts + 1)); next_planner=$((next_planner + period_s))
     echo "soak: t = $t s: planner killed and started anew"
