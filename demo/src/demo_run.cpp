@@ -144,7 +144,6 @@ class ConveyorRun {
   DemoTeaching teaching_;
   Transform X_WGa_true_ = Transform::Identity();  ///< the taught grip relative to the part's true pose
   SimNodeConfig sc_;
-  msgs::BusAuth auth_;  ///< every node's (set_up_buses_and_nodes)
   std::unique_ptr<lcm::LCM> lcm_;
   std::unique_ptr<DemoBuses> buses_;
   std::unique_ptr<SimNode> sim_;
@@ -207,8 +206,7 @@ void ConveyorRun::set_up_buses_and_nodes() {
   sc_ = demo_cell(cfg_);
   if (!cfg_.auth && cfg_.node == DemoNode::All) cfg_.auth = msgs::BusAuth({msgs::CellKey::random()});
   if (!cfg_.auth) throw std::invalid_argument("the simulator alone needs the cell's key (or an insecure BusAuth)");
-  auth_ = *cfg_.auth;
-  sc_.auth = auth_;
+  sc_.auth = *cfg_.auth;  // every node of the run holds it
   lcm_ = std::make_unique<lcm::LCM>(cfg_.lcm_url);
   if (!lcm_->good()) throw std::runtime_error("cannot open LCM at '" + cfg_.lcm_url + "'");
   // With faults every node has a bus of its own (the planner's is lcm_), joined by relays on simulation time.
@@ -227,7 +225,7 @@ void ConveyorRun::set_up_buses_and_nodes() {
   if (!cfg_.record.empty())
     recorder_ = std::make_unique<msgs::LogRecorder>(*lcm_, cfg_.record, std::vector<std::string>{".*"});
   if (cfg_.node == DemoNode::Sim && cfg_.lockstep) {
-    gate_ = std::make_unique<runtime::LockstepGate>(*lcm_, auth_, sc_.channels, runtime::cell_lockstep_peers(sc_.channels),
+    gate_ = std::make_unique<runtime::LockstepGate>(*lcm_, sc_.auth, sc_.channels, runtime::cell_lockstep_peers(sc_.channels),
                                                     cfg_.lockstep_timeout_s);
     say("lockstep: waiting for vgrip tracker and vgrip planner run, started with --lockstep ...");
     if (!gate_->wait_for_peers(60, cfg_.should_stop)) throw std::runtime_error("lockstep: the tracker or planner is not there");
@@ -236,12 +234,12 @@ void ConveyorRun::set_up_buses_and_nodes() {
 }
 
 void ConveyorRun::set_up_outputs() {
-  in_img_ = std::make_unique<runtime::Inbox<stereo_image_t>>(buses_->tracker(), auth_, sc_.channels.stereo(), rec_health_, rec_clock_,
+  in_img_ = std::make_unique<runtime::Inbox<stereo_image_t>>(buses_->tracker(), sc_.auth, sc_.channels.stereo(), rec_health_, rec_clock_,
                                                              [this](const stereo_image_t& m) {
                                                                last_images_ = m;
                                                                have_images_ = true;
                                                              });
-  in_feat_ = std::make_unique<runtime::Inbox<features_t>>(*lcm_, auth_, sc_.channels.features(), rec_health_, rec_clock_,
+  in_feat_ = std::make_unique<runtime::Inbox<features_t>>(*lcm_, sc_.auth, sc_.channels.features(), rec_health_, rec_clock_,
                                                           [this](const features_t& m) { last_features_ = m; });
   // Ground truth next to the run, at the arm status rate: the flange and every part, long format.
   if (write_) truth_ = std::make_unique<TruthLog>(file("truth.csv"));

@@ -36,10 +36,6 @@ msgs::Reject verdict(const Bytes& b, const msgs::BusAuth& auth) {
   return msgs::decode(b.data(), n, m, msgs::WireLimits{});
 }
 
-void put_i32(Bytes& b, std::size_t at, std::int32_t v) {
-  for (int i = 0; i < 4; ++i) b[at + i] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(v) >> (24 - 8 * i));
-}
-
 /// One seed per reason, from a sample's encoding (what each type can show).
 template <class T>
 std::vector<std::pair<std::string, Bytes>> rejections(const T& sample) {
@@ -110,8 +106,8 @@ int main(int argc, char** argv) {
   grip_status_t bad_phase = samples::grip_status();
   bad_phase.phase = 42;
   Bytes zero_len = msgs::encode(samples::health()), huge_len = zero_len;
-  put_i32(zero_len, 24, 0);             // the node string's length: zero
-  put_i32(huge_len, 24 + 4 + 8 + 24, 100000000);  // num_reasons after node "planner\0" and three counters
+  samples::put_i32(zero_len, 24, 0);             // the node string's length: zero
+  samples::put_i32(huge_len, 24 + 4 + 8 + 24, 100000000);  // num_reasons after node "planner\0" and three counters
   seeds(dir, check, std::vector<image_t>{samples::image(4, 2, 1), samples::image(16, 8, 2)});
   seeds(dir, check, std::vector<stereo_image_t>{samples::stereo()});
   seeds(dir, check, std::vector<arm_status_t>{samples::arm_status()}, {{"not_finite", sealed(nan)}});

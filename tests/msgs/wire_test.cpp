@@ -36,11 +36,6 @@ void round_trip(const T& m) {
   CHECK(check_wire<T>(other.data(), static_cast<int>(other.size()), lim) == Reject::Fingerprint);
 }
 
-void put_i32(std::vector<uint8_t>& b, std::size_t at, int32_t v) {
-  const uint32_t u = static_cast<uint32_t>(v);
-  for (int i = 0; i < 4; ++i) b[at + i] = static_cast<uint8_t>(u >> (24 - 8 * i));
-}
-
 }  // namespace
 
 TEST_CASE("every message type round-trips and survives truncation, trailing bytes and wrong fingerprints", "[msgs]") {

@@ -22,6 +22,7 @@
 #include <sstream>
 #include <thread>
 
+#include "../support/sample_messages.hpp"
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/convert.hpp"
 
@@ -45,9 +46,6 @@ std::int64_t be64(const Bytes& b, std::size_t at) {
 }
 void put64(Bytes& b, std::size_t at, std::int64_t v) {
   for (int i = 0; i < 8; ++i) b[at + i] = static_cast<std::uint8_t>(static_cast<std::uint64_t>(v) >> (56 - 8 * i));
-}
-void put32(Bytes& b, std::size_t at, std::int32_t v) {
-  for (int i = 0; i < 4; ++i) b[at + i] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(v) >> (24 - 8 * i));
 }
 
 struct Played {
@@ -93,7 +91,7 @@ std::vector<Bytes> burst(const Bytes& enc, const std::string& channel, const Byt
   for (std::int32_t v : {-1, 2147483647, 100000000})
     for (std::size_t at = 0; at + 4 <= std::min<std::size_t>(256, enc.size()); at += step) {
       Bytes b = enc;
-      put32(b, at, v);
+      vgrip::samples::put_i32(b, at, v);
       add(std::move(b));
     }
   std::uniform_int_distribution<std::size_t> pos(0, enc.size() - 1);

@@ -3,6 +3,7 @@
 
 #include <limits>
 
+#include "../support/sample_messages.hpp"
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/runtime/inbox.hpp"
@@ -21,10 +22,6 @@ arm_status_t status(std::int64_t seq, std::int64_t utime) {
   a.mode = arm_command_t::MODE_HOLD;
   a.command_seq = -1;
   return a;
-}
-
-void put_i32(std::vector<uint8_t>& b, std::size_t at, int32_t v) {
-  for (int i = 0; i < 4; ++i) b[at + i] = static_cast<uint8_t>(static_cast<uint32_t>(v) >> (24 - 8 * i));
 }
 
 void pump(lcm::LCM& lcm) {
@@ -212,10 +209,10 @@ TEST_CASE("hostile lengths sent over memq neither crash nor allocate: counted as
   h.num_reasons = 0;
   std::vector<uint8_t> b = encode(h);
   std::vector<uint8_t> zero = b;
-  put_i32(zero, 24, 0);  // zero string length: LCM 1.3 throws from handle() on this
+  samples::put_i32(zero, 24, 0);  // zero string length: LCM 1.3 throws from handle() on this
   lcm.publish("H", zero.data(), static_cast<unsigned>(zero.size()));
   std::vector<uint8_t> huge = b;
-  put_i32(huge, 24 + 4 + 2 + 24, 100000000);  // num_reasons after node "n\0" and three counters
+  samples::put_i32(huge, 24 + 4 + 2 + 24, 100000000);  // num_reasons after node "n\0" and three counters
   lcm.publish("H", huge.data(), static_cast<unsigned>(huge.size()));
   pump(lcm);
   CHECK(handled == 0);

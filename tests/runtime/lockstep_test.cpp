@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include "../support/sample_messages.hpp"
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/runtime/lockstep.hpp"
 
@@ -52,10 +53,7 @@ TEST_CASE("lockstep: the gate waits for the answers of its peers, and goes on wi
   // A forged step (unsigned, seq far ahead) is not answered, and a forged answer is not believed: the
   // gate still waits for the real one.
   msgs::publish(lcm, msgs::BusAuth::insecure(), "STEP_IN", stepping_message(1000000));
-  step_ack_t forged{};
-  forged.utime = 1;
-  forged.seq = 99;
-  forged.node = "tracker";
+  step_ack_t forged = samples::step_ack();
   forged.channel = "STEP_IN";
   forged.acked_seq = 1000000;
   msgs::publish(lcm, msgs::BusAuth::insecure(), ch.lockstep(), forged);

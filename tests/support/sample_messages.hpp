@@ -11,6 +11,11 @@ namespace vgrip::samples {
 
 using msgs::to_lcm;
 
+/// Writes v big-endian at b[at..at+4): a length field of an encoded message, for hostile variants.
+inline void put_i32(std::vector<std::uint8_t>& b, std::size_t at, std::int32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + i] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(v) >> (24 - 8 * i));
+}
+
 inline void identity16(double* m) {
   for (int i = 0; i < 16; ++i) m[i] = (i % 5 == 0) ? 1.0 : 0.0;
 }
