@@ -8,6 +8,7 @@
 #include <BulletDynamics/Featherstone/btMultiBodyFixedConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -81,6 +82,7 @@ struct World::Impl {
   btCollisionObject* floor_object = nullptr;
   int held = -1;
   enum class Jaws { Open, Closing, Closed, Opening } jaws = Jaws::Open;
+  int clear_between = -1;  // the part between the fingers, clear of both, at the end of the last step
   double opening = 0;  // m, set to the maximum in the constructor
   BeltState belt;
   btTransform link6_to_flange;
@@ -145,17 +147,16 @@ struct World::Impl {
     body->updateChildTransform(2, btTransform(btQuaternion::getIdentity(), btVector3(x, 0, z)), true);
   }
 
-  // The part the closing fingers touch at this opening (its centre between them, near the TCP) and the
-  // opening at which a finger meets it; {-1, 0} when none.
-  std::pair<int, double> touched_part() const {
+  // The part whose centre lies between the fingers (near the TCP across the jaws and along the tool
+  // axis) and the opening at which a finger meets it; {-1, 0} when none.
+  std::pair<int, double> part_between() const {
     const Transform X_RG = flange() * cfg.X_FG;
     for (std::size_t i = 0; i < parts.size(); ++i) {
       const Transform X_GW = X_RG.inverse() * eig(parts[i]->getWorldTransform());
       const Vec3 p = X_GW.translation();
       // Jaws close along the gripper's x axis: the part's half extent along it.
       const Vec3 ext = X_GW.linear().cwiseAbs() * (0.5 * part_specs[i].size);
-      if (std::abs(p.y()) < 0.03 && std::abs(p.z()) < 0.03 && std::abs(p.x()) < 0.5 * cfg.jaw_max_opening &&
-          std::abs(p.x()) + ext.x() >= 0.5 * opening)
+      if (std::abs(p.y()) < 0.03 && std::abs(p.z()) < 0.03 && std::abs(p.x()) < 0.5 * cfg.jaw_max_opening)
         return {static_cast<int>(i), 2 * (std::abs(p.x()) + ext.x())};
     }
     return {-1, 0.0};
@@ -187,14 +188,18 @@ struct World::Impl {
   // to the full opening.
   void step_jaws() {
     const double d = cfg.jaw_speed * cfg.dt;
+    const auto [i, width] = part_between();
     if (jaws == Jaws::Closing) {
       const double before = opening;
       opening = std::max(0.0, opening - d);
-      if (const auto [i, touch] = touched_part(); i >= 0) {
-        // Met during this step: held. Already wider than the fingers were (the gripper came down on a part
-        // that does not fit): they stop on it, holding nothing.
-        if (touch <= before) {
-          opening = std::max(opening, touch);
+      if (i >= 0 && width >= opening) {
+        // Met during this step: held, where it was touched. A part that was clear between the fingers a
+        // step ago is met, even if it moved towards a finger meanwhile (a part carried across the jaw axis
+        // grows wider between them faster than the step closes them). One that came between them already
+        // wider than they were (the gripper came down on a part that does not fit): they stop on it,
+        // holding nothing.
+        if (i == clear_between || width <= before) {
+          opening = std::clamp(width, opening, before);
           attach(static_cast<std::size_t>(i));
         } else {
           opening = before;
@@ -207,6 +212,7 @@ struct World::Impl {
       opening = std::min(cfg.jaw_max_opening, opening + d);
       if (opening == cfg.jaw_max_opening) jaws = Jaws::Open;
     }
+    clear_between = i >= 0 && width < opening ? i : -1;
   }
 
   void add_belt() {

@@ -49,6 +49,7 @@ const char* to_string(PlannerNode::State s) {
     case S::Track: return "Track";
     case S::Grip: return "Grip";
     case S::Closing: return "Closing";
+    case S::Retreat: return "Retreat";
     case S::Lift: return "Lift";
     case S::LiftStopping: return "LiftStopping";
     case S::ToPlace: return "ToPlace";
@@ -67,6 +68,7 @@ PlannerNode::Phase PlannerNode::phase_of(State s) {
     case State::Track: return Phase::Track;
     case State::Grip:
     case State::Closing: return Phase::Grip;
+    case State::Retreat:
     case State::Lift:
     case State::LiftStopping: return Phase::Lift;
     case State::ToPlace:
@@ -274,6 +276,7 @@ void PlannerNode::on_status(const arm_status_t& m) {
     case State::Track: track(m); break;
     case State::Grip: grip(m); break;
     case State::Closing: closing(m); break;
+    case State::Retreat: retreat(m); break;
     case State::Lift: lift(m); break;
     case State::LiftStopping: lift_stopping(m); break;
     case State::ToPlace: to_place(m); break;
@@ -385,9 +388,22 @@ void PlannerNode::closing(const arm_status_t& m) {
     lift_target_.translation().z() += cfg_.lift_m;
     enter(State::Lift, "lifting");
   } else {
-    send_stop(arm_command_t::GRIPPER_OPEN);
-    enter(State::Release, "missed: the jaws closed on nothing");
+    // Stopped here, the jaws would stand in the way of a part the belt keeps bringing: back out along
+    // the approach, relative to where the jaws are now (the path that was clear coming in), opening them.
+    lift_target_ = f->X_RGp * grip_.X_GbGa.inverse();
+    enter(State::Retreat, "missed: the jaws closed on nothing; backing out");
   }
+}
+
+void PlannerNode::retreat(const arm_status_t& m) {
+  ArmCommand c;
+  c.mode = ArmMode::Track;
+  c.X_RG = lift_target_;
+  c.lin = cfg_.track;
+  send(c, m.gripper_closed ? arm_command_t::GRIPPER_OPEN : arm_command_t::GRIPPER_KEEP);
+  const Transform X_RG = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FG;
+  if (!m.gripper_closed && (X_RG.translation() - lift_target_.translation()).norm() < cfg_.lift_reached_m)
+    enter(State::LookStart, "backed out: back to Look");
 }
 
 void PlannerNode::lift(const arm_status_t& m) {

@@ -32,10 +32,12 @@ struct Script {
   double gap_start_s = -1;      ///< features withheld from then ...
   double gap_s = 0;             ///< ... this long
   double duration_s = 6;
+  bool jaws_miss = false;       ///< the jaws shut on nothing, wherever they close
 };
 
 struct Run {
   std::vector<State> states;                          ///< every state entered, in order (the first included)
+  std::vector<std::int64_t> state_utimes;             ///< the arm status utime each was entered at
   std::vector<std::pair<std::int64_t, arm_command_t>> track;  ///< TRACK commands with the status utime they answer
   std::vector<arm_command_t> one_shots;               ///< PTP, STOP, HOLD commands
   std::vector<nodes::GraspEvent> grasps;
@@ -93,6 +95,7 @@ struct ScriptArm {
   std::function<Transform()> part_now;  // the part's true pose now
   Run* run = nullptr;
   std::int64_t answering_utime = 0;
+  bool miss = false;  // the jaws shut on nothing
   void on_command(const arm_command_t& m) {
     command_seq = m.seq;
     if (m.mode == arm_command_t::MODE_TRACK) {
@@ -115,7 +118,7 @@ struct ScriptArm {
       closed = true;
       const Transform X_RG = X_RF * cell.taught.X_FG;
       const Transform X_RW = part_now();
-      holding = (X_RG.translation() - X_RW * kGripPoint_W).norm() < 0.005;
+      holding = !miss && (X_RG.translation() - X_RW * kGripPoint_W).norm() < 0.005;
       run->held = holding;
       run->X_RGa_true_at_close = make_transform(X_RG.linear(), X_RW * kGripPoint_W);
     } else if (m.gripper == arm_command_t::GRIPPER_OPEN) {
@@ -143,7 +146,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   nodes::PlannerNodeConfig pc = cell.config(method);
   nodes::PlannerNode planner(lcm, pc);
   Run run;
-  ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look, arm_command_t::MODE_HOLD, -1, false, false, {}, &run, 0};
+  ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look, arm_command_t::MODE_HOLD, -1, false, false, {}, &run, 0, sc.jaws_miss};
   const Transform X_RW0 = make_transform(rotation_from_euler_zyx({sc.part_yaw_rad, 0, 0}), Vec3(1.2, -0.05, 0.5));
   double t = 0;
   arm.part_now = [&] {
@@ -164,6 +167,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   const std::int64_t dt_us = std::llround(1e6 / sc.status_hz), frame_us = 33333;
   std::int64_t next_frame_us = 0, status_seq = 0, features_seq = 0;
   run.states.push_back(planner.state());
+  run.state_utimes.push_back(0);
   for (std::int64_t utime = 1000000; utime < 1000000 + std::llround(sc.duration_s * 1e6); utime += dt_us) {
     t = static_cast<double>(utime - 1000000) / 1e6;
     if (utime >= next_frame_us) {  // a stereo pair's features, exposed now, with the flange pose now
@@ -197,7 +201,10 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
     arm.answering_utime = utime;
     msgs::publish(lcm, pc.auth, pc.channels.arm_status(), arm.status(utime, status_seq++));
     pump();
-    if (planner.state() != run.states.back()) run.states.push_back(planner.state());
+    if (planner.state() != run.states.back()) {
+      run.states.push_back(planner.state());
+      run.state_utimes.push_back(utime);
+    }
   }
   run.grasps = planner.grasps();
   run.refused = planner.refused();
@@ -283,6 +290,43 @@ TEST_CASE("planner: features gone in TRACK stop and hold the arm; two fresh ones
   CHECK(stop);
   REQUIRE(r.grasps.size() == 1);
   CHECK(r.grasps[0].held);
+}
+
+TEST_CASE("planner: jaws shut on nothing: the gripper backs out along the approach opening them, then goes back to Look",
+          "[nodes]") {
+  Script sc;
+  sc.jaws_miss = true;
+  const Run r = run_cell(sc);
+  INFO(names(r.states));
+  const std::vector<State> expected = {State::LookStart, State::LookMoving, State::Search,    State::Track,
+                                       State::Grip,      State::Closing,    State::Retreat,   State::LookStart,
+                                       State::LookStopping, State::LookMoving, State::Search};
+  REQUIRE(r.states.size() >= expected.size());
+  CHECK(names({r.states.begin(), r.states.begin() + static_cast<long>(expected.size())}) == names(expected));
+  REQUIRE(r.grasps.size() >= 1);
+  CHECK_FALSE(r.grasps[0].held);
+  CHECK(r.holds == 0);
+  // No STOP with the jaws shut around the part: TRACK commands from the close until the retreat ends,
+  // OPEN among them, their target climbing to Gb's height above the close (Gb is 25 cm straight above
+  // Ga in this cell).
+  const std::size_t i = 6;
+  const std::int64_t from = r.state_utimes[i], to = r.state_utimes[i + 1];
+  const double z_close = r.grasps[0].X_RG_target.translation().z();
+  bool opened = false;
+  double z_top = z_close;
+  int n = 0;
+  for (const auto& [utime, c] : r.track) {
+    if (utime < from || utime > to) continue;
+    ++n;
+    opened = opened || c.gripper == arm_command_t::GRIPPER_OPEN;
+    z_top = std::max(z_top, msgs::from_lcm(c.X_RG, "X_RG").translation().z());
+  }
+  CHECK(n >= 2);
+  CHECK(opened);
+  CHECK(z_top - z_close == Approx(0.25).margin(1e-3));
+  const Cell cell;
+  CHECK(cell.taught.X_RGb.translation().z() - cell.taught.X_RGa.translation().z() == Approx(0.25).margin(1e-9));
+  for (const arm_command_t& c : r.one_shots) CHECK_FALSE((c.utime >= from && c.utime < to));
 }
 
 TEST_CASE("planner: a part too fast for the TRACK limits is given up before anything is sent for it", "[nodes]") {

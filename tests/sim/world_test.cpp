@@ -204,3 +204,34 @@ TEST_CASE("closing jaws that meet a part they cannot hold pass through it, and t
   CHECK(touch[0].with == "part" + std::to_string(id));
   CHECK(touch[0].depth_m == Approx(0.015).margin(0.003));
 }
+
+TEST_CASE("jaws closing on a part the belt carries along the jaw axis hold it, whatever the phase of the step", "[sim]") {
+  // The part moves towards one finger while they close: its width between them grows by 0.4 mm a step
+  // as the opening shrinks by 0.4 mm. It was clear between them a step before they met it, so it is held;
+  // twenty start positions 0.02 mm apart cover every phase of the meeting within a step.
+  WorldConfig cfg;
+  const ArmModel model(cfg.geometry, cfg.limits);
+  const Vec3 tcp = cfg.belt.centre + Vec3(0, -0.2, 0.5 * kCellPartSize.z());
+  Transform X_RG = Transform::Identity();
+  X_RG.linear().col(0) = Vec3::UnitY();   // jaws along the belt
+  X_RG.linear().col(1) = Vec3::UnitX();
+  X_RG.linear().col(2) = -Vec3::UnitZ();  // tool axis down
+  X_RG.translation() = tcp;
+  const IkResult ik = model.inverse(X_RG * cfg.X_FG.inverse(), ArmModel::home());
+  REQUIRE(ik.ok());
+  for (int k = 0; k < 20; ++k) {
+    World w(cfg);
+    w.reset_joints(ik.q);
+    w.set_joint_targets(ik.q, Joints::Zero());
+    const int id = w.add_part(PartSpec{}, Transform(Eigen::Translation3d(tcp + Vec3(0, -0.055 + 2e-5 * k, 0.001))));
+    for (int n = 0; n < 300; ++n) w.step();  // the open fingers let it pass (a collision check only)
+    const double x0 = w.part_pose(id).translation().y() - tcp.y();
+    w.close_gripper();
+    for (int n = 0; n < 1000 && !w.jaws_closed(); ++n) w.step();
+    INFO("start " << k << ": the part " << 1e3 * x0 << " mm past the TCP when the jaws began to close");
+    REQUIRE(x0 > 0);
+    CHECK(w.held_part() == id);
+    const double x = w.part_pose(id).translation().y() - tcp.y();
+    CHECK(w.jaw_opening() == Approx(2 * x + kCellPartSize.y()).margin(1e-3));  // its y edge across the jaws
+  }
+}

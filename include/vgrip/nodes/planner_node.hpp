@@ -2,8 +2,8 @@
 // base; on every arm status (the robot's sample) it extrapolates the part to the moment the command
 // acts, recomputes eq. (15a) or (15b), and steers the gripper. One state machine (PlannerNode::State):
 // to Look (PTP) -> SEARCH -> TRACK the moving before-grip pose Gb -> GRIP (Gb to Ga as a smooth line
-// relative to the moving part, blind) -> close the jaws -> LIFT -> PLACE (PTP, open) -> back to Look;
-// HOLD on a watchdog. Every transition goes through enter(); every threshold is a named field of
+// relative to the moving part, blind) -> close the jaws -> LIFT -> PLACE (PTP, open) -> back to Look
+// (jaws shut on nothing: RETREAT back out along the approach, opening them); HOLD on a watchdog. Every transition goes through enter(); every threshold is a named field of
 // PlannerNodeConfig. Time is message time: steps are integer differences of message utimes.
 #pragma once
 
@@ -117,6 +117,7 @@ class PlannerNode {
     Track,         ///< follow the moving Gb until settled at it for min_track_s
     Grip,          ///< Gb -> Ga relative to the moving part, blind; CLOSE at Ga
     Closing,       ///< CLOSE repeated until the arm reports the jaws shut; held a part or not
+    Retreat,       ///< the jaws shut on nothing: back out along the approach (Ga to Gb) opening them, then Look
     Lift,          ///< the TCP straight up by lift_m
     LiftStopping,  ///< STOP sent at the lift's end (or a part was in the jaws at start): wait, then PTP to place
     ToPlace,       ///< PTP to the place position
@@ -164,6 +165,7 @@ class PlannerNode {
   void track(const arm_status_t& m);
   void grip(const arm_status_t& m);
   void closing(const arm_status_t& m);
+  void retreat(const arm_status_t& m);
   void lift(const arm_status_t& m);
   void lift_stopping(const arm_status_t& m);
   void to_place(const arm_status_t& m);
@@ -220,7 +222,7 @@ class PlannerNode {
   double phi_ = 0, phi_goal_ = 0, grip_T_ = 0;
   std::optional<std::int64_t> turn_utime_;
   int settled_ = 0;
-  Transform lift_target_ = Transform::Identity();
+  Transform lift_target_ = Transform::Identity();  ///< LIFT's and RETREAT's fixed TCP target
   std::int64_t cmd_seq_ = 0, grip_seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN,
                last_grip_status_utime_ = INT64_MIN;
   std::int64_t sent_seq_ = -1;  // seq of the last one-shot command (PTP, STOP, HOLD)
