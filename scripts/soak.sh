@@ -9,7 +9,7 @@
 # pushed 1 mm into the belt, the floor or a part), at least one was gripped, and no
 # process grew by 10 % or more after its warm-up (5 minutes, a third of the run when shorter).
 # Writes soak.md (the result table), rss.csv and the simulator's report into OUT (default soak-output).
-# --kill tracker: only the tracker is killed (the suite's short version; see tests/CMakeLists.txt).
+# --kill tracker: only the tracker is killed.
 # Usage: scripts/soak.sh MINUTES [--vgrip BINARY] [--out DIR] [--kill both|tracker]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -114,7 +114,7 @@ touch = r["collisions"]
 ok &= touch["deepest_mm"] < 1.0 and r["grasped"] >= 1
 summary = [f"soak of {minutes} min: {r['parts']} parts at {r['belt_speed_mps']} m/s, gripped {r['grasped']}, "
            f"given up {given_up}, contacts {touch['samples']} samples of 4 ms (deepest {touch['deepest_mm']:.2f} mm), "
-           f"tracker/planner restarts {restarts}, "
+           f"tracker/planner restarts {restarts}, belt stopped by the interlock {r['belt_interlock_stops']} times, "
            f"grasp error median {r['grasp_error_mm']['median']:.2f} mm, p95 {r['grasp_error_mm']['p95']:.2f} mm, "
            f"watchdog holds {r['watchdog_holds']}", ""] + lines + ["", "PASS" if ok else "FAIL"]
 open(out + "/soak.md", "w").write("\n".join(summary) + "\n")

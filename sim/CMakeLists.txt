@@ -7,6 +7,6 @@ set_target_properties(vgrip_sim PROPERTIES EXPORT_NAME sim)
 target_include_directories(vgrip_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(vgrip_sim PUBLIC vgrip::robot vgrip::vision vgrip::runtime PRIVATE PkgConfig::BULLET64)
+target_link_libraries(vgrip_sim PUBLIC vgrip::robot vgrip::vision vgrip::runtime PRIVATE PkgConfig::BULLET64 spdlog::spdlog)
 install(TARGETS vgrip_sim EXPORT vgripTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/vgrip/sim DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vgrip)

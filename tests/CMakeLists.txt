@@ -251,13 +251,10 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   # Label realtime: a pass that depends on wall-clock time (the soak's 3-minute version, against the
   # clock; the 0.5 s recovery after forged input). Like the other multi-process cell tests they are not
   # built under the sanitizers, whose binaries run several times slower. scripts/soak.sh MINUTES runs the
-  # soak for as long as asked. Here only the tracker is killed: a planner killed in the blind final
-  # approach leaves the arm stopped around a part the belt keeps bringing (found by this soak: the
-  # gripper 39 mm into the part once in three 3-minute runs), a known fault of the arm's TRACK watchdog
-  # that would make this test fail by chance until it is fixed; scripts/soak.sh kills both by default.
-  add_test(NAME "demo: soak: the cell as four processes over UDP multicast for 3 minutes, with relay faults and tracker restarts"
-    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh 3 --kill tracker --vgrip $<TARGET_FILE:vgrip> --out ${CMAKE_CURRENT_BINARY_DIR}/soak-output)
-  set_tests_properties("demo: soak: the cell as four processes over UDP multicast for 3 minutes, with relay faults and tracker restarts"
+  # soak for as long as asked; here the tracker and the planner are each killed every 45 s, 22 s apart.
+  add_test(NAME "demo: soak: the cell as four processes over UDP multicast for 3 minutes, with relay faults, tracker and planner restarts"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh 3 --vgrip $<TARGET_FILE:vgrip> --out ${CMAKE_CURRENT_BINARY_DIR}/soak-output)
+  set_tests_properties("demo: soak: the cell as four processes over UDP multicast for 3 minutes, with relay faults, tracker and planner restarts"
     PROPERTIES LABELS "multiprocess;realtime" TIMEOUT 420 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
   set_tests_properties("demo: tracker and planner processes answer real traffic within 0.5 s after a forged far-future message and a hostile burst on each input"
     PROPERTIES LABELS "multiprocess;realtime")

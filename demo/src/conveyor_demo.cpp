@@ -184,6 +184,7 @@ std::string ConveyorDemoReport::to_json() const {
   j["wall_s"] = wall_s;
   j["refused_targets"] = refused;
   j["watchdog_holds"] = watchdog_holds;
+  j["belt_interlock_stops"] = belt_interlock_stops;
   j["resent_commands"] = resent_commands;
   j["rejected_messages"] = rejected_messages;
   j["collisions"] = {{"samples", collision_samples}, {"first", first_collision}, {"deepest_mm", deepest_collision_m * 1e3},

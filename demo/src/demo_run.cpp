@@ -433,6 +433,7 @@ void ConveyorRun::finish_report() {
   rep_.latency_ms = Stats::of(live_->latencies);
   rep_.refused = live_->refused;
   rep_.watchdog_holds = live_->holds;
+  rep_.belt_interlock_stops = sim_->belt_interlock_stops();
   rep_.resent_commands = live_->resent;
   rep_.rejected_messages = sim_->health().rejected_count() + live_->rejected;
   rep_.relay_summary = buses_->summary();

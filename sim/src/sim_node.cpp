@@ -1,6 +1,7 @@
 #include "vgrip/sim/sim_node.hpp"
 
 #include <cmath>
+#include <spdlog/spdlog.h>
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
@@ -94,17 +95,41 @@ void SimNode::on_command(const arm_command_t& m) {
     health_.reject(msgs::Reject::Invalid, cfg_.channels.arm_command(), ctl_.status().message);
 }
 
+bool SimNode::tcp_in_belt_zone() const {
+  if (!cfg_.world.with_belt) return false;
+  const BeltConfig& b = cfg_.world.belt;
+  const Vec3 p = (world_.X_RF() * cfg_.world.X_FG).translation() - b.centre;
+  const Vec3 d = b.direction.normalized(), across = Vec3::UnitZ().cross(d);
+  return std::abs(p.dot(d)) < 0.5 * b.length && std::abs(p.dot(across)) < 0.5 * b.width && p.z() < cfg_.belt_interlock_m;
+}
+
 void SimNode::step() {
-  // Watchdog: a TRACK target that stops coming means the planner lost the part or died.
+  // Watchdog: a TRACK target that stops coming means the planner lost the part or died. Stopped over the
+  // belt, the jaws would stand in the way of the parts it brings: the interlock stops the belt too.
   if (ctl_.status().mode == ArmMode::Track && world_.time() - last_track_command_t_ > cfg_.track_timeout_s) {
     ArmCommand stop;
     stop.mode = ArmMode::Stop;
     ctl_.command(stop, world_.joint_positions());
     health_.reject(msgs::Reject::Stale, cfg_.channels.arm_command(), "TRACK commands stopped: arm stopped");
+    if (cfg_.belt_interlock_m > 0 && !interlocked_ && tcp_in_belt_zone()) {
+      interlocked_ = true;
+      ++interlock_stops_;
+      belt_speed_before_stop_ = world_.belt_speed();
+      world_.set_belt_speed(0);
+      spdlog::warn("sim: t = {:.3f} s: the arm stopped on its watchdog over the belt: belt stopped until the TCP leaves its zone",
+                   world_.time());
+    }
   }
-  if (cfg_.placement == Placement::Belt && cfg_.spawn_period_s > 0 && spawned_ < cfg_.parts && world_.time() + 1e-9 >= spawned_ * cfg_.spawn_period_s)
+  if (interlocked_ && !tcp_in_belt_zone()) {
+    interlocked_ = false;
+    world_.set_belt_speed(belt_speed_before_stop_);
+    spdlog::info("sim: t = {:.3f} s: the TCP left the belt's zone: belt running again", world_.time());
+  }
+  if (cfg_.placement == Placement::Belt && cfg_.spawn_period_s > 0 && spawned_ < cfg_.parts && !interlocked_ &&
+      world_.time() + 1e-9 >= spawned_ * cfg_.spawn_period_s)
     spawn(spawned_, cfg_.spawn_along_m);
-  if (!cfg_.belt_profile.empty()) world_.set_belt_speed(cfg_.belt_profile.speed_at(world_.time(), cfg_.world.belt.speed));
+  if (!cfg_.belt_profile.empty() && !interlocked_)
+    world_.set_belt_speed(cfg_.belt_profile.speed_at(world_.time(), cfg_.world.belt.speed));
   const JointSample s = ctl_.step();
   world_.set_joint_targets(s.q, s.qd);
   world_.step();

@@ -371,7 +371,17 @@ Vec3 World::part_velocity(int id) const { return eig(impl_->parts.at(static_cast
 
 void World::set_belt_speed(double mps) {
   if (!std::isfinite(mps)) throw std::invalid_argument("belt speed is not finite");
+  if (mps == impl_->belt.speed) return;
   impl_->belt.speed = mps;
+  // Contacts already made keep the speed they were made with (the callback runs when a point is added):
+  // a part at rest on a stopped belt would never move again. Give them the new speed.
+  btDispatcher* d = impl_->world->getDispatcher();
+  for (int i = 0; i < d->getNumManifolds(); ++i) {
+    btPersistentManifold* m = d->getManifoldByIndexInternal(i);
+    if (m->getBody0() != impl_->belt_object && m->getBody1() != impl_->belt_object) continue;
+    const btScalar v = static_cast<btScalar>(m->getBody1() == impl_->belt_object ? mps : -mps);
+    for (int k = 0; k < m->getNumContacts(); ++k) m->getContactPoint(k).m_contactMotion1 = v;
+  }
 }
 
 double World::belt_speed() const { return impl_->belt.speed; }

@@ -74,8 +74,8 @@ int run_demo(DemoArgs& a) {
               r.grasp_error_mm.median, r.grasp_error_deg.median, r.grasp_error_mm.p95, r.grasp_error_deg.p95,
               r.grasp_error_mm.max, r.grasp_error_deg.max);
   if (!a.cfg.faults.empty() || !a.cfg.restarts.empty())
-    std::printf("faults: %d collision samples%s%s; arm at rest %s after each planner kill\n%s", r.collision_samples,
-                r.first_collision.empty() ? "" : ", first ", r.first_collision.c_str(),
+    std::printf("faults: %d collision samples%s%s; belt stopped by the interlock %d times; arm at rest %s after each planner kill\n%s",
+                r.collision_samples, r.first_collision.empty() ? "" : ", first ", r.first_collision.c_str(), r.belt_interlock_stops,
                 [&] {
                   std::string s;
                   for (double x : r.planner_kill_to_rest_s) s += std::to_string(x).substr(0, 5) + " s ";

@@ -238,6 +238,7 @@ bool PlannerNode::ptp_done(const arm_status_t& m, const Joints& target) const {
 }
 
 void PlannerNode::enter(State s, const std::string& why) {
+  from_ = state_;
   state_ = s;
   if (!why.empty()) message_ = why;
   state_utime_ = clock_.now();
@@ -296,9 +297,18 @@ void PlannerNode::on_status(const arm_status_t& m) {
 // A planner that starts (or restarts) goes to Look from wherever the arm is; one that finds the arm at
 // rest takes it as already sent there (if it stands at Look, the search starts as soon as the PTP ends).
 void PlannerNode::look_start(const arm_status_t& m) {
+  // How far past the taught Gb the TCP is along the approach: beyond its plane lies the work zone, where
+  // parts pass (a restart after the arm stopped in the final approach, a part given up in GRIP).
+  const Vec3 p_Gb = cfg_.taught.X_RGb.translation(), a = (cfg_.taught.X_RGa.translation() - p_Gb).normalized();
+  const Transform X_RGp = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FG;
+  const double past_gb = (X_RGp.translation() - p_Gb).dot(a);
   if (m.holding_part) {  // (re)started with a part in the jaws: put it down first
     send_stop();
     enter(State::LiftStopping, "a part in the jaws: placing it first");
+  } else if (from_ != State::Release && past_gb > cfg_.work_zone_margin_m) {
+    lift_target_ = X_RGp;
+    lift_target_.translation() -= past_gb * a;
+    enter(State::Retreat, "the jaws in the work zone: backing out along the approach first");
   } else if (m.mode != arm_command_t::MODE_HOLD) {  // PTP needs the arm at rest
     send_stop();
     enter(State::LookStopping);

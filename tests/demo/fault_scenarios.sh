@@ -2,8 +2,9 @@
 # Issue 9's fault scenarios, bounded (3 parts each, one process, deterministic): with 20 % loss on
 # features and commands, duplicated and reordered features and 100 ms latency spikes every part is still
 # gripped; with the arm status cut during TRACK the planner's watchdog holds the arm; with the tracker and
-# the planner killed and restarted mid-grasp the arm is at rest within 0.5 s of losing the planner; no
-# run lets the gripper touch the belt or a part it does not hold. (scripts/fault-scenarios.sh: the table.)
+# the planner killed and restarted mid-grasp the arm is at rest within 0.5 s of losing the planner; with the
+# planner killed in the blind final approach the belt stops with the arm and the restarted planner backs
+# out first; no run lets the gripper touch the belt or a part it does not hold. (scripts/fault-scenarios.sh: the table.)
 # Usage: fault_scenarios.sh VGRIP_BINARY OUT_DIR
 set -euo pipefail
 vgrip=$1 out=$2
@@ -29,4 +30,18 @@ grep -q "HOLD: watchdog: features" "$out/cut.log" || fail "the planner did not h
   || fail "the arm was not at rest within 0.5 s of losing the planner"
 [ "$(json "$out/cut/report.json" 'r["grasped"] >= 1')" = True ] || fail "nothing gripped around the restarts"
 json "$out/cut/report.json" '"restart run: gripped %d of 3, arm at rest %.3f s after the planner died" % (r["grasped"], r["planner_kill_to_rest_s"][0])'
+
+# The planner killed in the blind final approach (GRIP runs from 1.5 s to 2.8 s for the first part): the
+# arm stops over the belt, the interlock stops the belt, and the restarted planner backs out along the
+# approach before anything else; the belt runs again and the part rides on, untouched.
+"$vgrip" demo conveyor --parts 1 --no-video --out "$out/blind" --restart planner@2.3+1.0 > "$out/blind.log" 2>&1 || true
+grep -q "planner killed" "$out/blind.log" || fail "blind run: the planner was not killed"
+grep -q "GRIP.*planner in another process" "$out/blind.log" || fail "blind run: the planner was not killed in GRIP"
+grep -q "belt stopped until the TCP leaves" "$out/blind.log" || fail "blind run: the belt did not stop with the arm"
+grep -q "backing out along the approach first" "$out/blind.log" || fail "blind run: the restarted planner did not back out"
+grep -q "belt running again" "$out/blind.log" || fail "blind run: the belt did not run again"
+[ "$(json "$out/blind/report.json" 'r["collisions"]["samples"]')" = 0 ] || fail "blind run: a collision"
+[ "$(json "$out/blind/report.json" 'r["belt_interlock_stops"]')" = 1 ] || fail "blind run: not one interlock stop"
+[ "$(json "$out/blind/report.json" 'r["planner_kill_to_rest_s"][0] < 0.5')" = True ] || fail "blind run: the arm was not at rest within 0.5 s"
+echo "blind run: planner killed in GRIP, belt stopped once, backed out, no contact"
 echo PASS

@@ -33,6 +33,7 @@ struct Script {
   double gap_s = 0;             ///< ... this long
   double duration_s = 6;
   bool jaws_miss = false;       ///< the jaws shut on nothing, wherever they close
+  bool start_at_ga = false;     ///< the planner (re)starts with the arm at rest at the taught Ga, jaws open
 };
 
 struct Run {
@@ -147,6 +148,12 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   nodes::PlannerNode planner(lcm, pc);
   Run run;
   ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look, arm_command_t::MODE_HOLD, -1, false, false, {}, &run, 0, sc.jaws_miss};
+  if (sc.start_at_ga) {
+    const IkResult ik = cell.arm.inverse(cell.taught.X_RGa * cell.taught.X_FG.inverse(), cell.taught.q_look);
+    REQUIRE(ik.ok());
+    arm.q = ik.q;
+    arm.X_RF = cell.arm.forward(ik.q);
+  }
   const Transform X_RW0 = make_transform(rotation_from_euler_zyx({sc.part_yaw_rad, 0, 0}), Vec3(1.2, -0.05, 0.5));
   double t = 0;
   arm.part_now = [&] {
@@ -327,6 +334,28 @@ TEST_CASE("planner: jaws shut on nothing: the gripper backs out along the approa
   const Cell cell;
   CHECK(cell.taught.X_RGb.translation().z() - cell.taught.X_RGa.translation().z() == Approx(0.25).margin(1e-9));
   for (const arm_command_t& c : r.one_shots) CHECK_FALSE((c.utime >= from && c.utime < to));
+}
+
+TEST_CASE("planner: started with the jaws in the work zone, it backs out to Gb's plane along the approach before the PTP to Look",
+          "[nodes]") {
+  Script sc;
+  sc.start_at_ga = true;
+  sc.appear_s = 2.0;  // no part in this run
+  sc.duration_s = 1.9;
+  const Run r = run_cell(sc);
+  INFO(names(r.states));
+  const std::vector<State> expected = {State::LookStart, State::Retreat, State::LookStart, State::LookStopping,
+                                       State::LookMoving, State::Search};
+  REQUIRE(r.states.size() >= expected.size());
+  CHECK(names({r.states.begin(), r.states.begin() + static_cast<long>(expected.size())}) == names(expected));
+  // Straight up from Ga to Gb's height (25 cm in this cell), by TRACK commands, before the first PTP.
+  REQUIRE_FALSE(r.track.empty());
+  const Cell cell;
+  const Transform last = msgs::from_lcm(r.track.back().second.X_RG, "X_RG");
+  CHECK((last.translation() - (cell.taught.X_RGa.translation() + Vec3(0, 0, 0.25))).norm() < 1e-6);
+  const std::int64_t ptp_from = r.state_utimes[3];
+  for (const auto& [utime, c] : r.track) CHECK(utime < ptp_from);
+  CHECK(r.grasps.empty());
 }
 
 TEST_CASE("planner: a part too fast for the TRACK limits is given up before anything is sent for it", "[nodes]") {

@@ -170,3 +170,60 @@ TEST_CASE("signed commands: forged, tampered, unsigned, replayed, reordered and 
     listed = listed || (hm.drop_channel[i] == ch.arm_command() && hm.drop_reason[i] == "unknown_key" && hm.drop_count[i] == 1);
   CHECK(listed);
 }
+
+TEST_CASE("the conveyor interlock: an arm stopped by its watchdog with the jaws over the belt stops the belt until they leave",
+          "[sim]") {
+  lcm::LCM lcm("memq://");
+  REQUIRE(lcm.good());
+  SimNodeConfig cfg;
+  cfg.parts = 1;
+  SimNode sim(lcm, cfg);
+  const msgs::Channels& ch = cfg.channels;
+  const BeltConfig& belt = cfg.world.belt;
+  std::int64_t seq = 1;
+  const auto run = [&](double seconds) {
+    for (double t = 0; t < seconds; t += cfg.world.dt) {
+      sim.step();
+      while (lcm.handleTimeout(0) > 0) {
+      }
+    }
+  };
+  // The jaws pointing down over the belt, h above its top; TRACK there streamed every 4 ms for a while.
+  const auto above_belt = [&](double h) {
+    return make_transform(rotation_from_euler_zyx({0, 0, M_PI}), belt.centre + Vec3(-0.2, 0.4, h));
+  };
+  const auto track_for = [&](const Transform& X_RG, double seconds) {
+    ArmCommand c;
+    c.mode = ArmMode::Track;
+    c.X_RG = X_RG;
+    c.lin = LinLimits{1.5, 6.0, 2.5, 10.0};  // as the planner tracks
+    for (double t = 0; t < seconds; t += 0.004) {
+      msgs::publish(lcm, msgs::BusAuth::insecure(), ch.arm_command(), msgs::to_lcm(c, sim.utime(), seq++));
+      run(0.004);
+    }
+  };
+  const auto part_speed = [&] { return sim.world().part_velocity(0).dot(belt.direction.normalized()); };
+  track_for(above_belt(0.3), 2.5);
+  REQUIRE(((sim.world().X_RF() * cfg.world.X_FG).translation() - above_belt(0.3).translation()).norm() < 1e-3);
+  // Stopped 30 cm above the belt: out of the parts' way, the belt runs on.
+  run(0.5);
+  CHECK(sim.controller().status().mode == ArmMode::Hold);
+  CHECK(sim.belt_interlock_stops() == 0);
+  CHECK(part_speed() == Approx(belt.speed).epsilon(0.02));
+  // Stopped 8 cm above it (a part would run into the fingers): the belt stops with the arm.
+  track_for(above_belt(0.08), 1.5);
+  REQUIRE(((sim.world().X_RF() * cfg.world.X_FG).translation() - above_belt(0.08).translation()).norm() < 1e-3);
+  CHECK(part_speed() == Approx(belt.speed).epsilon(0.02));  // running while the arm is commanded
+  run(0.5);
+  CHECK(sim.belt_interlock_stops() == 1);
+  CHECK(sim.belt_interlocked());
+  CHECK(std::abs(part_speed()) < 1e-3);
+  const Vec3 p_still = sim.world().part_pose(0).translation();
+  run(1.0);
+  CHECK((sim.world().part_pose(0).translation() - p_still).norm() < 1e-4);
+  // Commanded out of the zone: the belt runs again at its speed.
+  track_for(above_belt(0.3), 1.5);
+  CHECK_FALSE(sim.belt_interlocked());
+  CHECK(part_speed() == Approx(belt.speed).epsilon(0.02));
+  CHECK(sim.belt_interlock_stops() == 1);
+}

@@ -83,6 +83,9 @@ struct PlannerNodeConfig {
   double jaws_timeout_s = 1.0;          ///< the arm reports the jaws shut within this after the CLOSE, or the grasp failed
   double lift_m = 0.15;
   double lift_reached_m = 0.005;        ///< LIFT ends with the TCP within this of the lift target
+  /// (Re)started, or a part given up, with the TCP this far past the taught Gb along the approach (where
+  /// parts pass): RETREAT back to Gb's plane along the approach before anything else.
+  double work_zone_margin_m = 0.01;
   double ptp_speed_fraction = 0.6;
   double ptp_done_rad = 2e-3;           ///< a PTP is done when the arm holds with every joint within this of its target
   double release_s = 0.2;               ///< jaws open this long before leaving the place position
@@ -110,14 +113,14 @@ class PlannerNode {
   enum class Phase { Search, Track, Grip, Lift, Place, Hold };
   /// The state machine. Each state has one handler of the arm status (the robot's sample).
   enum class State {
-    LookStart,     ///< (re)started or done with a part: decide how to get to Look
+    LookStart,     ///< (re)started or done with a part: decide how to get to Look (out of the work zone first)
     LookStopping,  ///< STOP sent (the arm moved): wait for it to rest, then PTP to Look
     LookMoving,    ///< PTP to Look sent: wait for it to end
     Search,        ///< at Look: wait for acquire_samples good poses in a row
     Track,         ///< follow the moving Gb until settled at it for min_track_s
     Grip,          ///< Gb -> Ga relative to the moving part, blind; CLOSE at Ga
     Closing,       ///< CLOSE repeated until the arm reports the jaws shut; held a part or not
-    Retreat,       ///< the jaws shut on nothing: back out along the approach (Ga to Gb) opening them, then Look
+    Retreat,       ///< back out along the approach opening the jaws (they shut on nothing, or a start in the work zone)
     Lift,          ///< the TCP straight up by lift_m
     LiftStopping,  ///< STOP sent at the lift's end (or a part was in the jaws at start): wait, then PTP to place
     ToPlace,       ///< PTP to the place position
@@ -203,6 +206,7 @@ class PlannerNode {
   std::unique_ptr<runtime::Inbox<arm_status_t>> status_in_;
 
   State state_ = State::LookStart;
+  State from_ = State::LookStart;  ///< the state before state_
   PoseFilter pose_;
   std::map<int, PointFilter> points_;
   // The newest measurement in R (used as it is when predict = false).

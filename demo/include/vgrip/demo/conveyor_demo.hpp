@@ -78,6 +78,7 @@ struct ConveyorDemoReport {
   Stats close_error_mm;  ///< at every closing of the jaws, gripped or not (how far off the misses were)
   double sim_time_s = 0, wall_s = 0, realtime_factor = 0;
   int refused = 0, watchdog_holds = 0, resent_commands = 0;
+  int belt_interlock_stops = 0;  ///< the belt stopped with the arm stopped on its watchdog over it (SimNodeConfig::belt_interlock_m)
   std::int64_t rejected_messages = 0;
   /// Truth samples (every 4 ms) in which the gripper body touched the belt, the floor or a part it did not
   /// hold, and the first such touch.

@@ -50,6 +50,10 @@ struct SimNodeConfig {
   double deviation_rad = 0.05;   ///< and turned by a uniform +-this about x and y (tilt), +-spawn_yaw_rad about z
   unsigned seed = 1;
   double track_timeout_s = 0.1;  ///< TRACK with no fresh command for this long: the arm stops
+  /// The conveyor's interlock (a plant's PLC does this): an arm stopped by that watchdog with its TCP over
+  /// the belt and within this height of its top (where a part the belt brings would run into the jaws)
+  /// stops the belt; it runs again, and parts are fed again, once the TCP has left that zone. 0: none.
+  double belt_interlock_m = 0.15;
   /// The cell's key: seals what the simulator publishes, and only commands sealed with it move the arm
   /// (default insecure: any well-formed command does).
   msgs::BusAuth auth;
@@ -86,6 +90,9 @@ class SimNode {
   /// Puts a part (with its tags, rendered) at X_RW now; returns its id.
   int add_part(const Transform& X_RW);
   const std::vector<GripperClose>& gripper_closes() const { return closes_; }
+  /// Times the interlock stopped the belt, and whether it holds it stopped now.
+  int belt_interlock_stops() const { return interlock_stops_; }
+  bool belt_interlocked() const { return interlocked_; }
   const BoxPartModel& part_model(int id) const { return part_models_.at(static_cast<std::size_t>(id)); }
 
  private:
@@ -95,6 +102,7 @@ class SimNode {
   int place_part(int index, const Transform& X_RW, bool fixtured = false);  ///< a part with the tags of part `index`
   void publish_status();
   void publish_images();
+  bool tcp_in_belt_zone() const;  ///< over the belt, within belt_interlock_m of its top
   lcm::LCM& lcm_;
   SimNodeConfig cfg_;
   World world_;
@@ -112,6 +120,9 @@ class SimNode {
   double last_track_command_t_ = 0;
   bool closing_ = false;                   ///< a CLOSE started the jaws, not yet shut
   std::int64_t closing_features_utime_ = 0;  ///< the features that CLOSE came from
+  bool interlocked_ = false;
+  double belt_speed_before_stop_ = 0;
+  int interlock_stops_ = 0;
 };
 
 /// One step in lockstep: the step, then the gate's peers' answers to what it published (false: one
