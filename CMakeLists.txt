@@ -84,6 +84,9 @@ vgrip_add_module(track
 vgrip_add_module(robot
   SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp src/robot/arm_command.cpp src/robot/envelope.cpp
   PUBLIC_DEPS vgrip::geometry)
+vgrip_add_module(rsi
+  SOURCES src/rsi/rsi_xml.cpp src/rsi/correction.cpp
+  PUBLIC_DEPS vgrip::robot)
 find_package(VISP REQUIRED visp_core visp_robot visp_detection visp_mbt visp_klt)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision

@@ -1,6 +1,6 @@
 # libFuzzer targets (configure with -DVGRIP_FUZZ=ON and clang, the `fuzz` preset): the decode-and-validate
 # path of every message type, the hand-eye dataset reader, the --config YAML reader and the KUKA frame
-# parser. Each is a ctest that runs its fuzzer VGRIP_FUZZ_SECONDS on a copy of its seed corpus
+# parser, the RSI datagram scanner. Each is a ctest that runs its fuzzer VGRIP_FUZZ_SECONDS on a copy of its seed corpus
 # (corpus/<name>/) and fails on any finding (crash, sanitizer report, leak, timeout).
 find_package(CLI11 REQUIRED)
 set(VGRIP_FUZZ_SECONDS 60 CACHE STRING "seconds each fuzz test runs")
@@ -25,5 +25,6 @@ foreach(t image_t stereo_image_t arm_status_t arm_command_t features_t grip_stat
 endforeach()
 vgrip_fuzzer(dataset SOURCES fuzz_dataset.cpp DEPS vgrip::calib)
 vgrip_fuzzer(kuka SOURCES fuzz_kuka.cpp DEPS vgrip::geometry)
+vgrip_fuzzer(rsi SOURCES fuzz_rsi.cpp DEPS vgrip::rsi)
 vgrip_fuzzer(config SOURCES fuzz_config.cpp ${PROJECT_SOURCE_DIR}/src/apps/yaml_config.cpp DEPS CLI11::CLI11 yaml-cpp)
 target_include_directories(fuzz_config PRIVATE ${PROJECT_SOURCE_DIR}/src/apps)
