@@ -83,10 +83,9 @@ vgrip_add_module(track
   PUBLIC_DEPS vgrip::geometry)
 vgrip_add_module(robot
   SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp src/robot/arm_command.cpp src/robot/envelope.cpp
+    src/robot/arm_controller.cpp
   PUBLIC_DEPS vgrip::geometry)
-vgrip_add_module(rsi
-  SOURCES src/rsi/rsi_xml.cpp src/rsi/correction.cpp
-  PUBLIC_DEPS vgrip::robot)
+
 find_package(VISP REQUIRED visp_core visp_robot visp_detection visp_mbt visp_klt)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision
@@ -148,6 +147,10 @@ vgrip_add_module(runtime
   SOURCES src/runtime/health.cpp src/runtime/inbox.cpp src/runtime/order.cpp src/runtime/lockstep.cpp src/runtime/command_guard.cpp
   PUBLIC_DEPS vgrip::msgs
   PRIVATE_DEPS spdlog::spdlog)
+vgrip_add_module(rsi
+  SOURCES src/rsi/rsi_xml.cpp src/rsi/correction.cpp src/rsi/rsi_driver.cpp src/rsi/rsi_node.cpp
+  PUBLIC_DEPS vgrip::robot vgrip::runtime
+  PRIVATE_DEPS spdlog::spdlog)
 vgrip_add_module(nodes
   SOURCES src/nodes/tracker_node.cpp src/nodes/planner_node.cpp src/nodes/planner_follow.cpp src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp
   PUBLIC_DEPS vgrip::runtime vgrip::vision vgrip::grip vgrip::track vgrip::robot
@@ -163,8 +166,8 @@ if(VGRIP_BUILD_APPS)
   add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp
     src/apps/sim_command.cpp src/apps/demo_command.cpp src/apps/planner_command.cpp src/apps/yaml_config.cpp
     src/apps/tracker_command.cpp src/apps/node_runner.cpp src/apps/cell_files.cpp src/apps/verify_command.cpp
-    src/apps/bus_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp)
-  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::verify vgrip::sim vgrip::demo vgrip_bench CLI11::CLI11
+    src/apps/bus_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp src/apps/rsi_command.cpp)
+  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::verify vgrip::sim vgrip::demo vgrip::rsi vgrip_bench CLI11::CLI11
     nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "vgrip/geometry/rotation.hpp"
-#include "vgrip/sim/arm_controller.hpp"
+#include "vgrip/robot/arm_controller.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
 
 namespace vgrip::bench {
@@ -16,7 +16,7 @@ void run_sim_bench(const SimBenchOptions& opt) {
   sim::WorldConfig wc;
   sim::World world(wc);
   const ArmModel model(wc.geometry, wc.limits);
-  sim::ArmController ctl(model, wc.X_FG, wc.dt);
+  ArmController ctl(model, wc.X_FG, wc.dt);
   std::vector<BoxPartModel> models;
   for (int i = 0; i < opt.parts; ++i) models.push_back(BoxPartModel::with_tags(kCellPartSize, 6 * i));
   for (int i = 0; i < opt.parts; ++i)

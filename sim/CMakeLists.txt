@@ -1,7 +1,7 @@
 # The simulated cell (Bullet, double precision): world, arm controller, cameras, the simulator node. Only this
 # library sees Bullet; it stands apart from the planner and the tracker (it links runtime, never nodes).
 pkg_check_modules(BULLET64 REQUIRED IMPORTED_TARGET bullet-float64)
-add_library(vgrip_sim src/world.cpp src/stereo_camera.cpp src/arm_controller.cpp src/sim_node.cpp src/scenario.cpp)
+add_library(vgrip_sim src/world.cpp src/stereo_camera.cpp src/sim_node.cpp src/scenario.cpp)
 add_library(vgrip::sim ALIAS vgrip_sim)
 set_target_properties(vgrip_sim PROPERTIES EXPORT_NAME sim)
 target_include_directories(vgrip_sim PUBLIC

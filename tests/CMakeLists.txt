@@ -39,7 +39,7 @@ vgrip_add_test(calib SCENARIOS SOURCES calib/hand_eye_test.cpp calib/rig_calibra
   DEPS vgrip::calib vgrip::vision opencv_core opencv_calib3d opencv_imgcodecs yaml-cpp)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp robot/envelope_test.cpp DEPS vgrip::robot)
-vgrip_add_test(rsi SOURCES rsi/rsi_xml_test.cpp rsi/correction_test.cpp DEPS vgrip::rsi)
+vgrip_add_test(rsi SOURCES rsi/rsi_xml_test.cpp rsi/correction_test.cpp rsi/rsi_driver_test.cpp rsi/rsi_node_test.cpp rsi/rsi_alloc_test.cpp DEPS vgrip::rsi)
 # The vision tests render their images with the simulated cameras (sim's StereoCamera).
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp
     vision/tag_pose_test.cpp vision/model_tracker_test.cpp
@@ -65,6 +65,8 @@ add_test(NAME "runtime: three processes over UDP multicast in a private network 
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/runtime/multiprocess_udpm.sh $<TARGET_FILE:lcm_peer>)
 set_tests_properties("runtime: three processes over UDP multicast in a private network namespace" PROPERTIES
   TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+add_executable(rsi_peer rsi/rsi_peer.cpp)
+target_link_libraries(rsi_peer PRIVATE vgrip::rsi vgrip::msgs CLI11::CLI11)
 # The shared folder beside the checkout holds the real ViSP dataset.
 get_filename_component(VGRIP_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
 target_compile_definitions(test_calib PRIVATE VGRIP_SHARED_DIR="${VGRIP_SHARED_DIR}")
@@ -259,4 +261,9 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     PROPERTIES LABELS "multiprocess;realtime" TIMEOUT 420 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
   set_tests_properties("demo: tracker and planner processes answer real traffic within 0.5 s after a forged far-future message and a hostile burst on each input"
     PROPERTIES LABELS "multiprocess;realtime")
+  # The RSI node against its controller peer at 4 ms against the clock (answers in time for the next cycle).
+  add_test(NAME "rsi: vgrip arm rsi and a KUKA controller's RSI end as two processes over UDP: IPOC echoed, a signed PTP executed, a restart from hold"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rsi/rsi_multiprocess.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:rsi_peer>)
+  set_tests_properties("rsi: vgrip arm rsi and a KUKA controller's RSI end as two processes over UDP: IPOC echoed, a signed PTP executed, a restart from hold"
+    PROPERTIES LABELS "multiprocess;realtime" TIMEOUT 60 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 endif()

@@ -2,7 +2,7 @@
 #include <cmath>
 
 #include "vgrip/geometry/rotation.hpp"
-#include "vgrip/sim/arm_controller.hpp"
+#include "vgrip/robot/arm_controller.hpp"
 #include "vgrip/sim/world.hpp"
 
 using namespace vgrip;

@@ -16,7 +16,7 @@
 #include "vgrip/runtime/inbox_fwd.hpp"
 #include "vgrip/runtime/order.hpp"
 #include "vgrip/runtime/lockstep.hpp"
-#include "vgrip/sim/arm_controller.hpp"
+#include "vgrip/robot/arm_controller.hpp"
 #include "vgrip/sim/scenario.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
 

@@ -2,7 +2,8 @@
 // (straight TCP line), TRACK (follow a moving target with bounded speed), HOLD and STOP (decelerate
 // within the joint limits). A command the arm cannot execute — out of reach, through a joint limit,
 // through a singularity, outside the cell's envelope — is refused before any motion, and the arm holds;
-// a TRACK target carried out of the envelope by its own twist is held at the envelope's boundary.
+// a TRACK target carried out of the envelope by its own twist is held at the envelope's boundary. The
+// simulator drives its Bullet arm with it; the RSI node (rsi/) drives a KUKA controller's axes with it.
 #pragma once
 
 #include <optional>
@@ -11,7 +12,7 @@
 #include "vgrip/robot/arm_command.hpp"
 #include "vgrip/robot/envelope.hpp"
 
-namespace vgrip::sim {
+namespace vgrip {
 
 struct ControllerStatus {
   ArmMode mode = ArmMode::Hold;
@@ -50,4 +51,4 @@ class ArmController {
   double track_age_ = 0;  ///< s since the TRACK target was given
 };
 
-}  // namespace vgrip::sim
+}  // namespace vgrip

@@ -1,11 +1,11 @@
-#include "vgrip/sim/arm_controller.hpp"
+#include "vgrip/robot/arm_controller.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "vgrip/geometry/rotation.hpp"
 
-namespace vgrip::sim {
+namespace vgrip {
 
 ArmController::ArmController(const ArmModel& model, const Transform& X_FG, double dt, const Envelope& envelope)
     : model_(model), X_FG_(X_FG), dt_(dt), envelope_(envelope) {
@@ -164,4 +164,4 @@ JointSample ArmController::step() {
   return current_;
 }
 
-}  // namespace vgrip::sim
+}  // namespace vgrip

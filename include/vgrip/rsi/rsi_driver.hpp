@@ -1,0 +1,93 @@
+// The sensor side of a KUKA RSI link, one datagram at a time, without sockets or LCM: each controller
+// datagram is checked (shape, IPOC, axes within limits, no jump the arm cannot make in one cycle), the
+// arm commands that arrived meanwhile are executed by the same ArmController as the simulator's (PTP,
+// LIN, TRACK with its twist, HOLD, STOP, envelope and joint limits, the TRACK watchdog), and the answer
+// carries the controller's setpoint as a correction within each joint's speed and acceleration.
+// Anything wrong: the correction decelerates to rest and the motion is stopped (hold); a datagram
+// without a readable IPOC cannot be answered and is counted.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "vgrip/robot/arm_controller.hpp"
+#include "vgrip/rsi/correction.hpp"
+#include "vgrip/rsi/rsi_xml.hpp"
+
+namespace vgrip::rsi {
+
+struct RsiDriverConfig {
+  double cycle_s = 0.004;        ///< the controller's interpolation cycle: 0.004 with #IPO_FAST, else 0.012
+  double max_step_deg = 0;       ///< > 0: lowers every joint's correction step per cycle to this
+  /// AIPos may move at most this times a joint's speed limit in one cycle; more is a jump (a corrupted
+  /// datagram or another controller's data): hold.
+  double jump_factor = 2.0;
+  double track_timeout_s = 0.1;  ///< TRACK with no fresh command this long: the motion stops
+  /// Controller's TOOL on the flange and BASE in the robot frame, as its RIst is given: RIst is compared
+  /// with the arm model's TCP through them, and a difference beyond the tolerances is flagged (wrong tool
+  /// or base data on the controller, or a model that is not this arm).
+  Transform X_F_tool = Transform::Identity();
+  Transform X_R_base = Transform::Identity();
+  double tool_tolerance_m = 0.001, tool_tolerance_rad = 0.1 * M_PI / 180;
+};
+
+/// What the last datagram did and showed.
+struct RsiCycle {
+  std::uint64_t ipoc = 0;
+  Joints q = Joints::Zero();     ///< measured axes (AIPos), rad
+  Joints qd = Joints::Zero();    ///< by difference over the IPOC (ms) between datagrams
+  Transform X_RF = Transform::Identity();  ///< the arm model's flange at q
+  std::array<double, 6> ak{};    ///< the correction answered, deg
+  ArmMode mode = ArmMode::Hold;  ///< what the controller executes
+  std::int64_t delay = 0;        ///< the controller's count of late answers
+  bool answered = false;
+  bool held = false;             ///< this cycle held (bad datagram, jump, axes out of range)
+  bool tool_mismatch = false;    ///< RIst and the model's TCP disagree beyond the tolerances
+  ParseError error = ParseError::None;
+};
+
+struct RsiCounters {
+  std::int64_t datagrams = 0, answered = 0, unanswerable = 0, malformed = 0, jumps = 0, out_of_range = 0,
+               sessions = 0, refused_commands = 0, watchdog_stops = 0, tool_mismatches = 0;
+};
+
+class RsiDriver {
+ public:
+  RsiDriver(const ArmModel& model, const Transform& X_FG, const RsiDriverConfig& cfg, const Envelope& envelope = {});
+  /// A command accepted by the arm side's guard (any thread): executed from the next datagram on.
+  void submit(const ArmCommand& c);
+  /// Any thread: the link went silent (no datagram for the silence window): the next datagram starts a
+  /// new RSI session, from hold, its axes the new start; pending commands are dropped.
+  void link_lost();
+  /// One controller datagram: writes the answer into out[0, cap) and returns its length (0: none can
+  /// be given). Not thread-safe against itself: one receiving thread.
+  std::size_t on_datagram(std::string_view datagram, char* out, std::size_t cap);
+  const RsiCycle& last() const { return last_; }
+  const RsiCounters& counters() const { return n_; }
+  /// The newest refusal or hold reason ("" if none yet).
+  const std::string& last_problem() const { return problem_; }
+  bool in_session() const { return correction_.has_value(); }
+  const Joints& q_start() const { return correction_->q_start(); }
+
+ private:
+  std::size_t hold_answer(std::uint64_t ipoc, char* out, std::size_t cap, const char* why);
+  const ArmModel& model_;
+  Transform X_FG_;
+  RsiDriverConfig cfg_;
+  ArmController ctl_;
+  CorrectionLimits limits_;
+  std::optional<AxisCorrection> correction_;
+  std::mutex mailbox_mutex_;
+  std::optional<ArmCommand> mailbox_;
+  bool lost_ = false;  // guarded by mailbox_mutex_
+  std::int64_t cycles_since_track_ = 0;
+  RsiCycle last_;
+  RsiCounters n_;
+  std::string problem_;
+};
+
+}  // namespace vgrip::rsi

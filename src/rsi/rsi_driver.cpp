@@ -1,0 +1,178 @@
+#include "vgrip/rsi/rsi_driver.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+
+#include "vgrip/geometry/kuka.hpp"
+#include "vgrip/geometry/rotation.hpp"
+
+namespace vgrip::rsi {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+/// The IPOC of a datagram that did not parse, if it holds exactly one readable <IPOC>n</IPOC>.
+std::optional<std::uint64_t> salvage_ipoc(std::string_view s) {
+  constexpr std::string_view open = "<IPOC>", close = "</IPOC>";
+  const std::size_t a = s.find(open);
+  if (a == std::string_view::npos || s.find(open, a + 1) != std::string_view::npos) return std::nullopt;
+  const std::size_t b = s.find(close, a);
+  if (b == std::string_view::npos) return std::nullopt;
+  const std::string_view digits = s.substr(a + open.size(), b - a - open.size());
+  std::uint64_t v = 0;
+  const auto [p, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+  if (ec != std::errc() || p != digits.data() + digits.size() || digits.empty()) return std::nullopt;
+  return v;
+}
+
+}  // namespace
+
+RsiDriver::RsiDriver(const ArmModel& model, const Transform& X_FG, const RsiDriverConfig& cfg, const Envelope& envelope)
+    : model_(model),
+      X_FG_(X_FG),
+      cfg_(cfg),
+      ctl_(model, X_FG, cfg.cycle_s, envelope),
+      limits_(CorrectionLimits::of(model.limits(), cfg.cycle_s, cfg.max_step_deg)) {
+  if (!(cfg.jump_factor >= 1)) throw std::invalid_argument("RSI: the jump factor must be at least 1");
+  if (!(cfg.track_timeout_s > 0)) throw std::invalid_argument("RSI: the TRACK timeout must be positive");
+}
+
+void RsiDriver::submit(const ArmCommand& c) {
+  std::lock_guard<std::mutex> l(mailbox_mutex_);
+  mailbox_ = c;
+}
+
+void RsiDriver::link_lost() {
+  std::lock_guard<std::mutex> l(mailbox_mutex_);
+  lost_ = true;
+  mailbox_.reset();
+}
+
+std::size_t RsiDriver::hold_answer(std::uint64_t ipoc, char* out, std::size_t cap, const char* why) {
+  problem_ = why;
+  ArmCommand stop;
+  stop.mode = ArmMode::Stop;
+  ctl_.command(stop, correction_->commanded());
+  ctl_.step();
+  SensorAnswer a;
+  a.ipoc = ipoc;
+  a.ak = correction_->hold();
+  last_.ak = a.ak;
+  last_.held = true;
+  last_.mode = ctl_.status().mode;
+  const std::size_t n = write_answer(a, out, cap);
+  last_.answered = n > 0;
+  n_.answered += n > 0;
+  return n;
+}
+
+std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::size_t cap) {
+  ++n_.datagrams;
+  std::optional<ArmCommand> cmd;
+  bool lost = false;
+  {
+    std::lock_guard<std::mutex> l(mailbox_mutex_);
+    cmd.swap(mailbox_);
+    lost = lost_;
+    lost_ = false;
+  }
+  if (lost) {  // a new session from hold, never from a command of the old one
+    correction_.reset();
+    cmd.reset();
+  }
+  RobotDatagram d;
+  const ParseError e = parse_robot(datagram, d);
+  last_.error = e;
+  last_.answered = last_.held = false;
+  if (e != ParseError::None) {
+    ++n_.malformed;
+    const std::optional<std::uint64_t> ipoc = salvage_ipoc(datagram);
+    if (!ipoc || !correction_) {
+      ++n_.unanswerable;
+      problem_ = std::string("datagram not answered: ") + to_string(e) + (ipoc ? " before the session started" : ", no IPOC");
+      return 0;
+    }
+    last_.ipoc = *ipoc;
+    return hold_answer(*ipoc, out, cap, "datagram refused: hold");
+  }
+  Joints q;
+  for (int i = 0; i < 6; ++i) q[i] = d.ai_pos[static_cast<std::size_t>(i)] * kDeg;
+  const std::uint64_t ipoc_before = last_.ipoc;
+  last_.ipoc = d.ipoc;
+  last_.delay = d.delay;
+  if (!correction_) {
+    if (!model_.limits().within(q)) {
+      // No session on axes the model says the arm cannot have: answered without a correction.
+      ++n_.out_of_range;
+      problem_ = "axes outside their range at RSI start: " + model_.limits().violation(q);
+      SensorAnswer a;
+      a.ipoc = d.ipoc;
+      const std::size_t n = write_answer(a, out, cap);
+      n_.answered += n > 0;
+      last_.answered = n > 0;
+      last_.held = true;
+      return n;
+    }
+    correction_.emplace(q, limits_);
+    ctl_.reset(q);
+    ++n_.sessions;
+    last_.q = q;
+    last_.qd.setZero();
+  } else {
+    // Datagrams lost on the way count as cycles the arm may have moved in (IPOC is in ms).
+    const double cycle_ms = 1e3 * cfg_.cycle_s;
+    const double gap = d.ipoc > ipoc_before ? std::clamp(static_cast<double>(d.ipoc - ipoc_before) / cycle_ms, 1.0, 10.0) : 1.0;
+    const Joints allowed = cfg_.jump_factor * gap * model_.limits().max_velocity * cfg_.cycle_s;
+    if (((q - last_.q).cwiseAbs() - allowed).maxCoeff() > 0) {
+      ++n_.jumps;
+      return hold_answer(d.ipoc, out, cap, "AIPos jumped further than the arm moves in a cycle: hold");
+    }
+    if (!model_.limits().within(q)) {
+      ++n_.out_of_range;
+      return hold_answer(d.ipoc, out, cap, "axes outside their range: hold");
+    }
+    const double dt = d.ipoc > ipoc_before && d.ipoc - ipoc_before <= 10 * static_cast<std::uint64_t>(std::lround(cycle_ms))
+                          ? 1e-3 * static_cast<double>(d.ipoc - ipoc_before)
+                          : cfg_.cycle_s;
+    last_.qd = (q - last_.q) / dt;
+    last_.q = q;
+  }
+  last_.X_RF = model_.forward(q);
+  if (cmd) {
+    if (!ctl_.command(*cmd, correction_->commanded())) {
+      ++n_.refused_commands;
+      problem_ = ctl_.status().message;
+    } else if (cmd->mode == ArmMode::Track) {
+      cycles_since_track_ = 0;
+    }
+  }
+  if (ctl_.status().mode == ArmMode::Track && ++cycles_since_track_ * cfg_.cycle_s > cfg_.track_timeout_s) {
+    ArmCommand stop;
+    stop.mode = ArmMode::Stop;
+    ctl_.command(stop, correction_->commanded());
+    ++n_.watchdog_stops;
+    problem_ = "TRACK commands stopped: arm stopped";
+  }
+  const JointSample s = ctl_.step();
+  SensorAnswer a;
+  a.ipoc = d.ipoc;
+  a.ak = correction_->step(s.q);
+  last_.ak = a.ak;
+  last_.mode = ctl_.status().mode;
+  if (d.has_r_ist) {
+    const Transform X_ctrl = cfg_.X_R_base * transform_from_kuka({d.r_ist[0], d.r_ist[1], d.r_ist[2], d.r_ist[3], d.r_ist[4], d.r_ist[5]});
+    const Transform X_model = last_.X_RF * cfg_.X_F_tool;
+    const bool off = (X_ctrl.translation() - X_model.translation()).norm() > cfg_.tool_tolerance_m ||
+                     rotation_distance(X_ctrl.linear(), X_model.linear()) > cfg_.tool_tolerance_rad;
+    n_.tool_mismatches += off && !last_.tool_mismatch;
+    last_.tool_mismatch = off;
+  }
+  const std::size_t n = write_answer(a, out, cap);
+  last_.answered = n > 0;
+  n_.answered += n > 0;
+  return n;
+}
+
+}  // namespace vgrip::rsi

@@ -1,0 +1,159 @@
+#include "vgrip/rsi/rsi_node.hpp"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <spdlog/spdlog.h>
+#include <stdexcept>
+
+#include "vgrip/msgs/convert.hpp"
+#include "vgrip/runtime/inbox.hpp"
+
+namespace vgrip::rsi {
+
+namespace {
+
+std::int64_t steady_us() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+sockaddr_in parse_bind(const std::string& s) {
+  const std::size_t colon = s.rfind(':');
+  if (colon == std::string::npos) throw std::invalid_argument("--bind '" + s + "': ADDRESS:PORT");
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  if (inet_pton(AF_INET, s.substr(0, colon).c_str(), &a.sin_addr) != 1)
+    throw std::invalid_argument("--bind '" + s + "': not an IPv4 address");
+  int port = -1;
+  try {
+    std::size_t used = 0;
+    port = std::stoi(s.substr(colon + 1), &used);
+    if (used != s.size() - colon - 1) port = -1;
+  } catch (const std::exception&) {
+    port = -1;
+  }
+  if (port < 0 || port > 65535) throw std::invalid_argument("--bind '" + s + "': the port must be 0..65535");
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  return a;
+}
+
+}  // namespace
+
+void LatencyHistogram::add(double us) {
+  const int bin = std::clamp(static_cast<int>(us / kBinUs), 0, kBins);
+  ++counts[static_cast<std::size_t>(bin)];
+  ++n;
+  max_us = std::max(max_us, us);
+}
+
+double LatencyHistogram::quantile(double p) const {
+  if (n == 0) return 0;
+  const std::int64_t want = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(p * static_cast<double>(n))));
+  std::int64_t seen = 0;
+  for (int b = 0; b <= kBins; ++b)
+    if ((seen += counts[static_cast<std::size_t>(b)]) >= want) return b == kBins ? max_us : (b + 1) * kBinUs;
+  return max_us;
+}
+
+RsiNode::RsiNode(lcm::LCM& lcm, const RsiNodeConfig& cfg)
+    : lcm_(lcm),
+      cfg_(cfg),
+      model_(cfg.geometry, cfg.limits),
+      driver_(model_, cfg.X_FG, cfg.driver, cfg.envelope) {
+  if (!(cfg.silence_s > 0)) throw std::invalid_argument("RSI: the silence window must be positive");
+  const sockaddr_in addr = parse_bind(cfg.bind);
+  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) throw std::runtime_error(std::string("RSI socket: ") + std::strerror(errno));
+  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+    const std::string why = std::strerror(errno);
+    ::close(fd_);
+    throw std::runtime_error("RSI: cannot bind " + cfg.bind + ": " + why);
+  }
+  sockaddr_in bound{};
+  socklen_t len = sizeof bound;
+  ::getsockname(fd_, reinterpret_cast<sockaddr*>(&bound), &len);
+  port_ = ntohs(bound.sin_port);
+  runtime::InboxConfig ic;
+  ic.order = runtime::OrderConfig::strict();
+  commands_ = std::make_unique<runtime::Inbox<arm_command_t>>(lcm, cfg.auth, cfg.channels.arm_command(), health_, clock_,
+                                                            [this](const arm_command_t& m) { on_command(m); }, ic,
+                                                            runtime::command_guard(cfg.command_guard, [this] { return now_utime(); }));
+}
+
+RsiNode::~RsiNode() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::int64_t RsiNode::now_utime() const {
+  // The arm's clock: microseconds of the wall clock (what LCM utimes are), so a restarted node's status
+  // stays newer than its predecessor's.
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+void RsiNode::on_command(const arm_command_t& m) {
+  last_command_seq_ = m.seq;
+  driver_.submit(msgs::from_lcm(m));
+  if (m.gripper != arm_command_t::GRIPPER_KEEP && problems_logged_++ == 0)
+    spdlog::warn("arm: a gripper command arrived: the jaws are not driven over RSI (yet); ignored");
+}
+
+bool RsiNode::spin_once(double timeout_s) {
+  pollfd fds[2] = {{fd_, POLLIN, 0}, {lcm_.getFileno(), POLLIN, 0}};
+  const int ms = std::max(0, static_cast<int>(std::lround(timeout_s * 1e3)));
+  const int r = ::poll(fds, 2, ms);
+  if (r < 0 && errno != EINTR) return false;
+  if (r > 0 && (fds[0].revents & POLLIN)) {
+    // The answer first: receive, answer, send; only then the bus.
+    sockaddr_in from{};
+    socklen_t from_len = sizeof from;
+    const ssize_t got = ::recvfrom(fd_, in_.data(), in_.size(), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+    const std::int64_t t0 = steady_us();
+    if (got >= 0) {
+      const std::int64_t utime = now_utime();
+      const std::size_t len = std::min(static_cast<std::size_t>(got), kMaxDatagram + 1);  // one over: refused as too long
+      const std::size_t n = driver_.on_datagram(std::string_view(in_.data(), len), out_.data(), out_.size());
+      if (n > 0) ::sendto(fd_, out_.data(), n, 0, reinterpret_cast<const sockaddr*>(&from), from_len);
+      latency_.add(static_cast<double>(steady_us() - t0));
+      if (!link_up_) spdlog::info("arm: RSI datagrams from the controller: link up");
+      link_up_ = true;
+      last_datagram_us_ = t0;
+      const RsiCycle& c = driver_.last();
+      if (c.held || !c.answered) health_.reject(msgs::Reject::Invalid, "RSI", driver_.last_problem());
+      if (driver_.in_session()) {
+        clock_.advance(utime);
+        arm_status_t m{};
+        m.utime = utime;
+        m.seq = status_seq_++;
+        for (int i = 0; i < 6; ++i) m.q[i] = c.q[i], m.qd[i] = c.qd[i];
+        msgs::to_lcm(c.X_RF, m.X_RF);
+        m.mode = msgs::to_lcm_mode(c.mode);
+        m.command_seq = last_command_seq_;
+        msgs::publish(lcm_, cfg_.auth, cfg_.channels.arm_status(), m);
+      }
+    }
+  }
+  if (r > 0 && (fds[1].revents & POLLIN)) lcm_.handleTimeout(0);
+  const std::int64_t now = steady_us();
+  if (link_up_ && now - last_datagram_us_ > static_cast<std::int64_t>(cfg_.silence_s * 1e6)) {
+    link_up_ = false;
+    ++links_lost_;
+    driver_.link_lost();
+    health_.reject(msgs::Reject::Stale, "RSI", "the controller went silent: link lost, the next datagram starts from hold");
+    spdlog::warn("arm: no RSI datagram for {} ms: link lost; the next one starts a new session from hold",
+                 static_cast<int>(cfg_.silence_s * 1e3));
+  }
+  if (now - last_health_us_ >= 1000000) {
+    msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(now_utime(), health_seq_++));
+    last_health_us_ = now;
+  }
+  return true;
+}
+
+}  // namespace vgrip::rsi

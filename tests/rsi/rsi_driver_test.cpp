@@ -1,0 +1,196 @@
+// The RSI driver against a scripted controller that does what a KR C4 does with the answers: its axes
+// follow the corrections (AIPos = axes at RSI_ON + AK, one cycle later), its IPOC counts milliseconds.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "vgrip/geometry/kuka.hpp"
+#include "vgrip/rsi/rsi_driver.hpp"
+
+using namespace vgrip;
+using namespace vgrip::rsi;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+const Joints kStart = (Joints() << 10, -80, 100, 0, 40, 0).finished() * kDeg;
+
+struct Controller {
+  explicit Controller(const ArmModel& m) : model(m) {}
+  const ArmModel& model;
+  Joints q_start = kStart;
+  Joints q = kStart;  // actual axes
+  std::uint64_t ipoc = 1000;
+  int cycle_ms = 4;
+  Transform X_F_tool = Transform(Eigen::Translation3d(0, 0, 0.2));
+  SensorAnswer last;
+  std::string datagram() const {
+    RobotDatagram d;
+    d.ipoc = ipoc;
+    for (int i = 0; i < 6; ++i) d.ai_pos[static_cast<std::size_t>(i)] = q[i] / kDeg;
+    const KukaFrame k = kuka_from_transform(model.forward(q) * X_F_tool);
+    d.r_ist = {k.x_mm, k.y_mm, k.z_mm, k.a_deg, k.b_deg, k.c_deg};
+    d.has_r_ist = true;
+    char buf[1024];
+    const std::size_t n = write_robot(d, buf, sizeof buf);
+    REQUIRE(n > 0);
+    return std::string(buf, n);
+  }
+  /// One cycle: the datagram to the driver, its answer applied to the axes.
+  bool cycle(RsiDriver& drv, const std::string& override_datagram = "") {
+    char out[512];
+    const std::size_t n = drv.on_datagram(override_datagram.empty() ? datagram() : override_datagram, out, sizeof out);
+    ipoc += static_cast<std::uint64_t>(cycle_ms);
+    if (n == 0) return false;
+    SensorAnswer a;
+    REQUIRE(parse_answer(std::string_view(out, n), a) == ParseError::None);
+    CHECK(a.ipoc == ipoc - static_cast<std::uint64_t>(cycle_ms));  // the IPOC of the datagram answered
+    for (int i = 0; i < 6; ++i) q[i] = q_start[i] + a.ak[static_cast<std::size_t>(i)] * kDeg;
+    last = a;
+    return true;
+  }
+};
+
+RsiDriverConfig config() {
+  RsiDriverConfig c;
+  c.X_F_tool = Transform(Eigen::Translation3d(0, 0, 0.2));
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("rsi driver: a session starts from the first datagram's axes, and a PTP moves them within the limits", "[rsi]") {
+  const ArmModel model;
+  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
+  RsiDriver drv(model, X_FG, config());
+  Controller ctl(model);
+  REQUIRE(ctl.cycle(drv));
+  CHECK(drv.in_session());
+  CHECK(drv.q_start() == kStart);
+  for (double ak : ctl.last.ak) CHECK(ak == 0);
+  CHECK_FALSE(drv.last().tool_mismatch);  // RIst agrees with the model through the tool
+  // PTP to joints 20 deg away on A1 and -10 on A3.
+  ArmCommand ptp;
+  ptp.mode = ArmMode::Ptp;
+  ptp.joint_target = true;
+  ptp.q = kStart + (Joints() << 20, 0, -10, 0, 0, 0).finished() * kDeg;
+  ptp.speed_fraction = 0.5;
+  drv.submit(ptp);
+  const CorrectionLimits lim = CorrectionLimits::of(model.limits(), 0.004);
+  Joints prev_q = ctl.q, prev_step = Joints::Zero();
+  int cycles = 0;
+  for (; cycles < 1000 && (ctl.q - ptp.q).cwiseAbs().maxCoeff() > 1e-9; ++cycles) {
+    REQUIRE(ctl.cycle(drv));
+    const Joints step = ctl.q - prev_q;
+    CHECK(((step.cwiseAbs() - lim.max_step_rad).array() <= 1e-12).all());
+    CHECK((((step - prev_step).cwiseAbs() - lim.max_step_change_rad).array() <= 1e-12).all());
+    prev_step = step;
+    prev_q = ctl.q;
+  }
+  CHECK((ctl.q - ptp.q).cwiseAbs().maxCoeff() < 1e-9);
+  // PTP at half speed: 20 deg on A1 (128 deg/s, 300 deg/s^2, both halved) takes 2 sqrt(20 / 150) = 0.73 s.
+  CHECK(cycles * 0.004 == Approx(0.73).margin(0.05));
+  CHECK(drv.last().mode == ArmMode::Hold);
+  CHECK(drv.counters().sessions == 1);
+  CHECK(drv.counters().answered == drv.counters().datagrams);
+  // The measured velocity by difference over the IPOC: at rest once two datagrams show the same axes.
+  ctl.cycle(drv);
+  ctl.cycle(drv);
+  CHECK(drv.last().qd.norm() < 1e-9);
+}
+
+TEST_CASE("rsi driver: TRACK follows its twist; silence on the command stream stops the motion within the limits", "[rsi]") {
+  const ArmModel model;
+  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
+  RsiDriver drv(model, X_FG, config());
+  Controller ctl(model);
+  REQUIRE(ctl.cycle(drv));
+  ArmCommand track;
+  track.mode = ArmMode::Track;
+  track.X_RG = model.forward(kStart) * X_FG;
+  track.lin = LinLimits{1.5, 6.0, 2.5, 10.0};
+  track.target_twist << 0, 0.1, 0, 0, 0, 0;  // 0.1 m/s along y
+  drv.submit(track);
+  for (int k = 0; k < 25; ++k) REQUIRE(ctl.cycle(drv));  // 0.1 s: within the TRACK timeout
+  CHECK(drv.last().mode == ArmMode::Track);
+  const Transform X1 = model.forward(ctl.q) * X_FG;
+  CHECK(X1.translation().y() - track.X_RG.translation().y() > 0.002);  // moving with the target
+  for (int k = 0; k < 200; ++k) REQUIRE(ctl.cycle(drv));
+  CHECK(drv.counters().watchdog_stops == 1);
+  CHECK(drv.last().mode == ArmMode::Hold);
+  CHECK(drv.last_problem() == "TRACK commands stopped: arm stopped");
+  const Joints rest = ctl.q;
+  for (int k = 0; k < 10; ++k) REQUIRE(ctl.cycle(drv));
+  CHECK((ctl.q - rest).norm() < 1e-12);
+}
+
+TEST_CASE("rsi driver: malformed datagrams, jumps and axes out of range hold; a silent link restarts from hold", "[rsi]") {
+  const ArmModel model;
+  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
+  RsiDriver drv(model, X_FG, config());
+  Controller ctl(model);
+  // Before any session: a datagram without a readable IPOC gets no answer; one that does not parse waits too.
+  CHECK_FALSE(ctl.cycle(drv, "<Rob TYPE=\"KUKA\"><AIPos A1=\"0\"/>"));
+  CHECK(drv.counters().unanswerable == 1);
+  CHECK_FALSE(drv.in_session());
+  REQUIRE(ctl.cycle(drv));
+  // Moving (a PTP), then a truncated datagram: answered with its IPOC, held (the correction decelerates).
+  ArmCommand ptp;
+  ptp.mode = ArmMode::Ptp;
+  ptp.joint_target = true;
+  ptp.q = kStart + Joints::Constant(5 * kDeg);
+  drv.submit(ptp);
+  for (int k = 0; k < 50; ++k) REQUIRE(ctl.cycle(drv));
+  CHECK(drv.last().mode == ArmMode::Ptp);
+  const std::string whole = ctl.datagram();
+  REQUIRE(ctl.cycle(drv, whole.substr(0, whole.size() - 6)));  // "</Rob>" lost, the IPOC readable
+  CHECK(drv.last().held);
+  CHECK(drv.last().error == ParseError::Malformed);
+  CHECK(drv.counters().malformed == 2);  // with the one before the session
+  for (int k = 0; k < 200; ++k) REQUIRE(ctl.cycle(drv));
+  CHECK(drv.last().mode == ArmMode::Hold);  // stopped, not resumed by itself
+  CHECK((ctl.q - ptp.q).cwiseAbs().maxCoeff() > 1e-3);
+  // A jump in AIPos of 5 deg in one cycle: hold, counted.
+  Controller jumped = ctl;
+  jumped.q[1] += 5 * kDeg;
+  REQUIRE(ctl.cycle(drv, jumped.datagram()));
+  CHECK(drv.last().held);
+  CHECK(drv.counters().jumps == 1);
+  REQUIRE(ctl.cycle(drv));  // the true axes again: fine
+  CHECK_FALSE(drv.last().held);
+  // A commanded move then the link goes silent: the next datagram starts a new session where the axes
+  // are, from hold; the command submitted before the silence is dropped.
+  drv.submit(ptp);
+  drv.link_lost();
+  ctl.q_start = ctl.q;  // the controller's RSI restarted: corrections relative to here
+  const Joints here = ctl.q;
+  for (int k = 0; k < 50; ++k) REQUIRE(ctl.cycle(drv));
+  CHECK(drv.counters().sessions == 2);
+  CHECK((drv.q_start() - here).norm() < 1e-9);
+  CHECK((ctl.q - here).norm() < 1e-9);
+  for (double ak : ctl.last.ak) CHECK(ak == 0);
+}
+
+TEST_CASE("rsi driver: a command out of the envelope never changes the correction; a wrong tool is flagged", "[rsi]") {
+  const ArmModel model;
+  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
+  Envelope env;
+  env.tcp_max.z() = 1.0;
+  RsiDriverConfig cfg = config();
+  cfg.X_F_tool = Transform(Eigen::Translation3d(0, 0, 0.25));  // the controller's TOOL 5 cm longer than the model's RIst
+  RsiDriver drv(model, X_FG, cfg, env);
+  Controller ctl(model);
+  REQUIRE(ctl.cycle(drv));
+  CHECK(drv.last().tool_mismatch);
+  CHECK(drv.counters().tool_mismatches == 1);
+  ArmCommand up;
+  up.mode = ArmMode::Track;
+  up.X_RG = model.forward(kStart) * X_FG;
+  up.X_RG.translation().z() = 1.5;  // above the envelope
+  drv.submit(up);
+  for (int k = 0; k < 20; ++k) REQUIRE(ctl.cycle(drv));
+  CHECK(drv.counters().refused_commands == 1);
+  CHECK_THAT(drv.last_problem(), Catch::Contains("envelope"));
+  for (double ak : ctl.last.ak) CHECK(ak == 0);
+}
