@@ -227,6 +227,10 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/forged_inputs.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:bus_player>)
   set_tests_properties("demo: tracker and planner processes answer real traffic within 0.5 s after a forged far-future message and a hostile burst on each input"
     PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+  add_test(NAME "demo: the three processes change the cell key while they grip three parts, and refuse nothing for it"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> keychange)
+  set_tests_properties("demo: the three processes change the cell key while they grip three parts, and refuse nothing for it"
+    PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
   add_test(NAME "demo: the three processes through vgrip relay losing 20 % of the commands grip a part"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> relay)
   set_tests_properties("demo: the three processes through vgrip relay losing 20 % of the commands grip a part"

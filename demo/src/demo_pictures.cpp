@@ -54,7 +54,7 @@ void OverviewVideo::frame(double t, const World& world, const SimNodeConfig& sc,
   cv::Mat img(480, 640, CV_8UC3, cv::Scalar(40, 30, 25));
   view_.belt(img, sc.world.belt);
   for (int i = 0; i < world.part_count(); ++i)
-    view_.box(img, world.part_pose(i), part_size, world.held_part() == i ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 220, 255), 2);
+    if (!world.part_retired(i)) view_.box(img, world.part_pose(i), part_size, world.held_part() == i ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 220, 255), 2);
   view_.arm(img, model, world.joint_positions(), sc.world.X_FG);
   if (following) {
     for (int k = 0; k < 10; k += 2)

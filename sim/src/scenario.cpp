@@ -59,7 +59,8 @@ void TruthLog::write(const World& w, const std::vector<GripperContact>& contacts
     depth = std::max(depth, c.depth_m);
   }
   row("flange", w.X_RF(), false, touches, depth);
-  for (int i = 0; i < w.part_count(); ++i) row("part" + std::to_string(i), w.part_pose(i), w.held_part() == i, "", 0);
+  for (int i = 0; i < w.part_count(); ++i)
+    if (!w.part_retired(i)) row("part" + std::to_string(i), w.part_pose(i), w.held_part() == i, "", 0);
   if (!out_) throw std::runtime_error("cannot write " + path_);
 }
 

@@ -151,6 +151,7 @@ void SimNode::step() {
     const long n = std::max(1L, std::lround(1.0 / (hz * cfg_.world.dt)));
     return steps_ % n == 0;
   };
+  if (cfg_.retire_parts && cfg_.placement == Placement::Belt && every(1.0)) retire_settled_parts();
   if (every(cfg_.status_hz)) publish_status();
   if (every(cfg_.camera_hz)) publish_images();
   if (every(1.0)) msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(utime(), health_seq_++));
@@ -171,9 +172,23 @@ void SimNode::publish_status() {
   msgs::publish(lcm_, cfg_.auth, cfg_.channels.arm_status(), m);
 }
 
+void SimNode::retire_settled_parts() {
+  const BeltConfig& b = cfg_.world.belt;
+  const Vec3 d = b.direction.normalized();
+  for (int i = 0; i < world_.part_count(); ++i) {
+    if (world_.part_retired(i) || world_.held_part() == i || world_.part_velocity(i).norm() > 0.05) continue;
+    const Vec3 p = world_.part_pose(i).translation();
+    const bool off_belt = p.z() < b.centre.z() - 0.1 || (p - b.centre).dot(d) > 0.5 * b.length;
+    if (!off_belt) continue;
+    world_.retire_part(i);
+    ++retired_;
+  }
+}
+
 void SimNode::publish_images() {
   std::vector<SceneObject> objs;
-  for (int i = 0; i < world_.part_count(); ++i) objs.push_back({&part_models_[static_cast<std::size_t>(i)], world_.part_pose(i)});
+  for (int i = 0; i < world_.part_count(); ++i)
+    if (!world_.part_retired(i)) objs.push_back({&part_models_[static_cast<std::size_t>(i)], world_.part_pose(i)});
   const Transform X_RF = world_.X_RF();
   const auto [a, b] = cams_.render(X_RF, objs, cfg_.world.with_belt ? &cfg_.world.belt : nullptr, rng_);
   stereo_image_t m;
@@ -187,13 +202,14 @@ void SimNode::publish_images() {
   t.utime = m.utime;
   t.seq = m.seq;
   msgs::to_lcm(X_RF, t.X_RF);
-  t.num_parts = world_.part_count();
   for (int i = 0; i < world_.part_count(); ++i) {
+    if (world_.part_retired(i)) continue;
     t.part_ids.push_back(i);
     std::vector<double> X(16);
     msgs::to_lcm(world_.part_pose(i), X.data());
     t.X_RW.push_back(X);
   }
+  t.num_parts = static_cast<int>(t.part_ids.size());
   for (const GripperContact& c : world_.gripper_contacts()) {
     t.contact_with.push_back(c.with);
     t.contact_depth_m.push_back(c.depth_m);

@@ -74,6 +74,7 @@ struct World::Impl {
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
   std::vector<std::unique_ptr<btMultiBodyJointMotor>> motors;
   std::vector<std::unique_ptr<btDefaultMotionState>> motion_states;
+  std::vector<Transform> retired_pose;  // a retired part's last pose (its body is gone)
   std::vector<std::unique_ptr<btRigidBody>> parts;
   std::vector<PartSpec> part_specs;
   std::unique_ptr<btMultiBodyFixedConstraint> grasp;
@@ -104,7 +105,8 @@ struct World::Impl {
   ~Impl() {
     if (grasp) world->removeMultiBodyConstraint(grasp.get());
     for (auto& m : motors) world->removeMultiBodyConstraint(m.get());
-    for (auto& p : parts) world->removeRigidBody(p.get());
+    for (auto& p : parts)
+      if (p) world->removeRigidBody(p.get());
     for (auto& c : colliders) world->removeCollisionObject(c.get());
     if (arm) world->removeMultiBody(arm.get());
     for (auto& s : statics) world->removeCollisionObject(s.get());
@@ -152,6 +154,7 @@ struct World::Impl {
   std::pair<int, double> part_between() const {
     const Transform X_RG = flange() * cfg.X_FG;
     for (std::size_t i = 0; i < parts.size(); ++i) {
+      if (!parts[i]) continue;  // retired
       const Transform X_GW = X_RG.inverse() * eig(parts[i]->getWorldTransform());
       const Vec3 p = X_GW.translation();
       // Jaws close along the gripper's x axis: the part's half extent along it.
@@ -360,14 +363,33 @@ int World::add_part(const PartSpec& spec, const Transform& X_RW) {
   impl_->world->addRigidBody(body);
   impl_->parts.emplace_back(body);
   impl_->part_specs.push_back(spec);
+  impl_->retired_pose.emplace_back(Transform::Identity());
   return static_cast<int>(impl_->parts.size()) - 1;
 }
 
 int World::part_count() const { return static_cast<int>(impl_->parts.size()); }
 
-Transform World::part_pose(int id) const { return eig(impl_->parts.at(static_cast<std::size_t>(id))->getWorldTransform()); }
+void World::retire_part(int id) {
+  if (id < 0 || id >= part_count()) throw std::invalid_argument("retire_part: no part " + std::to_string(id));
+  if (id == impl_->held) throw std::invalid_argument("retire_part: part " + std::to_string(id) + " is held");
+  auto& body = impl_->parts[static_cast<std::size_t>(id)];
+  if (!body) return;
+  impl_->retired_pose[static_cast<std::size_t>(id)] = eig(body->getWorldTransform());
+  impl_->world->removeRigidBody(body.get());
+  body.reset();
+}
 
-Vec3 World::part_velocity(int id) const { return eig(impl_->parts.at(static_cast<std::size_t>(id))->getLinearVelocity()); }
+bool World::part_retired(int id) const { return !impl_->parts.at(static_cast<std::size_t>(id)); }
+
+Transform World::part_pose(int id) const {
+  const auto& body = impl_->parts.at(static_cast<std::size_t>(id));
+  return body ? eig(body->getWorldTransform()) : impl_->retired_pose[static_cast<std::size_t>(id)];
+}
+
+Vec3 World::part_velocity(int id) const {
+  const auto& body = impl_->parts.at(static_cast<std::size_t>(id));
+  return body ? eig(body->getLinearVelocity()) : Vec3::Zero();
+}
 
 void World::set_belt_speed(double mps) {
   if (!std::isfinite(mps)) throw std::invalid_argument("belt speed is not finite");
@@ -390,7 +412,7 @@ int World::nearest_part(const Vec3& p_R) const {
   int best = -1;
   double d_best = INFINITY;
   for (int i = 0; i < part_count(); ++i)
-    if (const double d = (part_pose(i).translation() - p_R).norm(); d < d_best) d_best = d, best = i;
+    if (const double d = (part_pose(i).translation() - p_R).norm(); !part_retired(i) && d < d_best) d_best = d, best = i;
   return best;
 }
 
@@ -434,7 +456,7 @@ std::vector<GripperContact> World::gripper_contacts() const {
   if (m.belt_object) test(m.belt_object, "belt");
   if (m.floor_object) test(m.floor_object, "floor");
   for (std::size_t i = 0; i < m.parts.size(); ++i)
-    if (static_cast<int>(i) != m.held) test(m.parts[i].get(), "part" + std::to_string(i));
+    if (m.parts[i] && static_cast<int>(i) != m.held) test(m.parts[i].get(), "part" + std::to_string(i));
   return out;
 }
 

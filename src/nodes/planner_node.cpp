@@ -410,7 +410,7 @@ void PlannerNode::retreat(const arm_status_t& m) {
   c.mode = ArmMode::Track;
   c.X_RG = lift_target_;
   c.lin = cfg_.track;
-  send(c, m.gripper_closed ? arm_command_t::GRIPPER_OPEN : arm_command_t::GRIPPER_KEEP);
+  send(c, arm_command_t::GRIPPER_OPEN);  // every sample: jaws still closing when this began open too
   const Transform X_RG = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FG;
   if (!m.gripper_closed && (X_RG.translation() - lift_target_.translation()).norm() < cfg_.lift_reached_m)
     enter(State::LookStart, "backed out: back to Look");

@@ -227,3 +227,28 @@ TEST_CASE("the conveyor interlock: an arm stopped by its watchdog with the jaws 
   CHECK(part_speed() == Approx(belt.speed).epsilon(0.02));
   CHECK(sim.belt_interlock_stops() == 1);
 }
+
+TEST_CASE("the simulator node retires parts at rest off the belt: no longer stepped, drawn or in the truth", "[sim]") {
+  lcm::LCM lcm("memq://");
+  REQUIRE(lcm.good());
+  SimNodeConfig cfg;
+  cfg.parts = 1;  // on the belt
+  SimNode sim(lcm, cfg);
+  const int floor_part = sim.add_part(Transform(Eigen::Translation3d(0.9, -0.9, 0.031)));  // put down beside the robot
+  std::vector<sim_truth_t> truth;
+  runtime::Health h("test");
+  runtime::MessageClock clock;
+  runtime::Inbox<sim_truth_t> in(lcm, msgs::BusAuth::insecure(), cfg.channels.sim_truth(), h, clock,
+                                 [&](const sim_truth_t& m) { truth.push_back(m); });
+  for (int k = 0; k < 1500; ++k) {
+    sim.step();
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  }
+  CHECK(sim.parts_retired() == 1);
+  CHECK(sim.world().part_retired(floor_part));
+  CHECK_FALSE(sim.world().part_retired(0));  // riding the belt
+  REQUIRE_FALSE(truth.empty());
+  CHECK(truth.back().num_parts == 1);
+  CHECK(truth.back().part_ids == std::vector<std::int32_t>{0});
+}

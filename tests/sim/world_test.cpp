@@ -235,3 +235,35 @@ TEST_CASE("jaws closing on a part the belt carries along the jaw axis hold it, w
     CHECK(w.jaw_opening() == Approx(2 * x + kCellPartSize.y()).margin(1e-3));  // its y edge across the jaws
   }
 }
+
+TEST_CASE("a retired part leaves the simulation: its last pose stays, nothing touches or holds it again", "[sim]") {
+  WorldConfig cfg;
+  cfg.with_belt = false;
+  World w(cfg);
+  const int a = w.add_part(PartSpec{}, Transform(Eigen::Translation3d(1.4, 0.2, 0.031)));
+  const int b = w.add_part(PartSpec{}, Transform(Eigen::Translation3d(1.4, -0.2, 0.031)));
+  for (int k = 0; k < 200; ++k) w.step();
+  const Transform X_a = w.part_pose(a);
+  w.retire_part(a);
+  CHECK(w.part_retired(a));
+  CHECK_FALSE(w.part_retired(b));
+  CHECK(w.part_count() == 2);  // ids stay
+  for (int k = 0; k < 200; ++k) w.step();
+  CHECK(w.part_pose(a).isApprox(X_a, 0));
+  CHECK(w.part_velocity(a).isZero());
+  CHECK(w.nearest_part(X_a.translation()) == b);
+  w.retire_part(a);  // again: nothing
+  CHECK_THROWS_AS(w.retire_part(5), std::invalid_argument);
+  // The closing jaws around where it lies meet nothing; the contact check does not see it.
+  const ArmModel model(cfg.geometry, cfg.limits);
+  Transform X_RG = Transform::Identity();
+  X_RG.linear() = rotation_from_euler_zyx({0, M_PI, 0});
+  X_RG.translation() = X_a.translation() - Vec3(0, 0, 0.02);  // the fingers would be inside it
+  const IkResult ik = model.inverse(X_RG * cfg.X_FG.inverse(), ArmModel::home());
+  REQUIRE(ik.ok());
+  run_ptp(w, ik.q);
+  for (const GripperContact& c : w.gripper_contacts()) CHECK(c.with != "part" + std::to_string(a));
+  w.close_gripper();
+  for (int k = 0; k < 1000 && !w.jaws_closed(); ++k) w.step();
+  CHECK(w.held_part() == -1);
+}

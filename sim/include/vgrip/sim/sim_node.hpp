@@ -54,6 +54,10 @@ struct SimNodeConfig {
   /// the belt and within this height of its top (where a part the belt brings would run into the jaws)
   /// stops the belt; it runs again, and parts are fed again, once the TCP has left that zone. 0: none.
   double belt_interlock_m = 0.15;
+  /// Belt scenarios: parts at rest off the belt (put down beside the robot, fallen off its end) leave the
+  /// simulation (World::retire_part), looked at once a second: an hour's run does not pile hundreds of
+  /// boxes up to step, render and log.
+  bool retire_parts = true;
   /// The cell's key: seals what the simulator publishes, and only commands sealed with it move the arm
   /// (default insecure: any well-formed command does).
   msgs::BusAuth auth;
@@ -92,6 +96,7 @@ class SimNode {
   const std::vector<GripperClose>& gripper_closes() const { return closes_; }
   /// Times the interlock stopped the belt, and whether it holds it stopped now.
   int belt_interlock_stops() const { return interlock_stops_; }
+  int parts_retired() const { return retired_; }
   bool belt_interlocked() const { return interlocked_; }
   const BoxPartModel& part_model(int id) const { return part_models_.at(static_cast<std::size_t>(id)); }
 
@@ -123,6 +128,8 @@ class SimNode {
   bool interlocked_ = false;
   double belt_speed_before_stop_ = 0;
   int interlock_stops_ = 0;
+  int retired_ = 0;
+  void retire_settled_parts();
 };
 
 /// One step in lockstep: the step, then the gate's peers' answers to what it published (false: one

@@ -71,7 +71,12 @@ class World {
 
   /// Adds a box part at X_RW (its centre); returns its id.
   int add_part(const PartSpec& spec, const Transform& X_RW);
-  int part_count() const;
+  int part_count() const;  ///< every part ever added, retired ones included (ids stay valid)
+  /// Takes a part out of the simulation for good (its body removed and freed): a part that has left the
+  /// cell (put down beside the robot, fallen off the belt's end). Its last pose stays readable; it is not
+  /// stepped, touched, held or drawn again. Throws std::invalid_argument for a held part or a bad id.
+  void retire_part(int id);
+  bool part_retired(int id) const;
   Transform part_pose(int id) const;
   Vec3 part_velocity(int id) const;
   /// The part whose centre is nearest p_R, -1 without parts.
