@@ -9,6 +9,8 @@ target_include_directories(vgrip_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # executable per module, each TEST_CASE a ctest. A test case tagged [scenario] (it runs the simulated cell, or
 # renders and detects whole scenes) gets the ctest label `scenario` and SCENARIO_TIMEOUT; every other one is a
 # `unit` test: one process, well under 10 s. SCENARIOS: the module has both; ONLY_SCENARIOS: only those.
+# Each ctest runs its case with `-w NoTests`: a name ctest cannot pass back to Catch intact (a ';' splits
+# it into two list items) runs nothing and fails, instead of passing without a check.
 function(vgrip_add_test module)
   cmake_parse_arguments(T "SCENARIOS;ONLY_SCENARIOS" "SCENARIO_TIMEOUT" "SOURCES;DEPS" ${ARGN})
   if(NOT T_SCENARIO_TIMEOUT)
@@ -17,11 +19,11 @@ function(vgrip_add_test module)
   add_executable(test_${module} ${T_SOURCES})
   target_link_libraries(test_${module} PRIVATE vgrip_test_main ${T_DEPS})
   if(NOT T_ONLY_SCENARIOS)
-    catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "~[scenario]"
+    catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "~[scenario]" EXTRA_ARGS -w NoTests
       PROPERTIES LABELS unit TIMEOUT 60)
   endif()
   if(T_SCENARIOS OR T_ONLY_SCENARIOS)
-    catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "[scenario]"
+    catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_SPEC "[scenario]" EXTRA_ARGS -w NoTests
       PROPERTIES LABELS scenario TIMEOUT ${T_SCENARIO_TIMEOUT})
   endif()
 endfunction()

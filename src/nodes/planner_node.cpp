@@ -412,8 +412,13 @@ void PlannerNode::retreat(const arm_status_t& m) {
   c.lin = cfg_.track;
   send(c, arm_command_t::GRIPPER_OPEN);  // every sample: jaws still closing when this began open too
   const Transform X_RG = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FG;
-  if (!m.gripper_closed && (X_RG.translation() - lift_target_.translation()).norm() < cfg_.lift_reached_m)
+  if (!m.gripper_closed && (X_RG.translation() - lift_target_.translation()).norm() < cfg_.lift_reached_m) {
     enter(State::LookStart, "backed out: back to Look");
+  } else if (since_us(m.utime, state_utime_) > us(cfg_.retreat_timeout_s)) {
+    ++refused_;
+    send_stop(arm_command_t::GRIPPER_OPEN);
+    enter(State::LookStopping, "backing out did not get there: stopped, then to Look");
+  }
 }
 
 void PlannerNode::lift(const arm_status_t& m) {

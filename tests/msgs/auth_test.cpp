@@ -74,7 +74,7 @@ TEST_CASE("seals: a sealed message opens under its key, any change to it, anothe
   CHECK(auth.secure());
 }
 
-TEST_CASE("key change: two keys accepted, the first signs; copies of a BusAuth share their keys", "[msgs]") {
+TEST_CASE("key change: two keys accepted, the first signs, and copies of a BusAuth share their keys", "[msgs]") {
   const msgs::CellKey k1 = msgs::CellKey::random(), k2 = msgs::CellKey::random();
   CHECK(k1.id() != k2.id());
   msgs::BusAuth a({k1});

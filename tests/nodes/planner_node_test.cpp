@@ -34,6 +34,7 @@ struct Script {
   double duration_s = 6;
   bool jaws_miss = false;       ///< the jaws shut on nothing, wherever they close
   bool start_at_ga = false;     ///< the planner (re)starts with the arm at rest at the taught Ga, jaws open
+  bool track_refused = false;   ///< the arm takes TRACK commands but does not move (a target it refuses)
 };
 
 struct Run {
@@ -97,10 +98,12 @@ struct ScriptArm {
   Run* run = nullptr;
   std::int64_t answering_utime = 0;
   bool miss = false;  // the jaws shut on nothing
+  bool track_refused = false;
   void on_command(const arm_command_t& m) {
     command_seq = m.seq;
     if (m.mode == arm_command_t::MODE_TRACK) {
       run->track.emplace_back(answering_utime, m);
+      if (track_refused) return;
       const IkResult ik = cell.arm.inverse(msgs::from_lcm(m.X_RG, "X_RG") * cell.taught.X_FG.inverse(), q);
       REQUIRE(ik.ok());
       q = ik.q;
@@ -148,6 +151,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   nodes::PlannerNode planner(lcm, pc);
   Run run;
   ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look, arm_command_t::MODE_HOLD, -1, false, false, {}, &run, 0, sc.jaws_miss};
+  arm.track_refused = sc.track_refused;
   if (sc.start_at_ga) {
     const IkResult ik = cell.arm.inverse(cell.taught.X_RGa * cell.taught.X_FG.inverse(), cell.taught.q_look);
     REQUIRE(ik.ok());
@@ -280,7 +284,7 @@ TEST_CASE("planner: the turn fed forward in the twist is the turn commanded from
   }
 }
 
-TEST_CASE("planner: features gone in TRACK stop and hold the arm; two fresh ones resume the track", "[nodes]") {
+TEST_CASE("planner: features gone in TRACK stop and hold the arm, and two fresh ones resume the track", "[nodes]") {
   Script sc;
   sc.gap_start_s = 0.7;  // in TRACK (it lasts at least 0.8 s)
   sc.gap_s = 0.4;
@@ -356,6 +360,21 @@ TEST_CASE("planner: started with the jaws in the work zone, it backs out to Gb's
   const std::int64_t ptp_from = r.state_utimes[3];
   for (const auto& [utime, c] : r.track) CHECK(utime < ptp_from);
   CHECK(r.grasps.empty());
+}
+
+TEST_CASE("planner: backing out that does not get there stops after retreat_timeout_s and goes to Look by PTP", "[nodes]") {
+  Script sc;
+  sc.start_at_ga = true;
+  sc.track_refused = true;
+  sc.appear_s = 5.0;  // no part in this run
+  sc.duration_s = 4.5;
+  const Run r = run_cell(sc);
+  INFO(names(r.states));
+  const std::vector<State> expected = {State::LookStart, State::Retreat, State::LookStopping, State::LookMoving, State::Search};
+  REQUIRE(r.states.size() >= expected.size());
+  CHECK(names({r.states.begin(), r.states.begin() + static_cast<long>(expected.size())}) == names(expected));
+  CHECK(static_cast<double>(r.state_utimes[2] - r.state_utimes[1]) * 1e-6 == Approx(3.0).margin(0.01));
+  CHECK(r.refused == 1);
 }
 
 TEST_CASE("planner: a part too fast for the TRACK limits is given up before anything is sent for it", "[nodes]") {

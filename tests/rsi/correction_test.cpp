@@ -20,7 +20,7 @@ void check_limits(const Joints& step, const Joints& prev, const CorrectionLimits
 }
 }  // namespace
 
-TEST_CASE("rsi: the correction limits are the joints' speed and acceleration over one cycle", "[rsi]") {
+TEST_CASE("correction: the correction limits are the joints' speed and acceleration over one cycle", "[rsi]") {
   const JointLimits jl = JointLimits::kr60_3();
   const CorrectionLimits c = CorrectionLimits::of(jl, 0.004);
   CHECK(c.max_step_rad[0] == Approx(128 * kDeg * 0.004));
@@ -33,7 +33,7 @@ TEST_CASE("rsi: the correction limits are the joints' speed and acceleration ove
   CHECK_THROWS_AS(AxisCorrection(Joints::Constant(std::nan("")), c), std::invalid_argument);
 }
 
-TEST_CASE("rsi: a goal 10 deg away is reached within the limits, in the time a trapezoid needs, without overshoot", "[rsi]") {
+TEST_CASE("correction: a goal 10 deg away is reached within the limits, in the time a trapezoid needs, without overshoot", "[rsi]") {
   const double cycle = 0.004;
   const CorrectionLimits lim = CorrectionLimits::of(JointLimits::kr60_3(), cycle);
   AxisCorrection c(kStart, lim);
@@ -57,7 +57,7 @@ TEST_CASE("rsi: a goal 10 deg away is reached within the limits, in the time a t
   CHECK(ak[5] == Approx(-2).margin(1e-9));
 }
 
-TEST_CASE("rsi: a goal moving at constant speed is followed with no lag once caught up; hold decelerates to rest", "[rsi]") {
+TEST_CASE("correction: a goal moving at constant speed is followed with no lag once caught up, and hold decelerates to rest", "[rsi]") {
   const double cycle = 0.004;
   const CorrectionLimits lim = CorrectionLimits::of(JointLimits::kr60_3(), cycle);
   AxisCorrection c(kStart, lim);

@@ -3,6 +3,10 @@
 // allocates in the arm model's inverse kinematics (its candidate list), measured and bounded here.
 #include <catch2/catch.hpp>
 
+// A sanitizer brings its own allocator and pairs every new with its delete: no replacement there (and
+// the counts mean something only in a plain build).
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+
 #include <cstdlib>
 #include <new>
 
@@ -14,13 +18,24 @@ thread_local bool g_counting = false;
 thread_local long g_allocations = 0;
 }  // namespace
 
+// Every form of new and delete, so that whatever this binary allocates is malloc'd and freed alike.
 void* operator new(std::size_t n) {
   if (g_counting) ++g_allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  if (g_counting) ++g_allocations;
+  return std::malloc(n ? n : 1);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
 void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 
 using namespace vgrip;
 using namespace vgrip::rsi;
@@ -53,7 +68,7 @@ long allocations(RsiDriver& drv, Joints& q, std::uint64_t& ipoc, int n, const st
 }
 }  // namespace
 
-TEST_CASE("rsi driver: no allocation from datagram to answer while holding or in a PTP; TRACK's counted", "[rsi]") {
+TEST_CASE("driver: no allocation from datagram to answer while holding or in a PTP, and TRACK's counted", "[rsi]") {
   const ArmModel model;
   const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
   RsiDriver drv(model, X_FG, RsiDriverConfig{});
@@ -78,3 +93,5 @@ TEST_CASE("rsi driver: no allocation from datagram to answer while holding or in
   CHECK(per_cycle > 0);  // the IK's candidate list: when this fails, the path is allocation-free: say so in the README
   CHECK(per_cycle < 64);
 }
+
+#endif  // no sanitizer

@@ -60,7 +60,7 @@ RsiDriverConfig config() {
 
 }  // namespace
 
-TEST_CASE("rsi driver: a session starts from the first datagram's axes, and a PTP moves them within the limits", "[rsi]") {
+TEST_CASE("driver: a session starts from the first datagram's axes, and a PTP moves them within the limits", "[rsi]") {
   const ArmModel model;
   const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
   RsiDriver drv(model, X_FG, config());
@@ -100,7 +100,7 @@ TEST_CASE("rsi driver: a session starts from the first datagram's axes, and a PT
   CHECK(drv.last().qd.norm() < 1e-9);
 }
 
-TEST_CASE("rsi driver: TRACK follows its twist; silence on the command stream stops the motion within the limits", "[rsi]") {
+TEST_CASE("driver: TRACK follows its twist, and silence on the command stream stops the motion within the limits", "[rsi]") {
   const ArmModel model;
   const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
   RsiDriver drv(model, X_FG, config());
@@ -125,7 +125,7 @@ TEST_CASE("rsi driver: TRACK follows its twist; silence on the command stream st
   CHECK((ctl.q - rest).norm() < 1e-12);
 }
 
-TEST_CASE("rsi driver: malformed datagrams, jumps and axes out of range hold; a silent link restarts from hold", "[rsi]") {
+TEST_CASE("driver: malformed datagrams, jumps and axes out of range hold, and a silent link restarts from hold", "[rsi]") {
   const ArmModel model;
   const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
   RsiDriver drv(model, X_FG, config());
@@ -172,7 +172,7 @@ TEST_CASE("rsi driver: malformed datagrams, jumps and axes out of range hold; a 
   for (double ak : ctl.last.ak) CHECK(ak == 0);
 }
 
-TEST_CASE("rsi driver: a command out of the envelope never changes the correction; a wrong tool is flagged", "[rsi]") {
+TEST_CASE("driver: a command out of the envelope never changes the correction, and a wrong tool is flagged", "[rsi]") {
   const ArmModel model;
   const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
   Envelope env;

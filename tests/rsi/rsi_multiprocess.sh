@@ -29,7 +29,8 @@ grep -Eq "rsi: ([0-9]+) datagrams, \1 answered, 0 unanswerable" "$work/arm.out" 
 # The PTP reached its target before the restart; after it, the correction starts again from 0 where the axes were.
 [ "$(json 'max(abs(a - b) for a, b in zip(r["axes_deg"], [15, -80, 97, 0, 40, 0])) < 1e-3')" = True ] || fail "the axes are not at the PTP target"
 [ "$(json 'max(abs(a) for a in r["ak_deg"]) < 1e-9')" = True ] || fail "the new session did not start from hold"
-grep -q "2 sessions, 1 links lost" "$work/arm.out" || fail "the node did not see the restart as a new session"
+# Links lost: the restart, and the peer stopping before the node does.
+grep -q "2 sessions, 2 links lost" "$work/arm.out" || fail "the node did not see the restart as a new session"
 grep -q "1 malformed" "$work/arm.out" || fail "the malformed datagram was not counted"
 json '"round trip (peer): p50 %.0f us, p99 %.0f us, max %.0f us; late %d of %d" % (r["round_trip_us"]["p50"], r["round_trip_us"]["p99"], r["round_trip_us"]["max"], r["late"], r["sent"])'
 echo PASS

@@ -69,7 +69,7 @@ struct Peer {
 
 }  // namespace
 
-TEST_CASE("rsi node: UDP on 127.0.0.1 and the bus: IPOC echoed, signed commands move, unsigned ones do not, silence loses the link",
+TEST_CASE("node: UDP on 127.0.0.1 and the bus: IPOC echoed, signed commands move, unsigned ones do not, silence loses the link",
           "[rsi]") {
   lcm::LCM lcm("memq://");
   REQUIRE(lcm.good());

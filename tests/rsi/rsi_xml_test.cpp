@@ -36,7 +36,7 @@ std::string replace(std::string s, const std::string& what, const std::string& w
 
 }  // namespace
 
-TEST_CASE("rsi: a controller datagram: every element, in any order, with whitespace and a declaration", "[rsi]") {
+TEST_CASE("datagram: a controller datagram: every element, in any order, with whitespace and a declaration", "[rsi]") {
   RobotDatagram d;
   REQUIRE(robot(kRob, &d) == ParseError::None);
   CHECK(d.ipoc == 4208236u);
@@ -81,7 +81,7 @@ TEST_CASE("rsi: a controller datagram: every element, in any order, with whitesp
           ParseError::None);
 }
 
-TEST_CASE("rsi: a datagram that is split, doubled, truncated or not of this shape is refused with its reason", "[rsi]") {
+TEST_CASE("datagram: a datagram that is split, doubled, truncated or not of this shape is refused with its reason", "[rsi]") {
   CHECK(robot("") == ParseError::Empty);
   CHECK(robot(" \n\t ") == ParseError::Empty);
   CHECK(robot(std::string(kMaxDatagram + 1, ' ')) == ParseError::TooLong);
@@ -144,7 +144,7 @@ TEST_CASE("rsi: a datagram that is split, doubled, truncated or not of this shap
   CHECK(robot(std::string("\0\0\0", 3)) == ParseError::Malformed);
 }
 
-TEST_CASE("rsi: answers and datagrams written without allocating read back to the same values", "[rsi]") {
+TEST_CASE("datagram: answers and datagrams written without allocating read back to the same values", "[rsi]") {
   SensorAnswer a;
   a.ipoc = 18446744073709551615ull;  // the largest IPOC
   a.ak = {0.1234, -0.0001, 12.5, -180.0, 0.0, 359.9999};

@@ -86,6 +86,9 @@ struct PlannerNodeConfig {
   /// (Re)started, or a part given up, with the TCP this far past the taught Gb along the approach (where
   /// parts pass): RETREAT back to Gb's plane along the approach before anything else.
   double work_zone_margin_m = 0.01;
+  /// RETREAT not at its target after this long (refused: out of reach, outside the envelope): stop, then
+  /// the PTP to Look as from anywhere else.
+  double retreat_timeout_s = 3.0;
   double ptp_speed_fraction = 0.6;
   double ptp_done_rad = 2e-3;           ///< a PTP is done when the arm holds with every joint within this of its target
   double release_s = 0.2;               ///< jaws open this long before leaving the place position
