@@ -181,6 +181,7 @@ void SimNode::retire_settled_parts() {
     const bool off_belt = p.z() < b.centre.z() - 0.1 || (p - b.centre).dot(d) > 0.5 * b.length;
     if (!off_belt) continue;
     world_.retire_part(i);
+    part_models_[static_cast<std::size_t>(i)] = BoxPartModel{};  // its tag textures (about 60 kB) go too
     ++retired_;
   }
 }

@@ -55,7 +55,7 @@ struct SimNodeConfig {
   /// stops the belt; it runs again, and parts are fed again, once the TCP has left that zone. 0: none.
   double belt_interlock_m = 0.15;
   /// Belt scenarios: parts at rest off the belt (put down beside the robot, fallen off its end) leave the
-  /// simulation (World::retire_part), looked at once a second: an hour's run does not pile hundreds of
+  /// simulation (World::retire_part, its tag textures freed), looked at once a second: an hour's run does not pile hundreds of
   /// boxes up to step, render and log.
   bool retire_parts = true;
   /// The cell's key: seals what the simulator publishes, and only commands sealed with it move the arm
