@@ -405,14 +405,20 @@ void PlannerNode::closing(const arm_status_t& m) {
   }
 }
 
-void PlannerNode::retreat(const arm_status_t& m) {
+bool PlannerNode::track_to_lift_target(const arm_status_t& m, std::int8_t gripper) {
   ArmCommand c;
   c.mode = ArmMode::Track;
   c.X_RG = lift_target_;
   c.lin = cfg_.track;
-  send(c, arm_command_t::GRIPPER_OPEN);  // every sample: jaws still closing when this began open too
+  send(c, gripper);
   const Transform X_RG = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FG;
-  if (!m.gripper_closed && (X_RG.translation() - lift_target_.translation()).norm() < cfg_.lift_reached_m) {
+  return (X_RG.translation() - lift_target_.translation()).norm() < cfg_.lift_reached_m;
+}
+
+void PlannerNode::retreat(const arm_status_t& m) {
+  // OPEN every sample: jaws still closing when this began open too.
+  const bool there = track_to_lift_target(m, arm_command_t::GRIPPER_OPEN);
+  if (!m.gripper_closed && there) {
     enter(State::LookStart, "backed out: back to Look");
   } else if (since_us(m.utime, state_utime_) > us(cfg_.retreat_timeout_s)) {
     ++refused_;
@@ -422,13 +428,7 @@ void PlannerNode::retreat(const arm_status_t& m) {
 }
 
 void PlannerNode::lift(const arm_status_t& m) {
-  ArmCommand c;
-  c.mode = ArmMode::Track;
-  c.X_RG = lift_target_;
-  c.lin = cfg_.track;
-  send(c);
-  const Transform X_RG = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FG;
-  if ((X_RG.translation() - lift_target_.translation()).norm() < cfg_.lift_reached_m) {
+  if (track_to_lift_target(m, arm_command_t::GRIPPER_KEEP)) {
     send_stop();
     enter(State::LiftStopping);
   }

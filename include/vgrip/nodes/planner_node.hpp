@@ -192,6 +192,9 @@ class PlannerNode {
   /// returns nothing.
   std::optional<Follow> follow(const arm_status_t& m);
   void send_follow(const Follow& f, std::int8_t gripper, const arm_status_t& m);
+  /// LIFT's and RETREAT's move: a TRACK command to lift_target_ with this gripper command; whether the
+  /// TCP is within lift_reached_m of it.
+  bool track_to_lift_target(const arm_status_t& m, std::int8_t gripper);
   void resend_unacked(const arm_status_t& m);
   void watchdog_hold(const std::string& why);  ///< STOP sent, counted, HOLD entered
   void publish_status(const arm_status_t& m, double t);
