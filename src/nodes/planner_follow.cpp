@@ -118,7 +118,10 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   c.lin = cfg_.track;
   if (cfg_.predict) {
     const double dt = cfg_.feed_forward_dt_s;
-    const std::optional<Transform> X2 = target(t_act + dt, phi_ + phi_rate * dt, s + s_rate * dt);
+    // The approach's share of the twist is kept small enough that the arm, extrapolating it for as long
+    // as it does without news (a planner killed in the blind approach), does not run the jaws past Ga.
+    const double s_ff = std::min(s_rate, (1.0 - s) / kTrackExtrapolationS);
+    const std::optional<Transform> X2 = target(t_act + dt, phi_ + phi_rate * dt, s + s_ff * dt);
     if (X2) {
       c.target_twist.head<3>() = (X2->translation() - X->translation()) / dt;
       c.target_twist.tail<3>() = rotation_log(X2->linear() * X->linear().transpose()) / dt;

@@ -108,9 +108,8 @@ JointSample ArmController::step() {
       }
       break;
     case ArmMode::Track: {
-      // The target moves on with its feed-forward twist (for at most kMaxExtrapolation without news).
-      constexpr double kMaxExtrapolation = 0.2;
-      track_age_ = std::min(track_age_ + dt_, kMaxExtrapolation);
+      // The target moves on with its feed-forward twist (for at most kTrackExtrapolationS without news).
+      track_age_ = std::min(track_age_ + dt_, kTrackExtrapolationS);
       Transform X_RG = track_.X_RG;
       X_RG.translation() += track_.target_twist.head<3>() * track_age_;
       X_RG.linear() = rotation_exp(track_.target_twist.tail<3>() * track_age_) * X_RG.linear();
@@ -143,16 +142,16 @@ JointSample ArmController::step() {
       break;
     }
     case ArmMode::Stop: {
-      // Each joint decelerates at its limit; done when all are at rest.
-      bool rest = true;
-      for (int i = 0; i < 6; ++i) {
-        const double dv = L.max_acceleration[i] * dt_;
-        const double v = current_.qd[i];
-        current_.qd[i] = std::abs(v) <= dv ? 0.0 : v - std::copysign(dv, v);
-        rest = rest && current_.qd[i] == 0.0;
-      }
+      // Path-maintaining stop (a controller's STOP 1/STOP 2 ramp): all joints brake together, in the time
+      // the slowest to stop at its acceleration limit needs, so the joint velocities keep their ratios and
+      // the TCP runs out along its path's tangent. Each joint braking at its own limit instead bends the
+      // path (the joints stop one by one): near a belt, the fingers swing into it.
+      double T = 0;
+      for (int i = 0; i < 6; ++i) T = std::max(T, std::abs(current_.qd[i]) / L.max_acceleration[i]);
+      const double scale = T <= dt_ ? 0.0 : (T - dt_) / T;
+      current_.qd *= scale;
       current_.q += current_.qd * dt_;
-      if (rest) status_.mode = ArmMode::Hold;
+      if (scale == 0.0) status_.mode = ArmMode::Hold;
       break;
     }
     case ArmMode::Hold:

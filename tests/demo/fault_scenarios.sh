@@ -33,8 +33,10 @@ json "$out/cut/report.json" '"restart run: gripped %d of 3, arm at rest %.3f s a
 
 # The planner killed in the blind final approach (GRIP runs from 1.5 s to 2.8 s for the first part): the
 # arm stops over the belt, the interlock stops the belt, and the restarted planner backs out along the
-# approach before anything else; the belt runs again and the part rides on, untouched.
-"$vgrip" demo conveyor --parts 1 --no-video --out "$out/blind" --restart planner@2.3+1.0 > "$out/blind.log" 2>&1 || true
+# approach before anything else; the belt runs again and the part rides on, untouched. At 2.5 s the
+# approach is fast and 13 mm short of Ga: an arm that extrapolated the descent for its 0.1 s watchdog, and
+# then braked joint by joint, pushed the fingers 0.9 mm into the belt here.
+"$vgrip" demo conveyor --parts 1 --no-video --out "$out/blind" --restart planner@2.5+1.0 > "$out/blind.log" 2>&1 || true
 grep -q "planner killed" "$out/blind.log" || fail "blind run: the planner was not killed"
 grep -q "GRIP.*planner in another process" "$out/blind.log" || fail "blind run: the planner was not killed in GRIP"
 grep -q "belt stopped until the TCP leaves" "$out/blind.log" || fail "blind run: the belt did not stop with the arm"

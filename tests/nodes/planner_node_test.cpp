@@ -284,6 +284,34 @@ TEST_CASE("planner: the turn fed forward in the twist is the turn commanded from
   }
 }
 
+TEST_CASE("planner: the approach fed forward in the twist, extrapolated as long as the arm does without news, stops at Ga",
+          "[nodes]") {
+  // A planner killed in the blind approach leaves the arm extrapolating its last target along its twist
+  // until the watchdog: that must not carry the jaws below Ga (into the belt). Ga is 25 cm straight below
+  // Gb in this cell, at z = 0.5 m, and the belt is level.
+  for (const double hz : {100.0, 250.0}) {
+    Script sc;
+    sc.status_hz = hz;
+    const Run r = run_cell(sc);
+    INFO(hz << " Hz: " << names(r.states));
+    REQUIRE(names({r.states.begin(), r.states.begin() + 6}) == names({kCycle.begin(), kCycle.begin() + 6}));
+    const std::int64_t from = r.state_utimes[4], to = r.state_utimes[5];
+    const double z_Ga = Cell().taught.X_RGa.translation().z();
+    double lowest = 1e9;
+    int n = 0, descending = 0;
+    for (const auto& [utime, c] : r.track) {
+      if (utime < from || utime >= to) continue;
+      ++n;
+      const double z = msgs::from_lcm(c.X_RG, "X_RG").translation().z(), vz = c.target_twist[2];
+      lowest = std::min(lowest, z + vz * kTrackExtrapolationS);
+      descending += vz < -0.05;
+    }
+    INFO(n << " approach commands, " << descending << " feeding the descent forward faster than 5 cm/s");
+    CHECK(lowest >= z_Ga - 1e-9);
+    CHECK(descending > n / 2);  // the approach is still fed forward, only not past its end
+  }
+}
+
 TEST_CASE("planner: features gone in TRACK stop and hold the arm, and two fresh ones resume the track", "[nodes]") {
   Script sc;
   sc.gap_start_s = 0.7;  // in TRACK (it lasts at least 0.8 s)

@@ -210,3 +210,41 @@ TEST_CASE("the arm refuses commands outside its envelope, and holds a TRACK targ
   CHECK((world.X_RF() * wc.X_FG).translation().z() > env.tcp_min.z() - 1e-3);
   CHECK((world.X_RF() * wc.X_FG).translation().z() < env.tcp_min.z() + 5e-3);
 }
+
+TEST_CASE("STOP keeps to the path: the joints brake together and the TCP runs out along its tangent", "[sim]") {
+  // A TCP following a belt-speed target down and along (a blind approach) when its commands stop.
+  Cell c;
+  const Transform X0 = c.tcp();
+  const Vec3 v(0.05, 0.25, -0.2);
+  ArmCommand tr;
+  tr.mode = ArmMode::Track;
+  tr.lin.v = 1.0;
+  tr.target_twist.head<3>() = v;
+  for (int k = 0; k < 250; ++k) {
+    tr.X_RG = X0;
+    tr.X_RG.translation() += v * (k * c.cfg.dt);
+    REQUIRE(c.ctl.command(tr, c.world.joint_positions()));
+    c.run(c.cfg.dt);
+  }
+  ArmCommand stop;
+  stop.mode = ArmMode::Stop;
+  c.ctl.command(stop, c.world.joint_positions());
+  const JointSample first = c.ctl.step();
+  const Joints qd0 = first.qd;
+  const Vec3 p0 = c.model.forward(first.q).translation(), dir = v.normalized();
+  double T = 0;
+  for (int i = 0; i < 6; ++i) T = std::max(T, std::abs(qd0[i]) / c.cfg.limits.max_acceleration[i]);
+  double worst_turn = 0, off_tangent = 0;
+  int steps = 1;
+  while (c.ctl.status().moving && steps < 1000) {
+    const JointSample s = c.ctl.step();
+    if (s.qd.norm() > 0) worst_turn = std::max(worst_turn, 1.0 - s.qd.dot(qd0) / (s.qd.norm() * qd0.norm()));
+    const Vec3 d = c.model.forward(s.q).translation() - p0;
+    off_tangent = std::max(off_tangent, (d - d.dot(dir) * dir).norm());
+    ++steps;
+  }
+  INFO("joint velocity direction turned by up to " << worst_turn << ", flange off the tangent by " << off_tangent * 1e3 << " mm");
+  CHECK(worst_turn < 1e-12);
+  CHECK(off_tangent < 2e-4);
+  CHECK(steps * c.cfg.dt == Approx(T).margin(2 * c.cfg.dt));  // in the slowest joint's braking time
+}

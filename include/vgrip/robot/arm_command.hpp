@@ -22,4 +22,10 @@ struct ArmCommand {
   Vec6 target_twist = Vec6::Zero();
 };
 
+/// TRACK: how long the arm moves a target on along its twist without a new command (then it holds the
+/// target where it got to, until its watchdog stops the motion). A planner whose target is bound to stop
+/// somewhere (the end of an approach) keeps the twist's share of that motion small enough that this much
+/// extrapolation does not carry the target past it.
+constexpr double kTrackExtrapolationS = 0.2;
+
 }  // namespace vgrip
