@@ -15,6 +15,9 @@
       <ELEMENT TAG="DEF_AIPos" TYPE="DOUBLE" INDX="INTERNAL" />
       <ELEMENT TAG="DEF_ASPos" TYPE="DOUBLE" INDX="INTERNAL" />
       <ELEMENT TAG="DEF_Delay" TYPE="LONG" INDX="INTERNAL" />
+      <ELEMENT TAG="Gripper.Closed" TYPE="BOOL" INDX="1" />
+      <ELEMENT TAG="Gripper.Holding" TYPE="BOOL" INDX="2" />
+      <ELEMENT TAG="Gripper.Opening" TYPE="DOUBLE" INDX="3" />
     </ELEMENTS>
   </SEND>
   <RECEIVE>
@@ -25,6 +28,7 @@
       <ELEMENT TAG="AK.A4" TYPE="DOUBLE" INDX="4" HOLDON="1" />
       <ELEMENT TAG="AK.A5" TYPE="DOUBLE" INDX="5" HOLDON="1" />
       <ELEMENT TAG="AK.A6" TYPE="DOUBLE" INDX="6" HOLDON="1" />
+      <ELEMENT TAG="Grip.Close" TYPE="BOOL" INDX="7" HOLDON="1" />
     </ELEMENTS>
   </RECEIVE>
 </ROOT>

@@ -101,6 +101,9 @@ void add_arm_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.0, 10.0));
   c->add_option("--tool", a->tool, "the controller's TOOL on the flange, as its pendant shows it (RIst is checked through it)");
   c->add_option("--base", a->base, "the controller's BASE in the robot frame, likewise");
+  c->add_option("--jump-factor", a->cfg.driver.jump_factor, "AIPos moving more than this times a joint's speed limit in one cycle "
+                                                           "is a jump: hold")
+      ->check(CLI::Range(1.0, 100.0));
   c->add_option("--track-timeout", a->cfg.driver.track_timeout_s, "TRACK: no fresh command for this long stops the arm, s")
       ->check(CLI::Range(0.01, 5.0));
   c->add_option("--silence", a->cfg.silence_s, "no datagram for this long: the link is lost, s")->check(CLI::Range(0.01, 5.0));

@@ -44,6 +44,11 @@ void RsiDriver::submit(const ArmCommand& c) {
   mailbox_ = c;
 }
 
+void RsiDriver::set_gripper(bool close) {
+  std::lock_guard<std::mutex> l(mailbox_mutex_);
+  grip_close_ = close;
+}
+
 void RsiDriver::link_lost() {
   std::lock_guard<std::mutex> l(mailbox_mutex_);
   lost_ = true;
@@ -59,6 +64,7 @@ std::size_t RsiDriver::hold_answer(std::uint64_t ipoc, char* out, std::size_t ca
   SensorAnswer a;
   a.ipoc = ipoc;
   a.ak = correction_->hold();
+  put_grip(a);
   last_.ak = a.ak;
   last_.held = true;
   last_.mode = ctl_.status().mode;
@@ -77,6 +83,7 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
     cmd.swap(mailbox_);
     lost = lost_;
     lost_ = false;
+    grip_ = grip_close_;
   }
   if (lost) {  // a new session from hold, never from a command of the old one
     correction_.reset();
@@ -102,6 +109,8 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
   const std::uint64_t ipoc_before = last_.ipoc;
   last_.ipoc = d.ipoc;
   last_.delay = d.delay;
+  last_.has_gripper = d.has_gripper;
+  if (d.has_gripper) last_.gripper = d.gripper;
   if (!correction_) {
     if (!model_.limits().within(q)) {
       // No session on axes the model says the arm cannot have: answered without a correction.
@@ -109,6 +118,7 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
       problem_ = "axes outside their range at RSI start: " + model_.limits().violation(q);
       SensorAnswer a;
       a.ipoc = d.ipoc;
+      put_grip(a);
       const std::size_t n = write_answer(a, out, cap);
       n_.answered += n > 0;
       last_.answered = n > 0;
@@ -118,14 +128,18 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
     correction_.emplace(q, limits_);
     ctl_.reset(q);
     ++n_.sessions;
-    last_.q = q;
+    last_.q = prev_q_ = q;
     last_.qd.setZero();
   } else {
     // Datagrams lost on the way count as cycles the arm may have moved in (IPOC is in ms).
     const double cycle_ms = 1e3 * cfg_.cycle_s;
     const double gap = d.ipoc > ipoc_before ? std::clamp(static_cast<double>(d.ipoc - ipoc_before) / cycle_ms, 1.0, 10.0) : 1.0;
     const Joints allowed = cfg_.jump_factor * gap * model_.limits().max_velocity * cfg_.cycle_s;
-    if (((q - last_.q).cwiseAbs() - allowed).maxCoeff() > 0) {
+    // Against the previous datagram's axes, held or not: one corrupted datagram holds twice (to it and
+    // back), but axes that really are elsewhere are taken from the next datagram on, not refused forever.
+    const Joints q_before = prev_q_;
+    prev_q_ = q;
+    if (((q - q_before).cwiseAbs() - allowed).maxCoeff() > 0) {
       ++n_.jumps;
       return hold_answer(d.ipoc, out, cap, "AIPos jumped further than the arm moves in a cycle: hold");
     }
@@ -159,6 +173,7 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
   SensorAnswer a;
   a.ipoc = d.ipoc;
   a.ak = correction_->step(s.q);
+  put_grip(a);
   last_.ak = a.ak;
   last_.mode = ctl_.status().mode;
   if (d.has_r_ist) {

@@ -100,8 +100,8 @@ std::int64_t RsiNode::now_utime() const {
 void RsiNode::on_command(const arm_command_t& m) {
   last_command_seq_ = m.seq;
   driver_.submit(msgs::from_lcm(m));
-  if (m.gripper != arm_command_t::GRIPPER_KEEP && problems_logged_++ == 0)
-    spdlog::warn("arm: a gripper command arrived: the jaws are not driven over RSI (yet); ignored");
+  if (m.gripper == arm_command_t::GRIPPER_CLOSE) driver_.set_gripper(true);
+  if (m.gripper == arm_command_t::GRIPPER_OPEN) driver_.set_gripper(false);
 }
 
 bool RsiNode::spin_once(double timeout_s) {
@@ -135,6 +135,11 @@ bool RsiNode::spin_once(double timeout_s) {
         msgs::to_lcm(c.X_RF, m.X_RF);
         m.mode = msgs::to_lcm_mode(c.mode);
         m.command_seq = last_command_seq_;
+        if (c.has_gripper) {  // the gripper's inputs on the controller, as its datagram gave them
+          m.gripper_opening_m = 1e-3 * c.gripper.opening_mm;
+          m.gripper_closed = c.gripper.closed;
+          m.holding_part = c.gripper.holding;
+        }
         msgs::publish(lcm_, cfg_.auth, cfg_.channels.arm_status(), m);
       }
     }

@@ -211,6 +211,34 @@ ParseError six_values(const Element& e, const char* const names[6], std::array<d
   return ParseError::None;
 }
 
+/// A 0/1 attribute named name, exactly once.
+ParseError one_value(const Element& e, std::string_view name, bool& v) {
+  if (e.too_many_attrs) return ParseError::Malformed;
+  bool seen = false;
+  for (int i = 0; i < e.n_attrs; ++i) {
+    if (e.attrs[i].name != name) continue;
+    if (seen) return ParseError::Repeated;
+    int x = -1;
+    if (!parse_int(e.attrs[i].value, x) || (x != 0 && x != 1)) return ParseError::BadNumber;
+    v = x == 1;
+    seen = true;
+  }
+  return seen ? ParseError::None : ParseError::MissingAxes;
+}
+
+ParseError gripper_inputs(const Element& e, GripperInputs& g) {
+  if (const ParseError r = one_value(e, "Closed", g.closed); r != ParseError::None) return r;
+  if (const ParseError r = one_value(e, "Holding", g.holding); r != ParseError::None) return r;
+  bool seen = false;
+  for (int i = 0; i < e.n_attrs; ++i) {
+    if (e.attrs[i].name != "Opening") continue;
+    if (seen) return ParseError::Repeated;
+    if (!parse_double(e.attrs[i].value, g.opening_mm) || g.opening_mm < 0) return ParseError::BadNumber;
+    seen = true;
+  }
+  return seen ? ParseError::None : ParseError::MissingAxes;
+}
+
 constexpr const char* kTcp[6] = {"X", "Y", "Z", "A", "B", "C"};
 constexpr const char* kAxes[6] = {"A1", "A2", "A3", "A4", "A5", "A6"};
 
@@ -292,6 +320,10 @@ ParseError parse_robot(std::string_view xml, RobotDatagram& out) noexcept {
         if (c.attrs[i].name == "D") return parse_int(c.attrs[i].value, d.delay) && d.delay >= 0 ? ParseError::None : ParseError::BadNumber;
       return ParseError::MissingAxes;
     }
+    if (c.name == "Gripper") {
+      if (!once(d.has_gripper)) return ParseError::Repeated;
+      return gripper_inputs(c, d.gripper);
+    }
     return ParseError::None;  // digital I/O, technology values, ...: not ours
   });
   if (e != ParseError::None) return e;
@@ -315,6 +347,11 @@ ParseError parse_answer(std::string_view xml, SensorAnswer& out) noexcept {
       has_ak = true;
       return six_values(c, kAxes, a.ak);
     }
+    if (c.name == "Grip") {
+      if (a.has_grip) return ParseError::Repeated;
+      a.has_grip = true;
+      return one_value(c, "Close", a.grip_close);
+    }
     return ParseError::None;
   });
   if (e != ParseError::None) return e;
@@ -328,6 +365,7 @@ std::size_t write_answer(const SensorAnswer& a, char* buf, std::size_t cap) noex
   Writer w(buf, cap);
   w.put("<Sen Type=\"ImFree\">");
   w.values("AK", kAxes, a.ak);
+  if (a.has_grip) w.put(a.grip_close ? "<Grip Close=\"1\"/>" : "<Grip Close=\"0\"/>");
   w.put("<IPOC>");
   w.num(a.ipoc);
   w.put("</IPOC></Sen>");
@@ -344,6 +382,12 @@ std::size_t write_robot(const RobotDatagram& d, char* buf, std::size_t cap) noex
   if (d.has_delay) {
     w.put("<Delay D=\"");
     w.num(static_cast<std::uint64_t>(d.delay < 0 ? 0 : d.delay));
+    w.put("\"/>");
+  }
+  if (d.has_gripper) {
+    w.put(d.gripper.closed ? "<Gripper Closed=\"1\"" : "<Gripper Closed=\"0\"");
+    w.put(d.gripper.holding ? " Holding=\"1\" Opening=\"" : " Holding=\"0\" Opening=\"");
+    w.num(d.gripper.opening_mm);
     w.put("\"/>");
   }
   w.put("<IPOC>");

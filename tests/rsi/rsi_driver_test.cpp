@@ -157,8 +157,22 @@ TEST_CASE("driver: malformed datagrams, jumps and axes out of range hold, and a 
   REQUIRE(ctl.cycle(drv, jumped.datagram()));
   CHECK(drv.last().held);
   CHECK(drv.counters().jumps == 1);
-  REQUIRE(ctl.cycle(drv));  // the true axes again: fine
+  REQUIRE(ctl.cycle(drv));  // the true axes again: a jump back from the bad one, held too
+  CHECK(drv.last().held);
+  CHECK(drv.counters().jumps == 2);
+  REQUIRE(ctl.cycle(drv));  // then fine
   CHECK_FALSE(drv.last().held);
+  // Axes that really are elsewhere (the arm moved while the link was up but the driver was not told: a
+  // hand-guided arm, another program): held once, then taken, not refused for ever.
+  ctl.q[2] += 3 * kDeg;
+  ctl.q_start[2] += 3 * kDeg;
+  REQUIRE(ctl.cycle(drv));
+  CHECK(drv.last().held);
+  CHECK(drv.counters().jumps == 3);
+  for (int k = 0; k < 3; ++k) {
+    REQUIRE(ctl.cycle(drv));
+    CHECK_FALSE(drv.last().held);
+  }
   // A commanded move then the link goes silent: the next datagram starts a new session where the axes
   // are, from hold; the command submitted before the silence is dropped.
   drv.submit(ptp);
@@ -193,4 +207,45 @@ TEST_CASE("driver: a command out of the envelope never changes the correction, a
   CHECK(drv.counters().refused_commands == 1);
   CHECK_THAT(drv.last_problem(), Catch::Contains("envelope"));
   for (double ak : ctl.last.ak) CHECK(ak == 0);
+}
+
+TEST_CASE("driver: the gripper's output is a level, answered every cycle once set, kept through holds and new sessions", "[rsi]") {
+  const ArmModel model;
+  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
+  RsiDriver drv(model, X_FG, config());
+  Controller ctl(model);
+  REQUIRE(ctl.cycle(drv));
+  CHECK_FALSE(ctl.last.has_grip);  // nothing set: the controller keeps whatever its output was
+  drv.set_gripper(true);
+  for (int k = 0; k < 3; ++k) {
+    REQUIRE(ctl.cycle(drv));
+    CHECK(ctl.last.has_grip);
+    CHECK(ctl.last.grip_close);
+  }
+  // A malformed datagram (held) and a lost link (a new session from hold): the jaws stay shut on the part.
+  const std::string whole = ctl.datagram();
+  REQUIRE(ctl.cycle(drv, whole.substr(0, whole.size() - 6)));
+  CHECK(drv.last().held);
+  CHECK(ctl.last.grip_close);
+  drv.link_lost();
+  ctl.q_start = ctl.q;
+  REQUIRE(ctl.cycle(drv));
+  CHECK(drv.counters().sessions == 2);
+  CHECK(ctl.last.has_grip);
+  CHECK(ctl.last.grip_close);
+  drv.set_gripper(false);
+  REQUIRE(ctl.cycle(drv));
+  CHECK_FALSE(ctl.last.grip_close);
+  // The gripper's inputs in the datagram are passed on as the arm's state.
+  RobotDatagram d;
+  REQUIRE(parse_robot(ctl.datagram(), d) == ParseError::None);
+  d.has_gripper = true;
+  d.gripper.closed = true;
+  d.gripper.opening_mm = 42;
+  char buf[1024];
+  const std::size_t n = write_robot(d, buf, sizeof buf);
+  REQUIRE(ctl.cycle(drv, std::string(buf, n)));
+  CHECK(drv.last().has_gripper);
+  CHECK(drv.last().gripper.closed);
+  CHECK(drv.last().gripper.opening_mm == 42);
 }

@@ -148,5 +148,27 @@ TEST_CASE("node: UDP on 127.0.0.1 and the bus: IPOC echoed, signed commands move
   CHECK(node.link_up());
   CHECK(node.driver().counters().sessions == 2);
   for (double ak : peer.last.ak) CHECK(ak == 0);
+  // The jaws: a signed HOLD carrying CLOSE sets the gripper's output in the answers; the gripper's inputs in
+  // a datagram come back as the status's gripper fields.
+  CHECK_FALSE(peer.last.has_grip);
+  CHECK_FALSE(status.back().gripper_closed);
+  ArmCommand hold;
+  hold.mode = ArmMode::Hold;
+  arm_command_t close = msgs::to_lcm(hold, status.back().utime, ++seq);
+  close.gripper = arm_command_t::GRIPPER_CLOSE;
+  msgs::publish(lcm, key, cfg.channels.arm_command(), close);
+  for (int k = 0; k < 2; ++k) REQUIRE(cycle());
+  CHECK(peer.last.has_grip);
+  CHECK(peer.last.grip_close);
+  RobotDatagram d;
+  REQUIRE(parse_robot(peer.datagram(), d) == ParseError::None);
+  d.has_gripper = true;
+  d.gripper.closed = d.gripper.holding = true;
+  d.gripper.opening_mm = 80;
+  char buf[1024];
+  REQUIRE(cycle(std::string(buf, write_robot(d, buf, sizeof buf))));
+  CHECK(status.back().gripper_closed);
+  CHECK(status.back().holding_part);
+  CHECK(status.back().gripper_opening_m == Approx(0.08));
   CHECK(node.latency().n == node.driver().counters().answered);
 }

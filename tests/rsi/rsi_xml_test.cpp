@@ -181,3 +181,53 @@ TEST_CASE("datagram: answers and datagrams written without allocating read back 
   CHECK(parse_answer("<Sen Type=\"ImFree\"><AK A1=\"0\" A2=\"0\" A3=\"0\" A4=\"0\" A5=\"0\" A6=\"0\"/></Sen>", b) ==
         ParseError::MissingIpoc);
 }
+
+TEST_CASE("datagram: the gripper's inputs and output ride along: written, read back, refused when malformed", "[rsi]") {
+  RobotDatagram d;
+  REQUIRE(robot(kRob, &d) == ParseError::None);
+  CHECK_FALSE(d.has_gripper);
+  const std::string with = replace(kRob, "<Delay D=\"3\"/>", "<Delay D=\"3\"/><Gripper Opening=\"81.5000\" Holding=\"1\" Closed=\"1\"/>");
+  REQUIRE(robot(with, &d) == ParseError::None);
+  CHECK(d.has_gripper);
+  CHECK(d.gripper.closed);
+  CHECK(d.gripper.holding);
+  CHECK(d.gripper.opening_mm == 81.5);
+  char buf[1024];
+  const std::size_t m = write_robot(d, buf, sizeof buf);
+  REQUIRE(m > 0);
+  RobotDatagram e;
+  REQUIRE(parse_robot(std::string_view(buf, m), e) == ParseError::None);
+  CHECK(e.has_gripper);
+  CHECK(e.gripper.closed);
+  CHECK(e.gripper.holding);
+  CHECK(e.gripper.opening_mm == 81.5);
+  CHECK(robot(replace(with, "Closed=\"1\"", "Closed=\"2\"")) == ParseError::BadNumber);
+  CHECK(robot(replace(with, "Opening=\"81.5000\"", "Opening=\"-1\"")) == ParseError::BadNumber);
+  CHECK(robot(replace(with, " Holding=\"1\"", "")) == ParseError::MissingAxes);
+  CHECK(robot(replace(with, "Closed=\"1\"", "Closed=\"1\" Closed=\"0\"")) == ParseError::Repeated);
+  CHECK(robot(replace(with, "<Delay D=\"3\"/>", "<Delay D=\"3\"/><Gripper Opening=\"1\" Holding=\"0\" Closed=\"0\"/>")) ==
+        ParseError::Repeated);
+
+  SensorAnswer a;
+  a.ipoc = 7;
+  a.has_grip = true;
+  a.grip_close = true;
+  const std::size_t n = write_answer(a, buf, sizeof buf);
+  REQUIRE(n > 0);
+  CHECK(std::string(buf, n).find("<Grip Close=\"1\"/>") != std::string::npos);
+  SensorAnswer b;
+  REQUIRE(parse_answer(std::string_view(buf, n), b) == ParseError::None);
+  CHECK(b.has_grip);
+  CHECK(b.grip_close);
+  a.grip_close = false;
+  REQUIRE(parse_answer(std::string_view(buf, write_answer(a, buf, sizeof buf)), b) == ParseError::None);
+  CHECK(b.has_grip);
+  CHECK_FALSE(b.grip_close);
+  a.has_grip = false;  // no output set yet: the element is left out (the controller holds its value)
+  const std::size_t k = write_answer(a, buf, sizeof buf);
+  CHECK(std::string(buf, k).find("Grip") == std::string::npos);
+  REQUIRE(parse_answer(std::string_view(buf, k), b) == ParseError::None);
+  CHECK_FALSE(b.has_grip);
+  CHECK(parse_answer("<Sen Type=\"ImFree\"><AK A1=\"0\" A2=\"0\" A3=\"0\" A4=\"0\" A5=\"0\" A6=\"0\"/><Grip Close=\"yes\"/><IPOC>1</IPOC></Sen>", b) ==
+        ParseError::BadNumber);
+}

@@ -47,6 +47,8 @@ struct RsiCycle {
   bool answered = false;
   bool held = false;             ///< this cycle held (bad datagram, jump, axes out of range)
   bool tool_mismatch = false;    ///< RIst and the model's TCP disagree beyond the tolerances
+  bool has_gripper = false;      ///< the datagram carried the gripper's inputs
+  GripperInputs gripper;
   ParseError error = ParseError::None;
 };
 
@@ -60,6 +62,9 @@ class RsiDriver {
   RsiDriver(const ArmModel& model, const Transform& X_FG, const RsiDriverConfig& cfg, const Envelope& envelope = {});
   /// A command accepted by the arm side's guard (any thread): executed from the next datagram on.
   void submit(const ArmCommand& c);
+  /// Any thread: the gripper's output from now on (true: close). It is a level, answered in every datagram
+  /// once set and kept through holds, link losses and new sessions: a fault never opens jaws on a part.
+  void set_gripper(bool close);
   /// Any thread: the link went silent (no datagram for the silence window): the next datagram starts a
   /// new RSI session, from hold, its axes the new start; pending commands are dropped.
   void link_lost();
@@ -75,6 +80,10 @@ class RsiDriver {
 
  private:
   std::size_t hold_answer(std::uint64_t ipoc, char* out, std::size_t cap, const char* why);
+  void put_grip(SensorAnswer& a) const {
+    a.has_grip = grip_.has_value();
+    a.grip_close = grip_.value_or(false);
+  }
   const ArmModel& model_;
   Transform X_FG_;
   RsiDriverConfig cfg_;
@@ -84,7 +93,10 @@ class RsiDriver {
   std::mutex mailbox_mutex_;
   std::optional<ArmCommand> mailbox_;
   bool lost_ = false;  // guarded by mailbox_mutex_
+  std::optional<bool> grip_close_;  // guarded by mailbox_mutex_
+  std::optional<bool> grip_;        // the level answered, the receiving thread's copy
   std::int64_t cycles_since_track_ = 0;
+  Joints prev_q_ = Joints::Zero();  // the previous datagram's AIPos (the last one that parsed)
   RsiCycle last_;
   RsiCounters n_;
   std::string problem_;

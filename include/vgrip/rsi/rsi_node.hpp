@@ -79,7 +79,6 @@ class RsiNode {
   bool link_up_ = false;
   std::int64_t links_lost_ = 0, last_datagram_us_ = 0, status_seq_ = 0, health_seq_ = 0, last_health_us_ = 0;
   std::int64_t last_command_seq_ = -1;
-  std::int64_t problems_logged_ = 0;
 };
 
 }  // namespace vgrip::rsi

@@ -10,9 +10,17 @@
 
 namespace vgrip::rsi {
 
+/// The gripper's inputs on the controller, sent as `<Gripper Closed="0|1" Holding="0|1" Opening="mm"/>`
+/// (data/rsi/vgrip_rsi.xml maps them from the controller's digital and analog inputs).
+struct GripperInputs {
+  bool closed = false;       ///< the jaws are shut (on a part or on nothing)
+  bool holding = false;      ///< a part between them (the gripper's part-present sensor)
+  double opening_mm = 0;     ///< distance between the fingers
+};
+
 /// Controller -> sensor, once per cycle: `<Rob TYPE="KUKA"> <RIst X Y Z A B C/> <RSol .../> <AIPos A1..A6/>
-/// <ASPos A1..A6/> <Delay D/> <IPOC>n</IPOC> </Rob>`, elements in any order, others (digital I/O,
-/// technology parameters) skipped. AIPos and IPOC are required, the rest optional.
+/// <ASPos A1..A6/> <Delay D/> <Gripper .../> <IPOC>n</IPOC> </Rob>`, elements in any order, others
+/// (digital I/O, technology parameters) skipped. AIPos and IPOC are required, the rest optional.
 struct RobotDatagram {
   std::uint64_t ipoc = 0;
   std::array<double, 6> r_ist{};   ///< actual TCP: X Y Z (mm), A B C (deg)
@@ -20,14 +28,18 @@ struct RobotDatagram {
   std::array<double, 6> ai_pos{};  ///< actual axes A1..A6 (deg)
   std::array<double, 6> as_pos{};  ///< setpoint axes A1..A6 (deg)
   std::int64_t delay = 0;          ///< late answers counted by the controller so far
-  bool has_r_ist = false, has_r_sol = false, has_as_pos = false, has_delay = false;
+  GripperInputs gripper;
+  bool has_r_ist = false, has_r_sol = false, has_as_pos = false, has_delay = false, has_gripper = false;
 };
 
-/// Sensor -> controller: `<Sen Type="ImFree"><AK A1..A6/><IPOC>n</IPOC></Sen>`: the axis corrections (deg,
-/// relative to the axes at RSI_ON in absolute correction mode) and the IPOC of the datagram answered.
+/// Sensor -> controller: `<Sen Type="ImFree"><AK A1..A6/><Grip Close="0|1"/><IPOC>n</IPOC></Sen>`: the axis
+/// corrections (deg, relative to the axes at RSI_ON in absolute correction mode), the gripper's output (a
+/// level, held by the controller when absent: HOLDON) and the IPOC of the datagram answered.
 struct SensorAnswer {
   std::uint64_t ipoc = 0;
   std::array<double, 6> ak{};
+  bool has_grip = false;
+  bool grip_close = false;  ///< jaws commanded shut (else open)
 };
 
 enum class ParseError {
