@@ -75,8 +75,8 @@ PartOutcome score_close(const GripperClose& c, const nodes::TaughtCell& taught, 
     if (rotation_error_deg(c.X_RG, X) < best_deg) best_deg = rotation_error_deg(c.X_RG, X), o.grasp_error_mm = position_error_mm(c.X_RG, X), turn = a;
   }
   o.grasp_error_deg = best_deg;
-  o.t_grasp_s = c.utime * 1e-6;
-  o.blind_s = (c.utime - c.features_utime) * 1e-6;
+  o.t_grasp_s = c.t_s;
+  o.blind_s = c.features_utime > 0 ? (c.utime - c.features_utime) * 1e-6 : -1;  // -1: not known (RSI)
   return o;
 }
 
@@ -187,6 +187,8 @@ ConveyorRun::ConveyorRun(const ConveyorDemoConfig& cfg_in) : cfg_(cfg_in) {
 }
 
 void ConveyorRun::check_config() {
+  if (cfg_.arm_interface == ArmInterface::Rsi && (cfg_.node != DemoNode::Sim || cfg_.lockstep))
+    throw std::invalid_argument("the arm over RSI is for --node sim against the clock (vgrip arm rsi drives it), not --lockstep");
   if ((!cfg_.faults.empty() || !cfg_.restarts.empty()) && cfg_.node != DemoNode::All)
     throw std::invalid_argument("faults and restarts are injected into a one-process run (between processes: vgrip relay)");
   for (const auto& r : cfg_.restarts)
@@ -204,6 +206,8 @@ void ConveyorRun::teach() {
 
 void ConveyorRun::set_up_buses_and_nodes() {
   sc_ = demo_cell(cfg_);
+  sc_.arm_interface = cfg_.arm_interface;
+  sc_.rsi = cfg_.rsi;
   if (!cfg_.auth && cfg_.node == DemoNode::All) cfg_.auth = msgs::BusAuth({msgs::CellKey::random()});
   if (!cfg_.auth) throw std::invalid_argument("the simulator alone needs the cell's key (or an insecure BusAuth)");
   sc_.auth = *cfg_.auth;  // every node of the run holds it
@@ -361,8 +365,9 @@ void ConveyorRun::report_lifts() {
     if (!o.grasped && w.held_part() == k && w.part_pose(k).translation().z() > belt_top_ + 0.08) {
       o.grasped = true;
       char b[200];
-      std::snprintf(b, sizeof b, "part %d/%d: gripped at t = %.1f s, error %.2f mm %.2f deg (%.0f ms blind)", k + 1, cfg_.parts,
-                    o.t_grasp_s, o.grasp_error_mm, o.grasp_error_deg, o.blind_s * 1e3);
+      std::snprintf(b, sizeof b, "part %d/%d: gripped at t = %.1f s, error %.2f mm %.2f deg", k + 1, cfg_.parts, o.t_grasp_s,
+                    o.grasp_error_mm, o.grasp_error_deg);
+      if (o.blind_s >= 0) std::snprintf(b + std::strlen(b), sizeof b - std::strlen(b), " (%.0f ms blind)", o.blind_s * 1e3);
       say(b);
     }
 }
@@ -434,6 +439,10 @@ void ConveyorRun::finish_report() {
   rep_.refused = live_->refused;
   rep_.watchdog_holds = live_->holds;
   rep_.belt_interlock_stops = sim_->belt_interlock_stops();
+  if (const RsiController* r = sim_->rsi()) {
+    const rsi::LatencyHistogram h = r->round_trip();
+    rep_.rsi = ConveyorDemoReport::Rsi{r->counters(), sim_->frames_dropped(), h.quantile(0.5), h.quantile(0.99), h.max_us};
+  }
   rep_.resent_commands = live_->resent;
   rep_.rejected_messages = sim_->health().rejected_count() + live_->rejected;
   rep_.relay_summary = buses_->summary();

@@ -1,5 +1,6 @@
 #include "vgrip/sim/sim_node.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <spdlog/spdlog.h>
 
@@ -31,6 +32,11 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
     for (int i = 0; i < cfg.parts; ++i) place_in_station(i);
   else if (cfg.spawn_period_s <= 0)
     for (int i = 0; i < cfg.parts; ++i) spawn(i, cfg.spawn_along_m + i * cfg.part_spacing);
+  if (cfg.arm_interface == ArmInterface::Rsi) {
+    rsi_ = std::make_unique<RsiController>(model_, cfg.rsi);
+    rsi_->start(world_.joint_positions());  // RSI_ON where the arm stands
+    return;  // arm commands go to the arm node, not here
+  }
   runtime::InboxConfig ic;
   ic.order = runtime::OrderConfig::strict();
   commands_ = std::make_unique<runtime::Inbox<arm_command_t>>(lcm, cfg.auth, cfg.channels.arm_command(), health_, clock_,
@@ -74,7 +80,13 @@ int SimNode::place_part(int index, const Transform& X_RW, bool fixtured) {
 
 int SimNode::add_part(const Transform& X_RW) { return place_part(world_.part_count(), X_RW); }
 
-std::int64_t SimNode::utime() const { return static_cast<std::int64_t>(std::llround(world_.time() * 1e6)); }
+std::int64_t SimNode::utime() const {
+  // Over RSI the arm node stamps the arm's state with the wall clock as each datagram arrives; the images
+  // of the same instant get the same clock, read as they are made (a camera driver's stamp at capture).
+  if (rsi_)
+    return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return static_cast<std::int64_t>(std::llround(world_.time() * 1e6));
+}
 
 void SimNode::on_command(const arm_command_t& m) {
   const ArmCommand c = msgs::from_lcm(m);
@@ -103,7 +115,12 @@ bool SimNode::tcp_in_belt_zone() const {
   return std::abs(p.dot(d)) < 0.5 * b.length && std::abs(p.dot(across)) < 0.5 * b.width && p.z() < cfg_.belt_interlock_m;
 }
 
+double SimNode::behind_wall_clock_s() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count() - world_.time();
+}
+
 void SimNode::step() {
+  if (steps_ == 0) wall_start_ = std::chrono::steady_clock::now();
   // Watchdog: a TRACK target that stops coming means the planner lost the part or died. Stopped over the
   // belt, the jaws would stand in the way of the parts it brings: the interlock stops the belt too.
   if (ctl_.status().mode == ArmMode::Track && world_.time() - last_track_command_t_ > cfg_.track_timeout_s) {
@@ -120,6 +137,13 @@ void SimNode::step() {
                    world_.time());
     }
   }
+  if (rsi_ && rsi_->counters().stopped && cfg_.belt_interlock_m > 0 && !interlocked_ && tcp_in_belt_zone()) {
+    interlocked_ = true;
+    ++interlock_stops_;
+    belt_speed_before_stop_ = world_.belt_speed();
+    world_.set_belt_speed(0);
+    spdlog::warn("sim: t = {:.3f} s: RSI stopped the arm over the belt: belt stopped until the TCP leaves its zone", world_.time());
+  }
   if (interlocked_ && !tcp_in_belt_zone()) {
     interlocked_ = false;
     world_.set_belt_speed(belt_speed_before_stop_);
@@ -130,14 +154,19 @@ void SimNode::step() {
     spawn(spawned_, cfg_.spawn_along_m);
   if (!cfg_.belt_profile.empty() && !interlocked_)
     world_.set_belt_speed(cfg_.belt_profile.speed_at(world_.time(), cfg_.world.belt.speed));
-  const JointSample s = ctl_.step();
-  world_.set_joint_targets(s.q, s.qd);
+  if (rsi_) {
+    follow_rsi();
+  } else {
+    const JointSample s = ctl_.step();
+    world_.set_joint_targets(s.q, s.qd);
+  }
   world_.step();
   ++steps_;
   if (closing_ && world_.jaws_closed()) {  // the jaws are shut: on what, and where was it
     closing_ = false;
     GripperClose g;
     g.utime = utime();
+    g.t_s = world_.time();
     g.X_RG = world_.X_RF() * cfg_.world.X_FG;
     g.features_utime = closing_features_utime_;
     g.part = world_.held_part();
@@ -152,9 +181,39 @@ void SimNode::step() {
     return steps_ % n == 0;
   };
   if (cfg_.retire_parts && cfg_.placement == Placement::Belt && every(1.0)) retire_settled_parts();
-  if (every(cfg_.status_hz)) publish_status();
-  if (every(cfg_.camera_hz)) publish_images();
+  if (!rsi_ && every(cfg_.status_hz)) publish_status();
+  if (every(cfg_.camera_hz)) {
+    // Over RSI the arm moves on the wall clock: a simulation that falls behind it (a loaded machine) drops
+    // camera frames, as a camera driver under load does, until it has caught up, rather than let the
+    // belt's time and the arm's drift apart.
+    if (rsi_ && behind_wall_clock_s() > 1.0 / cfg_.camera_hz)
+      ++frames_dropped_;
+    else
+      publish_images();
+  }
   if (every(1.0)) msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(utime(), health_seq_++));
+}
+
+void SimNode::follow_rsi() {
+  rsi::GripperInputs g;
+  g.closed = world_.jaws_closed();
+  g.holding = world_.held_part() >= 0;
+  g.opening_mm = 1e3 * world_.jaw_opening();
+  rsi_->report(world_.joint_positions(), g);
+  const RsiSetpoint sp = rsi_->setpoint();
+  // The gripper's output is a level: the jaws act on its changes (as the LCM path on CLOSE and OPEN).
+  if (sp.has_grip && sp.grip_close != grip_level_) {
+    grip_level_ = sp.grip_close;
+    if (grip_level_ && !closing_ && !world_.jaws_closed()) {
+      world_.close_gripper();
+      closing_ = true;
+      closing_features_utime_ = 0;  // the closing command's features are the arm node's to know
+    } else if (!grip_level_) {
+      world_.open_gripper();
+      closing_ = false;
+    }
+  }
+  world_.set_joint_targets(sp.q, sp.qd);
 }
 
 void SimNode::publish_status() {
@@ -191,9 +250,10 @@ void SimNode::publish_images() {
   for (int i = 0; i < world_.part_count(); ++i)
     if (!world_.part_retired(i)) objs.push_back({&part_models_[static_cast<std::size_t>(i)], world_.part_pose(i)});
   const Transform X_RF = world_.X_RF();
+  const std::int64_t exposure = utime();  // before the render's milliseconds (over RSI the stamp is the wall clock)
   const auto [a, b] = cams_.render(X_RF, objs, cfg_.world.with_belt ? &cfg_.world.belt : nullptr, rng_);
   stereo_image_t m;
-  m.utime = utime();
+  m.utime = exposure;
   m.seq = image_seq_++;
   msgs::to_lcm(X_RF, m.X_RF);
   m.c1 = msgs::to_lcm(a, m.utime, m.seq);

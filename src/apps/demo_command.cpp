@@ -14,7 +14,8 @@ namespace vgrip::apps {
 namespace {
 struct DemoArgs {
   demo::ConveyorDemoConfig cfg;
-  std::string method = "15a", node = "all";
+  std::string method = "15a", node = "all", arm_interface = "lcm";
+  double rsi_cycle_ms = 4;
   bool no_predict = false, no_video = false;
   BusKeyArgs key;
   std::vector<std::string> faults, restarts;
@@ -43,6 +44,8 @@ int run_demo(DemoArgs& a) {
   a.cfg.video = !a.no_video;
   a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };
   a.cfg.node = a.node == "sim" ? demo::DemoNode::Sim : demo::DemoNode::All;
+  a.cfg.arm_interface = a.arm_interface == "rsi" ? sim::ArmInterface::Rsi : sim::ArmInterface::Lcm;
+  a.cfg.rsi.cycle_s = a.rsi_cycle_ms * 1e-3;
   catch_stop_signals();
   BusKey key;
   if (a.cfg.node == demo::DemoNode::Sim) {
@@ -82,6 +85,12 @@ int run_demo(DemoArgs& a) {
                   return s.empty() ? std::string("(none)") : s;
                 }().c_str(),
                 r.relay_summary.c_str());
+  if (r.rsi)
+    std::printf("RSI (the controller's side): %lld datagrams, %lld answered in time, %lld late%s; round trip p50 %.0f us, p99 %.0f us, max %.0f us; "
+                "largest axis step between datagrams %.1f cycles at the joint's speed limit; %lld camera frames dropped to keep up\n",
+                static_cast<long long>(r.rsi->n.sent), static_cast<long long>(r.rsi->n.answered), static_cast<long long>(r.rsi->n.late),
+                r.rsi->n.stopped ? ", the motion stopped on them" : "", r.rsi->rtt_p50_us, r.rsi->rtt_p99_us, r.rsi->rtt_max_us,
+                r.rsi->n.max_step_ratio, static_cast<long long>(r.rsi->frames_dropped));
   std::printf("exposure-to-command compute: median %.2f ms, p95 %.2f ms; %.1f s simulated in %.1f s (%.2fx real time)\n",
               r.latency_ms.median, r.latency_ms.p95, r.sim_time_s, r.wall_s, r.realtime_factor);
   if (!a.cfg.out.empty()) std::printf("report and pictures in %s\n", a.cfg.out.c_str());
@@ -110,6 +119,12 @@ void add_demo_command(CLI::App& app, int& exit_code) {
                                    "`vgrip tracker --config OUT/tracker.yaml` and `vgrip planner run --config OUT/planner.yaml` "
                                    "processes on the same --lcm-url")
       ->check(CLI::IsMember({"all", "sim"}));
+  c->add_option("--arm-interface", a->arm_interface, "--node sim: the arm takes arm_command_t on the bus (lcm), or is a KUKA "
+                                                   "controller over RSI that `vgrip arm rsi` drives (rsi)")
+      ->check(CLI::IsMember({"lcm", "rsi"}));
+  c->add_option("--rsi-peer", a->cfg.rsi.peer, "--arm-interface rsi: where `vgrip arm rsi` listens (its --bind), ADDRESS:PORT");
+  c->add_option("--rsi-cycle-ms", a->rsi_cycle_ms, "--arm-interface rsi: the controller's cycle, ms (4: #IPO_FAST, 12)")->check(CLI::IsMember({4.0, 12.0}));
+  c->add_option("--rsi-max-late", a->cfg.rsi.max_late, "--arm-interface rsi: late answers in a row that stop the motion")->check(CLI::Range(1, 100000));
   c->add_flag("--realtime", a->cfg.realtime, "pace the simulation against the clock (always with --node sim, unless --lockstep)");
   c->add_flag("--lockstep", a->cfg.lockstep, "--node sim: step only when the tracker and planner (run with --lockstep) have answered");
   a->key.add_to(c);

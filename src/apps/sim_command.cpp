@@ -36,6 +36,8 @@ struct SimArgs {
   std::string truth_out;
   int truth_every = 1;
   std::string camera1, camera2, hand_eye;
+  std::string arm_interface = "lcm";
+  double rsi_cycle_ms = 4;
 };
 
 int run_sim(const SimArgs& a) {
@@ -63,6 +65,10 @@ int run_sim(const SimArgs& a) {
   cfg.command_guard.window_s = a.command_window;
   cfg.envelope = a.envelope.apply(cfg.envelope);
   cfg.belt_profile = sim::BeltProfile::parse(a.belt_profile);
+  cfg.arm_interface = a.arm_interface == "rsi" ? sim::ArmInterface::Rsi : sim::ArmInterface::Lcm;
+  cfg.rsi.cycle_s = a.rsi_cycle_ms * 1e-3;
+  if (cfg.arm_interface == sim::ArmInterface::Rsi && (a.fast || a.lockstep))
+    throw std::invalid_argument("--arm-interface rsi runs against the clock (the controller's cycle is wall time): not with --fast or --lockstep");
   std::unique_ptr<sim::TruthLog> truth;
   if (!a.truth_out.empty()) truth = std::make_unique<sim::TruthLog>(a.truth_out);
   InsecureWarning warn("sim", !key.auth.secure());
@@ -94,9 +100,16 @@ int run_sim(const SimArgs& a) {
                                                 std::chrono::duration<double>(node.time())));
     if (node.time() >= next_report) {
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::fprintf(stderr, "sim: t = %5.1f s  (%.2fx real time)  arm %s  commands rejected %lld\n", node.time(),
-                   node.time() / wall, to_string(node.controller().status().mode),
-                   static_cast<long long>(node.health().rejected_count()));
+      if (const sim::RsiController* r = node.rsi()) {
+        const sim::RsiControllerCounters n = r->counters();
+        std::fprintf(stderr, "sim: t = %5.1f s  (%.2fx real time)  RSI: %lld datagrams, %lld answered, %lld late%s\n", node.time(),
+                     node.time() / wall, static_cast<long long>(n.sent), static_cast<long long>(n.answered),
+                     static_cast<long long>(n.late), n.stopped ? ", motion stopped" : "");
+      } else {
+        std::fprintf(stderr, "sim: t = %5.1f s  (%.2fx real time)  arm %s  commands rejected %lld\n", node.time(),
+                     node.time() / wall, to_string(node.controller().status().mode),
+                     static_cast<long long>(node.health().rejected_count()));
+      }
       ++next_report;
     }
   }
@@ -142,6 +155,12 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   c->add_option("--command-window", a->command_window, "an arm command is executed only if its utime is within this many seconds of the arm's clock")
       ->check(CLI::Range(0.001, 10.0));
   c->add_option("--track-timeout", s.track_timeout_s, "TRACK: no fresh command for this long stops the arm, s")->check(CLI::Range(0.01, 5.0));
+  c->add_option("--arm-interface", a->arm_interface, "the arm takes arm_command_t on the bus (lcm), or is a KUKA controller over "
+                                                   "RSI that `vgrip arm rsi` drives (rsi)")
+      ->check(CLI::IsMember({"lcm", "rsi"}));
+  c->add_option("--rsi-peer", s.rsi.peer, "--arm-interface rsi: where `vgrip arm rsi` listens (its --bind), ADDRESS:PORT");
+  c->add_option("--rsi-cycle-ms", a->rsi_cycle_ms, "--arm-interface rsi: the controller's cycle, ms (4: #IPO_FAST, 12)")->check(CLI::IsMember({4.0, 12.0}));
+  c->add_option("--rsi-max-late", s.rsi.max_late, "--arm-interface rsi: late answers in a row that stop the motion")->check(CLI::Range(1, 100000));
   c->add_flag("--fast", a->fast, "as fast as possible instead of against the clock");
   c->add_flag("--lockstep", a->lockstep, "step only when the tracker and planner (run with --lockstep) have answered the previous step");
   c->add_option("--lockstep-timeout", a->lockstep_timeout, "seconds to wait for an answer before going on without it")

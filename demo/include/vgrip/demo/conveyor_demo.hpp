@@ -52,6 +52,9 @@ struct ConveyorDemoConfig {
   double spawn_period_s = 7;  ///< a part is fed every this many seconds
   std::string lcm_url = "memq://";
   std::string channel_prefix;  ///< before every channel name (two cells on one network)
+  /// node = Sim: the simulated arm as a KUKA controller over RSI (vgrip arm rsi drives it), else on the bus.
+  sim::ArmInterface arm_interface = sim::ArmInterface::Lcm;
+  sim::RsiControllerConfig rsi;
   std::string out;            ///< folder for the report and pictures; empty: nothing written
   bool pictures = true, video = true;
   std::function<void(const std::string&)> progress;  ///< a line per event (part gripped, missed, ...)
@@ -67,7 +70,7 @@ struct PartOutcome {
   bool grasped = false;             ///< lifted off the belt in the jaws
   double grasp_error_mm = -1, grasp_error_deg = -1;  ///< gripper at closing vs the part's true grip pose
   double t_grasp_s = -1;
-  double blind_s = 0;               ///< age of the newest features at closing
+  double blind_s = 0;               ///< age of the newest features at closing (-1: not known, the arm on RSI)
 };
 
 struct ConveyorDemoReport {
@@ -88,6 +91,14 @@ struct ConveyorDemoReport {
   /// After each kill of the planner: seconds until the arm was at rest (the arm's TRACK watchdog).
   std::vector<double> planner_kill_to_rest_s;
   std::string relay_summary;  ///< with faults: what the relays did per channel
+  /// The arm over RSI: the controller's datagrams, the answers in time, late ones, its motion stop, and
+  /// the round trip it saw (send to answer, us).
+  struct Rsi {
+    sim::RsiControllerCounters n;
+    std::int64_t frames_dropped = 0;  ///< camera frames the simulator skipped to keep up with the wall clock
+    double rtt_p50_us = 0, rtt_p99_us = 0, rtt_max_us = 0;
+  };
+  std::optional<Rsi> rsi;
   std::vector<PartOutcome> outcomes;
   std::vector<std::string> files;   ///< what was written into config.out
   std::string to_json() const;

@@ -1,9 +1,11 @@
 // The simulator as an LCM node: steps the cell at 1 kHz, publishes arm_status_t (250 Hz) and
 // stereo_image_t (camera rate) stamped with simulation time, executes arm_command_t through the arm
 // controller, publishes ground truth on its own channel and its health once a simulated second.
-// In a plant the robot driver and the camera driver take its place.
+// Or, with ArmInterface::Rsi, its arm is a KUKA controller over RSI (RsiController) that `vgrip arm rsi`
+// drives. In a plant the robot driver and the camera driver take its place.
 #pragma once
 
+#include <chrono>
 #include <lcm/lcm-cpp.hpp>
 #include <functional>
 #include <memory>
@@ -17,6 +19,7 @@
 #include "vgrip/runtime/order.hpp"
 #include "vgrip/runtime/lockstep.hpp"
 #include "vgrip/robot/arm_controller.hpp"
+#include "vgrip/sim/rsi_controller.hpp"
 #include "vgrip/sim/scenario.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
 
@@ -26,6 +29,11 @@ namespace vgrip::sim {
 /// slots or a grid of pallet nests, each with its own 6-DOF deviation (the chapter's tilted parts).
 enum class Placement { Belt, Rack, Pallet };
 const char* to_string(Placement p);
+
+/// How the arm is driven: by arm_command_t on the bus (the simulator executes them and publishes
+/// arm_status_t), or as a KUKA controller over RSI (vgrip arm rsi executes the commands and publishes the
+/// status; the simulator only sends datagrams and applies the corrections and the gripper's output).
+enum class ArmInterface { Lcm, Rsi };
 
 struct SimNodeConfig {
   WorldConfig world;
@@ -63,16 +71,23 @@ struct SimNodeConfig {
   msgs::BusAuth auth;
   runtime::CommandGuardConfig command_guard;  ///< which authentic commands move the arm: the utime window
   Envelope envelope;  ///< where and how fast commands may move the TCP (refused otherwise, the arm holds)
+  ArmInterface arm_interface = ArmInterface::Lcm;
+  /// ArmInterface::Rsi: the controller's side of the link. Its stop after max_late late answers, with the
+  /// TCP in the belt's zone, stops the belt as the TRACK watchdog does on the bus path. What the simulator
+  /// publishes is then stamped with the wall clock's microseconds as it is published (the clock the arm
+  /// node stamps its status with), not with simulated time from 0.
+  RsiControllerConfig rsi;
 };
 
 /// The jaws closed on a command, as the cell saw it when they were shut (for judging grasps against the truth).
 struct GripperClose {
-  std::int64_t utime = 0;           ///< simulation time the jaws were shut
+  std::int64_t utime = 0;           ///< when the jaws were shut, on the bus's clock (SimNode::utime)
+  double t_s = 0;                   ///< the same in simulated seconds
   Transform X_RG;                   ///< the TCP then
   int part = -1;                    ///< the part held now, else the one nearest the TCP (-1: none in the cell)
   bool held = false;                ///< the jaws closed on it
   Transform X_RW;                   ///< that part's true pose then
-  std::int64_t features_utime = 0;  ///< exposure of the features the closing command came from
+  std::int64_t features_utime = 0;  ///< exposure of the features the closing command came from (0: not known, over RSI)
 };
 
 class SimNode {
@@ -91,12 +106,16 @@ class SimNode {
   const runtime::Health& health() const { return health_; }
   const msgs::Channels& channels() const { return cfg_.channels; }
   const ArmController& controller() const { return ctl_; }
+  /// The RSI controller end (nullptr unless ArmInterface::Rsi).
+  const RsiController* rsi() const { return rsi_.get(); }
   /// Puts a part (with its tags, rendered) at X_RW now; returns its id.
   int add_part(const Transform& X_RW);
   const std::vector<GripperClose>& gripper_closes() const { return closes_; }
   /// Times the interlock stopped the belt, and whether it holds it stopped now.
   int belt_interlock_stops() const { return interlock_stops_; }
   int parts_retired() const { return retired_; }
+  /// Over RSI: camera frames not rendered because the simulation was behind the wall clock.
+  std::int64_t frames_dropped() const { return frames_dropped_; }
   bool belt_interlocked() const { return interlocked_; }
   const BoxPartModel& part_model(int id) const { return part_models_.at(static_cast<std::size_t>(id)); }
 
@@ -129,7 +148,13 @@ class SimNode {
   double belt_speed_before_stop_ = 0;
   int interlock_stops_ = 0;
   int retired_ = 0;
+  std::unique_ptr<RsiController> rsi_;
+  bool grip_level_ = false;          ///< RSI: the gripper output last acted on (true: close)
+  std::chrono::steady_clock::time_point wall_start_;  ///< the first step
+  std::int64_t frames_dropped_ = 0;
+  double behind_wall_clock_s() const;
   void retire_settled_parts();
+  void follow_rsi();  ///< RSI: the gripper's output and the interpolated setpoint to the joint motors
 };
 
 /// One step in lockstep: the step, then the gate's peers' answers to what it published (false: one

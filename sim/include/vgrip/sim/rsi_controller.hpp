@@ -1,0 +1,84 @@
+// The simulated arm's KUKA controller, as RSI shows it to the sensor: what a KR C4 running
+// data/rsi/vgrip_rsi.src does with the ETHERNET object of data/rsi/vgrip_rsi.xml. A thread paced to the
+// wall clock sends every cycle the axes (AIPos, and the setpoint ASPos), the TCP (RIst, through the
+// controller's TOOL and BASE), the late answers so far (Delay), the gripper's inputs and the IPOC (ms),
+// and takes the answer's AK, when it comes before the next cycle, as the axes' new correction relative
+// to the axes at RSI_ON (absolute mode); a late or missing answer leaves the correction where it was
+// and is counted. After max_late late answers in a row RSI stops the motion, as the controller does,
+// until the run ends. The simulator's thread reads the setpoint (finely interpolated over the cycle, as
+// the controller's interpolator does) and hands it to the joint motors; the gripper's output drives the jaws.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "vgrip/robot/arm_model.hpp"
+#include "vgrip/rsi/rsi_node.hpp"
+#include "vgrip/rsi/rsi_xml.hpp"
+
+namespace vgrip::sim {
+
+struct RsiControllerConfig {
+  std::string peer = "127.0.0.1:49152";  ///< the sensor's ADDRESS:PORT (vgrip arm rsi --bind)
+  double cycle_s = 0.004;                ///< 0.004 with #IPO_FAST, else 0.012
+  int max_late = 100;                    ///< late answers in a row that stop the motion
+  Transform X_F_tool = Transform::Identity();  ///< the controller's TOOL (RIst is that frame in BASE)
+  Transform X_R_base = Transform::Identity();  ///< the controller's BASE in the robot frame
+};
+
+/// What the interpolator commands the axes now, and the gripper's output.
+struct RsiSetpoint {
+  Joints q = Joints::Zero();
+  Joints qd = Joints::Zero();
+  bool has_grip = false;  ///< the sensor has set the gripper's output
+  bool grip_close = false;
+};
+
+struct RsiControllerCounters {
+  std::int64_t sent = 0, answered = 0, late = 0, malformed = 0;
+  std::int64_t stale = 0;       ///< answers that came after their cycle (each counted late too)
+  std::int64_t wrong_ipoc = 0;  ///< answers with an IPOC never sent
+  bool stopped = false;  ///< max_late in a row: the motion was stopped
+  /// The largest step of an axis between two datagrams, over what its speed limit allows in one cycle
+  /// (a real controller: at most 1; the simulator catching up after a stereo render: more).
+  double max_step_ratio = 0;
+};
+
+class RsiController {
+ public:
+  /// Opens the UDP socket (throws std::runtime_error / std::invalid_argument on a bad peer address).
+  RsiController(const ArmModel& model, const RsiControllerConfig& cfg);
+  ~RsiController();  ///< stops the thread
+  RsiController(const RsiController&) = delete;
+  RsiController& operator=(const RsiController&) = delete;
+  /// RSI_ON with the axes at q: the correction is relative to them from now on; the thread starts.
+  void start(const Joints& q);
+  /// The simulator, every physics step: the axes as the encoders read them, and the gripper's inputs.
+  void report(const Joints& q, const rsi::GripperInputs& g);
+  RsiSetpoint setpoint() const;
+  RsiControllerCounters counters() const;
+  /// Round trip, datagram sent to answer received, of the answers in time.
+  rsi::LatencyHistogram round_trip() const;
+
+ private:
+  void run();
+  const ArmModel& model_;
+  RsiControllerConfig cfg_;
+  int fd_ = -1;
+  std::thread thread_;
+  std::atomic<bool> quit_{false};
+  mutable std::mutex m_;
+  Joints q_start_ = Joints::Zero();   // axes at RSI_ON
+  Joints q_actual_ = Joints::Zero();  // the last report
+  rsi::GripperInputs gripper_;
+  Joints set_from_ = Joints::Zero(), set_to_ = Joints::Zero();  // the cycle's interpolation
+  double set_t0_ = 0;                 // steady seconds the last correction was taken
+  RsiSetpoint out_;
+  RsiControllerCounters n_;
+  rsi::LatencyHistogram rtt_;
+};
+
+}  // namespace vgrip::sim

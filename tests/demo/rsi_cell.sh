@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# The whole cell through KUKA RSI, as processes in a private network namespace whose only interface is
+# lo: the simulator as the controller (`vgrip demo conveyor --node sim --arm-interface rsi`: a datagram
+# every 4 ms against the clock, the answer's AK applied to the Bullet arm, late answers counted), `vgrip
+# arm rsi` on 127.0.0.1 executing the planner's signed commands and publishing the arm's status from the
+# datagrams, `vgrip tracker` and `vgrip planner run` on the cell bus. Three parts at SPEED (0.25 m/s by
+# default): every part gripped, nothing touched, grasp error p95 within 0.3 mm of the same cell with the
+# arm on the bus (run here first), every datagram answered, at most 1 % of the answers late for the
+# controller, the motion never stopped. The suite runs it at 0.1 m/s: at 0.25 m/s the planner does not
+# yet settle on Gb over RSI (the measured axes are a cycle or two behind its targets, 2 to 3 mm at that
+# speed, against its 3 mm window). The arm node runs with --jump-factor 20: the simulated controller's
+# axes advance in bursts after each stereo render (up to 8 cycles' worth at the speed limit measured here),
+# which a real controller's never do. Usage: rsi_cell.sh VGRIP_BINARY [SPEED]
+set -euo pipefail
+vgrip=$1
+speed=${2:-0.25}
+source "$(dirname "$0")/../support/netns.sh"
+source "$(dirname "$0")/../support/cell_procs.sh"
+"$vgrip" keygen "$work/cell.key" > /dev/null
+key=(--key-file "$work/cell.key")
+json() { python3 -c "import json, sys; r = json.load(open(sys.argv[1])); print($2)" "$1"; }
+
+# One run of the cell: NAME, then the simulator's extra flags. The nodes start once the simulator has
+# taught the cell and written their configuration.
+cell() {
+  local name=$1
+  shift
+  "$vgrip" demo conveyor --node sim --speed "$speed" --parts 3 --seed 3 --no-video --lcm-url "$url" "${key[@]}" \
+    --out "$work/$name" "$@" > "$work/$name-sim.log" 2>&1 & local sim=$!
+  for _ in $(seq 300); do [ -s "$work/$name/planner.yaml" ] && break; sleep 0.1; done
+  [ -s "$work/$name/planner.yaml" ] || fail "$name: no node configuration from the simulator"
+  "$vgrip" tracker --config "$work/$name/tracker.yaml" --lcm-url "$url" "${key[@]}" > "$work/$name-tracker.log" 2>&1 & local tracker=$!
+  "$vgrip" planner run --config "$work/$name/planner.yaml" --lcm-url "$url" "${key[@]}" > "$work/$name-planner.log" 2>&1 & local planner=$!
+  wait $sim || true
+  kill -TERM $tracker $planner
+  wait $tracker || fail "$name: the tracker did not exit cleanly"
+  wait $planner || fail "$name: the planner did not exit cleanly"
+  [ -s "$work/$name/report.json" ] || fail "$name: no report"
+  json "$work/$name/report.json" '"%s: gripped %d of %d, grasp error median %.2f mm, p95 %.2f mm, contacts %d" % (sys.argv[1].split("/")[-2], r["grasped"], r["parts"], r["grasp_error_mm"]["median"], r["grasp_error_mm"]["p95"], r["collisions"]["samples"])'
+}
+
+cell bus
+"$vgrip" arm rsi --bind 127.0.0.1:49152 --lcm-url "$url" "${key[@]}" --envelope-box "-2.2 -2.2 0.46 2.2 2.2 2.2" \
+  --envelope-speed 2 --jump-factor 20 > "$work/arm.out" 2> "$work/arm.log" & arm=$!
+for _ in $(seq 100); do grep -q "waiting for the controller" "$work/arm.log" && break; sleep 0.05; done
+cell rsi --arm-interface rsi --rsi-peer 127.0.0.1:49152
+kill -TERM $arm
+wait $arm || fail "the arm node did not exit cleanly"
+cat "$work/arm.out"
+json "$work/rsi/report.json" '"controller: %d datagrams, %d answered in time, %d late, round trip p50 %.0f us, p99 %.0f us, max %.0f us" % (r["rsi"]["datagrams"], r["rsi"]["answered"], r["rsi"]["late"], r["rsi"]["round_trip_us"]["p50"], r["rsi"]["round_trip_us"]["p99"], r["rsi"]["round_trip_us"]["max"])'
+
+for run in bus rsi; do
+  [ "$(json "$work/$run/report.json" 'r["grasped"] == r["parts"] == 3')" = True ] || fail "$run: not every part gripped"
+  [ "$(json "$work/$run/report.json" 'r["collisions"]["deepest_mm"] < 0.5')" = True ] || fail "$run: the gripper pushed into something"
+done
+[ "$(python3 -c "import json; a, b = (json.load(open('$work/' + n + '/report.json'))['grasp_error_mm']['p95'] for n in ('bus', 'rsi')); print(b <= a + 0.3)")" = True ] \
+  || fail "the grasp error p95 over RSI is more than 0.3 mm above the bus path's"
+[ "$(json "$work/rsi/report.json" 'r["rsi"]["late"] <= 0.01 * r["rsi"]["datagrams"] and not r["rsi"]["motion_stopped"]')" = True ] \
+  || fail "more than 1 % of the answers late, or the motion stopped"
+[ "$(json "$work/rsi/report.json" 'r["rsi"]["wrong_ipoc"] == 0 and r["rsi"]["malformed"] == 0')" = True ] || fail "an answer the controller could not use"
+grep -Eq "rsi: ([0-9]+) datagrams, \1 answered, 0 unanswerable" "$work/arm.out" || fail "the arm node left datagrams unanswered"
+echo PASS

@@ -1,0 +1,135 @@
+// The simulator as a KUKA controller over RSI, in one process: SimNode (ArmInterface::Rsi) sends its
+// datagrams over UDP on 127.0.0.1 to a sensor thread that answers them with vgrip's own RsiDriver, so
+// the Bullet arm moves only by the corrections that come back. Paced to the wall clock, as the
+// controller's cycle is.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "vgrip/rsi/rsi_driver.hpp"
+#include "vgrip/sim/sim_node.hpp"
+
+using namespace vgrip;
+using namespace vgrip::sim;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+/// The sensor's end: a UDP socket on 127.0.0.1 (any free port), answered by an RsiDriver while `answer`.
+struct Sensor {
+  const ArmModel model;
+  rsi::RsiDriver driver{model, Transform(Eigen::Translation3d(0, 0, 0.2)), rsi::RsiDriverConfig{}};
+  int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  int port = 0;
+  std::atomic<bool> answer{true}, quit{false};
+  std::thread thread;
+  Sensor() {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    REQUIRE(::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0);
+    socklen_t len = sizeof a;
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    port = ntohs(a.sin_port);
+    thread = std::thread([this] {
+      char in[4096], out[512];
+      while (!quit) {
+        pollfd p{fd, POLLIN, 0};
+        if (::poll(&p, 1, 20) <= 0) continue;
+        sockaddr_in from{};
+        socklen_t from_len = sizeof from;
+        const ssize_t r = ::recvfrom(fd, in, sizeof in, 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+        if (r <= 0 || !answer) continue;
+        const std::size_t n = driver.on_datagram(std::string_view(in, static_cast<std::size_t>(r)), out, sizeof out);
+        if (n > 0) ::sendto(fd, out, n, 0, reinterpret_cast<const sockaddr*>(&from), from_len);
+      }
+    });
+  }
+  ~Sensor() {
+    quit = true;
+    thread.join();
+    ::close(fd);
+  }
+};
+
+SimNodeConfig rsi_cell(int port) {
+  SimNodeConfig c;
+  c.world.with_belt = false;
+  c.world.q_initial << 10 * kDeg, -80 * kDeg, 100 * kDeg, 0, 40 * kDeg, 0;
+  c.parts = 0;
+  c.camera_hz = 1;
+  c.arm_interface = ArmInterface::Rsi;
+  c.rsi.peer = "127.0.0.1:" + std::to_string(port);
+  c.rsi.max_late = 25;
+  return c;
+}
+
+/// Steps the simulation against the wall clock for `seconds`.
+void run_paced(SimNode& sim, lcm::LCM& lcm, double seconds) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double s0 = sim.time();
+  while (sim.time() - s0 < seconds) {
+    sim.step();
+    while (lcm.handleTimeout(0) > 0) {
+    }
+    std::this_thread::sleep_until(t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                           std::chrono::duration<double>(sim.time() - s0)));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("the simulated controller over RSI: the sensor's PTP moves the Bullet arm, its gripper output shuts the jaws, late answers stop the motion",
+          "[sim][scenario]") {
+  Sensor sensor;
+  lcm::LCM lcm("memq://");
+  SimNode sim(lcm, rsi_cell(sensor.port));
+  run_paced(sim, lcm, 0.2);
+  REQUIRE(sensor.driver.in_session());
+  CHECK((sensor.driver.q_start() - sim.world().joint_positions()).cwiseAbs().maxCoeff() < 1e-3);
+  // A PTP of +5 deg on A1 and -3 deg on A3, and the jaws closed, through the sensor.
+  ArmCommand ptp;
+  ptp.mode = ArmMode::Ptp;
+  ptp.joint_target = true;
+  ptp.q = sensor.driver.q_start() + (Joints() << 5, 0, -3, 0, 0, 0).finished() * kDeg;
+  ptp.speed_fraction = 0.5;
+  sensor.driver.submit(ptp);
+  sensor.driver.set_gripper(true);
+  run_paced(sim, lcm, 1.5);
+  const Joints q = sim.world().joint_positions();
+  INFO("axes off the PTP target by up to " << (q - ptp.q).cwiseAbs().maxCoeff() / kDeg << " deg");
+  CHECK((q - ptp.q).cwiseAbs().maxCoeff() < 0.01 * kDeg);
+  CHECK(sim.world().jaws_closed());
+  CHECK(sensor.driver.last().has_gripper);
+  CHECK(sensor.driver.last().gripper.closed);  // the inputs came back in the datagrams
+  RsiControllerCounters n = sim.rsi()->counters();
+  INFO(n.sent << " datagrams, " << n.answered << " answered in time, " << n.late << " late");
+  CHECK(n.sent >= 350);  // 1.7 s at 4 ms
+  CHECK(n.late <= n.sent / 5);  // timing is the multi-process test's to judge; here the function
+  CHECK(n.wrong_ipoc + n.malformed == 0);
+  CHECK_FALSE(n.stopped);
+  // The sensor goes quiet in the middle of a move: the controller counts every cycle late and after 25 in
+  // a row stops the motion; the axes then stay where they are, whatever comes later.
+  ptp.q = q + (Joints() << -20, 0, 0, 0, 0, 0).finished() * kDeg;
+  sensor.driver.submit(ptp);
+  run_paced(sim, lcm, 0.3);
+  sensor.answer = false;
+  run_paced(sim, lcm, 0.3);
+  n = sim.rsi()->counters();
+  CHECK(n.stopped);
+  CHECK(n.late >= 25);
+  const Joints stopped_at = sim.world().joint_positions();
+  CHECK((stopped_at - q).cwiseAbs().maxCoeff() > 0.5 * kDeg);  // it was moving
+  sensor.answer = true;
+  run_paced(sim, lcm, 0.5);
+  CHECK((sim.world().joint_positions() - stopped_at).cwiseAbs().maxCoeff() < 0.05 * kDeg);
+}
