@@ -13,6 +13,7 @@
 #include "vgrip/bench/calib_bench.hpp"
 #include "vgrip/bench/lcm_bench.hpp"
 #include "vgrip/bench/conveyor_bench.hpp"
+#include "vgrip/bench/rsi_bench.hpp"
 #include "vgrip/bench/sim_bench.hpp"
 #include "vgrip/bench/tracker_bench.hpp"
 #include "vgrip/geometry/rotation.hpp"
@@ -254,6 +255,7 @@ void add_bench_command(CLI::App& app, int& exit_code) {
   add_calib_bench(*bench, exit_code);
   add_lcm_bench(*bench, exit_code);
   add_sim_bench(*bench, exit_code);
+  add_rsi_bench(*bench, exit_code);
   add_conveyor_bench(*bench, exit_code);
   add_tracker_bench(*bench, exit_code);
   CLI::App* math = bench->add_subcommand("math", "Time the math core next to OpenCV/Eigen peers, same run");

@@ -52,7 +52,7 @@ vgrip_add_test(runtime SOURCES runtime/inbox_test.cpp runtime/lockstep_test.cpp 
 vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/tracker_node_test.cpp
     nodes/planner_node_test.cpp
   DEPS vgrip::nodes vgrip::sim ${VISP_LIBRARIES})
-vgrip_add_test(sim SCENARIOS SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp
+vgrip_add_test(sim SCENARIOS SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/rsi_controller_test.cpp
     sim/pipeline_test.cpp sim/scenario_test.cpp
   DEPS vgrip::sim vgrip::nodes ${VISP_LIBRARIES})
 find_package(CLI11 REQUIRED)
@@ -185,6 +185,11 @@ if(VGRIP_BUILD_APPS)
   add_test(NAME "apps: bench math --json"
     COMMAND ${CMAKE_COMMAND} -DVGRIP=$<TARGET_FILE:vgrip> -P ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_json_check.cmake)
   set_tests_properties("apps: bench math --json" PROPERTIES TIMEOUT 300)
+  # Every phase answered (a datagram count and a p50 in each row), the loaded ones with one spinner.
+  add_test(NAME "apps: bench rsi runs its four phases and the driver's per-mode times"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_rsi_check.sh $<TARGET_FILE:vgrip>)
+  set_tests_properties("apps: bench rsi runs its four phases and the driver's per-mode times" PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE
+    PASS_REGULAR_EXPRESSION "PASS")
 endif()
 
 # find_package(vgrip) from a separate project: install this build to a scratch prefix, then
@@ -272,4 +277,9 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rsi/rsi_multiprocess.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:rsi_peer>)
   set_tests_properties("rsi: vgrip arm rsi and a KUKA controller's RSI end as two processes over UDP: IPOC echoed, a signed PTP executed, a restart from hold"
     PROPERTIES LABELS "multiprocess;realtime" TIMEOUT 60 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+  # The whole cell with the simulated arm as the KUKA controller and vgrip arm rsi between it and the planner.
+  add_test(NAME "rsi: the cell through RSI - simulated controller, vgrip arm rsi, tracker, planner as processes - grips three parts at 0.1 m/s as the bus path does"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/rsi_cell.sh $<TARGET_FILE:vgrip> 0.1)
+  set_tests_properties("rsi: the cell through RSI - simulated controller, vgrip arm rsi, tracker, planner as processes - grips three parts at 0.1 m/s as the bus path does"
+    PROPERTIES LABELS "multiprocess;realtime" TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 endif()
