@@ -115,6 +115,15 @@ bool SimNode::tcp_in_belt_zone() const {
   return std::abs(p.dot(d)) < 0.5 * b.length && std::abs(p.dot(across)) < 0.5 * b.width && p.z() < cfg_.belt_interlock_m;
 }
 
+void SimNode::interlock_belt(const char* why) {
+  if (cfg_.belt_interlock_m <= 0 || interlocked_ || !tcp_in_belt_zone()) return;
+  interlocked_ = true;
+  ++interlock_stops_;
+  belt_speed_before_stop_ = world_.belt_speed();
+  world_.set_belt_speed(0);
+  spdlog::warn("sim: t = {:.3f} s: {} over the belt: belt stopped until the TCP leaves its zone", world_.time(), why);
+}
+
 double SimNode::behind_wall_clock_s() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count() - world_.time();
 }
@@ -128,22 +137,9 @@ void SimNode::step() {
     stop.mode = ArmMode::Stop;
     ctl_.command(stop, world_.joint_positions());
     health_.reject(msgs::Reject::Stale, cfg_.channels.arm_command(), "TRACK commands stopped: arm stopped");
-    if (cfg_.belt_interlock_m > 0 && !interlocked_ && tcp_in_belt_zone()) {
-      interlocked_ = true;
-      ++interlock_stops_;
-      belt_speed_before_stop_ = world_.belt_speed();
-      world_.set_belt_speed(0);
-      spdlog::warn("sim: t = {:.3f} s: the arm stopped on its watchdog over the belt: belt stopped until the TCP leaves its zone",
-                   world_.time());
-    }
+    interlock_belt("the arm stopped on its watchdog");
   }
-  if (rsi_ && rsi_->counters().stopped && cfg_.belt_interlock_m > 0 && !interlocked_ && tcp_in_belt_zone()) {
-    interlocked_ = true;
-    ++interlock_stops_;
-    belt_speed_before_stop_ = world_.belt_speed();
-    world_.set_belt_speed(0);
-    spdlog::warn("sim: t = {:.3f} s: RSI stopped the arm over the belt: belt stopped until the TCP leaves its zone", world_.time());
-  }
+  if (rsi_ && rsi_->counters().stopped) interlock_belt("RSI stopped the arm");
   if (interlocked_ && !tcp_in_belt_zone()) {
     interlocked_ = false;
     world_.set_belt_speed(belt_speed_before_stop_);

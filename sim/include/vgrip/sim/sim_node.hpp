@@ -127,6 +127,7 @@ class SimNode {
   void publish_status();
   void publish_images();
   bool tcp_in_belt_zone() const;  ///< over the belt, within belt_interlock_m of its top
+  void interlock_belt(const char* why);  ///< the arm stopped (why): stops the belt if the TCP is in its zone
   lcm::LCM& lcm_;
   SimNodeConfig cfg_;
   World world_;
