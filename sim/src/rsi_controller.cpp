@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "vgrip/geometry/kuka.hpp"
+#include "vgrip/rsi/udp_address.hpp"
 
 namespace vgrip::sim {
 
@@ -27,32 +28,12 @@ using Clock = std::chrono::steady_clock;
 
 double steady_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
-sockaddr_in parse_peer(const std::string& s) {
-  const std::size_t colon = s.rfind(':');
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  int port = -1;
-  if (colon != std::string::npos) {
-    try {
-      std::size_t used = 0;
-      port = std::stoi(s.substr(colon + 1), &used);
-      if (used != s.size() - colon - 1) port = -1;
-    } catch (const std::exception&) {
-      port = -1;
-    }
-  }
-  if (colon == std::string::npos || inet_pton(AF_INET, s.substr(0, colon).c_str(), &a.sin_addr) != 1 || port < 1 || port > 65535)
-    throw std::invalid_argument("--rsi-peer '" + s + "': IPv4 ADDRESS:PORT");
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  return a;
-}
-
 }  // namespace
 
 RsiController::RsiController(const ArmModel& model, const RsiControllerConfig& cfg) : model_(model), cfg_(cfg) {
   if (!(cfg.cycle_s >= 0.001 && cfg.cycle_s <= 0.1)) throw std::invalid_argument("RSI cycle: 1 to 100 ms");
   if (cfg.max_late < 1) throw std::invalid_argument("RSI: the late answers that stop the motion must be at least 1");
-  const sockaddr_in peer = parse_peer(cfg.peer);
+  const sockaddr_in peer = rsi::parse_udp_address(cfg.peer, "--rsi-peer", 1);
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (fd_ < 0) throw std::runtime_error(std::string("RSI socket: ") + std::strerror(errno));
   // Connected: only the sensor's answers come in, and send() needs no address.

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "vgrip/msgs/convert.hpp"
+#include "vgrip/rsi/udp_address.hpp"
 #include "vgrip/runtime/inbox.hpp"
 
 namespace vgrip::rsi {
@@ -22,26 +23,6 @@ namespace {
 
 std::int64_t steady_us() {
   return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-sockaddr_in parse_bind(const std::string& s) {
-  const std::size_t colon = s.rfind(':');
-  if (colon == std::string::npos) throw std::invalid_argument("--bind '" + s + "': ADDRESS:PORT");
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  if (inet_pton(AF_INET, s.substr(0, colon).c_str(), &a.sin_addr) != 1)
-    throw std::invalid_argument("--bind '" + s + "': not an IPv4 address");
-  int port = -1;
-  try {
-    std::size_t used = 0;
-    port = std::stoi(s.substr(colon + 1), &used);
-    if (used != s.size() - colon - 1) port = -1;
-  } catch (const std::exception&) {
-    port = -1;
-  }
-  if (port < 0 || port > 65535) throw std::invalid_argument("--bind '" + s + "': the port must be 0..65535");
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  return a;
 }
 
 }  // namespace
@@ -68,7 +49,7 @@ RsiNode::RsiNode(lcm::LCM& lcm, const RsiNodeConfig& cfg)
       model_(cfg.geometry, cfg.limits),
       driver_(model_, cfg.X_FG, cfg.driver, cfg.envelope) {
   if (!(cfg.silence_s > 0)) throw std::invalid_argument("RSI: the silence window must be positive");
-  const sockaddr_in addr = parse_bind(cfg.bind);
+  const sockaddr_in addr = parse_udp_address(cfg.bind, "--bind", 0);
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (fd_ < 0) throw std::runtime_error(std::string("RSI socket: ") + std::strerror(errno));
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
