@@ -117,14 +117,34 @@ Eigen::Matrix<double, 6, 6> ArmModel::jacobian(const Joints& q) const {
   return J;
 }
 
-std::vector<IkSolution> ArmModel::inverse_all(const Transform& X_RF) const {
-  std::vector<IkSolution> out;
-  if (!X_RF.matrix().allFinite() || !is_rotation(X_RF.linear(), 1e-6)) return out;
+namespace {
+
+// Calls f(solution) for every analytic solution for X_RF, in a fixed order (each branch, then its A1/A4/A6
+// twins), storing none: the inverse that TRACK runs every control cycle allocates nothing.
+template <class F>
+void for_each_solution(const ArmGeometry& g_, const JointLimits& lim_, const Transform& X_RF, F&& f) {
+  if (!X_RF.matrix().allFinite() || !is_rotation(X_RF.linear(), 1e-6)) return;
   const Mat3& RF = X_RF.linear();
   const Vec3 pw = X_RF.translation() - g_.d6 * RF.col(2);
   const double rho = std::hypot(pw.x(), pw.y());
   const double phi = rho > 1e-12 ? std::atan2(pw.y(), pw.x()) : 0.0;  // on the A1 axis any A1 will do
   const double L3 = std::hypot(g_.d4, g_.a3), beta = std::atan2(g_.a3, g_.d4);
+  // A1, A4 and A6 turn further than +-180 deg: every combination of their +-2 pi twins within range is
+  // a solution too.
+  const auto with_twins = [&](const IkSolution& s) {
+    for (double k1 : {0.0, -2 * M_PI, 2 * M_PI})
+      for (double k4 : {0.0, -2 * M_PI, 2 * M_PI})
+        for (double k6 : {0.0, -2 * M_PI, 2 * M_PI}) {
+          IkSolution t = s;
+          t.q[0] += k1;
+          t.q[3] += k4;
+          t.q[5] += k6;
+          const bool base = k1 == 0 && k4 == 0 && k6 == 0;
+          bool in_range = true;
+          for (int j : {0, 3, 5}) in_range = in_range && t.q[j] >= lim_.lower[j] && t.q[j] <= lim_.upper[j];
+          if (base || in_range) f(t);
+        }
+  };
   for (int back = 0; back < 2; ++back) {
     const double q1 = wrap_angle(-phi + (back ? M_PI : 0.0));
     const double X = (back ? -rho : rho) - g_.a1, Y = -(pw.z() - g_.d1);
@@ -157,27 +177,18 @@ std::vector<IkSolution> ArmModel::inverse_all(const Transform& X_RF) const {
         IkSolution s;
         s.q << q1, wrap_angle(q2), wrap_angle(q3), wrap_angle(-a), b, wrap_angle(-cc);
         s.branch = {back == 1, down == 1, flip == 1};
-        out.push_back(s);
+        with_twins(s);
       }
     }
   }
-  // A1, A4 and A6 turn further than +-180 deg: every combination of their +-2 pi twins within range is
-  // a solution too.
-  std::vector<IkSolution> twins;
-  for (const IkSolution& s : out)
-    for (double k1 : {0.0, -2 * M_PI, 2 * M_PI})
-      for (double k4 : {0.0, -2 * M_PI, 2 * M_PI})
-        for (double k6 : {0.0, -2 * M_PI, 2 * M_PI}) {
-          IkSolution t = s;
-          t.q[0] += k1;
-          t.q[3] += k4;
-          t.q[5] += k6;
-          const bool base = k1 == 0 && k4 == 0 && k6 == 0;
-          bool in_range = true;
-          for (int j : {0, 3, 5}) in_range = in_range && t.q[j] >= lim_.lower[j] && t.q[j] <= lim_.upper[j];
-          if (base || in_range) twins.push_back(t);
-        }
-  return twins;
+}
+
+}  // namespace
+
+std::vector<IkSolution> ArmModel::inverse_all(const Transform& X_RF) const {
+  std::vector<IkSolution> out;
+  for_each_solution(g_, lim_, X_RF, [&](const IkSolution& s) { out.push_back(s); });
+  return out;
 }
 
 IkResult ArmModel::inverse(const Transform& X_RF, const Joints& q_near) const {
@@ -186,24 +197,25 @@ IkResult ArmModel::inverse(const Transform& X_RF, const Joints& q_near) const {
     r.message = "target or start joints are not finite, or the target is not rigid";
     return r;
   }
-  const std::vector<IkSolution> all = inverse_all(X_RF);
-  if (all.empty()) {
+  const Joints w = (Joints() << 1, 1, 1, 0.5, 0.5, 0.5).finished();  // wrist motion is cheaper
+  double best = INFINITY;
+  std::optional<Joints> first;  // for the message when every solution is outside the limits
+  for_each_solution(g_, lim_, X_RF, [&](const IkSolution& s) {
+    if (!first) first = s.q;
+    if (!lim_.within(s.q)) return;
+    const double d = (w.array() * (s.q - q_near).array().abs()).sum();
+    if (d < best) {
+      best = d;
+      r.q = s.q;
+    }
+  });
+  if (!first) {
     r.status = IkStatus::OutOfReach;
     const Vec3 pw = X_RF.translation() - g_.d6 * X_RF.linear().col(2);
     std::ostringstream os;
     os << "wrist centre (" << pw.x() << ", " << pw.y() << ", " << pw.z() << ") m is out of the arm's reach";
     r.message = os.str();
     return r;
-  }
-  const Joints w = (Joints() << 1, 1, 1, 0.5, 0.5, 0.5).finished();  // wrist motion is cheaper
-  double best = INFINITY;
-  for (const IkSolution& s : all) {
-    if (!lim_.within(s.q)) continue;
-    const double d = (w.array() * (s.q - q_near).array().abs()).sum();
-    if (d < best) {
-      best = d;
-      r.q = s.q;
-    }
   }
   if (std::isfinite(best)) {
     r.status = IkStatus::Ok;
@@ -223,7 +235,7 @@ IkResult ArmModel::inverse(const Transform& X_RF, const Joints& q_near) const {
   IkResult d = inverse_dls(X_RF, q_near);
   if (d.ok()) return d;
   r.status = IkStatus::JointLimits;
-  r.message = "every solution violates a joint limit (e.g. " + lim_.violation(all.front().q) + ")";
+  r.message = "every solution violates a joint limit (e.g. " + lim_.violation(*first) + ")";
   return r;
 }
 

@@ -1,6 +1,6 @@
 // What the datagram-to-answer path allocates, counted by replacing the global operator new in this test
-// binary (counting only while a cycle runs): nothing while the arm holds or runs a PTP; a TRACK cycle
-// allocates in the arm model's inverse kinematics (its candidate list), measured and bounded here.
+// binary (counting only while a cycle runs): nothing while the arm holds, runs a PTP, or tracks a moving
+// target with a fresh command every cycle (the cycle that takes a PTP or LIN makes its profile or path).
 #include <catch2/catch.hpp>
 
 // A sanitizer brings its own allocator and pairs every new with its delete: no replacement there (and
@@ -68,7 +68,7 @@ long allocations(RsiDriver& drv, Joints& q, std::uint64_t& ipoc, int n, const st
 }
 }  // namespace
 
-TEST_CASE("driver: no allocation from datagram to answer while holding or in a PTP, and TRACK's counted", "[rsi]") {
+TEST_CASE("driver: no allocation from datagram to answer while holding, in a PTP, or tracking a moving target", "[rsi]") {
   const ArmModel model;
   const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
   RsiDriver drv(model, X_FG, RsiDriverConfig{});
@@ -83,15 +83,20 @@ TEST_CASE("driver: no allocation from datagram to answer while holding or in a P
   drv.submit(ptp);
   allocations(drv, q, ipoc, 1);  // the cycle that takes the command (the profile is made there)
   CHECK(allocations(drv, q, ipoc, 100) == 0);  // running the PTP
-  // TRACK, a fresh command every cycle as the planner sends them.
+  // TRACK, a fresh command every cycle as the planner sends them, after a target moving at 0.25 m/s.
   ArmCommand track;
   track.mode = ArmMode::Track;
   track.X_RG = model.forward(q) * X_FG;
+  track.target_twist << 0.25, 0, 0, 0, 0, 0.1;
   track.lin = LinLimits{1.5, 6.0, 2.5, 10.0};
-  const long per_cycle = allocations(drv, q, ipoc, 100, [&] { drv.submit(track); }) / 100;
-  INFO("TRACK: " << per_cycle << " allocations per datagram");
-  CHECK(per_cycle > 0);  // the IK's candidate list: when this fails, the path is allocation-free: say so in the README
-  CHECK(per_cycle < 64);
+  const Joints q_before = q;
+  const long total = allocations(drv, q, ipoc, 100, [&] {
+    track.X_RG.translation().x() += 0.25 * 0.004;
+    drv.submit(track);
+  });
+  CHECK(total == 0);
+  CHECK(drv.last().mode == ArmMode::Track);
+  CHECK((q - q_before).cwiseAbs().maxCoeff() > 0.5 * kDeg);  // the arm did follow
 }
 
 #endif  // no sanitizer
