@@ -441,7 +441,9 @@ void ConveyorRun::finish_report() {
   rep_.belt_interlock_stops = sim_->belt_interlock_stops();
   if (const RsiController* r = sim_->rsi()) {
     const rsi::LatencyHistogram h = r->round_trip();
-    rep_.rsi = ConveyorDemoReport::Rsi{r->counters(), sim_->frames_dropped(), h.quantile(0.5), h.quantile(0.99), h.max_us};
+    const rsi::LatencyHistogram& b = sim_->behind_wall_clock();
+    rep_.rsi = ConveyorDemoReport::Rsi{r->counters(), sim_->frames_dropped(), h.quantile(0.5), h.quantile(0.99), h.max_us,
+                                       b.quantile(0.5), b.quantile(0.99), b.max_us};
   }
   rep_.resent_commands = live_->resent;
   rep_.rejected_messages = sim_->health().rejected_count() + live_->rejected;

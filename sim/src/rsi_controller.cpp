@@ -54,25 +54,50 @@ void RsiController::start(const Joints& q) {
   {
     std::lock_guard<std::mutex> l(m_);
     q_start_ = q_actual_ = set_from_ = set_to_ = out_.q = q;
+    qd_actual_.setZero();
+    actual_t_ = steady_s();
     out_.qd.setZero();
     set_t0_ = steady_s();
+    segments_n_ = 0;
+    push_segment();
   }
   thread_ = std::thread([this] { run(); });
 }
 
-void RsiController::report(const Joints& q, const rsi::GripperInputs& g) {
+void RsiController::report(const Joints& q, const Joints& qd, double behind_s, const rsi::GripperInputs& g) {
+  const double t = steady_s() - std::max(0.0, behind_s);
   std::lock_guard<std::mutex> l(m_);
   q_actual_ = q;
+  qd_actual_ = qd;
+  actual_t_ = t;
   gripper_ = g;
 }
 
-RsiSetpoint RsiController::setpoint() const {
+void RsiController::push_segment() {
+  segments_[segments_n_++ % kSegments] = Segment{set_t0_, set_from_, set_to_};
+}
+
+RsiSetpoint RsiController::setpoint(double behind_s) const {
+  const double at = steady_s() - std::max(0.0, behind_s);
   std::lock_guard<std::mutex> l(m_);
   RsiSetpoint s = out_;
-  // The fine interpolator: from the previous correction to the new one over one cycle.
-  const double u = std::clamp((steady_s() - set_t0_) / cfg_.cycle_s, 0.0, 1.0);
-  s.q = set_from_ + u * (set_to_ - set_from_);
-  s.qd = u < 1.0 ? Joints((set_to_ - set_from_) / cfg_.cycle_s) : Joints(Joints::Zero());
+  // The fine interpolator: from the previous correction to the new one over one cycle; for an instant in
+  // the past, the cycle that ran then (before the oldest kept: where that one started).
+  const std::size_t kept = std::min(segments_n_, kSegments);
+  const Segment* seg = nullptr;
+  for (std::size_t k = 0; k < kept && !seg; ++k) {
+    const Segment& c = segments_[(segments_n_ - 1 - k) % kSegments];
+    if (c.t0 <= at) seg = &c;
+  }
+  if (!seg) {
+    const Segment& oldest = segments_[(segments_n_ - kept) % kSegments];
+    s.q = oldest.from;
+    s.qd.setZero();
+    return s;
+  }
+  const double u = std::clamp((at - seg->t0) / cfg_.cycle_s, 0.0, 1.0);
+  s.q = seg->from + u * (seg->to - seg->from);
+  s.qd = u < 1.0 ? Joints((seg->to - seg->from) / cfg_.cycle_s) : Joints(Joints::Zero());
   return s;
 }
 
@@ -98,15 +123,18 @@ void RsiController::run() {
     rsi::RobotDatagram d;
     {
       std::lock_guard<std::mutex> l(m_);
-      const Joints step = (q_actual_ - q_sent).cwiseAbs().cwiseQuotient(model_.limits().max_velocity * cfg_.cycle_s);
+      const JointLimits& L = model_.limits();
+      const double carry = std::clamp(steady_s() - actual_t_, 0.0, kMaxCarryS);
+      const Joints q_now = (q_actual_ + qd_actual_ * carry).cwiseMax(L.lower).cwiseMin(L.upper);
+      const Joints step = (q_now - q_sent).cwiseAbs().cwiseQuotient(L.max_velocity * cfg_.cycle_s);
       n_.max_step_ratio = std::max(n_.max_step_ratio, step.maxCoeff());
-      q_sent = q_actual_;
-      const Transform X_RT = model_.forward(q_actual_) * cfg_.X_F_tool;
+      q_sent = q_now;
+      const Transform X_RT = model_.forward(q_now) * cfg_.X_F_tool;
       const KukaFrame f = kuka_from_transform(cfg_.X_R_base.inverse() * X_RT);
       d.r_ist = {f.x_mm, f.y_mm, f.z_mm, f.a_deg, f.b_deg, f.c_deg};
       d.has_r_ist = true;
       for (int i = 0; i < 6; ++i) {
-        d.ai_pos[static_cast<std::size_t>(i)] = q_actual_[i] / kDeg;
+        d.ai_pos[static_cast<std::size_t>(i)] = q_now[i] / kDeg;
         d.as_pos[static_cast<std::size_t>(i)] = set_to_[i] / kDeg;
       }
       d.has_as_pos = true;
@@ -161,6 +189,7 @@ void RsiController::run() {
           const JointLimits& L = model_.limits();
           set_to_ = target.cwiseMax(L.lower).cwiseMin(L.upper);  // a controller never commands past its software limits
           set_t0_ = steady_s();
+          push_segment();
           if (a.has_grip) out_.has_grip = true, out_.grip_close = a.grip_close;
         }
       } else {
@@ -170,9 +199,11 @@ void RsiController::run() {
           spdlog::error("sim: RSI: {} late answers in a row: the motion is stopped", late_in_row);
         }
       }
-      if (n_.stopped) {  // the axes stay where the interpolator got to
+      if (n_.stopped && set_from_ != set_to_) {  // the axes stay where the interpolator got to
         const double u = std::clamp((steady_s() - set_t0_) / cfg_.cycle_s, 0.0, 1.0);
         set_from_ = set_to_ = set_from_ + u * (set_to_ - set_from_);
+        set_t0_ = steady_s();
+        push_segment();
       }
     }
     ipoc += ipoc_step;

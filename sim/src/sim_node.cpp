@@ -2,6 +2,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <optional>
+#include <thread>
 #include <spdlog/spdlog.h>
 
 #include "vgrip/geometry/rotation.hpp"
@@ -19,6 +23,79 @@ const char* to_string(Placement p) {
   return "?";
 }
 
+/// A camera frame as exposed: the scene, the flange and the truth at the exposure, and once rendered
+/// the two images.
+struct SimNode::Frame {
+  std::int64_t exposure = 0;
+  Transform X_RF = Transform::Identity();
+  std::vector<BoxPartModel> models;  // copies (their textures are shared): the node may add parts meanwhile
+  std::vector<Transform> poses;
+  sim_truth_t truth{};
+  GrayImage c1, c2;
+};
+
+/// Over RSI the arm moves on the wall clock, and a stereo frame takes tens of milliseconds to render on
+/// these cores: rendered in the stepping thread, it stops the physics for as long, and the axes the
+/// controller reports stand still for several cycles, then jump. So over RSI frames are rendered on a
+/// thread of their own, one at a time, and published by the stepping thread once done, stamped with
+/// their exposure (as a camera's driver delivers a frame after its exposure and readout).
+class SimNode::FrameRenderer {
+ public:
+  FrameRenderer(const StereoCamera& cams, const std::optional<BeltConfig>& belt, unsigned seed)
+      : cams_(cams), belt_(belt), rng_(seed), thread_([this] { run(); }) {}
+  ~FrameRenderer() {
+    {
+      std::lock_guard<std::mutex> l(m_);
+      quit_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  /// Takes f for rendering; false (f untouched) while the previous frame is not yet taken back.
+  bool submit(Frame& f) {
+    {
+      std::lock_guard<std::mutex> l(m_);
+      if (job_ || done_) return false;
+      job_ = std::move(f);
+    }
+    cv_.notify_all();
+    return true;
+  }
+  std::optional<Frame> take() {
+    std::lock_guard<std::mutex> l(m_);
+    std::optional<Frame> f;
+    f.swap(done_);
+    return f;
+  }
+
+ private:
+  void run() {
+    std::unique_lock<std::mutex> l(m_);
+    for (;;) {
+      cv_.wait(l, [this] { return quit_ || job_.has_value(); });
+      if (quit_) return;
+      Frame f = std::move(*job_);
+      l.unlock();
+      std::vector<SceneObject> objs;
+      for (std::size_t i = 0; i < f.models.size(); ++i) objs.push_back({&f.models[i], f.poses[i]});
+      auto [a, b] = cams_.render(f.X_RF, objs, belt_ ? &*belt_ : nullptr, rng_);
+      f.c1 = std::move(a);
+      f.c2 = std::move(b);
+      l.lock();
+      job_.reset();
+      done_ = std::move(f);
+    }
+  }
+  const StereoCamera& cams_;  // rendered only here while this renderer lives
+  std::optional<BeltConfig> belt_;
+  std::mt19937 rng_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::optional<Frame> job_, done_;
+  bool quit_ = false;
+  std::thread thread_;  // last: starts once the rest is made
+};
+
 SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
     : lcm_(lcm),
       cfg_(cfg),
@@ -35,6 +112,8 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
   if (cfg.arm_interface == ArmInterface::Rsi) {
     rsi_ = std::make_unique<RsiController>(model_, cfg.rsi);
     rsi_->start(world_.joint_positions());  // RSI_ON where the arm stands
+    renderer_ = std::make_unique<FrameRenderer>(cams_, cfg.world.with_belt ? std::optional<BeltConfig>(cfg.world.belt) : std::nullopt,
+                                                rng_());
     return;  // arm commands go to the arm node, not here
   }
   runtime::InboxConfig ic;
@@ -82,9 +161,13 @@ int SimNode::add_part(const Transform& X_RW) { return place_part(world_.part_cou
 
 std::int64_t SimNode::utime() const {
   // Over RSI the arm node stamps the arm's state with the wall clock as each datagram arrives; the images
-  // of the same instant get the same clock, read as they are made (a camera driver's stamp at capture).
-  if (rsi_)
-    return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  // get the same clock: the wall-clock instant of the simulated moment they show (a camera driver's stamp
+  // at capture), the simulation's start on the wall clock plus its time.
+  if (rsi_) {
+    if (steps_ == 0)
+      return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+    return wall_start_utime_ + static_cast<std::int64_t>(std::llround(world_.time() * 1e6));
+  }
   return static_cast<std::int64_t>(std::llround(world_.time() * 1e6));
 }
 
@@ -129,7 +212,12 @@ double SimNode::behind_wall_clock_s() const {
 }
 
 void SimNode::step() {
-  if (steps_ == 0) wall_start_ = std::chrono::steady_clock::now();
+  if (steps_ == 0) {
+    wall_start_ = std::chrono::steady_clock::now() -
+                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(world_.time()));
+    wall_start_utime_ = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count() -
+                        static_cast<std::int64_t>(std::llround(world_.time() * 1e6));
+  }
   // Watchdog: a TRACK target that stops coming means the planner lost the part or died. Stopped over the
   // belt, the jaws would stand in the way of the parts it brings: the interlock stops the belt too.
   if (ctl_.status().mode == ArmMode::Track && world_.time() - last_track_command_t_ > cfg_.track_timeout_s) {
@@ -151,6 +239,7 @@ void SimNode::step() {
   if (!cfg_.belt_profile.empty() && !interlocked_)
     world_.set_belt_speed(cfg_.belt_profile.speed_at(world_.time(), cfg_.world.belt.speed));
   if (rsi_) {
+    behind_.add(std::max(0.0, 1e6 * behind_wall_clock_s()));
     follow_rsi();
   } else {
     const JointSample s = ctl_.step();
@@ -182,11 +271,17 @@ void SimNode::step() {
     // Over RSI the arm moves on the wall clock: a simulation that falls behind it (a loaded machine) drops
     // camera frames, as a camera driver under load does, until it has caught up, rather than let the
     // belt's time and the arm's drift apart.
-    if (rsi_ && behind_wall_clock_s() > 1.0 / cfg_.camera_hz)
+    if (rsi_ && behind_wall_clock_s() > 1.0 / cfg_.camera_hz) {
       ++frames_dropped_;
-    else
+    } else if (renderer_) {
+      Frame f = capture_frame();
+      if (!renderer_->submit(f)) ++frames_dropped_;
+    } else {
       publish_images();
+    }
   }
+  if (renderer_)
+    if (std::optional<Frame> f = renderer_->take()) publish_frame(*f);
   if (every(1.0)) msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(utime(), health_seq_++));
 }
 
@@ -195,8 +290,8 @@ void SimNode::follow_rsi() {
   g.closed = world_.jaws_closed();
   g.holding = world_.held_part() >= 0;
   g.opening_mm = 1e3 * world_.jaw_opening();
-  rsi_->report(world_.joint_positions(), g);
-  const RsiSetpoint sp = rsi_->setpoint();
+  rsi_->report(world_.joint_positions(), world_.joint_velocities(), behind_wall_clock_s(), g);
+  const RsiSetpoint sp = rsi_->setpoint(behind_wall_clock_s());  // the setpoint of this step's instant
   // The gripper's output is a level: the jaws act on its changes (as the LCM path on CLOSE and OPEN).
   if (sp.has_grip && sp.grip_close != grip_level_) {
     grip_level_ = sp.grip_close;
@@ -241,24 +336,17 @@ void SimNode::retire_settled_parts() {
   }
 }
 
-void SimNode::publish_images() {
-  std::vector<SceneObject> objs;
+SimNode::Frame SimNode::capture_frame() {
+  Frame f;
+  f.exposure = utime();  // before the render's milliseconds (over RSI the stamp is the wall clock)
+  f.X_RF = world_.X_RF();
   for (int i = 0; i < world_.part_count(); ++i)
-    if (!world_.part_retired(i)) objs.push_back({&part_models_[static_cast<std::size_t>(i)], world_.part_pose(i)});
-  const Transform X_RF = world_.X_RF();
-  const std::int64_t exposure = utime();  // before the render's milliseconds (over RSI the stamp is the wall clock)
-  const auto [a, b] = cams_.render(X_RF, objs, cfg_.world.with_belt ? &cfg_.world.belt : nullptr, rng_);
-  stereo_image_t m;
-  m.utime = exposure;
-  m.seq = image_seq_++;
-  msgs::to_lcm(X_RF, m.X_RF);
-  m.c1 = msgs::to_lcm(a, m.utime, m.seq);
-  m.c2 = msgs::to_lcm(b, m.utime, m.seq);
-  msgs::publish(lcm_, cfg_.auth, cfg_.channels.stereo(), m);
-  sim_truth_t t{};
-  t.utime = m.utime;
-  t.seq = m.seq;
-  msgs::to_lcm(X_RF, t.X_RF);
+    if (!world_.part_retired(i)) {
+      f.models.push_back(part_models_[static_cast<std::size_t>(i)]);
+      f.poses.push_back(world_.part_pose(i));
+    }
+  sim_truth_t& t = f.truth;
+  msgs::to_lcm(f.X_RF, t.X_RF);
   for (int i = 0; i < world_.part_count(); ++i) {
     if (world_.part_retired(i)) continue;
     t.part_ids.push_back(i);
@@ -272,7 +360,30 @@ void SimNode::publish_images() {
     t.contact_depth_m.push_back(c.depth_m);
   }
   t.num_contacts = static_cast<int>(t.contact_with.size());
-  msgs::publish(lcm_, cfg_.auth, cfg_.channels.sim_truth(), t);
+  return f;
+}
+
+void SimNode::publish_frame(Frame& f) {
+  stereo_image_t m;
+  m.utime = f.exposure;
+  m.seq = image_seq_++;
+  msgs::to_lcm(f.X_RF, m.X_RF);
+  m.c1 = msgs::to_lcm(f.c1, m.utime, m.seq);
+  m.c2 = msgs::to_lcm(f.c2, m.utime, m.seq);
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.stereo(), m);
+  f.truth.utime = m.utime;
+  f.truth.seq = m.seq;
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.sim_truth(), f.truth);
+}
+
+void SimNode::publish_images() {
+  Frame f = capture_frame();
+  std::vector<SceneObject> objs;
+  for (std::size_t i = 0; i < f.models.size(); ++i) objs.push_back({&f.models[i], f.poses[i]});
+  auto [a, b] = cams_.render(f.X_RF, objs, cfg_.world.with_belt ? &cfg_.world.belt : nullptr, rng_);
+  f.c1 = std::move(a);
+  f.c2 = std::move(b);
+  publish_frame(f);
 }
 
 bool step_in_lockstep(SimNode& sim, runtime::LockstepGate& gate, const std::function<bool()>& stop) {

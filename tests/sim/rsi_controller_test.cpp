@@ -133,3 +133,39 @@ TEST_CASE("the simulated controller over RSI: the sensor's PTP moves the Bullet 
   run_paced(sim, lcm, 0.5);
   CHECK((sim.world().joint_positions() - stopped_at).cwiseAbs().maxCoeff() < 0.05 * kDeg);
 }
+
+TEST_CASE("the simulated controller over RSI: a simulation that stalls (a frame rendering) still sends the axes of each datagram's instant",
+          "[sim][scenario]") {
+  Sensor sensor;
+  lcm::LCM lcm("memq://");
+  SimNode sim(lcm, rsi_cell(sensor.port));
+  run_paced(sim, lcm, 0.2);
+  REQUIRE(sensor.driver.in_session());
+  ArmCommand ptp;
+  ptp.mode = ArmMode::Ptp;
+  ptp.joint_target = true;
+  ptp.q = sensor.driver.q_start() + (Joints() << 30, 0, 0, 0, 0, 0).finished() * kDeg;
+  ptp.speed_fraction = 0.5;
+  sensor.driver.submit(ptp);
+  run_paced(sim, lcm, 0.4);  // A1 at half its speed
+  const double before = sim.rsi()->counters().max_step_ratio;
+  // The stepping thread stops for 6 cycles, three times, then catches up (as it did while it rendered a
+  // stereo frame): the datagrams meanwhile carry the axes on by their velocities, so no datagram shows
+  // the arm standing still and then jumping several cycles' worth.
+  const auto t0 = std::chrono::steady_clock::now();
+  const double s0 = sim.time();
+  for (int k = 0; k < 75; ++k) {  // 0.3 s, paced against t0: after a stall it steps at once until caught up
+    if (k % 25 == 10) std::this_thread::sleep_for(std::chrono::milliseconds(24));
+    sim.step();
+    while (lcm.handleTimeout(0) > 0) {
+    }
+    std::this_thread::sleep_until(t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                           std::chrono::duration<double>(sim.time() - s0)));
+  }
+  const RsiControllerCounters n = sim.rsi()->counters();
+  INFO("largest axis step between datagrams, in cycles at the speed limit: " << before << " before the stalls, "
+                                                                                << n.max_step_ratio << " with them");
+  CHECK(before < 0.8);  // half speed, and the PTP's start
+  CHECK(n.max_step_ratio < 1.2);  // frozen and then jumping: about 0.5 * 7 = 3.5
+  CHECK(sensor.driver.counters().jumps == 0);
+}

@@ -97,6 +97,7 @@ struct ConveyorDemoReport {
     sim::RsiControllerCounters n;
     std::int64_t frames_dropped = 0;  ///< camera frames the simulator skipped to keep up with the wall clock
     double rtt_p50_us = 0, rtt_p99_us = 0, rtt_max_us = 0;
+    double behind_p50_us = 0, behind_p99_us = 0, behind_max_us = 0;  ///< the simulation's time behind the wall clock
   };
   std::optional<Rsi> rsi;
   std::vector<PartOutcome> outcomes;

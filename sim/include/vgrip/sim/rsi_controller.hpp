@@ -9,6 +9,7 @@
 // the controller's interpolator does) and hands it to the joint motors; the gripper's output drives the jaws.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <mutex>
@@ -56,9 +57,15 @@ class RsiController {
   RsiController& operator=(const RsiController&) = delete;
   /// RSI_ON with the axes at q: the correction is relative to them from now on; the thread starts.
   void start(const Joints& q);
-  /// The simulator, every physics step: the axes as the encoders read them, and the gripper's inputs.
-  void report(const Joints& q, const rsi::GripperInputs& g);
-  RsiSetpoint setpoint() const;
+  /// The simulator, every physics step: the axes and their velocities, the gripper's inputs, and how far
+  /// the simulation's time is behind the wall clock (s). A datagram carries the axes at its own instant,
+  /// as a controller reads its encoders at the cycle: the last step's axes carried on by their velocities
+  /// over the time since that step's instant (at most kMaxCarryS), not the last step's as they were.
+  void report(const Joints& q, const Joints& qd, double behind_s, const rsi::GripperInputs& g);
+  static constexpr double kMaxCarryS = 0.02;
+  /// The setpoint behind_s before now: the simulator asks for its step's own instant, so a simulation
+  /// catching up after a stall replays the cycles it missed instead of jumping to the newest setpoint.
+  RsiSetpoint setpoint(double behind_s = 0) const;
   RsiControllerCounters counters() const;
   /// Round trip, datagram sent to answer received, of the answers in time.
   rsi::LatencyHistogram round_trip() const;
@@ -73,9 +80,20 @@ class RsiController {
   mutable std::mutex m_;
   Joints q_start_ = Joints::Zero();   // axes at RSI_ON
   Joints q_actual_ = Joints::Zero();  // the last report
+  Joints qd_actual_ = Joints::Zero();
+  double actual_t_ = 0;               // steady seconds of the last report's instant
   rsi::GripperInputs gripper_;
   Joints set_from_ = Joints::Zero(), set_to_ = Joints::Zero();  // the cycle's interpolation
   double set_t0_ = 0;                 // steady seconds the last correction was taken
+  /// The interpolator's recent cycles (start, from, to), for setpoints asked for an instant in the past.
+  struct Segment {
+    double t0 = 0;
+    Joints from = Joints::Zero(), to = Joints::Zero();
+  };
+  static constexpr std::size_t kSegments = 64;  // 0.25 s at 4 ms
+  std::array<Segment, kSegments> segments_;
+  std::size_t segments_n_ = 0;  // pushed so far
+  void push_segment();          // the newest cycle's (set_t0_, set_from_, set_to_); m_ held
   RsiSetpoint out_;
   RsiControllerCounters n_;
   rsi::LatencyHistogram rtt_;

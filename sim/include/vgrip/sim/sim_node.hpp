@@ -114,8 +114,11 @@ class SimNode {
   /// Times the interlock stopped the belt, and whether it holds it stopped now.
   int belt_interlock_stops() const { return interlock_stops_; }
   int parts_retired() const { return retired_; }
-  /// Over RSI: camera frames not rendered because the simulation was behind the wall clock.
+  /// Over RSI: camera frames not rendered because the simulation was behind the wall clock or the
+  /// previous frame was still being rendered.
   std::int64_t frames_dropped() const { return frames_dropped_; }
+  /// Over RSI: how far the simulation's time was behind the wall clock at each step, us.
+  const rsi::LatencyHistogram& behind_wall_clock() const { return behind_; }
   bool belt_interlocked() const { return interlocked_; }
   const BoxPartModel& part_model(int id) const { return part_models_.at(static_cast<std::size_t>(id)); }
 
@@ -126,6 +129,9 @@ class SimNode {
   int place_part(int index, const Transform& X_RW, bool fixtured = false);  ///< a part with the tags of part `index`
   void publish_status();
   void publish_images();
+  struct Frame;
+  Frame capture_frame();
+  void publish_frame(Frame& f);
   bool tcp_in_belt_zone() const;  ///< over the belt, within belt_interlock_m of its top
   void interlock_belt(const char* why);  ///< the arm stopped (why): stops the belt if the TCP is in its zone
   lcm::LCM& lcm_;
@@ -150,9 +156,13 @@ class SimNode {
   int interlock_stops_ = 0;
   int retired_ = 0;
   std::unique_ptr<RsiController> rsi_;
+  class FrameRenderer;
+  std::unique_ptr<FrameRenderer> renderer_;  ///< RSI: frames rendered on a thread of their own
   bool grip_level_ = false;          ///< RSI: the gripper output last acted on (true: close)
-  std::chrono::steady_clock::time_point wall_start_;  ///< the first step
+  std::chrono::steady_clock::time_point wall_start_;  ///< the steady clock at simulated time 0 (as of the first step)
+  std::int64_t wall_start_utime_ = 0;  ///< the system clock at simulated time 0 (as of the first step), us
   std::int64_t frames_dropped_ = 0;
+  rsi::LatencyHistogram behind_;
   double behind_wall_clock_s() const;
   void retire_settled_parts();
   void follow_rsi();  ///< RSI: the gripper's output and the interpolated setpoint to the joint motors
