@@ -278,8 +278,8 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
   set_tests_properties("rsi: vgrip arm rsi and a KUKA controller's RSI end as two processes over UDP: IPOC echoed, a signed PTP executed, a restart from hold"
     PROPERTIES LABELS "multiprocess;realtime" TIMEOUT 60 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
   # The whole cell with the simulated arm as the KUKA controller and vgrip arm rsi between it and the planner.
-  add_test(NAME "rsi: the cell through RSI - simulated controller, vgrip arm rsi, tracker, planner as processes - grips three parts at 0.1 m/s, as the bus path does"
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/rsi_cell.sh $<TARGET_FILE:vgrip> 0.1)
-  set_tests_properties("rsi: the cell through RSI - simulated controller, vgrip arm rsi, tracker, planner as processes - grips three parts at 0.1 m/s, as the bus path does"
+  add_test(NAME "rsi: the cell through RSI - simulated controller, vgrip arm rsi, tracker, planner as processes - grips three parts at 0.25 m/s, as the bus path does"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/rsi_cell.sh $<TARGET_FILE:vgrip> 0.25)
+  set_tests_properties("rsi: the cell through RSI - simulated controller, vgrip arm rsi, tracker, planner as processes - grips three parts at 0.25 m/s, as the bus path does"
     PROPERTIES LABELS "multiprocess;realtime" TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 endif()

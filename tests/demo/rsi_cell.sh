@@ -6,11 +6,11 @@
 # datagrams, `vgrip tracker` and `vgrip planner run` on the cell bus. Three parts at SPEED (0.25 m/s by
 # default), after the same cell with the arm on the bus: every part gripped on both, nothing touched, both
 # grasp errors printed, every datagram answered, at most 5 % of the answers late for the controller, the
-# motion never stopped. The suite runs it at 0.1 m/s: at 0.25 m/s the planner does not
-# yet settle on Gb over RSI (the measured axes are a cycle or two behind its targets, 2 to 3 mm at that
-# speed, against its 3 mm window). The arm node runs with --jump-factor 20: the simulated controller's
-# axes advance in bursts after each stereo render (up to 8 cycles' worth at the speed limit measured here),
-# which a real controller's never do. Usage: rsi_cell.sh VGRIP_BINARY [SPEED]
+# motion never stopped, and the simulated controller's axes never advancing more than 2.5 cycles' worth at
+# the speed limit between datagrams (its physics keeps pace with the clock: before frames were rendered
+# on a thread of their own it stood still for each render and then jumped up to 8 cycles' worth, and the
+# arm node had to run with --jump-factor 20). The arm node runs with its defaults. Usage: rsi_cell.sh
+# VGRIP_BINARY [SPEED]
 set -euo pipefail
 vgrip=$1
 speed=${2:-0.25}
@@ -41,7 +41,7 @@ cell() {
 
 cell bus
 "$vgrip" arm rsi --bind 127.0.0.1:49152 --lcm-url "$url" "${key[@]}" --envelope-box "-2.2 -2.2 0.46 2.2 2.2 2.2" \
-  --envelope-speed 2 --jump-factor 20 > "$work/arm.out" 2> "$work/arm.log" & arm=$!
+  --envelope-speed 2 > "$work/arm.out" 2> "$work/arm.log" & arm=$!
 for _ in $(seq 100); do grep -q "waiting for the controller" "$work/arm.log" && break; sleep 0.05; done
 cell rsi --arm-interface rsi --rsi-peer 127.0.0.1:49152
 kill -TERM $arm
@@ -53,10 +53,12 @@ for run in bus rsi; do
   [ "$(json "$work/$run/report.json" 'r["grasped"] == r["parts"] == 3')" = True ] || fail "$run: not every part gripped"
   [ "$(json "$work/$run/report.json" 'r["collisions"]["deepest_mm"] < 0.5')" = True ] || fail "$run: the gripper pushed into something"
 done
-# The issue's goal, p95 within 0.3 mm of the bus path's, is not met yet (over RSI 0.40-0.72 mm against the
-# bus path's 0.19-0.50 mm in runs here): printed, and only a gross regression (1.5 mm) fails.
+# The issue's goal, p95 within 0.3 mm of the bus path's, is met in most runs here but not all (differences
+# of -0.07 to +1.12 mm in six runs at 0.25 m/s): printed, and only 2 mm fails.
 python3 -c "import json; a, b = (json.load(open('$work/' + n + '/report.json'))['grasp_error_mm']['p95'] for n in ('bus', 'rsi')); print('grasp error p95: bus %.2f mm, RSI %.2f mm (%+.2f mm)' % (a, b, b - a))"
-[ "$(json "$work/rsi/report.json" 'r["grasp_error_mm"]["p95"] < 1.5')" = True ] || fail "the grasp error p95 over RSI is 1.5 mm or more"
+[ "$(json "$work/rsi/report.json" 'r["grasp_error_mm"]["p95"] < 2.0')" = True ] || fail "the grasp error p95 over RSI is 2 mm or more"
+json "$work/rsi/report.json" '"simulated controller: axes step at most %.2f cycles at the speed limit, frames dropped %d, behind the clock p50 %.0f us, p99 %.0f us, max %.0f us" % (r["rsi"]["max_axis_step_cycles"], r["rsi"]["camera_frames_dropped"], r["rsi"]["sim_behind_wall_clock_us"]["p50"], r["rsi"]["sim_behind_wall_clock_us"]["p99"], r["rsi"]["sim_behind_wall_clock_us"]["max"])'
+[ "$(json "$work/rsi/report.json" 'r["rsi"]["max_axis_step_cycles"] < 2.5')" = True ] || fail "the simulated controller's axes jumped: its physics fell behind the clock"
 # Late for the controller: 8 to 55 of about 4900 (0.2 to 1.1 %) in runs here with five processes on two
 # cores, SCHED_OTHER; the bound is the node-and-peer test's, 5 %.
 [ "$(json "$work/rsi/report.json" 'r["rsi"]["late"] <= 0.05 * r["rsi"]["datagrams"] and not r["rsi"]["motion_stopped"]')" = True ] \
