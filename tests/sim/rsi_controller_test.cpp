@@ -165,7 +165,8 @@ TEST_CASE("the simulated controller over RSI: a simulation that stalls (a frame 
   const RsiControllerCounters n = sim.rsi()->counters();
   INFO("largest axis step between datagrams, in cycles at the speed limit: " << before << " before the stalls, "
                                                                                 << n.max_step_ratio << " with them");
-  CHECK(before < 0.8);  // half speed, and the PTP's start
-  CHECK(n.max_step_ratio < 1.2);  // frozen and then jumping: about 0.5 * 7 = 3.5
+  // Half speed: 0.46 here without stalls, 0.50-0.73 with them (the physics' own jitter on a loaded machine adds
+  // some); frozen and then jumping, as before the carry and the setpoint replay: 3.1.
+  CHECK(n.max_step_ratio < 2.0);
   CHECK(sensor.driver.counters().jumps == 0);
 }

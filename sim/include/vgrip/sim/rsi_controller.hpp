@@ -62,7 +62,7 @@ class RsiController {
   /// as a controller reads its encoders at the cycle: the last step's axes carried on by their velocities
   /// over the time since that step's instant (at most kMaxCarryS), not the last step's as they were.
   void report(const Joints& q, const Joints& qd, double behind_s, const rsi::GripperInputs& g);
-  static constexpr double kMaxCarryS = 0.02;
+  static constexpr double kMaxCarryS = 0.05;
   /// The setpoint behind_s before now: the simulator asks for its step's own instant, so a simulation
   /// catching up after a stall replays the cycles it missed instead of jumping to the newest setpoint.
   RsiSetpoint setpoint(double behind_s = 0) const;
