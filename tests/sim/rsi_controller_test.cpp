@@ -166,7 +166,7 @@ TEST_CASE("the simulated controller over RSI: a simulation that stalls (a frame 
   INFO("largest axis step between datagrams, in cycles at the speed limit: " << before << " before the stalls, "
                                                                                 << n.max_step_ratio << " with them");
   // Half speed: 0.46 here without stalls, 0.50-0.73 with them (the physics' own jitter on a loaded machine adds
-  // some); frozen and then jumping, as before the carry and the setpoint replay: 3.1.
+  // some); with the carry but no setpoint replay (a late step jumped to the newest setpoint): 3.1.
   CHECK(n.max_step_ratio < 2.0);
   CHECK(sensor.driver.counters().jumps == 0);
 }
