@@ -32,6 +32,14 @@ struct SimNode::Frame {
   std::vector<Transform> poses;
   sim_truth_t truth{};
   GrayImage c1, c2;
+  /// Renders c1 and c2 (not reentrant per camera: one thread renders with `cams` at a time).
+  void render(const StereoCamera& cams, const BeltConfig* belt, std::mt19937& rng) {
+    std::vector<SceneObject> objs;
+    for (std::size_t i = 0; i < models.size(); ++i) objs.push_back({&models[i], poses[i]});
+    auto [a, b] = cams.render(X_RF, objs, belt, rng);
+    c1 = std::move(a);
+    c2 = std::move(b);
+  }
 };
 
 /// Over RSI the arm moves on the wall clock, and a stereo frame takes tens of milliseconds to render on
@@ -76,11 +84,7 @@ class SimNode::FrameRenderer {
       if (quit_) return;
       Frame f = std::move(*job_);
       l.unlock();
-      std::vector<SceneObject> objs;
-      for (std::size_t i = 0; i < f.models.size(); ++i) objs.push_back({&f.models[i], f.poses[i]});
-      auto [a, b] = cams_.render(f.X_RF, objs, belt_ ? &*belt_ : nullptr, rng_);
-      f.c1 = std::move(a);
-      f.c2 = std::move(b);
+      f.render(cams_, belt_ ? &*belt_ : nullptr, rng_);
       l.lock();
       job_.reset();
       done_ = std::move(f);
@@ -378,11 +382,7 @@ void SimNode::publish_frame(Frame& f) {
 
 void SimNode::publish_images() {
   Frame f = capture_frame();
-  std::vector<SceneObject> objs;
-  for (std::size_t i = 0; i < f.models.size(); ++i) objs.push_back({&f.models[i], f.poses[i]});
-  auto [a, b] = cams_.render(f.X_RF, objs, cfg_.world.with_belt ? &cfg_.world.belt : nullptr, rng_);
-  f.c1 = std::move(a);
-  f.c2 = std::move(b);
+  f.render(cams_, cfg_.world.with_belt ? &cfg_.world.belt : nullptr, rng_);
   publish_frame(f);
 }
 

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <thread>
 
 #include "vgrip/rsi/rsi_driver.hpp"
@@ -73,11 +74,13 @@ SimNodeConfig rsi_cell(int port) {
   return c;
 }
 
-/// Steps the simulation against the wall clock for `seconds`.
-void run_paced(SimNode& sim, lcm::LCM& lcm, double seconds) {
+/// Steps the simulation against the wall clock for `seconds` (after a stall it steps at once until caught
+/// up); before_step(k) runs before step k.
+void run_paced(SimNode& sim, lcm::LCM& lcm, double seconds, const std::function<void(int)>& before_step = {}) {
   const auto t0 = std::chrono::steady_clock::now();
   const double s0 = sim.time();
-  while (sim.time() - s0 < seconds) {
+  for (int k = 0; sim.time() - s0 < seconds; ++k) {
+    if (before_step) before_step(k);
     sim.step();
     while (lcm.handleTimeout(0) > 0) {
     }
@@ -152,16 +155,9 @@ TEST_CASE("the simulated controller over RSI: a simulation that stalls (a frame 
   // The stepping thread stops for 6 cycles, three times, then catches up (as it did while it rendered a
   // stereo frame): the datagrams meanwhile carry the axes on by their velocities, so no datagram shows
   // the arm standing still and then jumping several cycles' worth.
-  const auto t0 = std::chrono::steady_clock::now();
-  const double s0 = sim.time();
-  for (int k = 0; k < 75; ++k) {  // 0.3 s, paced against t0: after a stall it steps at once until caught up
+  run_paced(sim, lcm, 0.3, [](int k) {
     if (k % 25 == 10) std::this_thread::sleep_for(std::chrono::milliseconds(24));
-    sim.step();
-    while (lcm.handleTimeout(0) > 0) {
-    }
-    std::this_thread::sleep_until(t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                           std::chrono::duration<double>(sim.time() - s0)));
-  }
+  });
   const RsiControllerCounters n = sim.rsi()->counters();
   INFO("largest axis step between datagrams, in cycles at the speed limit: " << before << " before the stalls, "
                                                                                 << n.max_step_ratio << " with them");
