@@ -15,6 +15,7 @@ ArmController::ArmController(const ArmModel& model, const Transform& X_FG, doubl
 }
 
 void ArmController::reset(const Joints& q) {
+  before_.valid = false;
   current_.q = q;
   current_.qd.setZero();
   hold("");
@@ -30,6 +31,7 @@ void ArmController::hold(const std::string& why) {
 }
 
 bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
+  before_.valid = false;  // a new motion: the last step is not undone into it
   if (status_.mode == ArmMode::Hold && current_.qd.isZero()) current_.q = q_measured;
   status_.refused = false;
   status_.message.clear();
@@ -86,8 +88,19 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
   return false;
 }
 
+void ArmController::undo_step() {
+  if (!before_.valid || (before_.mode == ArmMode::Ptp && !ptp_) || (before_.mode == ArmMode::Lin && lin_.q.empty())) return;
+  current_ = before_.current;
+  t_ = before_.t;
+  lin_index_ = before_.lin_index;
+  status_.mode = before_.mode;
+  status_.moving = !current_.qd.isZero();
+  before_.valid = false;  // one step back, not two: the state before is not kept further
+}
+
 JointSample ArmController::step() {
   const JointLimits& L = model_.limits();
+  before_ = Before{current_, t_, lin_index_, status_.mode, true};
   switch (status_.mode) {
     case ArmMode::Ptp:
       t_ += dt_;

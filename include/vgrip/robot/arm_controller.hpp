@@ -30,6 +30,10 @@ class ArmController {
   bool command(const ArmCommand& cmd, const Joints& q_measured);
   /// Holds at q (the arm's joints when the controller starts, or after the arm was put somewhere).
   void reset(const Joints& q);
+  /// The arm did not take the last step's targets (an RSI controller keeps its correction when an answer
+  /// comes late): back to the state before that step, so the next one gives those targets again. The
+  /// motion pauses for the period, as the arm did; a TRACK target goes on moving with its twist.
+  void undo_step();
   /// The joint targets for the next control period.
   JointSample step();
   const ControllerStatus& status() const { return status_; }
@@ -49,6 +53,13 @@ class ArmController {
   std::size_t lin_index_ = 0;
   ArmCommand track_;
   double track_age_ = 0;  ///< s since the TRACK target was given
+  struct Before {          ///< the state before the last step (undo_step)
+    JointSample current;
+    double t = 0;
+    std::size_t lin_index = 0;
+    ArmMode mode = ArmMode::Hold;
+    bool valid = false;
+  } before_;
 };
 
 }  // namespace vgrip
