@@ -79,11 +79,13 @@ int run_rsi(RsiArgs& a) {
   }
   const rsi::RsiCounters& n = node.driver().counters();
   std::printf("rsi: %lld datagrams, %lld answered, %lld unanswerable, %lld malformed, %lld jumps, %lld out of range, %lld sessions, "
-              "%lld links lost; answer latency p50 %.0f us, p99 %.0f us, max %.0f us\n",
+              "%lld links lost, %lld restarts seen in the datagrams, %lld answers not taken (late by Delay), %lld controller stops, "
+              "%lld doubled, %lld out of order; answer latency p50 %.0f us, p99 %.0f us, max %.0f us\n",
               static_cast<long long>(n.datagrams), static_cast<long long>(n.answered), static_cast<long long>(n.unanswerable),
               static_cast<long long>(n.malformed), static_cast<long long>(n.jumps), static_cast<long long>(n.out_of_range),
-              static_cast<long long>(n.sessions), static_cast<long long>(node.links_lost()), node.latency().quantile(0.5),
-              node.latency().quantile(0.99), node.latency().max_us);
+              static_cast<long long>(n.sessions), static_cast<long long>(node.links_lost()), static_cast<long long>(n.restarts),
+              static_cast<long long>(n.not_taken), static_cast<long long>(n.controller_stops), static_cast<long long>(n.duplicates),
+              static_cast<long long>(n.out_of_order), node.latency().quantile(0.5), node.latency().quantile(0.99), node.latency().max_us);
   return 0;
 }
 
@@ -107,6 +109,12 @@ void add_arm_command(CLI::App& app, int& exit_code) {
   c->add_option("--track-timeout", a->cfg.driver.track_timeout_s, "TRACK: no fresh command for this long stops the arm, s")
       ->check(CLI::Range(0.01, 5.0));
   c->add_option("--silence", a->cfg.silence_s, "no datagram for this long: the link is lost, s")->check(CLI::Range(0.01, 5.0));
+  c->add_option("--controller-max-late", a->cfg.driver.controller_max_late,
+                "late answers in a row (by the controller's Delay) after which the controller stops the motion: "
+                "its ETHERNET object's limit")
+      ->check(CLI::Range(1, 100000));
+  c->add_option("--record", a->cfg.record_path, "record every datagram, answer, command and link loss to this file "
+                                                "(data/rsi/README.md: Recordings)");
   c->add_option("--rt-priority", a->rt_priority, "run SCHED_FIFO at this priority with memory locked, where the machine allows")
       ->check(CLI::Range(0, 99));
   c->add_option("--lcm-url", a->lcm_url, "LCM URL (default: LCM's own, UDP multicast with ttl=0)");

@@ -61,6 +61,12 @@ std::array<double, 6> AxisCorrection::hold() {
   return step(Joints::Constant(std::nan("")));
 }
 
+void AxisCorrection::stand_at(const Joints& correction) {
+  corr_ = correction;
+  step_.setZero();
+  last_goal_ = Joints::Constant(std::nan(""));
+}
+
 std::array<double, 6> AxisCorrection::ak_deg() const {
   std::array<double, 6> ak{};
   for (int i = 0; i < 6; ++i) ak[static_cast<std::size_t>(i)] = corr_[i] / kDeg;

@@ -55,6 +55,15 @@ void RsiDriver::link_lost() {
   mailbox_.reset();
 }
 
+std::size_t RsiDriver::answer(SensorAnswer& a, char* out, std::size_t cap) {
+  put_grip(a);
+  last_.ak = a.ak;
+  const std::size_t n = write_answer(a, out, cap);
+  last_.answered = n > 0;
+  n_.answered += n > 0;
+  return n;
+}
+
 std::size_t RsiDriver::hold_answer(std::uint64_t ipoc, char* out, std::size_t cap, const char* why) {
   problem_ = why;
   ArmCommand stop;
@@ -64,14 +73,49 @@ std::size_t RsiDriver::hold_answer(std::uint64_t ipoc, char* out, std::size_t ca
   SensorAnswer a;
   a.ipoc = ipoc;
   a.ak = correction_->hold();
-  put_grip(a);
-  last_.ak = a.ak;
   last_.held = true;
   last_.mode = ctl_.status().mode;
-  const std::size_t n = write_answer(a, out, cap);
-  last_.answered = n > 0;
-  n_.answered += n > 0;
-  return n;
+  return answer(a, out, cap);
+}
+
+const char* RsiDriver::restart_reason(const RobotDatagram& d, std::uint64_t ipoc_before) const {
+  const std::int64_t gap_ms = static_cast<std::int64_t>(d.ipoc - ipoc_before);  // IPOC counts ms; negative: back
+  const double limit_ms = 1e3 * cfg_.restart_gap_s;
+  if (static_cast<double>(gap_ms) > limit_ms) return "the IPOC moved on by more than the restart gap: RSI was off, a new session from hold";
+  if (static_cast<double>(-gap_ms) > limit_ms) return "the IPOC went back: the controller restarted, a new session from hold";
+  if (d.has_delay && prev_delay_ >= 0 && d.delay < prev_delay_)
+    return "the controller's Delay count went back: RSI was switched on again, a new session from hold";
+  return nullptr;
+}
+
+void RsiDriver::account_previous_answer(const RobotDatagram& d, std::uint64_t ipoc_before) {
+  // The controller counts in Delay every cycle whose answer did not come in time, and keeps the correction
+  // it took last. The datagrams between the last one and this one never reached us (lost on the way): their
+  // cycles are late for certain. Any late cycle beyond them is the last answer's: not taken. Then the
+  // correction and the motion go back to where they were at the answer it took, as the axes did, and the
+  // next answer gives again the step it did not take: the motion pauses for the late cycles instead of
+  // the axes jumping by them when answers come in time again.
+  const std::int64_t cycle_ms = std::max<std::int64_t>(1, std::lround(1e3 * cfg_.cycle_s));
+  const std::int64_t missed = std::max<std::int64_t>(0, static_cast<std::int64_t>(d.ipoc - ipoc_before) / cycle_ms - 1);
+  const std::int64_t late = d.has_delay && prev_delay_ >= 0 ? d.delay - prev_delay_ : 0;
+  last_.not_taken = late > missed && taken_.has_value();
+  if (last_.not_taken) {
+    ++n_.not_taken;
+    late_in_row_ += late;
+    *correction_ = *taken_;
+    ctl_.undo_step();
+  } else {
+    taken_ = *correction_;
+    late_in_row_ = late;
+  }
+  prev_delay_ = d.has_delay ? d.delay : -1;
+  if (late_in_row_ >= cfg_.controller_max_late && !controller_stopped_) {
+    controller_stopped_ = true;
+    ++n_.controller_stops;
+    // The controller's axes stand where its last taken correction put them.
+    correction_->stand_at(taken_ ? taken_->correction() : Joints::Zero());
+    ctl_.reset(correction_->commanded());
+  }
 }
 
 std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::size_t cap) {
@@ -92,7 +136,7 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
   RobotDatagram d;
   const ParseError e = parse_robot(datagram, d);
   last_.error = e;
-  last_.answered = last_.held = false;
+  last_.answered = last_.held = last_.not_taken = last_.repeat = false;
   if (e != ParseError::None) {
     ++n_.malformed;
     const std::optional<std::uint64_t> ipoc = salvage_ipoc(datagram);
@@ -104,9 +148,30 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
     last_.ipoc = *ipoc;
     return hold_answer(*ipoc, out, cap, "datagram refused: hold");
   }
+  const std::uint64_t ipoc_before = last_.ipoc;
+  if (correction_) {
+    if (const char* why = restart_reason(d, ipoc_before)) {
+      ++n_.restarts;
+      problem_ = why;
+      correction_.reset();
+      cmd.reset();
+    } else if (d.ipoc <= ipoc_before) {
+      // The cycle answered already (a doubled datagram) or an older one come late: the same answer again,
+      // nothing executed; a command that came meanwhile waits for the next cycle.
+      ++(d.ipoc == ipoc_before ? n_.duplicates : n_.out_of_order);
+      if (cmd) {
+        std::lock_guard<std::mutex> l(mailbox_mutex_);
+        if (!mailbox_) mailbox_ = std::move(cmd);
+      }
+      SensorAnswer a;
+      a.ipoc = d.ipoc;
+      a.ak = last_.ak;
+      last_.repeat = true;
+      return answer(a, out, cap);
+    }
+  }
   Joints q;
   for (int i = 0; i < 6; ++i) q[i] = d.ai_pos[static_cast<std::size_t>(i)] * kDeg;
-  const std::uint64_t ipoc_before = last_.ipoc;
   last_.ipoc = d.ipoc;
   last_.delay = d.delay;
   last_.has_gripper = d.has_gripper;
@@ -118,19 +183,20 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
       problem_ = "axes outside their range at RSI start: " + model_.limits().violation(q);
       SensorAnswer a;
       a.ipoc = d.ipoc;
-      put_grip(a);
-      const std::size_t n = write_answer(a, out, cap);
-      n_.answered += n > 0;
-      last_.answered = n > 0;
       last_.held = true;
-      return n;
+      return answer(a, out, cap);
     }
     correction_.emplace(q, limits_);
     ctl_.reset(q);
     ++n_.sessions;
+    taken_ = *correction_;
+    prev_delay_ = d.has_delay ? d.delay : -1;
+    late_in_row_ = 0;
+    controller_stopped_ = false;
     last_.q = prev_q_ = q;
     last_.qd.setZero();
   } else {
+    account_previous_answer(d, ipoc_before);
     // Datagrams lost on the way count as cycles the arm may have moved in (IPOC is in ms).
     const double cycle_ms = 1e3 * cfg_.cycle_s;
     const double gap = d.ipoc > ipoc_before ? std::clamp(static_cast<double>(d.ipoc - ipoc_before) / cycle_ms, 1.0, 10.0) : 1.0;
@@ -152,6 +218,9 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
                           : cfg_.cycle_s;
     last_.qd = (q - last_.q) / dt;
     last_.q = q;
+    if (controller_stopped_) {
+      return hold_answer(d.ipoc, out, cap, "the controller stopped the motion after its limit of late answers in a row: hold until RSI is switched on again");
+    }
   }
   last_.X_RF = model_.forward(q);
   if (cmd) {
@@ -173,8 +242,6 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
   SensorAnswer a;
   a.ipoc = d.ipoc;
   a.ak = correction_->step(s.q);
-  put_grip(a);
-  last_.ak = a.ak;
   last_.mode = ctl_.status().mode;
   if (d.has_r_ist) {
     const Transform X_ctrl = cfg_.X_R_base * transform_from_kuka({d.r_ist[0], d.r_ist[1], d.r_ist[2], d.r_ist[3], d.r_ist[4], d.r_ist[5]});
@@ -184,10 +251,7 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
     n_.tool_mismatches += off && !last_.tool_mismatch;
     last_.tool_mismatch = off;
   }
-  const std::size_t n = write_answer(a, out, cap);
-  last_.answered = n > 0;
-  n_.answered += n > 0;
-  return n;
+  return answer(a, out, cap);
 }
 
 }  // namespace vgrip::rsi

@@ -25,6 +25,12 @@ std::int64_t steady_us() {
   return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+RsiDriverConfig driver_config(const RsiNodeConfig& cfg) {
+  RsiDriverConfig d = cfg.driver;
+  d.restart_gap_s = cfg.silence_s;  // the controller's clock says what the node's would: RSI was off
+  return d;
+}
+
 }  // namespace
 
 void LatencyHistogram::add(double us) {
@@ -47,7 +53,8 @@ RsiNode::RsiNode(lcm::LCM& lcm, const RsiNodeConfig& cfg)
     : lcm_(lcm),
       cfg_(cfg),
       model_(cfg.geometry, cfg.limits),
-      driver_(model_, cfg.X_FG, cfg.driver, cfg.envelope) {
+      driver_(model_, cfg.X_FG, driver_config(cfg), cfg.envelope),
+      start_us_(steady_us()) {
   if (!(cfg.silence_s > 0)) throw std::invalid_argument("RSI: the silence window must be positive");
   const sockaddr_in addr = parse_udp_address(cfg.bind, "--bind", 0);
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
@@ -61,6 +68,7 @@ RsiNode::RsiNode(lcm::LCM& lcm, const RsiNodeConfig& cfg)
   socklen_t len = sizeof bound;
   ::getsockname(fd_, reinterpret_cast<sockaddr*>(&bound), &len);
   port_ = ntohs(bound.sin_port);
+  if (!cfg.record_path.empty()) record_ = std::make_unique<RsiRecorder>(cfg.record_path, 1e3 * cfg.driver.cycle_s);
   runtime::InboxConfig ic;
   ic.order = runtime::OrderConfig::strict();
   commands_ = std::make_unique<runtime::Inbox<arm_command_t>>(lcm, cfg.auth, cfg.channels.arm_command(), health_, clock_,
@@ -80,6 +88,11 @@ std::int64_t RsiNode::now_utime() const {
 
 void RsiNode::on_command(const arm_command_t& m) {
   last_command_seq_ = m.seq;
+  if (record_) {
+    std::string bytes(static_cast<std::size_t>(m.getEncodedSize()), '\0');
+    m.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+    record_->command(steady_us() - start_us_, bytes);
+  }
   driver_.submit(msgs::from_lcm(m));
   if (m.gripper == arm_command_t::GRIPPER_CLOSE) driver_.set_gripper(true);
   if (m.gripper == arm_command_t::GRIPPER_OPEN) driver_.set_gripper(false);
@@ -101,13 +114,29 @@ bool RsiNode::spin_once(double timeout_s) {
       const std::size_t len = std::min(static_cast<std::size_t>(got), kMaxDatagram + 1);  // one over: refused as too long
       const std::size_t n = driver_.on_datagram(std::string_view(in_.data(), len), out_.data(), out_.size());
       if (n > 0) ::sendto(fd_, out_.data(), n, 0, reinterpret_cast<const sockaddr*>(&from), from_len);
-      latency_.add(static_cast<double>(steady_us() - t0));
+      const std::int64_t t1 = steady_us();
+      latency_.add(static_cast<double>(t1 - t0));
+      if (record_) {  // after the answer is out: the recording never delays it
+        record_->datagram(t0 - start_us_, std::string_view(in_.data(), len));
+        if (n > 0) record_->answer(t1 - start_us_, std::string_view(out_.data(), n));
+      }
       if (!link_up_) spdlog::info("arm: RSI datagrams from the controller: link up");
       link_up_ = true;
       last_datagram_us_ = t0;
       const RsiCycle& c = driver_.last();
+      const RsiCounters& k = driver_.counters();
       if (c.held || !c.answered) health_.reject(msgs::Reject::Invalid, "RSI", driver_.last_problem());
-      if (driver_.in_session()) {
+      if (c.repeat) health_.reject(k.duplicates > seen_.duplicates ? msgs::Reject::Duplicate : msgs::Reject::OutOfOrder, "RSI", "a datagram answered before");
+      if (c.not_taken) health_.late();
+      if (k.restarts > seen_.restarts) {
+        health_.resynced("RSI", driver_.last_problem());
+        spdlog::warn("arm: RSI: {}", driver_.last_problem());
+      }
+      if (k.controller_stops > seen_.controller_stops)
+        spdlog::error("arm: RSI: {} late answers in a row by the controller's Delay: it has stopped the motion; holding until RSI is on again",
+                      cfg_.driver.controller_max_late);
+      seen_ = k;
+      if (driver_.in_session() && !c.repeat) {
         clock_.advance(utime);
         arm_status_t m{};
         m.utime = utime;
@@ -131,6 +160,7 @@ bool RsiNode::spin_once(double timeout_s) {
     link_up_ = false;
     ++links_lost_;
     driver_.link_lost();
+    if (record_) record_->link_lost(now - start_us_);
     health_.reject(msgs::Reject::Stale, "RSI", "the controller went silent: link lost, the next datagram starts from hold");
     spdlog::warn("arm: no RSI datagram for {} ms: link lost; the next one starts a new session from hold",
                  static_cast<int>(cfg_.silence_s * 1e3));
@@ -138,6 +168,7 @@ bool RsiNode::spin_once(double timeout_s) {
   if (now - last_health_us_ >= 1000000) {
     msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(now_utime(), health_seq_++));
     last_health_us_ = now;
+    if (record_) record_->flush();
   }
   return true;
 }

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <random>
 #include <string>
 
 #include "vgrip/geometry/kuka.hpp"
@@ -24,10 +25,14 @@ struct Controller {
   std::uint64_t ipoc = 1000;
   int cycle_ms = 4;
   Transform X_F_tool = Transform(Eigen::Translation3d(0, 0, 0.2));
+  bool send_delay = false;  // <Delay D/>: the late answers counted so far
+  std::int64_t delay = 0;
   SensorAnswer last;
   std::string datagram() const {
     RobotDatagram d;
     d.ipoc = ipoc;
+    d.has_delay = send_delay;
+    d.delay = delay;
     for (int i = 0; i < 6; ++i) d.ai_pos[static_cast<std::size_t>(i)] = q[i] / kDeg;
     const KukaFrame k = kuka_from_transform(model.forward(q) * X_F_tool);
     d.r_ist = {k.x_mm, k.y_mm, k.z_mm, k.a_deg, k.b_deg, k.c_deg};
@@ -37,8 +42,9 @@ struct Controller {
     REQUIRE(n > 0);
     return std::string(buf, n);
   }
-  /// One cycle: the datagram to the driver, its answer applied to the axes.
-  bool cycle(RsiDriver& drv, const std::string& override_datagram = "") {
+  /// One cycle: the datagram to the driver, its answer applied to the axes (take), or come too late:
+  /// counted in Delay, the axes stay.
+  bool cycle(RsiDriver& drv, const std::string& override_datagram = "", bool take = true) {
     char out[512];
     const std::size_t n = drv.on_datagram(override_datagram.empty() ? datagram() : override_datagram, out, sizeof out);
     ipoc += static_cast<std::uint64_t>(cycle_ms);
@@ -46,11 +52,29 @@ struct Controller {
     SensorAnswer a;
     REQUIRE(parse_answer(std::string_view(out, n), a) == ParseError::None);
     CHECK(a.ipoc == ipoc - static_cast<std::uint64_t>(cycle_ms));  // the IPOC of the datagram answered
-    for (int i = 0; i < 6; ++i) q[i] = q_start[i] + a.ak[static_cast<std::size_t>(i)] * kDeg;
     last = a;
+    if (!take) {
+      ++delay;
+      return true;
+    }
+    for (int i = 0; i < 6; ++i) q[i] = q_start[i] + a.ak[static_cast<std::size_t>(i)] * kDeg;
     return true;
   }
+  /// RSI switched off and on again where the axes are: corrections from 0 there, Delay counted anew.
+  void restart_rsi() {
+    q_start = q;
+    delay = 0;
+  }
 };
+
+/// A PTP to the start axes moved by these (deg).
+ArmCommand ptp_by(const Joints& offset_deg) {
+  ArmCommand c;
+  c.mode = ArmMode::Ptp;
+  c.joint_target = true;
+  c.q = kStart + offset_deg * kDeg;
+  return c;
+}
 
 RsiDriverConfig config() {
   RsiDriverConfig c;
@@ -248,4 +272,227 @@ TEST_CASE("driver: the gripper's output is a level, answered every cycle once se
   CHECK(drv.last().has_gripper);
   CHECK(drv.last().gripper.closed);
   CHECK(drv.last().gripper.opening_mm == 42);
+}
+
+TEST_CASE("driver: answers the controller's Delay says came late were not taken: the next one is a limited step from what it holds", "[rsi]") {
+  const ArmModel model;
+  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
+  RsiDriver drv(model, X_FG, config());
+  Controller ctl(model);
+  ctl.send_delay = true;
+  REQUIRE(ctl.cycle(drv));
+  const ArmCommand ptp = ptp_by((Joints() << 30, 0, -10, 0, 0, 0).finished());
+  drv.submit(ptp);
+  Joints prev_q = ctl.q;
+  for (int k = 0; k < 60; ++k) {  // at speed on A1
+    prev_q = ctl.q;
+    REQUIRE(ctl.cycle(drv));
+  }
+  // A late-answer storm: 30 answers after their cycle. The controller keeps the correction it took last;
+  // every answer from the second on is the one it did not take (the motion pauses as the axes do).
+  const Joints held = ctl.q;
+  REQUIRE(ctl.cycle(drv, "", false));
+  const std::array<double, 6> missed = ctl.last.ak;
+  for (int k = 1; k < 30; ++k) {
+    REQUIRE(ctl.cycle(drv, "", false));
+    CHECK(ctl.last.ak == missed);
+  }
+  CHECK(ctl.q == held);
+  // In time again: the answer is still the step the controller did not take, so the axes go on at the
+  // speed they had; every step they take stays within a cycle's speed and acceleration (AK has 4
+  // decimals: a rounding step either side), never past the goal, and they arrive.
+  const CorrectionLimits lim = CorrectionLimits::of(model.limits(), 0.004);
+  const double round = 2e-4 * kDeg;
+  const Joints step_before = held - prev_q;
+  REQUIRE(ctl.cycle(drv));
+  CHECK(ctl.last.ak == missed);
+  Joints prev_step = ctl.q - held;
+  CHECK((((prev_step - step_before).cwiseAbs() - lim.max_step_change_rad).array() <= round).all());
+  prev_q = ctl.q;
+  int cycles = 0;
+  for (; cycles < 2000 && (ctl.q - ptp.q).cwiseAbs().maxCoeff() > 1e-6; ++cycles) {
+    REQUIRE(ctl.cycle(drv));
+    const Joints step = ctl.q - prev_q;
+    CHECK(((step.cwiseAbs() - lim.max_step_rad).array() <= round).all());
+    CHECK((((step - prev_step).cwiseAbs() - lim.max_step_change_rad).array() <= round).all());
+    // Never past the goal: each axis stays between where it started and the PTP's target.
+    CHECK((((ctl.q - kStart).cwiseAbs() - (ptp.q - kStart).cwiseAbs()).array() <= round).all());
+    prev_step = step;
+    prev_q = ctl.q;
+  }
+  CHECK((ctl.q - ptp.q).cwiseAbs().maxCoeff() < 1e-6);
+  CHECK(drv.counters().not_taken == 30);
+  CHECK(drv.counters().sessions == 1);
+  // Datagrams lost on the way (their cycles late for certain) are not the answer's fault: taken.
+  ctl.ipoc += 8;
+  ctl.delay += 2;
+  REQUIRE(ctl.cycle(drv));
+  CHECK_FALSE(drv.last().not_taken);
+  CHECK(drv.counters().not_taken == 30);
+}
+
+TEST_CASE("driver: a restart the datagrams show (Delay count back, IPOC far on or back) starts from hold, and doubled or older datagrams get the answer again", "[rsi]") {
+  const ArmModel model;
+  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
+  RsiDriver drv(model, X_FG, config());
+  Controller ctl(model);
+  ctl.send_delay = true;
+  REQUIRE(ctl.cycle(drv));
+  const ArmCommand ptp = ptp_by((Joints() << 10, 5, 0, 0, 0, 0).finished());
+  drv.submit(ptp);
+  for (int k = 0; k < 40; ++k) REQUIRE(ctl.cycle(drv));
+  // A doubled datagram: the same answer, nothing executed twice; an older one: answered as before too.
+  const std::string twice = ctl.datagram();
+  const std::array<double, 6> ak_before = ctl.last.ak;
+  REQUIRE(ctl.cycle(drv, twice));
+  const std::array<double, 6> ak_once = ctl.last.ak;
+  CHECK(ak_once != ak_before);  // moving
+  ctl.ipoc -= 4;
+  REQUIRE(ctl.cycle(drv, twice));
+  CHECK(ctl.last.ak == ak_once);
+  CHECK(drv.last().repeat);
+  CHECK(drv.counters().duplicates == 1);
+  Controller older = ctl;
+  older.ipoc -= 12;
+  char out[512];
+  SensorAnswer a;
+  REQUIRE(parse_answer(std::string_view(out, drv.on_datagram(older.datagram(), out, sizeof out)), a) == ParseError::None);
+  CHECK(a.ipoc == older.ipoc);
+  CHECK(a.ak == ak_once);
+  CHECK(drv.counters().out_of_order == 1);
+  REQUIRE(ctl.cycle(drv));
+  CHECK_FALSE(drv.last().repeat);
+  CHECK(drv.last().mode == ArmMode::Ptp);
+  // Two late answers, then RSI off and on again 20 ms later (shorter than any silence the node could see):
+  // the Delay count starts again, so a new session from hold at the axes where they are, the PTP dropped.
+  for (int k = 0; k < 2; ++k) REQUIRE(ctl.cycle(drv, "", false));
+  REQUIRE(ctl.cycle(drv));
+  ctl.restart_rsi();
+  ctl.ipoc += 20;
+  const Joints here = ctl.q;
+  for (int k = 0; k < 50; ++k) REQUIRE(ctl.cycle(drv));
+  CHECK(drv.counters().restarts == 1);
+  CHECK(drv.counters().sessions == 2);
+  CHECK((drv.q_start() - here).norm() < 1e-12);
+  CHECK((ctl.q - here).norm() < 1e-12);
+  for (double x : ctl.last.ak) CHECK(x == 0);
+  // The IPOC 0.2 s on (RSI was off, whatever Delay says) and the IPOC back (a rebooted controller).
+  ctl.ipoc += 200;
+  REQUIRE(ctl.cycle(drv));
+  CHECK(drv.counters().restarts == 2);
+  ctl.ipoc -= 100000;
+  REQUIRE(ctl.cycle(drv));
+  CHECK(drv.counters().restarts == 3);
+  CHECK(drv.counters().sessions == 4);
+  CHECK(drv.counters().answered == drv.counters().datagrams);
+}
+
+TEST_CASE("driver: after the controller's limit of late answers in a row it has stopped: hold, commands wait for a new session", "[rsi]") {
+  const ArmModel model;
+  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
+  RsiDriverConfig cfg = config();
+  cfg.controller_max_late = 20;
+  RsiDriver drv(model, X_FG, cfg);
+  Controller ctl(model);
+  ctl.send_delay = true;
+  REQUIRE(ctl.cycle(drv));
+  const ArmCommand ptp = ptp_by((Joints() << 10, 0, 0, 0, 0, 0).finished());
+  drv.submit(ptp);
+  for (int k = 0; k < 30; ++k) REQUIRE(ctl.cycle(drv));
+  for (int k = 0; k < 19; ++k) REQUIRE(ctl.cycle(drv, "", false));
+  CHECK(drv.counters().controller_stops == 0);
+  REQUIRE(ctl.cycle(drv, "", false));
+  REQUIRE(ctl.cycle(drv));  // the datagram that shows the 20th
+  CHECK(drv.counters().controller_stops == 1);
+  CHECK(drv.last().held);
+  const Joints stood = ctl.q;
+  drv.submit(ptp);
+  for (int k = 0; k < 50; ++k) {
+    REQUIRE(ctl.cycle(drv));
+    CHECK(drv.last().held);
+  }
+  CHECK((ctl.q - stood).cwiseAbs().maxCoeff() < 1e-4 * kDeg);  // answers stay at what the controller holds
+  ctl.restart_rsi();
+  ctl.ipoc += 500;
+  REQUIRE(ctl.cycle(drv));
+  CHECK(drv.counters().sessions == 2);
+  drv.submit(ptp);
+  for (int k = 0; k < 10; ++k) REQUIRE(ctl.cycle(drv));
+  CHECK_FALSE(drv.last().held);
+  CHECK(drv.last().mode == ArmMode::Ptp);
+}
+
+TEST_CASE("driver: a seeded random stream of late answers, lost and doubled datagrams, restarts and commands never steps the axes beyond a cycle's speed", "[rsi]") {
+  const ArmModel model;
+  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
+  RsiDriver drv(model, X_FG, config());
+  Controller ctl(model);
+  ctl.send_delay = true;
+  const CorrectionLimits lim = CorrectionLimits::of(model.limits(), 0.004);
+  const double round = 2e-4 * kDeg;
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(0, 1), offset(-20, 20);
+  std::int64_t late = 0, lost = 0, doubled = 0, restarts = 0, steps_checked = 0;
+  bool last_late = false;
+  for (int k = 0; k < 20000; ++k) {
+    const double r = u(rng);
+    if (r < 0.003) {  // a PTP somewhere around the start
+      ArmCommand ptp;
+      ptp.mode = ArmMode::Ptp;
+      ptp.joint_target = true;
+      ptp.q = kStart;
+      for (int i = 0; i < 3; ++i) ptp.q[i] += offset(rng) * kDeg;
+      drv.submit(ptp);
+    } else if (r < 0.004) {
+      ArmCommand stop;
+      stop.mode = ArmMode::Stop;
+      drv.submit(stop);
+    }
+    const double f = u(rng);
+    const Joints before = ctl.q;
+    if (f < 0.01) {  // lost on the way: the controller counts the cycle late
+      ++ctl.delay;
+      ctl.ipoc += 4;
+      ++lost;
+      continue;
+    }
+    if (f < 0.012) {  // RSI off and on within 20 ms (a late answer just before is the old session's: not judged)
+      ctl.restart_rsi();
+      ctl.ipoc += 20;
+      ++restarts;
+      late -= last_late;
+    }
+    const bool in_time = u(rng) > 0.05 || (f > 0.5 && f < 0.52);  // 5 % late, some in storms below
+    const bool storm = f > 0.999;
+    if (f > 0.99 && f < 0.995) {  // doubled: the driver sees it twice, the controller takes the first answer
+      const std::string d = ctl.datagram();
+      REQUIRE(ctl.cycle(drv, d));
+      ctl.ipoc -= 4;
+      char out[512];
+      REQUIRE(drv.on_datagram(d, out, sizeof out) > 0);
+      ctl.ipoc += 4;
+      ++doubled;
+      last_late = false;
+    } else if (storm) {
+      for (int s = 0; s < 40; ++s, ++late) REQUIRE(ctl.cycle(drv, "", false));
+      REQUIRE(ctl.cycle(drv));
+      last_late = false;
+    } else {
+      REQUIRE(ctl.cycle(drv, "", in_time));
+      late += !in_time;
+      last_late = !in_time;
+    }
+    if (f < 0.012) continue;  // a new start: the axes stay, AK counts from here
+    const Joints step = ctl.q - before;
+    CHECK(((step.cwiseAbs() - lim.max_step_rad).array() <= round).all());
+    CHECK(std::isfinite(step.norm()));
+    ++steps_checked;
+  }
+  REQUIRE(ctl.cycle(drv));  // the last answer's fate is read from the next datagram
+  CHECK(steps_checked > 19000);
+  CHECK(drv.counters().not_taken == late);
+  CHECK(drv.counters().restarts == restarts);
+  CHECK(drv.counters().duplicates == doubled);
+  CHECK(drv.counters().controller_stops == 0);
+  CHECK(lost > 100);
 }

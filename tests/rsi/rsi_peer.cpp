@@ -3,8 +3,9 @@
 // correction if the answer comes before the next cycle (else it counts a late answer in Delay, and after
 // --max-late in a row stops, as RSI does). Also a cell client: with --ptp it sends one signed PTP arm
 // command (joint target = start + the offsets) once it has seen the node's arm status. Scripted faults:
-// --garbage-at S sends one malformed datagram, --restart-at S goes silent for 0.3 s and switches RSI on
-// again where the axes are. Writes a JSON summary.
+// --garbage-at S sends one malformed datagram, --restart-at S goes silent for --restart-gap-ms (0.3 s) and
+// switches RSI on again where the axes are (its IPOC, a clock, moves on by the gap; Delay counts the new
+// session's late answers). Writes a JSON summary.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -37,7 +38,7 @@ using Clock = std::chrono::steady_clock;
 int main(int argc, char** argv) {
   CLI::App app{"rsi_peer: a KUKA RSI controller end for the tests"};
   std::string node = "127.0.0.1:49152", key_file, lcm_url, out = "rsi_peer.json";
-  double cycle_ms = 4, seconds = 3, garbage_at = -1, restart_at = -1;
+  double cycle_ms = 4, seconds = 3, garbage_at = -1, restart_at = -1, restart_gap_ms = 300;
   int max_late = 100;
   std::vector<double> start = {10, -80, 100, 0, 40, 0}, ptp;
   app.add_option("--node", node, "the node's ADDRESS:PORT");
@@ -48,7 +49,8 @@ int main(int argc, char** argv) {
   app.add_option("--key-file", key_file, "the cell key for --ptp");
   app.add_option("--lcm-url", lcm_url, "LCM URL for --ptp");
   app.add_option("--garbage-at", garbage_at, "send one malformed datagram at this second");
-  app.add_option("--restart-at", restart_at, "go silent for 0.3 s at this second, then switch RSI on again");
+  app.add_option("--restart-at", restart_at, "go silent at this second, then switch RSI on again");
+  app.add_option("--restart-gap-ms", restart_gap_ms, "how long RSI is off at --restart-at");
   app.add_option("--max-late", max_late, "late answers in a row that stop the motion");
   app.add_option("--out", out, "JSON summary");
   CLI11_PARSE(app, argc, argv);
@@ -76,7 +78,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 6; ++i) q_start[static_cast<std::size_t>(i)] = q[static_cast<std::size_t>(i)] = start[static_cast<std::size_t>(i)];
   const std::uint64_t first_ipoc = 1000000;
   std::uint64_t ipoc = first_ipoc;
-  std::int64_t stale = 0, sent = 0, answered = 0, late = 0, late_in_row = 0, wrong_ipoc = 0, sessions = 1;
+  std::int64_t stale = 0, sent = 0, answered = 0, late = 0, session_late = 0, late_in_row = 0, wrong_ipoc = 0, sessions = 1;
   std::vector<double> latency_us;
   bool stopped = false, garbage_done = false, restart_done = false;
   const auto t0 = Clock::now();
@@ -87,17 +89,19 @@ int main(int argc, char** argv) {
     if (t >= seconds) break;
     if (restart_at >= 0 && !restart_done && t >= restart_at) {
       restart_done = true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(restart_gap_ms));
       q_start = q;  // RSI_ON again: corrections relative to the axes now
       ak = {};
       ++sessions;
+      session_late = late_in_row = 0;
+      ipoc += static_cast<std::uint64_t>(std::lround(restart_gap_ms));
       next = Clock::now();
     }
     rsi::RobotDatagram d;
     d.ipoc = ipoc;
     d.ai_pos = q;
     d.has_delay = true;
-    d.delay = late;
+    d.delay = session_late;
     char buf[2048];
     std::size_t n = rsi::write_robot(d, buf, sizeof buf);
     if (garbage_at >= 0 && !garbage_done && t >= garbage_at) {
@@ -134,6 +138,7 @@ int main(int argc, char** argv) {
       late_in_row = 0;
     } else {
       ++late;
+      ++session_late;
       if (++late_in_row >= max_late) stopped = true;
     }
     for (int i = 0; i < 6; ++i) q[static_cast<std::size_t>(i)] = q_start[static_cast<std::size_t>(i)] + ak[static_cast<std::size_t>(i)];

@@ -28,6 +28,10 @@ class AxisCorrection {
   std::array<double, 6> step(const Joints& q_goal);
   /// One cycle of bringing the correction to rest where it is (HOLD, STOP, no command): decelerates.
   std::array<double, 6> hold();
+  /// The controller's axes stand at this correction (rad), at rest (it stopped the motion).
+  void stand_at(const Joints& correction);
+  /// The correction answered last (rad).
+  const Joints& correction() const { return corr_; }
   /// The axes the correction commands now: q_start + correction (rad).
   Joints commanded() const { return q_start_ + corr_; }
   const Joints& q_start() const { return q_start_; }

@@ -4,7 +4,10 @@
 // LIN, TRACK with its twist, HOLD, STOP, envelope and joint limits, the TRACK watchdog), and the answer
 // carries the controller's setpoint as a correction within each joint's speed and acceleration.
 // Anything wrong: the correction decelerates to rest and the motion is stopped (hold); a datagram
-// without a readable IPOC cannot be answered and is counted.
+// without a readable IPOC cannot be answered and is counted. The controller's Delay says which answers
+// came too late to be taken: the correction and the motion go back to the last one taken (the axes stood
+// still), so they never jump by the steps answered in vain. A datagram that shows RSI was switched on
+// again (IPOC far on or back, Delay count back) starts a new session from hold.
 #pragma once
 
 #include <array>
@@ -27,6 +30,12 @@ struct RsiDriverConfig {
   /// datagram or another controller's data): hold.
   double jump_factor = 2.0;
   double track_timeout_s = 0.1;  ///< TRACK with no fresh command this long: the motion stops
+  /// IPOCs further apart than this (the controller's clock, ms): RSI was off between them (RSI_OFF and
+  /// RSI_ON again, a controller restart): the datagram starts a new session from hold.
+  double restart_gap_s = 0.1;
+  /// The controller's late answers in a row (from its Delay count) after which it stops the motion
+  /// (the ETHERNET object's limit, 100 by default): the driver holds until a new session.
+  int controller_max_late = 100;
   /// Controller's TOOL on the flange and BASE in the robot frame, as its RIst is given: RIst is compared
   /// with the arm model's TCP through them, and a difference beyond the tolerances is flagged (wrong tool
   /// or base data on the controller, or a model that is not this arm).
@@ -46,6 +55,8 @@ struct RsiCycle {
   std::int64_t delay = 0;        ///< the controller's count of late answers
   bool answered = false;
   bool held = false;             ///< this cycle held (bad datagram, jump, axes out of range)
+  bool not_taken = false;        ///< the controller's Delay says the previous answer came late
+  bool repeat = false;           ///< a doubled or an older datagram, answered as before: nothing new
   bool tool_mismatch = false;    ///< RIst and the model's TCP disagree beyond the tolerances
   bool has_gripper = false;      ///< the datagram carried the gripper's inputs
   GripperInputs gripper;
@@ -55,6 +66,11 @@ struct RsiCycle {
 struct RsiCounters {
   std::int64_t datagrams = 0, answered = 0, unanswerable = 0, malformed = 0, jumps = 0, out_of_range = 0,
                sessions = 0, refused_commands = 0, watchdog_stops = 0, tool_mismatches = 0;
+  std::int64_t not_taken = 0;         ///< answers the controller's Delay says came late (not applied)
+  std::int64_t restarts = 0;          ///< sessions begun because the datagrams said so (IPOC gap or back, Delay reset)
+  std::int64_t duplicates = 0;        ///< a datagram with the IPOC just answered: the same answer again
+  std::int64_t out_of_order = 0;      ///< a datagram older than the last one: answered, not executed
+  std::int64_t controller_stops = 0;  ///< controller_max_late late answers in a row: the controller stopped
 };
 
 class RsiDriver {
@@ -95,8 +111,17 @@ class RsiDriver {
   bool lost_ = false;  // guarded by mailbox_mutex_
   std::optional<bool> grip_close_;  // guarded by mailbox_mutex_
   std::optional<bool> grip_;        // the level answered, the receiving thread's copy
+  /// A new session is due: why (nullptr: none), from the datagram's IPOC and Delay against the last.
+  const char* restart_reason(const RobotDatagram& d, std::uint64_t ipoc_before) const;
+  /// The answer to the previous datagram: taken by the controller or not, from Delay (rebases the correction).
+  void account_previous_answer(const RobotDatagram& d, std::uint64_t ipoc_before);
+  std::size_t answer(SensorAnswer& a, char* out, std::size_t cap);
   std::int64_t cycles_since_track_ = 0;
   Joints prev_q_ = Joints::Zero();  // the previous datagram's AIPos (the last one that parsed)
+  std::optional<AxisCorrection> taken_;  // the correction as it was at the last answer the controller took
+  std::int64_t prev_delay_ = -1;    // the previous datagram's Delay (-1: none given)
+  std::int64_t late_in_row_ = 0;
+  bool controller_stopped_ = false;
   RsiCycle last_;
   RsiCounters n_;
   std::string problem_;

@@ -18,6 +18,7 @@
 #include "vgrip/runtime/inbox_fwd.hpp"
 #include "vgrip/runtime/order.hpp"
 #include "vgrip/rsi/rsi_driver.hpp"
+#include "vgrip/rsi/rsi_record.hpp"
 
 namespace vgrip::rsi {
 
@@ -31,7 +32,8 @@ struct RsiNodeConfig {
   msgs::Channels channels;
   msgs::BusAuth auth;  ///< default insecure
   runtime::CommandGuardConfig command_guard;
-  double silence_s = 0.1;  ///< no datagram this long: link lost
+  double silence_s = 0.1;  ///< no datagram this long: link lost (and IPOCs this far apart: RSI was off between them)
+  std::string record_path;  ///< non-empty: every datagram, answer, command and link loss recorded there (rsi_record.hpp)
 };
 
 /// Answer latency, receive to send, in 10 us bins up to 10 ms (fixed: nothing allocated per datagram).
@@ -76,6 +78,9 @@ class RsiNode {
   std::array<char, kMaxDatagram + 1> in_{};
   std::array<char, 512> out_{};
   LatencyHistogram latency_;
+  RsiCounters seen_;  // the driver's counters at the last datagram: what changed is logged once
+  std::unique_ptr<RsiRecorder> record_;
+  std::int64_t start_us_ = 0;  // steady clock at construction: the recording's time 0
   bool link_up_ = false;
   std::int64_t links_lost_ = 0, last_datagram_us_ = 0, status_seq_ = 0, health_seq_ = 0, last_health_us_ = 0;
   std::int64_t last_command_seq_ = -1;
