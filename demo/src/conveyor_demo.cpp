@@ -211,6 +211,7 @@ std::string ConveyorDemoReport::to_json() const {
   nlohmann::json o = nlohmann::json::array();
   for (const PartOutcome& p : outcomes)
     o.push_back({{"part", p.part}, {"grasped", p.grasped}, {"grasp_error_mm", p.grasp_error_mm},
+                 {"grasp_offset_mm", {p.grasp_offset_mm.x(), p.grasp_offset_mm.y(), p.grasp_offset_mm.z()}},
                  {"grasp_error_deg", p.grasp_error_deg}, {"t_grasp_s", p.t_grasp_s}, {"blind_s", p.blind_s}});
   j["outcomes"] = o;
   j["files"] = files;

@@ -72,7 +72,12 @@ PartOutcome score_close(const GripperClose& c, const nodes::TaughtCell& taught, 
   for (int k = 0; k < taught.symmetry; ++k) {
     const double a = 2 * M_PI * k / taught.symmetry;
     const Transform X = c.X_RW * make_transform(rotation_exp(Vec3(0, 0, a)), Vec3::Zero()) * X_WGa_true;
-    if (rotation_error_deg(c.X_RG, X) < best_deg) best_deg = rotation_error_deg(c.X_RG, X), o.grasp_error_mm = position_error_mm(c.X_RG, X), turn = a;
+    if (rotation_error_deg(c.X_RG, X) < best_deg) {
+      best_deg = rotation_error_deg(c.X_RG, X);
+      o.grasp_error_mm = position_error_mm(c.X_RG, X);
+      o.grasp_offset_mm = 1e3 * (X.linear().transpose() * (c.X_RG.translation() - X.translation()));
+      turn = a;
+    }
   }
   o.grasp_error_deg = best_deg;
   o.t_grasp_s = c.t_s;

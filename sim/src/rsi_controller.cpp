@@ -77,8 +77,8 @@ void RsiController::push_segment() {
   segments_[segments_n_++ % kSegments] = Segment{set_t0_, set_from_, set_to_};
 }
 
-RsiSetpoint RsiController::setpoint(double behind_s) const {
-  const double at = steady_s() - std::max(0.0, behind_s);
+RsiSetpoint RsiController::setpoint(double behind_s, double ahead_s) const {
+  const double at = steady_s() - std::max(0.0, behind_s) + std::max(0.0, ahead_s);
   std::lock_guard<std::mutex> l(m_);
   RsiSetpoint s = out_;
   // The fine interpolator: from the previous correction to the new one over one cycle; for an instant in

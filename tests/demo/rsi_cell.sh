@@ -56,6 +56,9 @@ done
 # The issue's goal, p95 within 0.3 mm of the bus path's, is met in most runs here but not all (differences
 # of -0.07 to +1.12 mm in nine runs at 0.25 m/s, within 0.3 mm in six): printed, and only 2 mm fails.
 python3 -c "import json; a, b = (json.load(open('$work/' + n + '/report.json'))['grasp_error_mm']['p95'] for n in ('bus', 'rsi')); print('grasp error p95: bus %.2f mm, RSI %.2f mm (%+.2f mm)' % (a, b, b - a))"
+for run in bus rsi; do  # where the TCP closed, from the part's true grip pose in its frame: a lag along the belt shows here
+  json "$work/$run/report.json" '"%s: TCP at closing from the grip pose (mm, grip frame): %s" % (sys.argv[1].split("/")[-2], "; ".join("part %d %+.2f %+.2f %+.2f" % ((o["part"] + 1,) + tuple(o["grasp_offset_mm"])) for o in r["outcomes"]))'
+done
 [ "$(json "$work/rsi/report.json" 'r["grasp_error_mm"]["p95"] < 2.0')" = True ] || fail "the grasp error p95 over RSI is 2 mm or more"
 json "$work/rsi/report.json" '"simulated controller: axes step at most %.2f cycles at the speed limit, frames dropped %d, behind the clock p50 %.0f us, p99 %.0f us, max %.0f us" % (r["rsi"]["max_axis_step_cycles"], r["rsi"]["camera_frames_dropped"], r["rsi"]["sim_behind_wall_clock_us"]["p50"], r["rsi"]["sim_behind_wall_clock_us"]["p99"], r["rsi"]["sim_behind_wall_clock_us"]["max"])'
 [ "$(json "$work/rsi/report.json" 'r["rsi"]["max_axis_step_cycles"] < 2.5')" = True ] || fail "the simulated controller's axes jumped: its physics fell behind the clock"

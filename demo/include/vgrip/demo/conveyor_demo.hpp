@@ -69,6 +69,7 @@ struct PartOutcome {
   int part = 0;
   bool grasped = false;             ///< lifted off the belt in the jaws
   double grasp_error_mm = -1, grasp_error_deg = -1;  ///< gripper at closing vs the part's true grip pose
+  Vec3 grasp_offset_mm = Vec3::Zero();  ///< the TCP at closing from that grip pose, in the grip pose's frame
   double t_grasp_s = -1;
   double blind_s = 0;               ///< age of the newest features at closing (-1: not known, the arm on RSI)
 };
