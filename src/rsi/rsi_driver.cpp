@@ -219,7 +219,8 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
     last_.qd = (q - last_.q) / dt;
     last_.q = q;
     if (controller_stopped_) {
-      return hold_answer(d.ipoc, out, cap, "the controller stopped the motion after its limit of late answers in a row: hold until RSI is switched on again");
+      return hold_answer(d.ipoc, out, cap,
+                         "the controller stopped the motion after its limit of late answers in a row: hold until RSI is on again");
     }
   }
   last_.X_RF = model_.forward(q);

@@ -126,11 +126,14 @@ bool RsiNode::spin_once(double timeout_s) {
       const RsiCycle& c = driver_.last();
       const RsiCounters& k = driver_.counters();
       if (c.held || !c.answered) health_.reject(msgs::Reject::Invalid, "RSI", driver_.last_problem());
-      if (c.repeat) health_.reject(k.duplicates > seen_.duplicates ? msgs::Reject::Duplicate : msgs::Reject::OutOfOrder, "RSI", "a datagram answered before");
+      if (c.repeat)
+        health_.reject(k.duplicates > seen_.duplicates ? msgs::Reject::Duplicate : msgs::Reject::OutOfOrder, "RSI",
+                       "a datagram answered before");
       if (c.not_taken) health_.late();
       if (k.restarts > seen_.restarts) health_.resynced("RSI", driver_.last_problem());  // logged there
       if (k.controller_stops > seen_.controller_stops)
-        spdlog::error("arm: RSI: {} late answers in a row by the controller's Delay: it has stopped the motion; holding until RSI is on again",
+        spdlog::error("arm: RSI: {} late answers in a row by the controller's Delay: it has stopped the motion; "
+                      "holding until RSI is on again",
                       cfg_.driver.controller_max_late);
       seen_ = k;
       if (driver_.in_session() && !c.repeat) {
