@@ -5,8 +5,10 @@
 #include <functional>
 
 #include "vgrip/robot/arm_controller.hpp"
+#include "support/arm_commands.hpp"
 
 using namespace vgrip;
+using vgrip::testing::ptp_to;
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
@@ -33,14 +35,6 @@ std::pair<Joints, int> run(ArmController& ctl, const ArmModel& m, int from, int 
     if (ended < 0 && ctl.status().mode == ArmMode::Hold) ended = k;
   }
   return {q, ended};
-}
-
-ArmCommand ptp_to(const Joints& q) {
-  ArmCommand c;
-  c.mode = ArmMode::Ptp;
-  c.joint_target = true;
-  c.q = q;
-  return c;
 }
 }  // namespace
 

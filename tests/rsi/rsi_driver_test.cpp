@@ -8,9 +8,11 @@
 
 #include "vgrip/geometry/kuka.hpp"
 #include "vgrip/rsi/rsi_driver.hpp"
+#include "support/arm_commands.hpp"
 
 using namespace vgrip;
 using namespace vgrip::rsi;
+using vgrip::testing::ptp_to;
 
 namespace {
 
@@ -68,19 +70,26 @@ struct Controller {
 };
 
 /// A PTP to the start axes moved by these (deg).
-ArmCommand ptp_by(const Joints& offset_deg) {
-  ArmCommand c;
-  c.mode = ArmMode::Ptp;
-  c.joint_target = true;
-  c.q = kStart + offset_deg * kDeg;
-  return c;
-}
+ArmCommand ptp_by(const Joints& offset_deg) { return ptp_to(kStart + offset_deg * kDeg); }
 
 RsiDriverConfig config() {
   RsiDriverConfig c;
   c.X_F_tool = Transform(Eigen::Translation3d(0, 0, 0.2));
   return c;
 }
+
+/// A driver in session with a controller that sends its Delay count: where the tests of late answers and
+/// restarts start.
+struct DelaySession {
+  const ArmModel model;
+  const Transform X_FG = Transform(Eigen::Translation3d(0, 0, 0.2));
+  RsiDriver drv;
+  Controller ctl;
+  explicit DelaySession(const RsiDriverConfig& cfg = config()) : drv(model, X_FG, cfg), ctl(model) {
+    ctl.send_delay = true;
+    REQUIRE(ctl.cycle(drv));
+  }
+};
 
 }  // namespace
 
@@ -95,11 +104,7 @@ TEST_CASE("driver: a session starts from the first datagram's axes, and a PTP mo
   for (double ak : ctl.last.ak) CHECK(ak == 0);
   CHECK_FALSE(drv.last().tool_mismatch);  // RIst agrees with the model through the tool
   // PTP to joints 20 deg away on A1 and -10 on A3.
-  ArmCommand ptp;
-  ptp.mode = ArmMode::Ptp;
-  ptp.joint_target = true;
-  ptp.q = kStart + (Joints() << 20, 0, -10, 0, 0, 0).finished() * kDeg;
-  ptp.speed_fraction = 0.5;
+  const ArmCommand ptp = ptp_by((Joints() << 20, 0, -10, 0, 0, 0).finished());
   drv.submit(ptp);
   const CorrectionLimits lim = CorrectionLimits::of(model.limits(), 0.004);
   Joints prev_q = ctl.q, prev_step = Joints::Zero();
@@ -160,10 +165,7 @@ TEST_CASE("driver: malformed datagrams, jumps and axes out of range hold, and a 
   CHECK_FALSE(drv.in_session());
   REQUIRE(ctl.cycle(drv));
   // Moving (a PTP), then a truncated datagram: answered with its IPOC, held (the correction decelerates).
-  ArmCommand ptp;
-  ptp.mode = ArmMode::Ptp;
-  ptp.joint_target = true;
-  ptp.q = kStart + Joints::Constant(5 * kDeg);
+  const ArmCommand ptp = ptp_to(kStart + Joints::Constant(5 * kDeg));
   drv.submit(ptp);
   for (int k = 0; k < 50; ++k) REQUIRE(ctl.cycle(drv));
   CHECK(drv.last().mode == ArmMode::Ptp);
@@ -275,12 +277,10 @@ TEST_CASE("driver: the gripper's output is a level, answered every cycle once se
 }
 
 TEST_CASE("driver: answers the controller's Delay says came late were not taken: the next one is a limited step from what it holds", "[rsi]") {
-  const ArmModel model;
-  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
-  RsiDriver drv(model, X_FG, config());
-  Controller ctl(model);
-  ctl.send_delay = true;
-  REQUIRE(ctl.cycle(drv));
+  DelaySession session;
+  const ArmModel& model = session.model;
+  RsiDriver& drv = session.drv;
+  Controller& ctl = session.ctl;
   const ArmCommand ptp = ptp_by((Joints() << 30, 0, -10, 0, 0, 0).finished());
   drv.submit(ptp);
   Joints prev_q = ctl.q;
@@ -332,12 +332,9 @@ TEST_CASE("driver: answers the controller's Delay says came late were not taken:
 }
 
 TEST_CASE("driver: a restart the datagrams show (Delay count back, IPOC far on or back) starts from hold, and doubled or older datagrams get the answer again", "[rsi]") {
-  const ArmModel model;
-  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
-  RsiDriver drv(model, X_FG, config());
-  Controller ctl(model);
-  ctl.send_delay = true;
-  REQUIRE(ctl.cycle(drv));
+  DelaySession session;
+  RsiDriver& drv = session.drv;
+  Controller& ctl = session.ctl;
   const ArmCommand ptp = ptp_by((Joints() << 10, 5, 0, 0, 0, 0).finished());
   drv.submit(ptp);
   for (int k = 0; k < 40; ++k) REQUIRE(ctl.cycle(drv));
@@ -388,14 +385,11 @@ TEST_CASE("driver: a restart the datagrams show (Delay count back, IPOC far on o
 }
 
 TEST_CASE("driver: after the controller's limit of late answers in a row it has stopped: hold, commands wait for a new session", "[rsi]") {
-  const ArmModel model;
-  const Transform X_FG(Eigen::Translation3d(0, 0, 0.2));
   RsiDriverConfig cfg = config();
   cfg.controller_max_late = 20;
-  RsiDriver drv(model, X_FG, cfg);
-  Controller ctl(model);
-  ctl.send_delay = true;
-  REQUIRE(ctl.cycle(drv));
+  DelaySession session(cfg);
+  RsiDriver& drv = session.drv;
+  Controller& ctl = session.ctl;
   const ArmCommand ptp = ptp_by((Joints() << 10, 0, 0, 0, 0, 0).finished());
   drv.submit(ptp);
   for (int k = 0; k < 30; ++k) REQUIRE(ctl.cycle(drv));
@@ -437,10 +431,7 @@ TEST_CASE("driver: a seeded random stream of late answers, lost and doubled data
   for (int k = 0; k < 20000; ++k) {
     const double r = u(rng);
     if (r < 0.003) {  // a PTP somewhere around the start
-      ArmCommand ptp;
-      ptp.mode = ArmMode::Ptp;
-      ptp.joint_target = true;
-      ptp.q = kStart;
+      ArmCommand ptp = ptp_to(kStart);
       for (int i = 0; i < 3; ++i) ptp.q[i] += offset(rng) * kDeg;
       drv.submit(ptp);
     } else if (r < 0.004) {

@@ -4,11 +4,6 @@
 // datagram holds, a silent controller loses the link and stops the status.
 #include <catch2/catch.hpp>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <lcm/lcm-cpp.hpp>
@@ -18,6 +13,7 @@
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/runtime/inbox.hpp"
 #include "vgrip/rsi/rsi_node.hpp"
+#include "udp_peer.hpp"
 
 using namespace vgrip;
 using namespace vgrip::rsi;
@@ -27,25 +23,12 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 const Joints kStart = (Joints() << 10, -80, 100, 0, 40, 0).finished() * kDeg;
 
-/// The controller's end: a UDP socket on 127.0.0.1 that sends datagrams to the node and reads its answers.
-struct Peer {
-  int fd = -1;
-  sockaddr_in node{};
+/// The controller's end: the tests' UDP peer, with the axes it reports (the start + the last correction).
+struct Peer : testing::UdpPeer {
   Joints q_start = kStart, q = kStart;
   std::uint64_t ipoc = 5000;
   SensorAnswer last;
-  explicit Peer(int port) {
-    fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-    REQUIRE(fd >= 0);
-    node.sin_family = AF_INET;
-    node.sin_port = htons(static_cast<std::uint16_t>(port));
-    inet_pton(AF_INET, "127.0.0.1", &node.sin_addr);
-  }
-  ~Peer() { ::close(fd); }
-  void send(const std::string& s) const {
-    REQUIRE(::sendto(fd, s.data(), s.size(), 0, reinterpret_cast<const sockaddr*>(&node), sizeof node) ==
-            static_cast<ssize_t>(s.size()));
-  }
+  using UdpPeer::UdpPeer;
   std::string datagram() const {
     RobotDatagram d;
     d.ipoc = ipoc;
@@ -54,17 +37,7 @@ struct Peer {
     return std::string(buf, write_robot(d, buf, sizeof buf));
   }
   /// The answer to the last datagram, if one comes within 50 ms.
-  bool receive() {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, 50) <= 0) return false;
-    char buf[1024];
-    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-    if (n <= 0) return false;
-    SensorAnswer a;
-    REQUIRE(parse_answer(std::string_view(buf, static_cast<std::size_t>(n)), a) == ParseError::None);
-    last = a;
-    return true;
-  }
+  bool receive() { return UdpPeer::receive(last, 50); }
 };
 
 }  // namespace

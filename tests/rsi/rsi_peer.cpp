@@ -6,7 +6,6 @@
 // --garbage-at S sends one malformed datagram, --restart-at S goes silent for --restart-gap-ms (0.3 s) and
 // switches RSI on again where the axes are (its IPOC, a clock, moves on by the gap; Delay counts the new
 // session's late answers). Writes a JSON summary.
-#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <ctime>
@@ -31,6 +30,7 @@
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/msgs/wire.hpp"
 #include "vgrip/rsi/rsi_xml.hpp"
+#include "vgrip/rsi/udp_address.hpp"
 
 using namespace vgrip;
 using Clock = std::chrono::steady_clock;
@@ -55,11 +55,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "JSON summary");
   CLI11_PARSE(app, argc, argv);
 
-  const std::size_t colon = node.rfind(':');
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<std::uint16_t>(std::stoi(node.substr(colon + 1))));
-  inet_pton(AF_INET, node.substr(0, colon).c_str(), &addr.sin_addr);
+  const sockaddr_in addr = rsi::parse_udp_address(node, "--node", 1);
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
 
   std::unique_ptr<lcm::LCM> lcm;

@@ -7,11 +7,6 @@
 // controller's own record is the oracle: its next AIPos shows which answer it took.
 #include <catch2/catch.hpp>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -22,6 +17,7 @@
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/rsi/rsi_node.hpp"
 #include "vgrip/rsi/rsi_record.hpp"
+#include "udp_peer.hpp"
 
 using namespace vgrip;
 using namespace vgrip::rsi;
@@ -34,28 +30,6 @@ constexpr double kRound = 1e-4;  // deg: AK and AIPos have 4 decimals on the wir
 struct Cycle {
   RobotDatagram d;
   SensorAnswer recorded, replayed;
-};
-
-/// The controller's end of the replay: a UDP socket on 127.0.0.1.
-struct Socket {
-  int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in node{};
-  explicit Socket(int port) {
-    node.sin_family = AF_INET;
-    node.sin_port = htons(static_cast<std::uint16_t>(port));
-    inet_pton(AF_INET, "127.0.0.1", &node.sin_addr);
-  }
-  ~Socket() { ::close(fd); }
-  void send(const std::string& s) const {
-    REQUIRE(::sendto(fd, s.data(), s.size(), 0, reinterpret_cast<const sockaddr*>(&node), sizeof node) == static_cast<ssize_t>(s.size()));
-  }
-  bool receive(SensorAnswer& a) const {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, 200) <= 0) return false;
-    char buf[1024];
-    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-    return n > 0 && parse_answer(std::string_view(buf, static_cast<std::size_t>(n)), a) == ParseError::None;
-  }
 };
 
 std::int64_t wall_us() {
@@ -78,7 +52,7 @@ TEST_CASE("node: a recorded session with a late-answer storm and a quick RSI res
   // scheduler pause of the test machine from looking like a silent controller.
   cfg.silence_s = 0.5;
   RsiNode node(lcm, cfg);
-  Socket ctl(node.port());
+  const testing::UdpPeer ctl(node.port());  // the controller's end of the replay
   std::vector<Cycle> cycles;
   Joints ptp_goal = Joints::Constant(std::nan(""));
   std::int64_t seq = wall_us(), links_lost_recorded = 0;
@@ -97,7 +71,7 @@ TEST_CASE("node: a recorded session with a late-answer storm and a quick RSI res
       REQUIRE(parse_robot(e.bytes, c.d) == ParseError::None);
       ctl.send(e.bytes);
       REQUIRE(node.spin_once(0.2));
-      REQUIRE(ctl.receive(c.replayed));
+      REQUIRE(ctl.receive(c.replayed, 200));
       while (lcm.handleTimeout(0) > 0) {  // the node's arm status (memq delivers on handle)
       }
       cycles.push_back(c);

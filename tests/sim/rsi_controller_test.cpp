@@ -17,6 +17,7 @@
 
 #include "vgrip/rsi/rsi_driver.hpp"
 #include "vgrip/sim/sim_node.hpp"
+#include "support/arm_commands.hpp"
 
 using namespace vgrip;
 using namespace vgrip::sim;
@@ -100,11 +101,7 @@ TEST_CASE("the simulated controller over RSI: the sensor's PTP moves the Bullet 
   REQUIRE(sensor.driver.in_session());
   CHECK((sensor.driver.q_start() - sim.world().joint_positions()).cwiseAbs().maxCoeff() < 1e-3);
   // A PTP of +5 deg on A1 and -3 deg on A3, and the jaws closed, through the sensor.
-  ArmCommand ptp;
-  ptp.mode = ArmMode::Ptp;
-  ptp.joint_target = true;
-  ptp.q = sensor.driver.q_start() + (Joints() << 5, 0, -3, 0, 0, 0).finished() * kDeg;
-  ptp.speed_fraction = 0.5;
+  ArmCommand ptp = vgrip::testing::ptp_to(sensor.driver.q_start() + (Joints() << 5, 0, -3, 0, 0, 0).finished() * kDeg);
   sensor.driver.submit(ptp);
   sensor.driver.set_gripper(true);
   run_paced(sim, lcm, 1.5);
@@ -144,11 +141,7 @@ TEST_CASE("the simulated controller over RSI: a simulation that stalls (a frame 
   SimNode sim(lcm, rsi_cell(sensor.port));
   run_paced(sim, lcm, 0.2);
   REQUIRE(sensor.driver.in_session());
-  ArmCommand ptp;
-  ptp.mode = ArmMode::Ptp;
-  ptp.joint_target = true;
-  ptp.q = sensor.driver.q_start() + (Joints() << 30, 0, 0, 0, 0, 0).finished() * kDeg;
-  ptp.speed_fraction = 0.5;
+  const ArmCommand ptp = vgrip::testing::ptp_to(sensor.driver.q_start() + (Joints() << 30, 0, 0, 0, 0, 0).finished() * kDeg);
   sensor.driver.submit(ptp);
   run_paced(sim, lcm, 0.4);  // A1 at half its speed
   const double before = sim.rsi()->counters().max_step_ratio;
