@@ -77,6 +77,19 @@ void RsiController::push_segment() {
   segments_[segments_n_++ % kSegments] = Segment{set_t0_, set_from_, set_to_};
 }
 
+Joints RsiController::interpolated(double t) const {
+  const double u = std::clamp((t - set_t0_) / cfg_.cycle_s, 0.0, 1.0);
+  return set_from_ + u * (set_to_ - set_from_);
+}
+
+void RsiController::start_segment(const Joints& to) {
+  const double now = steady_s();
+  set_from_ = interpolated(now);  // where the interpolator is now is where the next cycle starts from
+  set_to_ = to;
+  set_t0_ = now;
+  push_segment();
+}
+
 RsiSetpoint RsiController::setpoint(double behind_s, double ahead_s) const {
   const double at = steady_s() - std::max(0.0, behind_s) + std::max(0.0, ahead_s);
   std::lock_guard<std::mutex> l(m_);
@@ -183,13 +196,8 @@ void RsiController::run() {
         if (!n_.stopped) {
           Joints target;
           for (int i = 0; i < 6; ++i) target[i] = q_start_[i] + a.ak[static_cast<std::size_t>(i)] * kDeg;
-          // Where the interpolator is now is where the next cycle starts from.
-          const double u = std::clamp((steady_s() - set_t0_) / cfg_.cycle_s, 0.0, 1.0);
-          set_from_ = set_from_ + u * (set_to_ - set_from_);
           const JointLimits& L = model_.limits();
-          set_to_ = target.cwiseMax(L.lower).cwiseMin(L.upper);  // a controller never commands past its software limits
-          set_t0_ = steady_s();
-          push_segment();
+          start_segment(target.cwiseMax(L.lower).cwiseMin(L.upper));  // a controller never commands past its software limits
           if (a.has_grip) out_.has_grip = true, out_.grip_close = a.grip_close;
         }
       } else {
@@ -199,12 +207,7 @@ void RsiController::run() {
           spdlog::error("sim: RSI: {} late answers in a row: the motion is stopped", late_in_row);
         }
       }
-      if (n_.stopped && set_from_ != set_to_) {  // the axes stay where the interpolator got to
-        const double u = std::clamp((steady_s() - set_t0_) / cfg_.cycle_s, 0.0, 1.0);
-        set_from_ = set_to_ = set_from_ + u * (set_to_ - set_from_);
-        set_t0_ = steady_s();
-        push_segment();
-      }
+      if (n_.stopped && set_from_ != set_to_) start_segment(interpolated(steady_s()));  // the axes stay where it got to
     }
     ipoc += ipoc_step;
     std::this_thread::sleep_until(next);

@@ -345,18 +345,15 @@ SimNode::Frame SimNode::capture_frame() {
   Frame f;
   f.exposure = utime();  // before the render's milliseconds (over RSI the stamp is the wall clock)
   f.X_RF = world_.X_RF();
-  for (int i = 0; i < world_.part_count(); ++i)
-    if (!world_.part_retired(i)) {
-      f.models.push_back(part_models_[static_cast<std::size_t>(i)]);
-      f.poses.push_back(world_.part_pose(i));
-    }
   sim_truth_t& t = f.truth;
   msgs::to_lcm(f.X_RF, t.X_RF);
   for (int i = 0; i < world_.part_count(); ++i) {
     if (world_.part_retired(i)) continue;
+    f.models.push_back(part_models_[static_cast<std::size_t>(i)]);
+    f.poses.push_back(world_.part_pose(i));
     t.part_ids.push_back(i);
     std::vector<double> X(16);
-    msgs::to_lcm(world_.part_pose(i), X.data());
+    msgs::to_lcm(f.poses.back(), X.data());
     t.X_RW.push_back(X);
   }
   t.num_parts = static_cast<int>(t.part_ids.size());

@@ -98,7 +98,7 @@ void RsiDriver::account_previous_answer(const RobotDatagram& d, std::uint64_t ip
   const std::int64_t cycle_ms = std::max<std::int64_t>(1, std::lround(1e3 * cfg_.cycle_s));
   const std::int64_t missed = std::max<std::int64_t>(0, static_cast<std::int64_t>(d.ipoc - ipoc_before) / cycle_ms - 1);
   const std::int64_t late = d.has_delay && prev_delay_ >= 0 ? d.delay - prev_delay_ : 0;
-  last_.not_taken = late > missed && taken_.has_value();
+  last_.not_taken = late > missed;
   if (last_.not_taken) {
     ++n_.not_taken;
     late_in_row_ += late;
@@ -113,7 +113,7 @@ void RsiDriver::account_previous_answer(const RobotDatagram& d, std::uint64_t ip
     controller_stopped_ = true;
     ++n_.controller_stops;
     // The controller's axes stand where its last taken correction put them.
-    correction_->stand_at(taken_ ? taken_->correction() : Joints::Zero());
+    correction_->stand_at(taken_->correction());
     ctl_.reset(correction_->commanded());
   }
 }

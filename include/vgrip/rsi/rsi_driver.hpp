@@ -118,7 +118,7 @@ class RsiDriver {
   std::size_t answer(SensorAnswer& a, char* out, std::size_t cap);
   std::int64_t cycles_since_track_ = 0;
   Joints prev_q_ = Joints::Zero();  // the previous datagram's AIPos (the last one that parsed)
-  std::optional<AxisCorrection> taken_;  // the correction as it was at the last answer the controller took
+  std::optional<AxisCorrection> taken_;  // the correction at the last answer the controller took (set with correction_)
   std::int64_t prev_delay_ = -1;    // the previous datagram's Delay (-1: none given)
   std::int64_t late_in_row_ = 0;
   bool controller_stopped_ = false;

@@ -96,6 +96,8 @@ class RsiController {
   std::array<Segment, kSegments> segments_;
   std::size_t segments_n_ = 0;  // pushed so far
   void push_segment();          // the newest cycle's (set_t0_, set_from_, set_to_); m_ held
+  Joints interpolated(double t) const;  // the current cycle's interpolation at steady time t; m_ held
+  void start_segment(const Joints& to);  // a new cycle from where the interpolation is now to `to`; m_ held
   RsiSetpoint out_;
   RsiControllerCounters n_;
   rsi::LatencyHistogram rtt_;
