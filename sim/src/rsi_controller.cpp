@@ -90,8 +90,8 @@ void RsiController::start_segment(const Joints& to) {
   push_segment();
 }
 
-RsiSetpoint RsiController::setpoint(double behind_s, double ahead_s) const {
-  const double at = steady_s() - std::max(0.0, behind_s) + std::max(0.0, ahead_s);
+RsiSetpoint RsiController::setpoint(double behind_s) const {
+  const double at = steady_s() - std::max(0.0, behind_s);
   std::lock_guard<std::mutex> l(m_);
   RsiSetpoint s = out_;
   // The fine interpolator: from the previous correction to the new one over one cycle; for an instant in

@@ -295,8 +295,7 @@ void SimNode::follow_rsi() {
   g.holding = world_.held_part() >= 0;
   g.opening_mm = 1e3 * world_.jaw_opening();
   rsi_->report(world_.joint_positions(), world_.joint_velocities(), behind_wall_clock_s(), g);
-  // The setpoint of the end of this step: the motors are driven towards where the axes should be then.
-  const RsiSetpoint sp = rsi_->setpoint(behind_wall_clock_s(), cfg_.world.dt);
+  const RsiSetpoint sp = rsi_->setpoint(behind_wall_clock_s());  // the setpoint of this step's instant
   // The gripper's output is a level: the jaws act on its changes (as the LCM path on CLOSE and OPEN).
   if (sp.has_grip && sp.grip_close != grip_level_) {
     grip_level_ = sp.grip_close;

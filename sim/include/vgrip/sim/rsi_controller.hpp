@@ -63,11 +63,9 @@ class RsiController {
   /// over the time since that step's instant (at most kMaxCarryS), not the last step's as they were.
   void report(const Joints& q, const Joints& qd, double behind_s, const rsi::GripperInputs& g);
   static constexpr double kMaxCarryS = 0.05;
-  /// The setpoint behind_s before now, plus ahead_s: the simulator asks for the end of its step (its own
-  /// instant plus the step), so a simulation catching up after a stall replays the cycles it missed instead
-  /// of jumping to the newest setpoint, and its motors are given where the axes should be when the step
-  /// ends, as the LCM path's ArmController gives them its next sample.
-  RsiSetpoint setpoint(double behind_s = 0, double ahead_s = 0) const;
+  /// The setpoint behind_s before now: the simulator asks for its step's own instant, so a simulation
+  /// catching up after a stall replays the cycles it missed instead of jumping to the newest setpoint.
+  RsiSetpoint setpoint(double behind_s = 0) const;
   RsiControllerCounters counters() const;
   /// Round trip, datagram sent to answer received, of the answers in time.
   rsi::LatencyHistogram round_trip() const;
