@@ -11,7 +11,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "timing.hpp"
-#include "vgrip/calib/refine.hpp"
+#include "vgrip/calib/calibrate.hpp"
 #include "vgrip/calib/synth.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/geometry/units.hpp"
@@ -71,9 +71,11 @@ std::vector<HandEyeStation> stations_of(const SynthDataset& s, const std::string
 // The accuracy table over opt.trials seeded trials, stations drawn at random or planned.
 void accuracy_table(const CalibBenchOptions& opt, bool planned) {
   std::map<std::string, Errors> err;
+  int kept = 0;  // checked trials that kept the refinement
   const std::vector<std::string> order = {"tsai", "park", "daniilidis", "tsai (mono poses)", "park (mono poses)",
                                           "daniilidis (mono poses)", "opencv tsai", "opencv park", "opencv daniilidis",
-                                          "lsq", "ga (chapter)", "lsq robot-noise+priors", "lsq robot-noise, no priors", "park robot-noise",
+                                          "lsq", "default (checked)", "ga (chapter)", "lsq robot-noise, true priors",
+                                          "lsq robot-noise, estimated", "lsq robot-noise, as recorded", "park robot-noise",
                                           "station X_C1T mono PnP", "station X_C1T stereo"};
   for (int trial = 0; trial < opt.trials; ++trial) {
     if (opt.progress && (trial % 10 == 0 || trial + 1 == opt.trials))
@@ -121,6 +123,14 @@ void accuracy_table(const CalibBenchOptions& opt, bool planned) {
       err["lsq"].add(l.calib.X_hand.at("C1"), s.X_FC1);
       err["lsq"].add(l.calib.X_hand.at("C2"), s.X_FC2);
     }
+    if (trial < opt.checked_trials) {
+      const RigResult r = calibrate_rig(s.data);
+      kept += r.ok() && r.refinement_kept;
+      if (r.ok()) {
+        err["default (checked)"].add(r.calib.X_hand.at("C1"), s.X_FC1);
+        err["default (checked)"].add(r.calib.X_hand.at("C2"), s.X_FC2);
+      }
+    }
     if (trial < opt.ga_trials) {
       const GaResult g = refine_ga(s.data, *park);
       if (g.ok()) {
@@ -139,14 +149,20 @@ void accuracy_table(const CalibBenchOptions& opt, bool planned) {
       lo.robot_sigma_mm = 0.1;
       lo.robot_sigma_deg = 0.01;
       const LsqResult ln = refine_lsq(sn.data, pn.calib, lo);
-      if (ln.ok()) err["lsq robot-noise+priors"].add(ln.calib.X_hand.at("C1"), sn.X_FC1);
-      const LsqResult lp = refine_lsq(sn.data, pn.calib);
-      if (lp.ok()) err["lsq robot-noise, no priors"].add(lp.calib.X_hand.at("C1"), sn.X_FC1);
+      if (ln.ok()) err["lsq robot-noise, true priors"].add(ln.calib.X_hand.at("C1"), sn.X_FC1);
+      const LsqResult le = refine_lsq(sn.data, pn.calib);
+      if (le.ok()) err["lsq robot-noise, estimated"].add(le.calib.X_hand.at("C1"), sn.X_FC1);
+      LsqOptions rec;
+      rec.estimate_robot_noise = false;
+      const LsqResult lr = refine_lsq(sn.data, pn.calib, rec);
+      if (lr.ok()) err["lsq robot-noise, as recorded"].add(lr.calib.X_hand.at("C1"), sn.X_FC1);
     }
   }
   std::cout << "\naccuracy over " << opt.trials << " trials, " << opt.stations << (planned ? " planned" : " random")
             << " stations, 0.5 px, fx 2160 px, 8x6 board (errors of X_FC1 and X_FC2 pooled; OpenCV: X_FC1)\n";
-  std::cout << "(closed forms on the stereo pair's bundled station poses unless 'mono poses': each camera's own PnP, as OpenCV gets)\n";
+  std::cout << "(closed forms on the stereo pair's bundled station poses unless 'mono poses': each camera's own PnP, as OpenCV gets;\n"
+               " 'default (checked)': calibrate_rig as `vgrip calibrate hand-eye` runs it, on the first "
+            << opt.checked_trials << " trials (" << kept << " kept the refinement, the rest the closed form);\n 'robot-noise': the same stations with 0.1 mm / 0.01 deg per axis on the robot, X_FC1)\n";
   std::cout << std::left << std::setw(28) << "method" << std::right << std::setw(8) << "n" << std::setw(12)
             << "med deg" << std::setw(12) << "p95 deg" << std::setw(12) << "max deg" << std::setw(12) << "med mm"
             << std::setw(12) << "p95 mm" << std::setw(12) << "max mm" << "\n";
@@ -201,7 +217,9 @@ void run_calib_bench(const CalibBenchOptions& opt) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e3;
   };
   std::cout << std::left << std::setw(28) << "lsq (2 cameras)" << std::right << std::setw(12)
-            << wall([&] { refine_lsq(s.data, init); }) << "\n";
+            << wall([&] { refine_lsq(s.data, init); }) << "   (the robot's and the corners' noise estimated)\n";
+  std::cout << std::left << std::setw(28) << "default (checked)" << std::right << std::setw(12)
+            << wall([&] { calibrate_rig(s.data); }) << "   (3 closed forms, lsq, 2 x 20 held-out runs)\n";
   SynthOptions sno = so;
   sno.robot_noise_mm = 0.1;
   sno.robot_noise_deg = 0.01;
@@ -212,7 +230,7 @@ void run_calib_bench(const CalibBenchOptions& opt) {
   lo.robot_sigma_deg = 0.01;
   double sigma = 0;
   const double t_priors = wall([&] { sigma = refine_lsq(sn.data, init_n, lo).pixel_sigma; });
-  std::cout << std::left << std::setw(28) << "lsq + robot priors" << std::right << std::setw(12) << t_priors
+  std::cout << std::left << std::setw(28) << "lsq, robot priors given" << std::right << std::setw(12) << t_priors
             << "   (pixel noise estimated " << std::setprecision(3) << sigma << " px; true 0.5)\n";
   std::cout << std::left << std::setw(28) << "ga (2 cameras, 300 gen)" << std::right << std::setw(12)
             << wall([&] { refine_ga(s.data, init); }) << "\n";
@@ -224,6 +242,8 @@ void add_calib_bench(CLI::App& bench, int& exit_code) {
   c->add_option("--trials", opt->trials, "seeded trials")->check(CLI::PositiveNumber);
   c->add_option("--stations", opt->stations, "stations per trial")->check(CLI::Range(3, 100));
   c->add_option("--ga-trials", opt->ga_trials, "trials that also run the GA (slower)")->check(CLI::NonNegativeNumber);
+  c->add_option("--checked-trials", opt->checked_trials, "trials that also run the whole default: refinement and held-out check (slower)")
+      ->check(CLI::NonNegativeNumber);
   c->add_option("--min-time", opt->min_time_s, "seconds per timing")->check(CLI::PositiveNumber);
   c->callback([opt, &exit_code] {
     run_calib_bench(*opt);

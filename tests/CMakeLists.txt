@@ -37,7 +37,7 @@ vgrip_add_test(stereo SOURCES stereo/triangulation_test.cpp stereo/epipolar_test
 vgrip_add_test(pose SOURCES pose/absolute_orientation_test.cpp pose/pnp_test.cpp
   DEPS vgrip::pose opencv_core opencv_calib3d)
 vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
-vgrip_add_test(calib SCENARIOS SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp calib/station_plan_test.cpp calib/board_turn_test.cpp
+vgrip_add_test(calib SCENARIOS SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp calib/calibrate_test.cpp calib/station_plan_test.cpp calib/board_turn_test.cpp
   DEPS vgrip::calib vgrip::vision opencv_core opencv_calib3d opencv_imgcodecs yaml-cpp)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp robot/envelope_test.cpp robot/arm_controller_test.cpp DEPS vgrip::robot)
@@ -97,7 +97,15 @@ if(VGRIP_BUILD_APPS)
   # calibrate: a synthetic dataset through the closed form and the least-squares refinement, end to end.
   add_test(NAME "apps: calibrate synth then hand-eye"
     COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
-      "$<TARGET_FILE:vgrip> calibrate synth --out calib-cli --poses 8 && $<TARGET_FILE:vgrip> calibrate hand-eye calib-cli/dataset.yaml --method all --refine lsq --out calib-cli/calib.yaml --report calib-cli/report.json && grep -q X_FC2 calib-cli/calib.yaml && grep -q repeatability calib-cli/report.json")
+      "$<TARGET_FILE:vgrip> calibrate synth --out calib-cli --poses 8 && $<TARGET_FILE:vgrip> calibrate hand-eye calib-cli/dataset.yaml --method all --refine lsq --out calib-cli/calib.yaml --report calib-cli/report.json && grep -q X_FC2 calib-cli/calib.yaml && grep -q repeatability calib-cli/report.json && grep -q 'refinement_kept.: true' calib-cli/report.json && grep -q robot_sigma_mm calib-cli/report.json && $<TARGET_FILE:vgrip> calibrate hand-eye calib-cli/dataset.yaml --refine ga --out calib-cli/ga.yaml --report calib-cli/ga.json 2> calib-cli/ga.txt && test $(grep -c 'check: refined, station' calib-cli/ga.txt) -eq 8 && grep -q '.verdict.:' calib-cli/ga.json && echo CALIB-OK")
+  set_tests_properties("apps: calibrate synth then hand-eye" PROPERTIES PASS_REGULAR_EXPRESSION "CALIB-OK")
+  # The real Franka set: the refinement that trusts the robot's poses is refused, in one line, exit 0.
+  set(franka ${VGRIP_SHARED_DIR}/datasets/visp-franka-eih/dataset.yaml)
+  add_test(NAME "apps: calibrate hand-eye on the Franka set keeps the closed form over a refinement that trusts the robot"
+    COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+      "test -f ${franka} || { echo 'SKIPPED: no dataset at ${franka}'; exit 77; }; mkdir -p franka-cli && $<TARGET_FILE:vgrip> calibrate hand-eye ${franka} --robot-as-recorded --out franka-cli/calib.yaml --report franka-cli/report.json 2> franka-cli/err.txt && grep -q '^kept the closed form daniilidis: the refinement.s target scatter is worse' franka-cli/err.txt && grep -q 'refinement_kept.: false' franka-cli/report.json && grep -q 'X_FC1' franka-cli/calib.yaml && echo FRANKA-OK")
+  set_tests_properties("apps: calibrate hand-eye on the Franka set keeps the closed form over a refinement that trusts the robot"
+    PROPERTIES PASS_REGULAR_EXPRESSION "FRANKA-OK" SKIP_RETURN_CODE 77)
   # plan: the stations for the synthetic rig's cameras and frames, and what it says when the board's frame is missing.
   add_test(NAME "apps: calibrate plan"
     COMMAND sh -c "$<TARGET_FILE:vgrip> calibrate synth --out plan-cli --planned > /dev/null && $<TARGET_FILE:vgrip> calibrate plan --camera1 plan-cli/camera1.yaml --camera2 plan-cli/camera2.yaml --hand-eye plan-cli/ground_truth.yaml --out plan-cli/plan.yaml > plan-cli/out.txt && grep -q 'station 15' plan-cli/out.txt && grep -q 'excite all three' plan-cli/out.txt && test $(grep -c 'kuka:' plan-cli/plan.yaml) -eq 15 && grep -q 'c2_015.png' plan-cli/plan.yaml && grep -v X_RT plan-cli/ground_truth.yaml > plan-cli/frames.yaml && ! $<TARGET_FILE:vgrip> calibrate plan --camera1 plan-cli/camera1.yaml --hand-eye plan-cli/frames.yaml --out plan-cli/x.yaml 2> plan-cli/err.txt && grep -q 'no X_RT' plan-cli/err.txt && $<TARGET_FILE:vgrip> calibrate plan --camera1 plan-cli/camera1.yaml --tool1 '{X 58, Y -112, Z 64, A 92.9, B 2.3, C -1.7}' --board '{X 1200, Y -50, Z 20, A 17.2, B 0, C 0}' --stations 6 --out plan-cli/one.yaml > /dev/null && test $(grep -c 'kuka:' plan-cli/one.yaml) -eq 6 && echo PLAN-OK")

@@ -13,7 +13,7 @@
 
 #include "cell_files.hpp"
 #include "vgrip/calib/calib_file.hpp"
-#include "vgrip/calib/refine.hpp"
+#include "vgrip/calib/calibrate.hpp"
 #include "vgrip/calib/station_plan.hpp"
 #include "vgrip/calib/synth.hpp"
 #include "vgrip/camera/camera_io.hpp"
@@ -39,6 +39,7 @@ struct HandEyeArgs {
   std::string dataset, method = "all", refine = "lsq", out, report, poses = "stereo";
   bool eye_to_hand = false;
   double robot_sigma_mm = 0, robot_sigma_deg = 0, pixel_sigma = 0;
+  bool robot_as_recorded = false, no_check = false;
   unsigned seed = 1;
 };
 
@@ -109,69 +110,67 @@ nlohmann::json calib_json(const CalibDataset& d, const RigCalibration& c) {
   return j;
 }
 
-// The closed forms asked for, each into the report; the one with the lowest reprojection error wins.
-RigCalibration best_closed_form(const HandEyeArgs& a, const CalibDataset& d, nlohmann::json& report) {
-  std::vector<HandEyeMethod> methods;
-  if (a.method == "all")
-    methods = {HandEyeMethod::Tsai, HandEyeMethod::Park, HandEyeMethod::Daniilidis};
-  else
-    methods = {hand_eye_method_from_string(a.method)};
-  std::optional<RigCalibration> best;
-  double best_rms = INFINITY;
-  for (HandEyeMethod m : methods) {
-    const ClosedFormRig r = calibrate_closed_form(d, m, a.eye_to_hand, a.poses == "mono" ? TargetPoses::Mono : TargetPoses::Stereo);
-    if (!r.ok()) throw std::runtime_error(std::string(to_string(m)) + ": " + r.message);
-    nlohmann::json jm = calib_json(d, r.calib);
-    for (const auto& [cam, he] : r.per_camera) {
+RigOptions rig_options(const HandEyeArgs& a) {
+  RigOptions o;
+  if (a.method != "all") o.methods = {hand_eye_method_from_string(a.method)};
+  o.eye_to_hand = a.eye_to_hand;
+  o.poses = a.poses == "mono" ? TargetPoses::Mono : TargetPoses::Stereo;
+  o.refine = a.refine == "lsq" ? Refinement::Lsq : a.refine == "ga" ? Refinement::Ga : Refinement::None;
+  o.lsq.robot_sigma_mm = a.robot_sigma_mm;
+  o.lsq.robot_sigma_deg = a.robot_sigma_deg;
+  o.lsq.pixel_sigma = a.pixel_sigma;
+  o.lsq.estimate_robot_noise = !a.robot_as_recorded;
+  o.ga.seed = a.seed;
+  o.ga.progress = [gens = o.ga.generations](int g, double f) {
+    if (g % 25 == 0 || g == gens) std::fprintf(stderr, "ga: generation %3d/%d  f = %.3f mm\n", g, gens, f * 1e3);
+  };
+  o.check = !a.no_check;
+  o.progress = [](const std::string& line) { std::cerr << line << "\n"; };
+  return o;
+}
+
+nlohmann::json evidence_json(const HeldOutEvidence& e) {
+  return {{"loso_rms_px", e.loso_rms_px}, {"stations", e.stations}, {"scatter_mm", e.scatter_mm}, {"scatter_deg", e.scatter_deg}};
+}
+
+// The closed forms, each into the report, the best of them refined, and what the check kept.
+void report_rig(const HandEyeArgs& a, const CalibDataset& d, const RigResult& r, nlohmann::json& report) {
+  for (const auto& [m, cf] : r.closed_forms) {
+    nlohmann::json jm = calib_json(d, cf.calib);
+    for (const auto& [cam, he] : cf.per_camera) {
       jm["cameras"][cam]["rot_residual_deg"] = he.rot_residual_deg;
       jm["cameras"][cam]["trans_residual_mm"] = he.trans_residual_mm;
     }
     report["methods"][to_string(m)] = jm;
     double rms = 0;
-    for (const auto& [cam, X] : r.calib.X_hand) rms += reprojection_rms(d, r.calib, cam);
-    std::cerr << to_string(m) << ": reprojection " << rms / r.calib.X_hand.size() << " px\n";
-    if (rms < best_rms) {
-      best_rms = rms;
-      best = r.calib;
-    }
+    for (const auto& [cam, X] : cf.calib.X_hand) rms += reprojection_rms(d, cf.calib, cam);
+    std::cerr << to_string(m) << ": reprojection " << rms / cf.calib.X_hand.size() << " px\n";
   }
-  return *best;
-}
-
-// --refine: lsq (the bundle, with robot priors if given) or ga (the chapter's), from the closed form.
-RigCalibration refine(const HandEyeArgs& a, const CalibDataset& d, const RigCalibration& start, nlohmann::json& report) {
-  RigCalibration result = start;
-  if (a.refine == "lsq") {
-    LsqOptions o;
-    o.robot_sigma_mm = a.robot_sigma_mm;
-    o.robot_sigma_deg = a.robot_sigma_deg;
-    o.pixel_sigma = a.pixel_sigma;
-    const LsqResult r = refine_lsq(d, result, o);
-    if (!r.ok()) throw std::runtime_error("least-squares refinement: " + r.message);
-    std::cerr << "lsq: reprojection " << r.initial_rms_px << " -> " << r.final_rms_px << " px in " << r.iterations
-              << " iterations";
-    if (o.robot_sigma_mm > 0 && o.robot_sigma_deg > 0)
-      std::cerr << " (robot priors weighed against " << r.pixel_sigma << " px of corner noise"
-                << (a.pixel_sigma > 0 ? ")" : ", estimated)");
-    std::cerr << "\n";
-    if (r.pixel_sigma > 0) report["lsq_pixel_sigma"] = r.pixel_sigma;
-    result = r.calib;
-  } else if (a.refine == "ga") {
-    GaOptions o;
-    o.seed = a.seed;
-    o.progress = [&](int g, double f) {
-      if (g % 25 == 0 || g == o.generations)
-        std::fprintf(stderr, "ga: generation %3d/%d  f = %.3f mm\n", g, o.generations, f * 1e3);
-    };
-    const GaResult r = refine_ga(d, result, o);
-    if (!r.ok()) throw std::runtime_error("GA: " + r.message);
-    report["ga"] = {{"f_initial_mm", r.f_initial_m * 1e3}, {"f_final_mm", r.f_final_m * 1e3}, {"bits", r.bits},
-                    {"corrections_mm_deg", std::vector<double>(r.corrections, r.corrections + 12)}};
-    result = r.calib;
-  } else if (a.refine != "none") {
-    throw std::runtime_error("--refine must be none, ga or lsq");
+  if (const auto& l = r.lsq) {
+    std::cerr << "lsq: reprojection through the recorded robot poses " << l->initial_rms_px << " -> " << l->final_rms_px
+              << " px in " << l->iterations << " iterations\n";
+    const bool given_robot = a.robot_sigma_mm > 0 && a.robot_sigma_deg > 0;
+    if (l->pixel_sigma > 0)
+      std::fprintf(stderr, "lsq: noise per axis: corners %.3f px (%s), robot %.3f mm %.4f deg (%s)\n", l->pixel_sigma,
+                   a.pixel_sigma > 0 ? "given" : "estimated", l->robot_sigma_mm, l->robot_sigma_deg,
+                   given_robot ? "given" : "estimated");
+    report["lsq"] = {{"pixel_sigma", l->pixel_sigma},
+                     {"pixel_sigma_estimated", l->pixel_sigma > 0 && !(a.pixel_sigma > 0)},
+                     {"robot_sigma_mm", l->robot_sigma_mm},
+                     {"robot_sigma_deg", l->robot_sigma_deg},
+                     {"robot_sigma_estimated", l->pixel_sigma > 0 && !given_robot},
+                     {"noise_rounds", l->noise_rounds},
+                     {"initial_rms_px", l->initial_rms_px},
+                     {"final_rms_px", l->final_rms_px}};
   }
-  return result;
+  if (const auto& g = r.ga)
+    report["ga"] = {{"f_initial_mm", g->f_initial_m * 1e3}, {"f_final_mm", g->f_final_m * 1e3}, {"bits", g->bits},
+                    {"corrections_mm_deg", std::vector<double>(g->corrections, g->corrections + 12)}};
+  nlohmann::json check = {{"refinement_kept", r.refinement_kept}, {"verdict", r.verdict}};
+  if (r.closed_evidence) check["closed_form"] = evidence_json(*r.closed_evidence);
+  if (r.refined_evidence) check["refined"] = evidence_json(*r.refined_evidence);
+  report["check"] = check;
+  std::cerr << r.verdict << "\n";
 }
 
 int run_hand_eye(const HandEyeArgs& a) {
@@ -193,13 +192,16 @@ int run_hand_eye(const HandEyeArgs& a) {
   if (poses.X_C1C2) report["X_C1C2"] = row_major(*poses.X_C1C2);
   std::cerr << "station poses: " << (poses.X_C1C2 ? "one bundle over the pair C1-C2" : "each camera's PnP") << "\n";
 
-  const RigCalibration closed_form = best_closed_form(a, d, report);
-  const auto t0 = std::chrono::steady_clock::now();  // the refinement's time alone
-  const RigCalibration result = refine(a, d, closed_form, report);
+  const auto t0 = std::chrono::steady_clock::now();
+  const RigResult r = calibrate_rig(d, rig_options(a));
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!r.ok()) throw std::runtime_error(r.message);
+  report_rig(a, d, r, report);
+  const RigCalibration& result = r.calib;
   report["result"] = calib_json(d, result);
   report["result"]["refine"] = a.refine;
-  report["result"]["refine_seconds"] = secs;
+  report["result"]["refinement_kept"] = r.refinement_kept;
+  report["result"]["seconds"] = secs;
   save_calib_file(result, a.out);
   if (!a.report.empty()) {
     std::ofstream f(a.report);
@@ -265,8 +267,14 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
                  "station target poses for the closed forms: stereo (a bundle over the pair C1-C2, each camera's PnP "
                  "without one) or mono (each camera's own PnP)")
       ->check(CLI::IsMember({"stereo", "mono"}));
-  he->add_option("--robot-sigma-mm", ha->robot_sigma_mm, "robot noise prior for lsq (with --robot-sigma-deg)");
-  he->add_option("--robot-sigma-deg", ha->robot_sigma_deg, "robot noise prior for lsq");
+  he->add_option("--robot-sigma-mm", ha->robot_sigma_mm,
+                 "the robot's pose noise per axis for lsq, mm (with --robot-sigma-deg; default: estimated from the data)")
+      ->check(CLI::NonNegativeNumber);
+  he->add_option("--robot-sigma-deg", ha->robot_sigma_deg, "the same, deg")->check(CLI::NonNegativeNumber);
+  he->add_flag("--robot-as-recorded", ha->robot_as_recorded,
+               "lsq trusts the recorded robot poses exactly (no per-station corrections), unless --robot-sigma-* are given");
+  he->add_flag("--no-check", ha->no_check,
+               "keep the refinement without comparing it to the closed form on held-out stations and target scatter");
   he->add_option("--pixel-sigma", ha->pixel_sigma,
                  "corner noise, px per axis, that the robot priors weigh against (default: estimated from the residuals)")
       ->check(CLI::NonNegativeNumber);

@@ -60,16 +60,17 @@ struct CornerCost {
 };
 
 // A station's correction against its prior, in the reprojection residuals' units: (c / sigma) times
-// the pixel noise, so that both weigh as their noises say. The pixel noise is read at every evaluation
-// (refine_lsq re-estimates it between solves).
+// the pixel noise, so that both weigh as their noises say. The noises are read at every evaluation
+// (refine_lsq estimates them between solves).
 struct RobotPrior {
-  double inv_r, inv_t;
+  const double* sigma_rad;  ///< the robot's rotation noise, per axis
+  const double* sigma_m;    ///< its translation noise, per axis
   const double* pixel_sigma;
   template <typename T>
   bool operator()(const T* c, T* r) const {
     for (int i = 0; i < 3; ++i) {
-      r[i] = c[i] * T(inv_r * *pixel_sigma);
-      r[3 + i] = c[3 + i] * T(inv_t * *pixel_sigma);
+      r[i] = c[i] * T(*pixel_sigma / *sigma_rad);
+      r[3 + i] = c[3 + i] * T(*pixel_sigma / *sigma_m);
     }
     return true;
   }
@@ -85,7 +86,10 @@ class LsqBundle {
  public:
   LsqBundle(const CalibDataset& d, const RigCalibration& init, const LsqOptions& opt)
       : d_(d), init_(init), opt_(opt), corners_(d.target.corners()), corr_(d.stations.size(), std::array<double, 6>{0, 0, 0, 0, 0, 0}),
-        priors_(opt.robot_sigma_mm > 0 && opt.robot_sigma_deg > 0), pixel_sigma_(opt.pixel_sigma > 0 ? opt.pixel_sigma : 0.5) {
+        given_robot_(opt.robot_sigma_mm > 0 && opt.robot_sigma_deg > 0), priors_(given_robot_ || opt.estimate_robot_noise),
+        pixel_sigma_(opt.pixel_sigma > 0 ? opt.pixel_sigma : 0.5),
+        sigma_rad_(given_robot_ ? opt.robot_sigma_deg * kDeg : 0.05 * kDeg),
+        sigma_m_(given_robot_ ? opt.robot_sigma_mm * 1e-3 : 0.5e-3) {
     for (const auto& [name, X] : init.X_hand) to_params(X, hand_[name].data());
     to_params(init.X_target, target_.data());
     for (std::size_t k = 0; k < d.stations.size(); ++k) add_station(k);
@@ -96,17 +100,21 @@ class LsqBundle {
     so_.num_threads = 1;
     so_.logging_type = ceres::SILENT;
   }
-  int residuals() const { return residuals_; }
+  int residuals() const { return static_cast<int>(corner_blocks_.size()); }
 
-  /// Solves; with priors and no pixel noise given, estimates the noise from the residuals first.
+  /// Solves; with priors, estimates the noises not given from the residuals (variance components).
   void solve(LsqResult& out) {
-    if (priors_ && opt_.pixel_sigma <= 0) {
+    if (priors_) {
       if (!solve_estimating_noise(out)) return;
     } else {
       ceres::Solve(so_, &problem_, &summary_);
     }
-    out.iterations = static_cast<int>(summary_.iterations.size());
-    out.pixel_sigma = priors_ ? pixel_sigma_ : 0.0;
+    out.iterations = iterations_ + static_cast<int>(summary_.iterations.size());
+    if (priors_) {
+      out.pixel_sigma = pixel_sigma_;
+      out.robot_sigma_mm = sigma_m_ * 1e3;
+      out.robot_sigma_deg = sigma_rad_ / kDeg;
+    }
     if (!summary_.IsSolutionUsable()) {
       out.status = CalibStatus::SolverFailed;
       out.message = "Ceres: " + summary_.message;
@@ -130,18 +138,95 @@ class LsqBundle {
             cam.intr, cam.dist, corners[i], px[i], s.X_RF.linear(), s.X_RF.translation(), init_.eye_to_hand});
         corner_blocks_.push_back(problem_.AddResidualBlock(cost, new ceres::HuberLoss(opt_.huber_px), hand_[name].data(),
                                                            target_.data(), corr_[k].data()));
-        ++residuals_;
         used = true;
       }
     }
     if (!used) return;
     if (priors_) {
-      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<RobotPrior, 6, 6>(new RobotPrior{
-                                    1.0 / (opt_.robot_sigma_deg * kDeg), 1.0 / (opt_.robot_sigma_mm * 1e-3), &pixel_sigma_}),
-                                nullptr, corr_[k].data());
+      prior_blocks_.push_back(problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RobotPrior, 6, 6>(new RobotPrior{&sigma_rad_, &sigma_m_, &pixel_sigma_}), nullptr,
+          corr_[k].data()));
     } else {
       problem_.SetParameterBlockConstant(corr_[k].data());
     }
+  }
+
+  // Variance components (Foerstner): each group's weighted square sum over its redundancy, the share of
+  // its observations that the parameters do not absorb (the hat matrix's diagonal). Groups: the corners
+  // (px per axis), the stations' rotation corrections and their translation corrections, as pseudo-
+  // observations of zero. Returns false where the Jacobian cannot be had.
+  struct Components {
+    double pixel_sigma, sigma_rad, sigma_m;
+  };
+  bool variance_components(Components& c) {
+    ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = corner_blocks_;
+    eo.residual_blocks.insert(eo.residual_blocks.end(), prior_blocks_.begin(), prior_blocks_.end());
+    std::vector<double> r;
+    ceres::CRSMatrix crs;
+    if (!problem_.Evaluate(eo, nullptr, &r, nullptr, &crs)) return false;
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int i = 0; i < crs.num_rows; ++i)
+      for (int k = crs.rows[i]; k < crs.rows[i + 1]; ++k) J(i, crs.cols[k]) = crs.values[k];
+    // Residuals are in px; whitened by the pixel noise every row has unit variance.
+    const Eigen::MatrixXd N = J.transpose() * J;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
+    if (ldlt.info() != Eigen::Success) return false;
+    const Eigen::MatrixXd NiJt = ldlt.solve(J.transpose());
+    const int n_px = 2 * static_cast<int>(corner_blocks_.size());
+    double ss[3] = {0, 0, 0}, red[3] = {0, 0, 0};
+    for (int i = 0; i < crs.num_rows; ++i) {
+      const double h = J.row(i).dot(NiJt.col(i));
+      const int g = i < n_px ? 0 : ((i - n_px) % 6 < 3 ? 1 : 2);
+      ss[g] += r[i] * r[i];
+      red[g] += 1 - h;
+    }
+    // A prior row is c * pixel_sigma / sigma: back to the correction c itself.
+    ss[1] *= std::pow(sigma_rad_ / pixel_sigma_, 2);
+    ss[2] *= std::pow(sigma_m_ / pixel_sigma_, 2);
+    const double n[3] = {static_cast<double>(n_px), 3.0 * prior_blocks_.size(), 3.0 * prior_blocks_.size()};
+    double s[3];
+    for (int g = 0; g < 3; ++g) s[g] = std::sqrt(ss[g] / std::max(red[g], 1e-3 * n[g]));
+    c = {std::max(s[0], kPixelSigmaFloor), std::max(s[1], opt_.robot_sigma_floor_deg * kDeg),
+         std::max(s[2], opt_.robot_sigma_floor_mm * 1e-3)};
+    return true;
+  }
+
+  // First the robot as recorded: its residuals hold pixel and robot noise, an upper bound on the pixel
+  // noise. Then solve and re-estimate the noises not given, each solve starting where the last ended,
+  // until each changes by less than 2 %.
+  bool solve_estimating_noise(LsqResult& out) {
+    const int pose_params = 6 * static_cast<int>(hand_.size()) + 6;
+    for (auto& c : corr_)
+      if (problem_.HasParameterBlock(c.data())) problem_.SetParameterBlockConstant(c.data());
+    ceres::Solve(so_, &problem_, &summary_);
+    if (!summary_.IsSolutionUsable()) {
+      out.status = CalibStatus::SolverFailed;
+      out.message = "Ceres: " + summary_.message;
+      return false;
+    }
+    iterations_ += static_cast<int>(summary_.iterations.size());
+    if (opt_.pixel_sigma <= 0) pixel_sigma_ = std::max(kPixelSigmaFloor, residual_sigma(pose_params));
+    for (auto& c : corr_)
+      if (problem_.HasParameterBlock(c.data())) problem_.SetParameterBlockVariable(c.data());
+    for (int round = 0;; ++round) {
+      ceres::Solve(so_, &problem_, &summary_);
+      if (!summary_.IsSolutionUsable() || round + 1 == opt_.max_noise_rounds) break;
+      iterations_ += static_cast<int>(summary_.iterations.size());
+      Components c{};
+      if (!variance_components(c)) break;
+      if (opt_.pixel_sigma > 0) c.pixel_sigma = pixel_sigma_;
+      if (given_robot_) c.sigma_rad = sigma_rad_, c.sigma_m = sigma_m_;
+      const bool settled = std::abs(c.pixel_sigma - pixel_sigma_) < 0.02 * pixel_sigma_ &&
+                           std::abs(c.sigma_rad - sigma_rad_) < 0.02 * sigma_rad_ && std::abs(c.sigma_m - sigma_m_) < 0.02 * sigma_m_;
+      pixel_sigma_ = c.pixel_sigma, sigma_rad_ = c.sigma_rad, sigma_m_ = c.sigma_m;
+      ++out.noise_rounds;
+      if (settled) {
+        ceres::Solve(so_, &problem_, &summary_);  // with the noises that settled
+        break;
+      }
+    }
+    return true;
   }
 
   // The corners' noise per axis from the residuals, with the degrees of freedom the fit took.
@@ -156,35 +241,7 @@ class LsqBundle {
     return std::sqrt(ss / std::max<double>(1, static_cast<double>(r.size()) - params));
   }
 
-  // Priors weigh against the pixel noise, which the data must give: first the robot as recorded (its
-  // residuals hold pixel and robot noise: an upper bound), then with the corrections until it settles.
-  bool solve_estimating_noise(LsqResult& out) {
-    const int pose_params = 6 * static_cast<int>(hand_.size()) + 6;
-    int stations_used = 0;
-    for (std::size_t k = 0; k < corr_.size(); ++k)
-      stations_used += problem_.HasParameterBlock(corr_[k].data()) && !problem_.IsParameterBlockConstant(corr_[k].data());
-    for (auto& c : corr_)
-      if (problem_.HasParameterBlock(c.data())) problem_.SetParameterBlockConstant(c.data());
-    ceres::Solve(so_, &problem_, &summary_);
-    if (!summary_.IsSolutionUsable()) {
-      out.status = CalibStatus::SolverFailed;
-      out.message = "Ceres: " + summary_.message;
-      return false;
-    }
-    pixel_sigma_ = residual_sigma(pose_params);
-    for (auto& c : corr_)
-      if (problem_.HasParameterBlock(c.data())) problem_.SetParameterBlockVariable(c.data());
-    // Each solve starts where the last ended; the one whose residuals give back its own noise within 2 %
-    // is the answer.
-    for (int round = 0; round < 4; ++round) {
-      ceres::Solve(so_, &problem_, &summary_);
-      if (!summary_.IsSolutionUsable()) break;
-      const double s_new = residual_sigma(pose_params + 6 * stations_used);
-      if (std::abs(s_new - pixel_sigma_) < 0.02 * pixel_sigma_ || round == 3) break;  // pixel_sigma_: the one solved with
-      pixel_sigma_ = s_new;
-    }
-    return true;
-  }
+  static constexpr double kPixelSigmaFloor = 0.01;  // px: below any corner detector's
 
   const CalibDataset& d_;
   const RigCalibration& init_;
@@ -193,11 +250,11 @@ class LsqBundle {
   std::map<std::string, std::array<double, 6>> hand_;
   std::array<double, 6> target_;
   std::vector<std::array<double, 6>> corr_;
-  const bool priors_;
-  double pixel_sigma_;  ///< the corner noise the priors weigh against (RobotPrior reads it at every evaluation)
+  const bool given_robot_, priors_;
+  double pixel_sigma_, sigma_rad_, sigma_m_;  ///< the noises the priors weigh (RobotPrior reads them at every evaluation)
   ceres::Problem problem_;
-  std::vector<ceres::ResidualBlockId> corner_blocks_;
-  int residuals_ = 0;
+  std::vector<ceres::ResidualBlockId> corner_blocks_, prior_blocks_;
+  int iterations_ = 0;
   ceres::Solver::Options so_;
   ceres::Solver::Summary summary_;
 };

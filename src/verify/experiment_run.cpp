@@ -188,7 +188,9 @@ Rig Experiment::calibrate_rig(double baseline, BaselineResult& br) {
   // pair's bundle that `vgrip calibrate` now feeds the closed forms.
   rig.cf = calibrate_closed_form(rig.cal, opt_.method, false, TargetPoses::Mono);
   if (!rig.cf.ok()) throw std::runtime_error(head_ + "closed-form hand-eye failed: " + rig.cf.message);
+  // The simulated robot's noise is known: the priors get it (none: the poses as recorded, exact).
   LsqOptions lo;
+  lo.estimate_robot_noise = false;
   if (opt_.robot_noise_mm > 0 && opt_.robot_noise_deg > 0) lo.robot_sigma_mm = opt_.robot_noise_mm, lo.robot_sigma_deg = opt_.robot_noise_deg;
   rig.lsq = refine_lsq(rig.cal, rig.cf.calib, lo);
   if (!rig.lsq.ok()) throw std::runtime_error(head_ + std::string("least squares failed: ") + rig.lsq.message);

@@ -67,7 +67,9 @@ TEST_CASE("planned stations calibrate the rig as well as stations drawn at rando
       const SynthDataset s = make_synth_dataset(o);
       const ClosedFormRig cf = calibrate_closed_form(s.data, HandEyeMethod::Park);
       REQUIRE(cf.ok());
-      const LsqResult l = refine_lsq(s.data, cf.calib);
+      LsqOptions exact;  // the synthetic robot is exact: no noise to estimate (that is calibrate_test's)
+      exact.estimate_robot_noise = false;
+      const LsqResult l = refine_lsq(s.data, cf.calib, exact);
       REQUIRE(l.ok());
       for (const char* cam : {"C1", "C2"}) {
         const Transform& gt = std::string(cam) == "C1" ? s.X_FC1 : s.X_FC2;

@@ -12,16 +12,24 @@
 namespace vgrip {
 
 /// Least squares (Ceres, Huber loss) over X_hand of every camera and the target pose, minimising the
-/// reprojection error of every corner in every view. With robot noise priors each station's flange
-/// pose gets a correction, penalised by its standard deviation.
+/// reprojection error of every corner in every view, and each station's flange pose correction,
+/// penalised by the robot's pose noise. The noises not given are estimated from the data (variance
+/// components: each group's residuals over its redundancy, iterated until they settle), so a robot
+/// that repeats worse than its corners say is neither trusted blindly nor ignored.
 struct LsqOptions {
   double huber_px = 1.0;
-  double robot_sigma_mm = 0;   ///< > 0 with robot_sigma_deg: estimate per-station robot corrections
+  /// The robot's pose noise per axis. Both > 0: taken as given; else estimated (estimate_robot_noise)
+  /// or, without it, the robot as recorded (no corrections).
+  double robot_sigma_mm = 0;
   double robot_sigma_deg = 0;
-  /// Corner noise (px per axis) the robot priors weigh against; 0: estimated from the residuals (a solve
-  /// with the robot as recorded, then with the corrections until the estimate settles within 2 %).
+  bool estimate_robot_noise = true;
+  /// Floors of the estimated robot noise: an exact robot's estimate sinks towards zero, and the
+  /// corrections with it, which is the answer without corrections.
+  double robot_sigma_floor_mm = 0.005, robot_sigma_floor_deg = 0.0005;
+  /// Corner noise (px per axis) the robot priors weigh against; 0: estimated.
   double pixel_sigma = 0;
   int max_iterations = 100;
+  int max_noise_rounds = 30;  ///< solves while the estimated noises settle (each within 2 %)
 };
 struct LsqResult {
   RigCalibration calib;
@@ -29,8 +37,10 @@ struct LsqResult {
   std::string message;
   bool ok() const { return status == CalibStatus::Ok; }
   double initial_rms_px = 0, final_rms_px = 0;
-  double pixel_sigma = 0;  ///< the corner noise the priors were weighed against (given or estimated; 0 without priors)
-  int iterations = 0;
+  /// The noises the corrections were weighed with (given or estimated; 0 with the robot as recorded).
+  double pixel_sigma = 0, robot_sigma_mm = 0, robot_sigma_deg = 0;
+  int noise_rounds = 0;  ///< variance-component estimates made
+  int iterations = 0;    ///< Ceres iterations over all solves
 };
 LsqResult refine_lsq(const CalibDataset& d, const RigCalibration& init, const LsqOptions& opt = {});
 

@@ -8,6 +8,7 @@ namespace vgrip::bench {
 
 struct CalibBenchOptions {
   int trials = 100, stations = 15, ga_trials = 10;
+  int checked_trials = 10;  ///< trials that also run calibrate_rig's whole default (the held-out check: slower)
   double min_time_s = 0.2;
   bool progress = true;
 };
