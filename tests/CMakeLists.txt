@@ -37,7 +37,8 @@ vgrip_add_test(stereo SOURCES stereo/triangulation_test.cpp stereo/epipolar_test
 vgrip_add_test(pose SOURCES pose/absolute_orientation_test.cpp pose/pnp_test.cpp
   DEPS vgrip::pose opencv_core opencv_calib3d)
 vgrip_add_test(grip SOURCES grip/grip_test.cpp DEPS vgrip::grip vgrip::stereo)
-vgrip_add_test(calib SCENARIOS SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp calib/calibrate_test.cpp calib/station_plan_test.cpp calib/board_turn_test.cpp
+vgrip_add_test(calib SCENARIOS SOURCES calib/hand_eye_test.cpp calib/rig_calibration_test.cpp calib/calibrate_test.cpp
+  calib/intrinsics_test.cpp calib/station_plan_test.cpp calib/board_turn_test.cpp
   DEPS vgrip::calib vgrip::vision opencv_core opencv_calib3d opencv_imgcodecs yaml-cpp)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp robot/envelope_test.cpp robot/arm_controller_test.cpp DEPS vgrip::robot)
@@ -106,6 +107,13 @@ if(VGRIP_BUILD_APPS)
       "test -f ${franka} || { echo 'SKIPPED: no dataset at ${franka}'; exit 77; }; mkdir -p franka-cli && $<TARGET_FILE:vgrip> calibrate hand-eye ${franka} --robot-as-recorded --out franka-cli/calib.yaml --report franka-cli/report.json 2> franka-cli/err.txt && grep -q '^kept the closed form daniilidis: the refinement.s target scatter is worse' franka-cli/err.txt && grep -q 'refinement_kept.: false' franka-cli/report.json && grep -q 'X_FC1' franka-cli/calib.yaml && echo FRANKA-OK")
   set_tests_properties("apps: calibrate hand-eye on the Franka set keeps the closed form over a refinement that trusts the robot"
     PROPERTIES PASS_REGULAR_EXPRESSION "FRANKA-OK" SKIP_RETURN_CODE 77)
+  # calibrate camera on the Franka images: the camera file and report; a board size the images do not hold: exit 2, no file.
+  set(franka_images ${VGRIP_SHARED_DIR}/datasets/visp-franka-eih/images)
+  add_test(NAME "apps: calibrate camera on the Franka images, and a board size they do not hold refused"
+    COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+      "test -d ${franka_images} || { echo 'SKIPPED: no images at ${franka_images}'; exit 77; }; rm -rf camera-cli && mkdir camera-cli && $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}/*.png' --cols 9 --rows 6 --square 0.0236 --fix-k3 --format ros --out camera-cli/camera.yaml --report camera-cli/report.json 2> camera-cli/err.txt && grep -q distortion_model camera-cli/camera.yaml && grep -q rms_px camera-cli/report.json && grep -q 'franka_image-8.png' camera-cli/err.txt && { $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}' --cols 8 --rows 6 --square 0.0236 --out camera-cli/bad.yaml 2> camera-cli/bad.txt; test $? -eq 2; } && grep -q 'in none of the 8 images' camera-cli/bad.txt && test ! -e camera-cli/bad.yaml && echo CAMERA-OK")
+  set_tests_properties("apps: calibrate camera on the Franka images, and a board size they do not hold refused"
+    PROPERTIES PASS_REGULAR_EXPRESSION "CAMERA-OK" SKIP_RETURN_CODE 77)
   # plan: the stations for the synthetic rig's cameras and frames, and what it says when the board's frame is missing.
   add_test(NAME "apps: calibrate plan"
     COMMAND sh -c "$<TARGET_FILE:vgrip> calibrate synth --out plan-cli --planned > /dev/null && $<TARGET_FILE:vgrip> calibrate plan --camera1 plan-cli/camera1.yaml --camera2 plan-cli/camera2.yaml --hand-eye plan-cli/ground_truth.yaml --out plan-cli/plan.yaml > plan-cli/out.txt && grep -q 'station 15' plan-cli/out.txt && grep -q 'excite all three' plan-cli/out.txt && test $(grep -c 'kuka:' plan-cli/plan.yaml) -eq 15 && grep -q 'c2_015.png' plan-cli/plan.yaml && grep -v X_RT plan-cli/ground_truth.yaml > plan-cli/frames.yaml && ! $<TARGET_FILE:vgrip> calibrate plan --camera1 plan-cli/camera1.yaml --hand-eye plan-cli/frames.yaml --out plan-cli/x.yaml 2> plan-cli/err.txt && grep -q 'no X_RT' plan-cli/err.txt && $<TARGET_FILE:vgrip> calibrate plan --camera1 plan-cli/camera1.yaml --tool1 '{X 58, Y -112, Z 64, A 92.9, B 2.3, C -1.7}' --board '{X 1200, Y -50, Z 20, A 17.2, B 0, C 0}' --stations 6 --out plan-cli/one.yaml > /dev/null && test $(grep -c 'kuka:' plan-cli/one.yaml) -eq 6 && echo PLAN-OK")

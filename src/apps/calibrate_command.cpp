@@ -14,6 +14,7 @@
 #include "cell_files.hpp"
 #include "vgrip/calib/calib_file.hpp"
 #include "vgrip/calib/calibrate.hpp"
+#include "vgrip/calib/intrinsics.hpp"
 #include "vgrip/calib/station_plan.hpp"
 #include "vgrip/calib/synth.hpp"
 #include "vgrip/camera/camera_io.hpp"
@@ -33,6 +34,13 @@ struct PlanArgs {
   ChessboardTarget target{8, 6, 0.012};
   std::string camera1, camera2, hand_eye, tool1, tool2, board, out;
   bool eye_to_hand = false;
+};
+
+struct CameraArgs {
+  std::string images, out, report, format = "opencv";
+  ChessboardTarget target{9, 6, 0.0236};
+  IntrinsicsOptions opt;
+  bool drop_outliers = false;
 };
 
 struct HandEyeArgs {
@@ -108,6 +116,67 @@ nlohmann::json calib_json(const CalibDataset& d, const RigCalibration& c) {
     j["target_scatter"][cam] = {{"rms_mm", s.rms_mm}, {"rms_deg", s.rms_deg}};
   }
   return j;
+}
+
+// Intrinsics from chessboard images: every view's error, outlier views named (and dropped with
+// --drop-outliers, once), the parameters with their standard deviations; nothing written on failure.
+int run_camera(const CameraArgs& a) {
+  const std::vector<std::string> files = image_files(a.images);
+  std::cerr << "calibrate camera: " << files.size() << " images, a " << a.target.cols << "x" << a.target.rows << " board of "
+            << a.target.square * 1e3 << " mm squares\n";
+  BoardViews bv = detect_board_views(files, a.target, [](std::size_t done, std::size_t total) {
+    if (done % 10 == 0 || done == total) std::fprintf(stderr, "detect: %zu/%zu images\n", done, total);
+  });
+  for (const std::string& f : bv.not_found) std::cerr << "no board in " << f << ": not used\n";
+  IntrinsicsResult r = calibrate_intrinsics(a.target, bv.width, bv.height, bv.views, a.opt);
+  if (!r.ok()) throw std::runtime_error(std::string(to_string(r.status)) + ": " + r.message);
+  std::vector<std::string> dropped;
+  if (a.drop_outliers && !r.outliers.empty()) {
+    std::vector<bool> out(bv.views.size(), false);
+    for (std::size_t i : r.outliers) out[i] = true, dropped.push_back(bv.files[i]);
+    BoardViews kept = bv;
+    kept.files.clear();
+    kept.views.clear();
+    for (std::size_t i = 0; i < bv.views.size(); ++i)
+      if (!out[i]) kept.files.push_back(bv.files[i]), kept.views.push_back(bv.views[i]);
+    for (const std::string& f : dropped) std::cerr << "dropped " << f << " (outlier view)\n";
+    r = calibrate_intrinsics(a.target, kept.width, kept.height, kept.views, a.opt);
+    if (!r.ok()) throw std::runtime_error("without the outlier views: " + std::string(to_string(r.status)) + ": " + r.message);
+    bv = kept;
+  }
+  nlohmann::json views = nlohmann::json::array();
+  for (std::size_t i = 0; i < bv.views.size(); ++i) {
+    const bool outlier = std::find(r.outliers.begin(), r.outliers.end(), i) != r.outliers.end();
+    std::fprintf(stderr, "  %-40s %.3f px%s\n", bv.files[i].c_str(), r.view_rms_px[i], outlier ? "  outlier" : "");
+    views.push_back({{"image", bv.files[i]}, {"rms_px", r.view_rms_px[i]}, {"outlier", outlier}});
+  }
+  if (!r.outliers.empty() && !a.drop_outliers)
+    std::cerr << r.outliers.size() << " outlier view(s), more than " << a.opt.outlier_factor
+              << " times the median view's error: --drop-outliers calibrates without them\n";
+  const PinholeCamera& c = r.camera;
+  const double v[10] = {c.intr.fx, c.intr.fy, c.intr.skew, c.intr.cx, c.intr.cy, c.dist.k1, c.dist.k2, c.dist.p1, c.dist.p2, c.dist.k3};
+  nlohmann::json params, stddev;
+  for (int i = 0; i < 10; ++i) {
+    params[kIntrinsicsParams[i]] = v[i];
+    stddev[kIntrinsicsParams[i]] = r.stddev[i];
+    std::fprintf(stderr, "  %-5s %14.6f +- %.6f\n", kIntrinsicsParams[i], v[i], r.stddev[i]);
+  }
+  std::fprintf(stderr, "rms %.3f px over %zu views\n", r.rms_px, bv.views.size());
+  if (a.format == "ros")
+    save_camera_ros(c, a.out);
+  else
+    save_camera_opencv(c, a.out);
+  if (!a.report.empty()) {
+    const nlohmann::json report = {{"rms_px", r.rms_px},  {"views", views},          {"parameters", params},
+                                   {"stddev", stddev},    {"width", bv.width},       {"height", bv.height},
+                                   {"not_found", bv.not_found}, {"dropped", dropped}, {"iterations", r.iterations}};
+    std::ofstream f(a.report);
+    f << report.dump(1) << "\n";
+    if (!f) throw std::runtime_error("cannot write " + a.report);
+  }
+  std::cout << "wrote " << a.out << " (" << a.format << "): fx " << c.intr.fx << " fy " << c.intr.fy << " cx " << c.intr.cx << " cy "
+            << c.intr.cy << ", rms " << r.rms_px << " px\n";
+  return 0;
 }
 
 RigOptions rig_options(const HandEyeArgs& a) {
@@ -217,7 +286,7 @@ int run_hand_eye(const HandEyeArgs& a) {
 }  // namespace
 
 void add_calibrate_command(CLI::App& app, int& exit_code) {
-  CLI::App* cal = app.add_subcommand("calibrate", "Hand-eye calibration");
+  CLI::App* cal = app.add_subcommand("calibrate", "Camera and hand-eye calibration");
   cal->require_subcommand(1);
 
   auto sa = std::make_shared<SynthArgs>();
@@ -253,6 +322,20 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   plan->add_flag("--eye-to-hand", pa->eye_to_hand, "cameras fixed in the cell, board on the flange");
   plan->add_option("--out", pa->out, "the plan: a dataset YAML with KUKA frames and image names")->required();
   plan->callback([pa, &exit_code] { exit_code = report_errors("calibrate plan", [&] { return run_plan(*pa); }); });
+
+  auto ca = std::make_shared<CameraArgs>();
+  CLI::App* cc = cal->add_subcommand("camera", "Calibrate one camera's intrinsics and distortion from chessboard images");
+  cc->add_option("--images", ca->images, "the images: a glob ('DIR/*.png', quoted) or a folder")->required();
+  cc->add_option("--cols", ca->target.cols, "board: inner corners along x")->required()->check(CLI::Range(2, 100));
+  cc->add_option("--rows", ca->target.rows, "board: inner corners along y")->required()->check(CLI::Range(2, 100));
+  cc->add_option("--square", ca->target.square, "board: square size, m")->required()->check(CLI::PositiveNumber);
+  cc->add_flag("--skew", ca->opt.skew, "estimate the skew K(0,1) (default 0)");
+  cc->add_flag("--fix-k3", ca->opt.fix_k3, "k3 = 0 (a lens with little distortion, or few views)");
+  cc->add_flag("--drop-outliers", ca->drop_outliers, "calibrate again without the outlier views");
+  cc->add_option("--format", ca->format, "opencv (FileStorage YAML) or ros (camera_info)")->check(CLI::IsMember({"opencv", "ros"}));
+  cc->add_option("--out", ca->out, "camera file")->required();
+  cc->add_option("--report", ca->report, "JSON report: rms_px, per-view errors, parameters and their standard deviations");
+  cc->callback([ca, &exit_code] { exit_code = report_errors("calibrate camera", [&] { return run_camera(*ca); }); });
 
   auto ha = std::make_shared<HandEyeArgs>();
   CLI::App* he = cal->add_subcommand("hand-eye", "Calibrate the hand-eye frames of a dataset");

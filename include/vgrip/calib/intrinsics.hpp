@@ -1,0 +1,61 @@
+// Camera calibration from views of a chessboard: intrinsics (skew optional) and the 5-coefficient Plumb
+// Bob distortion by one robust Ceres bundle over every corner, with per-view errors, outlier views and the
+// parameters' standard deviations. cv::calibrateCamera is the peer it is measured against.
+#pragma once
+
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "vgrip/calib/dataset.hpp"
+#include "vgrip/calib/hand_eye.hpp"
+
+namespace vgrip {
+
+struct IntrinsicsOptions {
+  bool skew = false;     ///< estimate K(0,1); else 0
+  bool fix_k3 = false;   ///< k3 = 0
+  double huber_px = 1.0; ///< robust loss on each corner's residual; 0: plain least squares
+  double outlier_factor = 3.0;  ///< a view whose RMS exceeds this times the median view's is an outlier
+  int max_iterations = 200;
+};
+
+/// Names of the parameters in IntrinsicsResult::stddev, in order.
+inline constexpr std::array<const char*, 10> kIntrinsicsParams = {"fx", "fy", "skew", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+
+struct IntrinsicsResult {
+  CalibStatus status = CalibStatus::NotRun;
+  std::string message;
+  bool ok() const { return status == CalibStatus::Ok; }
+  PinholeCamera camera;
+  std::vector<Transform> X_CT;      ///< the board in the camera, per view
+  std::vector<double> view_rms_px;  ///< per view
+  double rms_px = 0;                ///< over all corners
+  std::array<double, 10> stddev{};  ///< of kIntrinsicsParams (0 where fixed): sigma^2 (J^T J)^-1, sigma from the residuals
+  std::vector<std::size_t> outliers;  ///< views above outlier_factor x the median view RMS, worst first
+  int iterations = 0;
+};
+
+/// views[i]: the board's corners (ChessboardTarget::corners() order) in view i. Needs 3 views or more;
+/// every view must hold every corner.
+IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, int height,
+                                      const std::vector<std::vector<Vec2>>& views, const IntrinsicsOptions& opt = {});
+
+/// Image files a pattern names: a glob (`DIR/*.png`), or a folder (its files, sorted). Throws when
+/// nothing matches.
+std::vector<std::string> image_files(const std::string& pattern);
+
+/// The board found in each image: views in file order, the images it was not found in, the image size.
+struct BoardViews {
+  int width = 0, height = 0;
+  std::vector<std::string> files;  ///< one per view
+  std::vector<std::vector<Vec2>> views;
+  std::vector<std::string> not_found;
+};
+/// Throws std::runtime_error naming the file: unreadable, of another size than the first, or (after all)
+/// the board found in none of them.
+BoardViews detect_board_views(const std::vector<std::string>& files, const ChessboardTarget& board,
+                              const std::function<void(std::size_t done, std::size_t total)>& progress = nullptr);
+
+}  // namespace vgrip
