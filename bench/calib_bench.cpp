@@ -12,6 +12,7 @@
 
 #include "timing.hpp"
 #include "vgrip/calib/calibrate.hpp"
+#include "vgrip/calib/intrinsics.hpp"
 #include "vgrip/calib/synth.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/geometry/units.hpp"
@@ -175,10 +176,79 @@ void accuracy_table(const CalibBenchOptions& opt, bool planned) {
   }
 }
 
+// Camera calibration over seeded trials: vgrip's bundle next to cv::calibrateCamera on the same corners,
+// clean and with 5 % of one view's corners moved 5 px.
+void intrinsics_table(const CalibBenchOptions& opt) {
+  PinholeCamera cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.intr = {610.0, 604.0, 0.0, 322.5, 236.0};
+  cam.dist = {-0.21, 0.08, 0.0012, -0.0008, -0.01};
+  const ChessboardTarget board{9, 6, 0.025};
+  std::map<std::string, std::vector<double>> f_pct, pp_px;
+  std::vector<double> t_vgrip, t_cv;
+  const std::vector<std::string> rows = {"vgrip", "opencv", "vgrip, moved corners", "opencv, moved corners"};
+  for (int trial = 0; trial < opt.trials; ++trial) {
+    if (opt.progress && (trial % 10 == 0 || trial + 1 == opt.trials))
+      std::fprintf(stderr, "bench calib (camera): trial %d/%d\n", trial + 1, opt.trials);
+    SynthViewsOptions so;
+    so.seed = 2000 + trial;
+    so.distance = 0.3;
+    const SynthViews v = make_synth_views(cam, board, so);
+    std::vector<std::vector<Vec2>> moved = v.pixels;
+    for (std::size_t j = 0; j < moved[4].size(); j += 20) moved[4][j] += Vec2(5.0 * std::cos(j), 5.0 * std::sin(j));
+    for (bool bad : {false, true}) {
+      const auto& px = bad ? moved : v.pixels;
+      const std::string tag = bad ? ", moved corners" : "";
+      const auto t0 = std::chrono::steady_clock::now();
+      const IntrinsicsResult r = calibrate_intrinsics(board, cam.width, cam.height, px);
+      const auto t1 = std::chrono::steady_clock::now();
+      std::vector<std::vector<cv::Point3f>> obj;
+      std::vector<std::vector<cv::Point2f>> img;
+      for (const auto& view : px) {
+        obj.emplace_back();
+        img.emplace_back();
+        for (std::size_t j = 0; j < view.size(); ++j) {
+          const Vec3 p = board.corners()[j];
+          obj.back().emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.f);
+          img.back().emplace_back(static_cast<float>(view[j].x()), static_cast<float>(view[j].y()));
+        }
+      }
+      cv::Mat K, D;
+      std::vector<cv::Mat> rv, tv;
+      cv::calibrateCamera(obj, img, cv::Size(cam.width, cam.height), K, D, rv, tv);
+      const auto t2 = std::chrono::steady_clock::now();
+      if (!bad) {
+        t_vgrip.push_back(std::chrono::duration<double>(t1 - t0).count() * 1e3);
+        t_cv.push_back(std::chrono::duration<double>(t2 - t1).count() * 1e3);
+      }
+      const auto add = [&](const std::string& name, double fx, double fy, double cx, double cy) {
+        f_pct[name].push_back(50 * (std::abs(fx - cam.intr.fx) / cam.intr.fx + std::abs(fy - cam.intr.fy) / cam.intr.fy));
+        pp_px[name].push_back(std::hypot(cx - cam.intr.cx, cy - cam.intr.cy));
+      };
+      if (r.ok()) add("vgrip" + tag, r.camera.intr.fx, r.camera.intr.fy, r.camera.intr.cx, r.camera.intr.cy);
+      add("opencv" + tag, K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2));
+    }
+  }
+  std::cout << "\ncamera calibration over " << opt.trials << " trials: 640x480, fx 610, k1 -0.21, 9x6 board of 25 mm at 0.24-0.36 m,\n"
+            << "15 views tilted up to 40 deg, 0.5 px; 'moved corners': 5 % of view 5's corners moved 5 px\n";
+  std::cout << std::left << std::setw(28) << "method" << std::right << std::setw(8) << "n" << std::setw(12) << "med f %"
+            << std::setw(12) << "p95 f %" << std::setw(12) << "med pp px" << std::setw(12) << "p95 pp px" << "\n";
+  for (const std::string& name : rows)
+    std::cout << std::left << std::setw(28) << name << std::right << std::setw(8) << f_pct[name].size() << std::fixed
+              << std::setprecision(3) << std::setw(12) << quantile(f_pct[name], 0.5) << std::setw(12) << quantile(f_pct[name], 0.95)
+              << std::setw(12) << quantile(pp_px[name], 0.5) << std::setw(12) << quantile(pp_px[name], 0.95) << "\n";
+  const double a = quantile(t_vgrip, 0.5), b = quantile(t_cv, 0.5);
+  std::cout << std::left << std::setw(28) << "time per call (ms, median)" << std::right << std::setw(12) << a << " vgrip"
+            << std::setw(12) << b << " opencv" << std::setw(9) << std::setprecision(2) << a / b << "x\n";
+}
+
 }  // namespace
 
 void run_calib_bench(const CalibBenchOptions& opt) {
   std::cout << "stations: random = tilt and roll drawn inside 30 and +-35 deg; planned = plan_board_views at those limits\n";
+  intrinsics_table(opt);
+  if (opt.intrinsics_only) return;
   accuracy_table(opt, false);
   accuracy_table(opt, true);
   // Time per call at 20 stations, vgrip next to OpenCV in the same run.
@@ -242,6 +312,7 @@ void add_calib_bench(CLI::App& bench, int& exit_code) {
   c->add_option("--trials", opt->trials, "seeded trials")->check(CLI::PositiveNumber);
   c->add_option("--stations", opt->stations, "stations per trial")->check(CLI::Range(3, 100));
   c->add_option("--ga-trials", opt->ga_trials, "trials that also run the GA (slower)")->check(CLI::NonNegativeNumber);
+  c->add_flag("--intrinsics-only", opt->intrinsics_only, "only the camera calibration table");
   c->add_option("--checked-trials", opt->checked_trials, "trials that also run the whole default: refinement and held-out check (slower)")
       ->check(CLI::NonNegativeNumber);
   c->add_option("--min-time", opt->min_time_s, "seconds per timing")->check(CLI::PositiveNumber);

@@ -110,13 +110,18 @@ IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, 
     to_params(r.fit.X, poses[i].data());
   }
 
-  ceres::Problem problem;
+  // One loss for every corner, so that its threshold can follow the noise (LossFunctionWrapper::Reset).
+  ceres::Problem::Options po_problem;
+  po_problem.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po_problem);
+  const bool robust = opt.huber_px > 0;
+  ceres::LossFunctionWrapper loss(robust ? new ceres::HuberLoss(opt.huber_px) : nullptr, ceres::TAKE_OWNERSHIP);
   std::vector<ceres::ResidualBlockId> blocks;
   for (std::size_t i = 0; i < views.size(); ++i)
     for (std::size_t j = 0; j < corners.size(); ++j)
       blocks.push_back(problem.AddResidualBlock(
           new ceres::AutoDiffCostFunction<IntrinsicCornerCost, 2, 5, 5, 6>(new IntrinsicCornerCost{corners[j], views[i][j]}),
-          opt.huber_px > 0 ? new ceres::HuberLoss(opt.huber_px) : nullptr, k, dist, poses[i].data()));
+          robust ? &loss : nullptr, k, dist, poses[i].data()));
   std::vector<int> fixed_k, fixed_d;
   if (!opt.skew) fixed_k.push_back(2);
   if (opt.fix_k3) fixed_d.push_back(4);
@@ -132,6 +137,21 @@ IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, 
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   out.iterations = static_cast<int>(summary.iterations.size());
+  if (robust && opt.huber_sigmas > 0 && summary.IsSolutionUsable()) {
+    // Down-weigh only what the noise cannot explain: the threshold at huber_sigmas times the corners'
+    // noise (from the median residual), not below huber_px. A fixed 1 px cut 13 % of the residuals
+    // of 0.5 px noise and cost 7 % in focal length error against plain least squares.
+    ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = blocks;
+    eo.apply_loss_function = false;
+    std::vector<double> r0;
+    problem.Evaluate(eo, nullptr, &r0, nullptr, nullptr);
+    for (double& v : r0) v = std::abs(v);
+    const double sigma = 1.4826 * median(r0);
+    loss.Reset(new ceres::HuberLoss(std::max(opt.huber_px, opt.huber_sigmas * sigma * std::sqrt(2.0))), ceres::TAKE_OWNERSHIP);
+    ceres::Solve(so, &problem, &summary);
+    out.iterations += static_cast<int>(summary.iterations.size());
+  }
   if (!summary.IsSolutionUsable()) {
     out.status = CalibStatus::SolverFailed;
     out.message = "Ceres: " + summary.message;

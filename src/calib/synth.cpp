@@ -145,4 +145,33 @@ void save_ground_truth(const SynthDataset& s, const std::string& path) {
   f << out.c_str() << "\n";
 }
 
+SynthViews make_synth_views(const PinholeCamera& cam, const ChessboardTarget& b, const SynthViewsOptions& opt) {
+  std::mt19937 rng(opt.seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> g(0, opt.noise_px > 0 ? opt.noise_px : 1.0);
+  const double noise = opt.noise_px > 0 ? 1.0 : 0.0;
+  const Vec3 centre(0.5 * (b.cols - 1) * b.square, 0.5 * (b.rows - 1) * b.square, 0);
+  const std::vector<Vec3> corners = b.corners();
+  SynthViews out;
+  for (int tries = 0; static_cast<int>(out.pixels.size()) < opt.views; ++tries) {
+    if (tries > 1000 * opt.views) throw std::invalid_argument("make_synth_views: the board does not fit the image at that distance");
+    const double tilt = opt.max_tilt_deg * M_PI / 180;
+    const Mat3 R = rotation_exp(Vec3(tilt * u(rng), tilt * u(rng), 20 * M_PI / 180 * u(rng)));
+    const double z = opt.distance * (1 + 0.2 * u(rng));
+    // The centre's pixel anywhere in the middle 60 % of the image.
+    const double x = 0.3 * u(rng) * cam.width / cam.intr.fx, y = 0.3 * u(rng) * cam.height / cam.intr.fy;
+    const Transform X = make_transform(R, Vec3(x * z, y * z, z) - R * centre);
+    std::vector<Vec2> px;
+    for (const Vec3& p : corners) {
+      const auto q = cam.project(X * p);
+      if (!q || q->x() < 5 || q->y() < 5 || q->x() > cam.width - 5 || q->y() > cam.height - 5) break;
+      px.push_back(*q + noise * Vec2(g(rng), g(rng)));
+    }
+    if (px.size() != corners.size()) continue;
+    out.pixels.push_back(std::move(px));
+    out.X_CT.push_back(X);
+  }
+  return out;
+}
+
 }  // namespace vgrip

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "vgrip/calib/intrinsics.hpp"
+#include "vgrip/calib/synth.hpp"
 #include "vgrip/geometry/rotation.hpp"
 
 using namespace vgrip;
@@ -22,31 +23,15 @@ PinholeCamera true_camera() {
   return c;
 }
 
-// Views of the board from 0.35-0.55 m, tilted up to 40 deg about both axes, spread over the image;
-// corners with `noise_px` per axis (seeded).
 std::vector<std::vector<Vec2>> synth_views(const PinholeCamera& cam, const ChessboardTarget& b, int n, double noise_px,
                                            unsigned seed, std::vector<Transform>* X_CT = nullptr) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1, 1);
-  std::normal_distribution<double> g(0, noise_px);
-  const Vec3 centre(0.5 * (b.cols - 1) * b.square, 0.5 * (b.rows - 1) * b.square, 0);
-  std::vector<std::vector<Vec2>> views;
-  while (static_cast<int>(views.size()) < n) {
-    const Mat3 R = rotation_exp(Vec3(40 * kDeg * u(rng), 40 * kDeg * u(rng), 20 * kDeg * u(rng)));
-    const double z = 0.45 + 0.1 * u(rng);
-    const Vec3 at(0.08 * u(rng), 0.06 * u(rng), z);
-    const Transform X = make_transform(R, at - R * centre);
-    std::vector<Vec2> px;
-    for (const Vec3& p : b.corners()) {
-      const auto q = cam.project(X * p);
-      if (!q || q->x() < 5 || q->y() < 5 || q->x() > cam.width - 5 || q->y() > cam.height - 5) break;
-      px.push_back(*q + Vec2(g(rng), g(rng)));
-    }
-    if (px.size() != b.corners().size()) continue;
-    views.push_back(std::move(px));
-    if (X_CT) X_CT->push_back(X);
-  }
-  return views;
+  SynthViewsOptions o;
+  o.views = n;
+  o.noise_px = noise_px;
+  o.seed = seed;
+  SynthViews v = make_synth_views(cam, b, o);
+  if (X_CT) *X_CT = v.X_CT;
+  return v.pixels;
 }
 
 struct CvCalib {

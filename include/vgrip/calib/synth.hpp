@@ -34,6 +34,21 @@ struct SynthDataset {
 
 SynthDataset make_synth_dataset(const SynthOptions& opt);
 
+/// Views of a board for camera calibration: the board's centre 0.8-1.2 x `distance` from the camera and
+/// anywhere in the middle 60 % of the image, tilted up to `max_tilt_deg` about both of its axes and
+/// turned up to +-20 deg about its normal; only views with every corner 5 px or more inside the image.
+struct SynthViewsOptions {
+  int views = 15;
+  double noise_px = 0.5;  ///< Gaussian, per axis
+  double distance = 0.45, max_tilt_deg = 40;
+  unsigned seed = 1;
+};
+struct SynthViews {
+  std::vector<std::vector<Vec2>> pixels;  ///< per view, the board's corners
+  std::vector<Transform> X_CT;            ///< the true board pose per view
+};
+SynthViews make_synth_views(const PinholeCamera& cam, const ChessboardTarget& board, const SynthViewsOptions& opt);
+
 /// Writes the ground truth (16 numbers row-major each, keys named by their frames) to a YAML file.
 void save_ground_truth(const SynthDataset& s, const std::string& path);
 

@@ -11,6 +11,7 @@ struct CalibBenchOptions {
   int checked_trials = 10;  ///< trials that also run calibrate_rig's whole default (the held-out check: slower)
   double min_time_s = 0.2;
   bool progress = true;
+  bool intrinsics_only = false;  ///< the camera calibration table alone
 };
 
 void run_calib_bench(const CalibBenchOptions& opt);
