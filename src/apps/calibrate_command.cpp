@@ -19,6 +19,7 @@
 #include "vgrip/calib/synth.hpp"
 #include "vgrip/camera/camera_io.hpp"
 #include "vgrip/geometry/kuka.hpp"
+#include "vgrip/geometry/units.hpp"
 
 namespace vgrip::apps {
 
@@ -41,6 +42,12 @@ struct CameraArgs {
   ChessboardTarget target{9, 6, 0.0236};
   IntrinsicsOptions opt;
   bool drop_outliers = false;
+};
+
+struct StereoArgs {
+  std::string images1, images2, out;
+  ChessboardTarget target{9, 6, 0.0236};
+  IntrinsicsOptions opt;
 };
 
 struct HandEyeArgs {
@@ -176,6 +183,69 @@ int run_camera(const CameraArgs& a) {
   }
   std::cout << "wrote " << a.out << " (" << a.format << "): fx " << c.intr.fx << " fy " << c.intr.fy << " cx " << c.intr.cx << " cy "
             << c.intr.cy << ", rms " << r.rms_px << " px\n";
+  return 0;
+}
+
+nlohmann::json camera_params_json(const PinholeCamera& c, const std::array<double, 10>& sd) {
+  const double v[10] = {c.intr.fx, c.intr.fy, c.intr.skew, c.intr.cx, c.intr.cy, c.dist.k1, c.dist.k2, c.dist.p1, c.dist.p2, c.dist.k3};
+  nlohmann::json j;
+  for (int i = 0; i < 10; ++i) j[kIntrinsicsParams[i]] = {{"value", v[i]}, {"stddev", sd[i]}};
+  return j;
+}
+
+// A stereo pair from synchronised image lists (the n-th file of each, sorted by name, is one shot):
+// DIR/camera1.yaml, DIR/camera2.yaml, DIR/stereo.yaml (X_C1C2) and DIR/report.json.
+int run_stereo(const StereoArgs& a) {
+  const std::vector<std::string> f1 = image_files(a.images1), f2 = image_files(a.images2);
+  if (f1.size() != f2.size())
+    throw std::runtime_error(a.images1 + " names " + std::to_string(f1.size()) + " images, " + a.images2 + " " +
+                             std::to_string(f2.size()) + ": the pairs are the n-th file of each, sorted by name");
+  const auto progress = [](const char* cam) {
+    return [cam](std::size_t done, std::size_t total) {
+      if (done % 10 == 0 || done == total) std::fprintf(stderr, "detect %s: %zu/%zu images\n", cam, done, total);
+    };
+  };
+  const BoardViews b1 = detect_board_views(f1, a.target, progress("camera 1"));
+  const BoardViews b2 = detect_board_views(f2, a.target, progress("camera 2"));
+  std::vector<std::optional<std::vector<Vec2>>> v1(f1.size()), v2(f2.size());
+  for (std::size_t i = 0; i < b1.views.size(); ++i) v1[b1.file_index[i]] = b1.views[i];
+  for (std::size_t i = 0; i < b2.views.size(); ++i) v2[b2.file_index[i]] = b2.views[i];
+  for (const std::string& f : b1.not_found) std::cerr << "no board in " << f << "\n";
+  for (const std::string& f : b2.not_found) std::cerr << "no board in " << f << "\n";
+  const StereoResult r = calibrate_stereo(a.target, b1.width, b1.height, b2.width, b2.height, v1, v2, a.opt);
+  if (!r.ok()) throw std::runtime_error(std::string(to_string(r.status)) + ": " + r.message);
+  namespace fs = std::filesystem;
+  fs::create_directories(a.out);
+  save_camera_opencv(r.c1, (fs::path(a.out) / "camera1.yaml").string());
+  save_camera_opencv(r.c2, (fs::path(a.out) / "camera2.yaml").string());
+  {
+    YAML::Emitter y;
+    y.SetDoublePrecision(17);
+    y << YAML::BeginMap << YAML::Key << "X_C1C2" << YAML::Value << YAML::Flow << row_major(r.X_C1C2);
+    y << YAML::Key << "kuka" << YAML::Value << format_kuka_frame(kuka_from_transform(r.X_C1C2)) << YAML::EndMap;
+    std::ofstream f(fs::path(a.out) / "stereo.yaml");
+    f << y.c_str() << "\n";
+    if (!f) throw std::runtime_error("cannot write " + (fs::path(a.out) / "stereo.yaml").string());
+  }
+  nlohmann::json report = {{"rms_px", r.rms_px},
+                           {"pairs", r.pairs},
+                           {"camera1", camera_params_json(r.c1, r.stddev1)},
+                           {"camera2", camera_params_json(r.c2, r.stddev2)},
+                           {"camera1_alone_rms_px", r.cam1.rms_px},
+                           {"camera2_alone_rms_px", r.cam2.rms_px},
+                           {"X_C1C2", row_major(r.X_C1C2)},
+                           {"X_C1C2_stddev", {{"rotation_deg", Vec3(r.X_C1C2_stddev[0], r.X_C1C2_stddev[1], r.X_C1C2_stddev[2]).norm() / kDeg},
+                                              {"translation_mm", Vec3(r.X_C1C2_stddev[3], r.X_C1C2_stddev[4], r.X_C1C2_stddev[5]).norm() * 1e3}}},
+                           {"view_rms1_px", r.view_rms1},
+                           {"view_rms2_px", r.view_rms2},
+                           {"not_found", b1.not_found}};
+  for (const std::string& f : b2.not_found) report["not_found"].push_back(f);
+  std::ofstream f(fs::path(a.out) / "report.json");
+  f << report.dump(1) << "\n";
+  std::fprintf(stderr, "camera 1 alone %.3f px, camera 2 alone %.3f px; the pair over %d shots in both: %.3f px\n", r.cam1.rms_px,
+               r.cam2.rms_px, r.pairs, r.rms_px);
+  std::cout << "wrote " << a.out << "/camera1.yaml, camera2.yaml, stereo.yaml (X_C1C2 "
+            << format_kuka_frame(kuka_from_transform(r.X_C1C2)) << ") and report.json\n";
   return 0;
 }
 
@@ -336,6 +406,19 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   cc->add_option("--out", ca->out, "camera file")->required();
   cc->add_option("--report", ca->report, "JSON report: rms_px, per-view errors, parameters and their standard deviations");
   cc->callback([ca, &exit_code] { exit_code = report_errors("calibrate camera", [&] { return run_camera(*ca); }); });
+
+  auto sta = std::make_shared<StereoArgs>();
+  CLI::App* st = cal->add_subcommand("stereo", "Calibrate a stereo pair (both cameras and X_C1C2) from synchronised chessboard images");
+  st->add_option("--images1", sta->images1, "camera 1's images: a glob (quoted) or a folder; the n-th by name pairs with camera 2's n-th")
+      ->required();
+  st->add_option("--images2", sta->images2, "camera 2's images")->required();
+  st->add_option("--cols", sta->target.cols, "board: inner corners along x")->required()->check(CLI::Range(2, 100));
+  st->add_option("--rows", sta->target.rows, "board: inner corners along y")->required()->check(CLI::Range(2, 100));
+  st->add_option("--square", sta->target.square, "board: square size, m")->required()->check(CLI::PositiveNumber);
+  st->add_flag("--skew", sta->opt.skew, "estimate each camera's skew");
+  st->add_flag("--fix-k3", sta->opt.fix_k3, "k3 = 0 in both");
+  st->add_option("--out", sta->out, "folder: camera1.yaml, camera2.yaml, stereo.yaml, report.json")->required();
+  st->callback([sta, &exit_code] { exit_code = report_errors("calibrate stereo", [&] { return run_stereo(*sta); }); });
 
   auto ha = std::make_shared<HandEyeArgs>();
   CLI::App* he = cal->add_subcommand("hand-eye", "Calibrate the hand-eye frames of a dataset");

@@ -22,16 +22,13 @@ namespace {
 using calib_detail::from_params;
 using calib_detail::to_params;
 
-// One corner of one view: the board point through the view's pose X_CT and the camera's unknowns.
+// One corner of one view: the board point through the shot's board pose X_C1T and the camera's unknowns;
+// camera 2 through the pair's X_C1C2 as well (p_C2 = X_C1C2^-1 X_C1T p_T).
 struct IntrinsicCornerCost {
   Vec3 p_T;
   Vec2 uv;
   template <typename T>
-  bool operator()(const T* k, const T* d, const T* pose, T* res) const {
-    const T pt[3] = {T(p_T.x()), T(p_T.y()), T(p_T.z())};
-    T p_C[3];
-    ceres::AngleAxisRotatePoint(pose, pt, p_C);
-    for (int i = 0; i < 3; ++i) p_C[i] += pose[3 + i];
+  bool project(const T* k, const T* d, const T* p_C, T* res) const {
     if (!(p_C[2] > T(1e-6))) return false;
     T u[2];
     project_plumb_bob(k, d, p_C, u);
@@ -39,11 +36,199 @@ struct IntrinsicCornerCost {
     res[1] = u[1] - T(uv.y());
     return true;
   }
+  template <typename T>
+  bool operator()(const T* k, const T* d, const T* pose, T* res) const {
+    const T pt[3] = {T(p_T.x()), T(p_T.y()), T(p_T.z())};
+    T p_C[3];
+    ceres::AngleAxisRotatePoint(pose, pt, p_C);
+    for (int i = 0; i < 3; ++i) p_C[i] += pose[3 + i];
+    return project(k, d, p_C, res);
+  }
+  template <typename T>
+  bool operator()(const T* k, const T* d, const T* pose, const T* rig, T* res) const {
+    const T pt[3] = {T(p_T.x()), T(p_T.y()), T(p_T.z())};
+    T p_C1[3], p_C2[3];
+    ceres::AngleAxisRotatePoint(pose, pt, p_C1);
+    for (int i = 0; i < 3; ++i) p_C1[i] += pose[3 + i];
+    calib_detail::inverse_transform_point(rig, p_C1, p_C2);
+    return project(k, d, p_C2, res);
+  }
 };
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+std::string check_views(const std::vector<Vec3>& corners, const std::vector<std::vector<Vec2>>& views, CalibStatus& status) {
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    status = CalibStatus::InvalidInput;
+    if (views[i].size() != corners.size())
+      return "view " + std::to_string(i + 1) + ": " + std::to_string(views[i].size()) + " corners, the board has " +
+             std::to_string(corners.size());
+    for (const Vec2& p : views[i])
+      if (!p.allFinite()) return "view " + std::to_string(i + 1) + ": a corner that is not finite";
+  }
+  return "";
+}
+
+// One camera of the bundle: its parameters and, per shot, its view (nullptr: not seen).
+struct BundleCamera {
+  double k[5], d[5];
+  std::vector<const std::vector<Vec2>*> views;
+  std::vector<double> view_rms;
+  std::array<double, 10> stddev{};
+};
+
+// The bundle over every corner of every view of one or two cameras: intrinsics, distortion, each shot's
+// board pose in camera 1 and, with two cameras, X_C1C2; Huber loss, first at huber_px, then at
+// huber_sigmas times the corners' noise.
+class CameraBundle {
+ public:
+  CameraBundle(const std::vector<Vec3>& corners, std::vector<BundleCamera>& cams, std::vector<std::array<double, 6>>& poses,
+               double* rig, const IntrinsicsOptions& opt)
+      : corners_(corners), cams_(cams), poses_(poses), rig_(rig), opt_(opt), problem_(problem_options()),
+        loss_(opt.huber_px > 0 ? new ceres::HuberLoss(opt.huber_px) : nullptr, ceres::TAKE_OWNERSHIP) {
+    ceres::LossFunction* loss = opt.huber_px > 0 ? &loss_ : nullptr;
+    for (std::size_t c = 0; c < cams_.size(); ++c)
+      for (std::size_t i = 0; i < poses_.size(); ++i) {
+        if (!cams_[c].views[i]) continue;
+        for (std::size_t j = 0; j < corners.size(); ++j) {
+          auto* cost = new IntrinsicCornerCost{corners[j], (*cams_[c].views[i])[j]};
+          blocks_.push_back(c == 0 ? problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<IntrinsicCornerCost, 2, 5, 5, 6>(cost), loss,
+                                                               cams_[c].k, cams_[c].d, poses_[i].data())
+                                   : problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<IntrinsicCornerCost, 2, 5, 5, 6, 6>(cost),
+                                                               loss, cams_[c].k, cams_[c].d, poses_[i].data(), rig_));
+          owner_.push_back({c, i});
+        }
+      }
+    std::vector<int> fixed_k, fixed_d;
+    if (!opt.skew) fixed_k.push_back(2);
+    if (opt.fix_k3) fixed_d.push_back(4);
+    for (auto& cam : cams_) {
+      if (!fixed_k.empty()) problem_.SetManifold(cam.k, new ceres::SubsetManifold(5, fixed_k));
+      if (!fixed_d.empty()) problem_.SetManifold(cam.d, new ceres::SubsetManifold(5, fixed_d));
+    }
+    so_.linear_solver_type = ceres::DENSE_SCHUR;
+    so_.max_num_iterations = opt.max_iterations;
+    so_.function_tolerance = so_.parameter_tolerance = so_.gradient_tolerance = 1e-14;
+    so_.logging_type = ceres::SILENT;
+  }
+
+  /// Solves; false with the reason where Ceres gives nothing usable.
+  bool solve(int& iterations, std::string& why) {
+    ceres::Solver::Summary summary;
+    ceres::Solve(so_, &problem_, &summary);
+    iterations = static_cast<int>(summary.iterations.size());
+    if (summary.IsSolutionUsable() && opt_.huber_px > 0 && opt_.huber_sigmas > 0) {
+      // Down-weigh only what the noise cannot explain: a fixed 1 px cut 13 % of the residuals of
+      // 0.5 px noise and cost 7 % in focal length error against plain least squares.
+      std::vector<double> r = residuals();
+      for (double& v : r) v = std::abs(v);
+      const double sigma = 1.4826 * median(r);  // per axis; the 2D threshold is sqrt(2) times
+      loss_.Reset(new ceres::HuberLoss(std::max(opt_.huber_px, opt_.huber_sigmas * sigma * std::sqrt(2.0))), ceres::TAKE_OWNERSHIP);
+      ceres::Solve(so_, &problem_, &summary);
+      iterations += static_cast<int>(summary.iterations.size());
+    }
+    if (!summary.IsSolutionUsable()) why = "Ceres: " + summary.message;
+    return summary.IsSolutionUsable();
+  }
+
+  /// Per-view RMS into each camera; the RMS over every corner.
+  double view_errors() {
+    const std::vector<double> r = residuals();
+    std::vector<std::vector<double>> ss(cams_.size(), std::vector<double>(poses_.size(), 0.0));
+    double total = 0;
+    for (std::size_t b = 0; b < owner_.size(); ++b) {
+      const double e = r[2 * b] * r[2 * b] + r[2 * b + 1] * r[2 * b + 1];
+      ss[owner_[b].first][owner_[b].second] += e;
+      total += e;
+    }
+    const double n = static_cast<double>(corners_.size());
+    for (std::size_t c = 0; c < cams_.size(); ++c) {
+      cams_[c].view_rms.clear();
+      for (std::size_t i = 0; i < poses_.size(); ++i)
+        if (cams_[c].views[i]) cams_[c].view_rms.push_back(std::sqrt(ss[c][i] / n));
+    }
+    return std::sqrt(total / static_cast<double>(std::max<std::size_t>(1, owner_.size())));
+  }
+
+  /// Standard deviations of every camera's parameters (0 where fixed) and, with a rig, of X_C1C2's
+  /// six (rotation vector rad, translation m): sigma^2 (J^T J)^-1 in the tangent space, sigma from the
+  /// residuals. False where J^T J is singular.
+  bool standard_deviations(std::array<double, 6>* rig_stddev) {
+    ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = blocks_;
+    for (auto& cam : cams_) eo.parameter_blocks.push_back(cam.k), eo.parameter_blocks.push_back(cam.d);
+    if (rig_) eo.parameter_blocks.push_back(rig_);
+    for (auto& p : poses_)
+      if (problem_.HasParameterBlock(p.data())) eo.parameter_blocks.push_back(p.data());
+    std::vector<double> r;
+    ceres::CRSMatrix crs;
+    if (!problem_.Evaluate(eo, nullptr, &r, nullptr, &crs)) return false;
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int i = 0; i < crs.num_rows; ++i)
+      for (int c = crs.rows[i]; c < crs.rows[i + 1]; ++c) J(i, crs.cols[c]) = crs.values[c];
+    double ss = 0;
+    for (double v : r) ss += v * v;
+    const double dof = std::max(1.0, static_cast<double>(crs.num_rows - crs.num_cols));
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);
+    if (!lu.isInvertible()) return false;
+    const Eigen::VectorXd var = lu.inverse().diagonal() * (ss / dof);
+    int col = 0;
+    for (auto& cam : cams_)
+      for (int p = 0; p < 10; ++p) {
+        if ((p == 2 && !opt_.skew) || (p == 9 && opt_.fix_k3)) continue;
+        cam.stddev[p] = std::sqrt(std::max(0.0, var[col++]));
+      }
+    if (rig_ && rig_stddev)
+      for (int p = 0; p < 6; ++p) (*rig_stddev)[p] = std::sqrt(std::max(0.0, var[col++]));
+    return true;
+  }
+
+ private:
+  static ceres::Problem::Options problem_options() {
+    ceres::Problem::Options o;
+    o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one loss for every corner, reset between solves
+    return o;
+  }
+  std::vector<double> residuals() {
+    ceres::Problem::EvaluateOptions eo;
+    eo.residual_blocks = blocks_;
+    eo.apply_loss_function = false;
+    std::vector<double> r;
+    problem_.Evaluate(eo, nullptr, &r, nullptr, nullptr);
+    return r;
+  }
+
+  const std::vector<Vec3>& corners_;
+  std::vector<BundleCamera>& cams_;
+  std::vector<std::array<double, 6>>& poses_;
+  double* rig_;
+  const IntrinsicsOptions& opt_;
+  ceres::Problem problem_;
+  ceres::LossFunctionWrapper loss_;
+  std::vector<ceres::ResidualBlockId> blocks_;
+  std::vector<std::pair<std::size_t, std::size_t>> owner_;  ///< per residual block: camera, shot
+  ceres::Solver::Options so_;
+};
+
+PinholeCamera camera_of(const BundleCamera& b, int width, int height) {
+  PinholeCamera c;
+  c.width = width;
+  c.height = height;
+  c.intr = {b.k[0], b.k[1], b.k[2], b.k[3], b.k[4]};
+  c.dist = {b.d[0], b.d[1], b.d[2], b.d[3], b.d[4]};
+  return c;
+}
+
+std::vector<std::size_t> outliers_of(const std::vector<double>& rms, double factor) {
+  const double med = median(rms);
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < rms.size(); ++i)
+    if (rms[i] > factor * med) out.push_back(i);
+  std::sort(out.begin(), out.end(), [&](std::size_t a, std::size_t b) { return rms[a] > rms[b]; });
+  return out;
 }
 
 }  // namespace
@@ -62,19 +247,9 @@ IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, 
     out.message = "image size must be positive";
     return out;
   }
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    if (views[i].size() != corners.size()) {
-      out.status = CalibStatus::InvalidInput;
-      out.message = "view " + std::to_string(i + 1) + ": " + std::to_string(views[i].size()) + " corners, the board has " +
-                    std::to_string(corners.size());
-      return out;
-    }
-    for (const Vec2& p : views[i])
-      if (!p.allFinite()) {
-        out.status = CalibStatus::InvalidInput;
-        out.message = "view " + std::to_string(i + 1) + ": a corner that is not finite";
-        return out;
-      }
+  if (std::string why = check_views(corners, views, out.status); !why.empty()) {
+    out.message = why;
+    return out;
   }
   // Start: Zhang's homography constraints with the principal point at the centre (OpenCV's
   // initCameraMatrix2D), no distortion; each view's pose by planar PnP through it.
@@ -86,130 +261,123 @@ IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, 
       img[i].emplace_back(static_cast<float>(views[i][j].x()), static_cast<float>(views[i][j].y()));
     }
   const cv::Mat K0 = cv::initCameraMatrix2D(obj, img, cv::Size(width, height), 0);
-  double k[5] = {K0.at<double>(0, 0), K0.at<double>(1, 1), 0, K0.at<double>(0, 2), K0.at<double>(1, 2)};
-  double dist[5] = {0, 0, 0, 0, 0};
-  if (!(std::isfinite(k[0]) && std::isfinite(k[1]) && k[0] > 0 && k[1] > 0)) {
+  std::vector<BundleCamera> cams(1);
+  BundleCamera& b = cams[0];
+  const double k0[5] = {K0.at<double>(0, 0), K0.at<double>(1, 1), 0, K0.at<double>(0, 2), K0.at<double>(1, 2)};
+  std::copy(k0, k0 + 5, b.k);
+  std::fill(b.d, b.d + 5, 0.0);
+  if (!(std::isfinite(b.k[0]) && std::isfinite(b.k[1]) && b.k[0] > 0 && b.k[1] > 0)) {
     out.status = CalibStatus::Degenerate;
     out.message = "no focal length fits the views (are they all of one plane seen head-on?)";
     return out;
   }
-  PinholeCamera cam;
-  cam.width = width;
-  cam.height = height;
-  cam.intr.fx = k[0], cam.intr.fy = k[1], cam.intr.cx = k[3], cam.intr.cy = k[4];
+  const PinholeCamera start = camera_of(b, width, height);
   std::vector<std::array<double, 6>> poses(views.size());
   PnpOptions po;
   po.seed = PnpSeed::Ippe;
   for (std::size_t i = 0; i < views.size(); ++i) {
-    const PnpResult r = solve_pnp(cam, corners, views[i], po);
+    const PnpResult r = solve_pnp(start, corners, views[i], po);
     if (!r.fit.ok()) {
       out.status = CalibStatus::Degenerate;
       out.message = "view " + std::to_string(i + 1) + ": no board pose (" + r.fit.message + ")";
       return out;
     }
     to_params(r.fit.X, poses[i].data());
+    b.views.push_back(&views[i]);
   }
-
-  // One loss for every corner, so that its threshold can follow the noise (LossFunctionWrapper::Reset).
-  ceres::Problem::Options po_problem;
-  po_problem.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(po_problem);
-  const bool robust = opt.huber_px > 0;
-  ceres::LossFunctionWrapper loss(robust ? new ceres::HuberLoss(opt.huber_px) : nullptr, ceres::TAKE_OWNERSHIP);
-  std::vector<ceres::ResidualBlockId> blocks;
-  for (std::size_t i = 0; i < views.size(); ++i)
-    for (std::size_t j = 0; j < corners.size(); ++j)
-      blocks.push_back(problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<IntrinsicCornerCost, 2, 5, 5, 6>(new IntrinsicCornerCost{corners[j], views[i][j]}),
-          robust ? &loss : nullptr, k, dist, poses[i].data()));
-  std::vector<int> fixed_k, fixed_d;
-  if (!opt.skew) fixed_k.push_back(2);
-  if (opt.fix_k3) fixed_d.push_back(4);
-  if (!fixed_k.empty()) problem.SetManifold(k, new ceres::SubsetManifold(5, fixed_k));
-  if (!fixed_d.empty()) problem.SetManifold(dist, new ceres::SubsetManifold(5, fixed_d));
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.max_num_iterations = opt.max_iterations;
-  so.function_tolerance = 1e-14;
-  so.parameter_tolerance = 1e-14;
-  so.gradient_tolerance = 1e-14;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  out.iterations = static_cast<int>(summary.iterations.size());
-  if (robust && opt.huber_sigmas > 0 && summary.IsSolutionUsable()) {
-    // Down-weigh only what the noise cannot explain: the threshold at huber_sigmas times the corners'
-    // noise (from the median residual), not below huber_px. A fixed 1 px cut 13 % of the residuals
-    // of 0.5 px noise and cost 7 % in focal length error against plain least squares.
-    ceres::Problem::EvaluateOptions eo;
-    eo.residual_blocks = blocks;
-    eo.apply_loss_function = false;
-    std::vector<double> r0;
-    problem.Evaluate(eo, nullptr, &r0, nullptr, nullptr);
-    for (double& v : r0) v = std::abs(v);
-    const double sigma = 1.4826 * median(r0);
-    loss.Reset(new ceres::HuberLoss(std::max(opt.huber_px, opt.huber_sigmas * sigma * std::sqrt(2.0))), ceres::TAKE_OWNERSHIP);
-    ceres::Solve(so, &problem, &summary);
-    out.iterations += static_cast<int>(summary.iterations.size());
-  }
-  if (!summary.IsSolutionUsable()) {
+  CameraBundle bundle(corners, cams, poses, nullptr, opt);
+  if (!bundle.solve(out.iterations, out.message)) {
     out.status = CalibStatus::SolverFailed;
-    out.message = "Ceres: " + summary.message;
     return out;
   }
-  cam.intr = {k[0], k[1], k[2], k[3], k[4]};
-  cam.dist = {dist[0], dist[1], dist[2], dist[3], dist[4]};
-  out.camera = cam;
+  out.rms_px = bundle.view_errors();
+  bundle.standard_deviations(nullptr);
+  out.camera = camera_of(b, width, height);
+  out.view_rms_px = b.view_rms;
+  out.stddev = b.stddev;
+  for (const auto& p : poses) out.X_CT.push_back(from_params(p.data()));
+  out.outliers = outliers_of(out.view_rms_px, opt.outlier_factor);
+  out.status = CalibStatus::Ok;
+  return out;
+}
 
-  // Residuals without the loss (what a person reads as px), per view and overall.
-  ceres::Problem::EvaluateOptions raw;
-  raw.residual_blocks = blocks;
-  raw.apply_loss_function = false;
-  std::vector<double> r;
-  problem.Evaluate(raw, nullptr, &r, nullptr, nullptr);
-  const std::size_t per_view = 2 * corners.size();
-  double ss = 0;
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    double s = 0;
-    for (std::size_t j = 0; j < per_view; ++j) s += r[i * per_view + j] * r[i * per_view + j];
-    out.view_rms_px.push_back(std::sqrt(s / static_cast<double>(corners.size())));
-    ss += s;
-    out.X_CT.push_back(from_params(poses[i].data()));
+StereoResult calibrate_stereo(const ChessboardTarget& board, int w1, int h1, int w2, int h2,
+                              const std::vector<std::optional<std::vector<Vec2>>>& views1,
+                              const std::vector<std::optional<std::vector<Vec2>>>& views2, const IntrinsicsOptions& opt) {
+  StereoResult out;
+  if (views1.size() != views2.size()) {
+    out.status = CalibStatus::InvalidInput;
+    out.message = "camera 1 has " + std::to_string(views1.size()) + " shots, camera 2 " + std::to_string(views2.size()) +
+                  ": stereo calibration needs synchronised pairs";
+    return out;
   }
-  out.rms_px = std::sqrt(ss / static_cast<double>(views.size() * corners.size()));
-  const double med = median(out.view_rms_px);
-  for (std::size_t i = 0; i < views.size(); ++i)
-    if (out.view_rms_px[i] > opt.outlier_factor * med) out.outliers.push_back(i);
-  std::sort(out.outliers.begin(), out.outliers.end(),
-            [&](std::size_t a, std::size_t b) { return out.view_rms_px[a] > out.view_rms_px[b]; });
-
-  // Standard deviations: sigma^2 (J^T J)^-1 in the tangent space (the fixed entries have no column),
-  // sigma^2 the per-axis residual variance over the redundancy.
-  ceres::Problem::EvaluateOptions eo;
-  eo.residual_blocks = blocks;
-  eo.parameter_blocks = {k, dist};
-  for (auto& p : poses) eo.parameter_blocks.push_back(p.data());
-  std::vector<double> rw;
-  ceres::CRSMatrix crs;
-  problem.Evaluate(eo, nullptr, &rw, nullptr, &crs);
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int i = 0; i < crs.num_rows; ++i)
-    for (int c = crs.rows[i]; c < crs.rows[i + 1]; ++c) J(i, crs.cols[c]) = crs.values[c];
-  double ssw = 0;
-  for (double v : rw) ssw += v * v;
-  const double dof = std::max(1.0, static_cast<double>(crs.num_rows - crs.num_cols));
-  const Eigen::MatrixXd N = J.transpose() * J;
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(N);
-  if (lu.isInvertible()) {
-    const Eigen::MatrixXd cov = lu.inverse() * (ssw / dof);
-    int col = 0;
-    for (int p = 0; p < 10; ++p) {
-      const bool fixed = (p == 2 && !opt.skew) || (p == 9 && opt.fix_k3);
-      if (fixed) continue;
-      out.stddev[p] = std::sqrt(std::max(0.0, cov(col, col)));
-      ++col;
+  // Each camera on its own views first: the start of the pair's bundle.
+  std::vector<std::vector<Vec2>> own[2];
+  std::vector<std::size_t> shot_of[2];
+  for (std::size_t i = 0; i < views1.size(); ++i) {
+    if (views1[i]) own[0].push_back(*views1[i]), shot_of[0].push_back(i);
+    if (views2[i]) own[1].push_back(*views2[i]), shot_of[1].push_back(i);
+  }
+  out.cam1 = calibrate_intrinsics(board, w1, h1, own[0], opt);
+  out.cam2 = calibrate_intrinsics(board, w2, h2, own[1], opt);
+  for (const auto* r : {&out.cam1, &out.cam2})
+    if (!r->ok()) {
+      out.status = r->status;
+      out.message = std::string(r == &out.cam1 ? "camera 1: " : "camera 2: ") + r->message;
+      return out;
     }
+  // X_C1C2 from the shots both saw (chordal mean of X_C1T X_C2T^-1).
+  std::vector<std::optional<Transform>> X1(views1.size()), X2(views1.size());
+  for (std::size_t v = 0; v < shot_of[0].size(); ++v) X1[shot_of[0][v]] = out.cam1.X_CT[v];
+  for (std::size_t v = 0; v < shot_of[1].size(); ++v) X2[shot_of[1][v]] = out.cam2.X_CT[v];
+  Mat3 Rs = Mat3::Zero();
+  Vec3 ts = Vec3::Zero();
+  for (std::size_t i = 0; i < views1.size(); ++i)
+    if (X1[i] && X2[i]) {
+      const Transform X = *X1[i] * X2[i]->inverse();
+      Rs += X.linear();
+      ts += X.translation();
+      ++out.pairs;
+    }
+  if (out.pairs < 3) {
+    out.status = CalibStatus::InsufficientData;
+    out.message = "the board is in both images of " + std::to_string(out.pairs) + " pairs: the pair's X_C1C2 needs 3 or more";
+    return out;
   }
+  std::array<double, 6> rig;
+  to_params(make_transform(nearest_rotation(Rs), ts / out.pairs), rig.data());
+  std::vector<BundleCamera> cams(2);
+  const IntrinsicsResult* start[2] = {&out.cam1, &out.cam2};
+  for (int c = 0; c < 2; ++c) {
+    const PinholeCamera& p = start[c]->camera;
+    const double k[5] = {p.intr.fx, p.intr.fy, p.intr.skew, p.intr.cx, p.intr.cy};
+    const double d[5] = {p.dist.k1, p.dist.k2, p.dist.p1, p.dist.p2, p.dist.k3};
+    std::copy(k, k + 5, cams[c].k);
+    std::copy(d, d + 5, cams[c].d);
+  }
+  std::vector<std::array<double, 6>> poses;
+  const Transform X_C1C2 = from_params(rig.data());
+  for (std::size_t i = 0; i < views1.size(); ++i) {
+    if (!X1[i] && !X2[i]) continue;
+    poses.emplace_back();
+    to_params(X1[i] ? *X1[i] : X_C1C2 * *X2[i], poses.back().data());
+    cams[0].views.push_back(views1[i] ? &*views1[i] : nullptr);
+    cams[1].views.push_back(views2[i] ? &*views2[i] : nullptr);
+  }
+  CameraBundle bundle(board.corners(), cams, poses, rig.data(), opt);
+  if (!bundle.solve(out.iterations, out.message)) {
+    out.status = CalibStatus::SolverFailed;
+    return out;
+  }
+  out.rms_px = bundle.view_errors();
+  bundle.standard_deviations(&out.X_C1C2_stddev);
+  out.c1 = camera_of(cams[0], w1, h1);
+  out.c2 = camera_of(cams[1], w2, h2);
+  out.stddev1 = cams[0].stddev;
+  out.stddev2 = cams[1].stddev;
+  out.view_rms1 = cams[0].view_rms;
+  out.view_rms2 = cams[1].view_rms;
+  out.X_C1C2 = from_params(rig.data());
   out.status = CalibStatus::Ok;
   return out;
 }
@@ -247,6 +415,7 @@ BoardViews detect_board_views(const std::vector<std::string>& files, const Chess
     g.pixels.assign(img.datastart, img.dataend);
     if (auto px = detect_chessboard(g, board)) {
       out.files.push_back(files[i]);
+      out.file_index.push_back(i);
       out.views.push_back(std::move(*px));
     } else {
       out.not_found.push_back(files[i]);

@@ -215,3 +215,105 @@ TEST_CASE("the real Franka images: the intrinsics next to cv::calibrateCamera's 
   CHECK(f.camera.intr.cx == Approx(cv.K.at<double>(0, 2)).margin(1.0));
   CHECK(f.camera.intr.cy == Approx(cv.K.at<double>(1, 2)).margin(1.0));
 }
+
+TEST_CASE("stereo calibration: both cameras and X_C1C2 from synchronised pairs, next to cv::stereoCalibrate", "[calib]") {
+  const PinholeCamera c1 = true_camera();
+  PinholeCamera c2 = true_camera();
+  c2.intr = {598.0, 601.0, 0.0, 315.0, 244.0};
+  c2.dist = {-0.18, 0.05, -0.0006, 0.0009, 0.0};
+  const Transform X_C1C2 = make_transform(rotation_exp(Vec3(0.01, -0.12, 0.015)), Vec3(0.11, 0.004, 0.006));
+  const ChessboardTarget board{9, 6, 0.025};
+  double sum_deg = 0, sum_mm = 0, cv_sum_deg = 0, cv_sum_mm = 0;
+  for (unsigned seed : {21u, 22u, 23u, 24u}) {
+    SynthViewsOptions so;
+    so.views = 16;
+    so.distance = 0.4;
+    so.seed = seed;
+    const SynthViews v = make_synth_views(c1, board, so);
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> g(0, 0.5);
+    std::vector<std::optional<std::vector<Vec2>>> v1, v2;
+    std::vector<std::vector<cv::Point3f>> obj;
+    std::vector<std::vector<cv::Point2f>> i1, i2;
+    for (std::size_t i = 0; i < v.pixels.size(); ++i) {
+      v1.push_back(v.pixels[i]);
+      std::vector<Vec2> px;
+      for (const Vec3& p : board.corners()) {
+        const auto q = c2.project(X_C1C2.inverse() * v.X_CT[i] * p);
+        if (!q || q->x() < 5 || q->y() < 5 || q->x() > 635 || q->y() > 475) break;
+        px.push_back(*q + Vec2(g(rng), g(rng)));
+      }
+      if (px.size() != board.corners().size()) {
+        v2.push_back(std::nullopt);
+        continue;
+      }
+      v2.push_back(px);
+      obj.emplace_back();
+      i1.emplace_back();
+      i2.emplace_back();
+      for (std::size_t j = 0; j < px.size(); ++j) {
+        const Vec3 p = board.corners()[j];
+        obj.back().emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.f);
+        i1.back().emplace_back(static_cast<float>(v.pixels[i][j].x()), static_cast<float>(v.pixels[i][j].y()));
+        i2.back().emplace_back(static_cast<float>(px[j].x()), static_cast<float>(px[j].y()));
+      }
+    }
+    const StereoResult r = calibrate_stereo(board, 640, 480, 640, 480, v1, v2);
+    REQUIRE(r.ok());
+    INFO(r.pairs << " pairs of " << v1.size() << "; rms " << r.rms_px);
+    CHECK(r.pairs >= 8);
+    CHECK(r.pairs == static_cast<int>(obj.size()));
+    CHECK(r.view_rms1.size() == v1.size());
+    CHECK(r.view_rms2.size() == static_cast<std::size_t>(r.pairs));
+    CHECK(r.rms_px == Approx(0.5 * std::sqrt(2.0)).epsilon(0.1));
+    const double deg = rotation_distance(r.X_C1C2.linear(), X_C1C2.linear()) / kDeg;
+    const double mm = (r.X_C1C2.translation() - X_C1C2.translation()).norm() * 1e3;
+    // OpenCV: each camera by calibrateCamera, then stereoCalibrate over the pairs from them.
+    cv::Mat K1, D1, K2, D2, R, T, E, F;
+    std::vector<cv::Mat> rv, tv;
+    std::vector<std::vector<cv::Point3f>> obj1;
+    std::vector<std::vector<cv::Point2f>> all1;
+    for (const auto& p : v.pixels) {
+      obj1.push_back(obj[0]);
+      all1.emplace_back();
+      for (const Vec2& q : p) all1.back().emplace_back(static_cast<float>(q.x()), static_cast<float>(q.y()));
+    }
+    cv::calibrateCamera(obj1, all1, cv::Size(640, 480), K1, D1, rv, tv);
+    cv::calibrateCamera(obj, i2, cv::Size(640, 480), K2, D2, rv, tv);
+    cv::stereoCalibrate(obj, i1, i2, K1, D1, K2, D2, cv::Size(640, 480), R, T, E, F, cv::CALIB_USE_INTRINSIC_GUESS);
+    // cv gives X_C2C1 (p_C2 = R p_C1 + T).
+    Transform X_C2C1 = Transform::Identity();
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) X_C2C1.linear()(a, b) = R.at<double>(a, b);
+      X_C2C1.translation()[a] = T.at<double>(a);
+    }
+    const Transform cv_X = X_C2C1.inverse();
+    const double cv_deg = rotation_distance(cv_X.linear(), X_C1C2.linear()) / kDeg;
+    const double cv_mm = (cv_X.translation() - X_C1C2.translation()).norm() * 1e3;
+    const double sd_deg = Vec3(r.X_C1C2_stddev[0], r.X_C1C2_stddev[1], r.X_C1C2_stddev[2]).norm() / kDeg;
+    const double sd_mm = Vec3(r.X_C1C2_stddev[3], r.X_C1C2_stddev[4], r.X_C1C2_stddev[5]).norm() * 1e3;
+    INFO("seed " << seed << ": X_C1C2 error " << deg << " deg " << mm << " mm (stddev " << sd_deg << " deg " << sd_mm
+                 << " mm); cv " << cv_deg << " deg " << cv_mm << " mm");
+    // The pair's rotation is weakly seen at 640 px and 0.5 px (stddev 0.2-0.3 deg per axis): the error
+    // stays within what the stated deviations say.
+    CHECK(deg < 3 * sd_deg);
+    CHECK(mm < 3 * sd_mm);
+    CHECK(std::abs(r.c2.intr.fx - c2.intr.fx) / c2.intr.fx < 0.01);
+    sum_deg += deg, sum_mm += mm, cv_sum_deg += cv_deg, cv_sum_mm += cv_mm;
+    if (seed != 21) continue;
+    // Too few pairs: a message, not a rig.
+    std::vector<std::optional<std::vector<Vec2>>> few = v2;
+    int kept = 0;
+    for (auto& p : few)
+      if (p && ++kept > 2) p.reset();
+    std::vector<std::optional<std::vector<Vec2>>> few1 = v1;
+    const StereoResult f = calibrate_stereo(board, 640, 480, 640, 480, few1, few);
+    CHECK(f.status != CalibStatus::Ok);
+    INFO(f.message);
+    CHECK_FALSE(f.message.empty());
+  }
+  INFO("mean over 4 seeds: vgrip " << sum_deg / 4 << " deg " << sum_mm / 4 << " mm, cv " << cv_sum_deg / 4 << " deg "
+                                  << cv_sum_mm / 4 << " mm");  // measured 0.232 / 1.273 against 0.241 / 1.180
+  CHECK(sum_deg < 1.2 * cv_sum_deg);
+  CHECK(sum_mm < 1.2 * cv_sum_mm);
+}

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,27 @@ struct IntrinsicsResult {
 IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, int height,
                                       const std::vector<std::vector<Vec2>>& views, const IntrinsicsOptions& opt = {});
 
+/// A stereo pair from synchronised shots: each camera calibrated on its own views, then one bundle
+/// over both cameras' corners with each shot's board pose in camera 1 and the pair's X_C1C2.
+struct StereoResult {
+  CalibStatus status = CalibStatus::NotRun;
+  std::string message;
+  bool ok() const { return status == CalibStatus::Ok; }
+  IntrinsicsResult cam1, cam2;             ///< each camera alone (the bundle's start)
+  PinholeCamera c1, c2;                    ///< after the pair's bundle
+  Transform X_C1C2 = Transform::Identity();
+  std::array<double, 10> stddev1{}, stddev2{};
+  std::array<double, 6> X_C1C2_stddev{};   ///< rotation vector (rad), translation (m)
+  std::vector<double> view_rms1, view_rms2;  ///< per view each camera saw, in shot order
+  double rms_px = 0;
+  int pairs = 0;  ///< shots where both saw the board
+  int iterations = 0;
+};
+/// views1[i], views2[i]: shot i in each camera (nullopt: the board not found there).
+StereoResult calibrate_stereo(const ChessboardTarget& board, int width1, int height1, int width2, int height2,
+                              const std::vector<std::optional<std::vector<Vec2>>>& views1,
+                              const std::vector<std::optional<std::vector<Vec2>>>& views2, const IntrinsicsOptions& opt = {});
+
 /// Image files a pattern names: a glob (`DIR/*.png`), or a folder (its files, sorted). Throws when
 /// nothing matches.
 std::vector<std::string> image_files(const std::string& pattern);
@@ -51,6 +73,7 @@ std::vector<std::string> image_files(const std::string& pattern);
 struct BoardViews {
   int width = 0, height = 0;
   std::vector<std::string> files;  ///< one per view
+  std::vector<std::size_t> file_index;  ///< per view, its place in the list of files
   std::vector<std::vector<Vec2>> views;
   std::vector<std::string> not_found;
 };
