@@ -200,7 +200,7 @@ if(VGRIP_BUILD_APPS)
   set_tests_properties("apps: verify --images calibrates from rendered chessboards and measures from rendered tags" PROPERTIES
     PASS_REGULAR_EXPRESSION "VERIFY-IMAGES-OK" TIMEOUT 300)
   add_test(NAME "apps: verify writes the report, Fig. 11 and 12 and the summary"
-    COMMAND sh -c "rm -rf verify-cli && $<TARGET_FILE:vgrip> verify --baselines 0.22,0.45 --object-positions 2 --vantage-points 4 --ga-generations 50 --out verify-cli; test -s verify-cli/fig11.png && test -s verify-cli/fig12.png && grep -q iso9283 verify-cli/report.json && grep -q 'true calibration' verify-cli/summary.txt && echo VERIFY-OK")
+    COMMAND sh -c "rm -rf verify-cli && $<TARGET_FILE:vgrip> verify --baselines 0.22,0.45 --object-positions 2 --vantage-points 4 --ga-generations 50 --out verify-cli; rc=$?; { { test $rc -eq 0 && ! grep -q MISSED verify-cli/summary.txt; } || { test $rc -eq 3 && grep -q MISSED verify-cli/summary.txt; }; } && test $(grep -c 'RP within 10 % of the true' verify-cli/summary.txt) -eq 2 && ! grep -q 'RP <=' verify-cli/summary.txt && test -s verify-cli/fig11.png && test -s verify-cli/fig12.png && grep -q iso9283 verify-cli/report.json && grep -q 'true calibration' verify-cli/summary.txt && echo VERIFY-OK")
   set_tests_properties("apps: verify writes the report, Fig. 11 and 12 and the summary" PROPERTIES
     PASS_REGULAR_EXPRESSION "VERIFY-OK" TIMEOUT 120)
   add_test(NAME "apps: bench calib" COMMAND vgrip bench calib --trials 2 --ga-trials 1 --checked-trials 1 --min-time 0.001)

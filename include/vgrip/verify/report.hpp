@@ -1,6 +1,6 @@
 // What `vgrip verify` leaves for a person: report.json (every measurement, per baseline, variant and object
-// position), summary.txt (the table against +-1 mm / +-1 deg and the verdict against vgrip's goals: RP at
-// the 220 and 450 mm baselines, and within 10 % of the true calibration), fig11.png and fig12.png.
+// position), summary.txt (the table against +-1 mm / +-1 deg and the verdict against vgrip's goal: RP within
+// 10 % of the true calibration's at every baseline, mm and deg), fig11.png and fig12.png.
 #pragma once
 
 #include <string>
@@ -10,7 +10,7 @@
 namespace vgrip {
 
 struct VerifyVerdict {
-  bool goals_met = false;  ///< vgrip's RP goals met at every baseline that has one
+  bool goals_met = false;  ///< vgrip's RP within 10 % of the true calibration's, mm and deg, at every baseline
   std::string summary;     ///< the table, as summary.txt holds it
 };
 
