@@ -84,6 +84,16 @@ std::string check_dataset(const CalibDataset& d) {
     for (const CalibStation& s : d.stations) views += s.pixels.count(name) ? 1 : 0;
     if (views < 3) return "camera " + name + " saw the target at " + std::to_string(views) + " stations (need 3)";
   }
+  // A robot that never moved (the same pose recorded at every station) says so, and which stations.
+  std::vector<std::size_t> moved;
+  for (std::size_t k = 1; k < d.stations.size(); ++k) {
+    const Transform D = d.stations[0].X_RF.inverse() * d.stations[k].X_RF;
+    if (D.translation().norm() > 1e-4 || rotation_distance(D.linear(), Mat3::Identity()) > 1e-4) moved.push_back(k);
+  }
+  if (moved.empty())
+    return "all " + std::to_string(d.stations.size()) +
+           " stations record the same robot pose (within 0.1 mm and 0.006 deg of station 1's): the robot poses were not "
+           "recorded, or the robot did not move between the images";
   std::vector<Transform> X_RF;
   for (const CalibStation& s : d.stations) X_RF.push_back(s.X_RF);
   const StationDiversity div = station_diversity(X_RF, 0.5);

@@ -137,6 +137,14 @@ TEST_CASE("datasets round trip through YAML, and bad ones name the station", "[c
   const CalibDataset k = load_calib_dataset(p);
   CHECK(k.stations[0].X_RF.translation().x() == Approx(1.2005));
   CHECK_THAT(check_dataset(k), Catch::Contains("at least 3 stations"));
+  // Every station with one robot pose: named as that, not as weak rotation axes.
+  SynthOptions o5;
+  o5.poses = 5;
+  SynthDataset still = make_synth_dataset(o5);
+  for (CalibStation& st : still.data.stations) st.X_RF = still.data.stations[0].X_RF;
+  CHECK_THAT(check_dataset(still.data), Catch::Contains("all 5 stations record the same robot pose"));
+  still.data.stations[3].X_RF.translation().x() += 0.01;
+  CHECK_THAT(check_dataset(still.data), !Catch::Contains("same robot pose") && Catch::Contains("two non-parallel axes"));
   std::remove(p.c_str());
 }
 
