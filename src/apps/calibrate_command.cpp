@@ -19,6 +19,7 @@
 #include "vgrip/calib/synth.hpp"
 #include "vgrip/camera/camera_io.hpp"
 #include "vgrip/geometry/kuka.hpp"
+#include "vgrip/geometry/rotation.hpp"
 #include "vgrip/geometry/units.hpp"
 
 namespace vgrip::apps {
@@ -54,6 +55,7 @@ struct HandEyeArgs {
   std::string dataset, method = "all", refine = "lsq", out, report, poses = "stereo";
   bool eye_to_hand = false;
   double robot_sigma_mm = 0, robot_sigma_deg = 0, pixel_sigma = 0;
+  std::string stereo;  ///< stereo.yaml from vgrip calibrate stereo: X_C1C2 to compare with the hand-eye frames
   bool robot_as_recorded = false, no_check = false;
   unsigned seed = 1;
 };
@@ -341,6 +343,15 @@ int run_hand_eye(const HandEyeArgs& a) {
   report["result"]["refine"] = a.refine;
   report["result"]["refinement_kept"] = r.refinement_kept;
   report["result"]["seconds"] = secs;
+  if (!a.stereo.empty()) {
+    if (!result.X_hand.count("C1") || !result.X_hand.count("C2")) throw std::runtime_error("--stereo needs a dataset with cameras C1 and C2");
+    const Transform X_stereo = load_calib_frame(a.stereo, "X_C1C2");
+    const Transform X_he = result.X_hand.at("C1").inverse() * result.X_hand.at("C2");
+    const Transform D = X_stereo.inverse() * X_he;
+    const double mm = D.translation().norm() * 1e3, deg = rotation_distance(D.linear(), Mat3::Identity()) / kDeg;
+    std::fprintf(stderr, "X_C1C2 of the hand-eye frames against %s: %.2f mm %.3f deg apart\n", a.stereo.c_str(), mm, deg);
+    report["stereo_agreement"] = {{"file", a.stereo}, {"mm", mm}, {"deg", deg}};
+  }
   save_calib_file(result, a.out);
   if (!a.report.empty()) {
     std::ofstream f(a.report);
@@ -439,6 +450,8 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   he->add_option("--robot-sigma-deg", ha->robot_sigma_deg, "the same, deg")->check(CLI::NonNegativeNumber);
   he->add_flag("--robot-as-recorded", ha->robot_as_recorded,
                "lsq trusts the recorded robot poses exactly (no per-station corrections), unless --robot-sigma-* are given");
+  he->add_option("--stereo", ha->stereo,
+                 "stereo.yaml from vgrip calibrate stereo: prints how far its X_C1C2 lies from the hand-eye frames' (a check)");
   he->add_flag("--no-check", ha->no_check,
                "keep the refinement without comparing it to the closed form on held-out stations and target scatter");
   he->add_option("--pixel-sigma", ha->pixel_sigma,

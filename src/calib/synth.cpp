@@ -139,6 +139,8 @@ void save_ground_truth(const SynthDataset& s, const std::string& path) {
   const std::string hand = s.eye_to_hand ? "X_R" : "X_F";
   for (const auto& [name, cam] : s.data.cameras) out << YAML::Key << hand + name << YAML::Value << YAML::Flow << row_major(s.hand(name));
   out << YAML::Key << (s.eye_to_hand ? "X_FT" : "X_RT") << YAML::Value << YAML::Flow << row_major(s.target());
+  if (s.data.cameras.count("C1") && s.data.cameras.count("C2"))  // the pair, as stereo.yaml holds it
+    out << YAML::Key << "X_C1C2" << YAML::Value << YAML::Flow << row_major(s.hand("C1").inverse() * s.hand("C2"));
   out << YAML::EndMap;
   std::ofstream f(path);
   if (!f) throw std::runtime_error("ground truth " + path + ": cannot write");
