@@ -171,14 +171,23 @@ int run_camera(const CameraArgs& a) {
     std::fprintf(stderr, "  %-5s %14.6f +- %.6f\n", kIntrinsicsParams[i], v[i], r.stddev[i]);
   }
   std::fprintf(stderr, "rms %.3f px over %zu views\n", r.rms_px, bv.views.size());
-  if (a.format == "ros")
+  nlohmann::json visp;
+  if (a.format == "ros") {
     save_camera_ros(c, a.out);
-  else
+  } else if (a.format == "visp") {
+    const VispDistortionFit fit = save_camera_visp(c, a.out);
+    std::fprintf(stderr, "visp: kud %.6f kdu %.6f leave %.3f / %.3f px (max) of the Plumb Bob lens\n", fit.kud, fit.kdu, fit.kud_max_px,
+                 fit.kdu_max_px);
+    visp = {{"kud", fit.kud}, {"kdu", fit.kdu}, {"kud_max_px", fit.kud_max_px}, {"kdu_max_px", fit.kdu_max_px},
+            {"kud_rms_px", fit.kud_rms_px}, {"kdu_rms_px", fit.kdu_rms_px}};
+  } else {
     save_camera_opencv(c, a.out);
+  }
   if (!a.report.empty()) {
     const nlohmann::json report = {{"rms_px", r.rms_px},  {"views", views},          {"parameters", params},
                                    {"stddev", stddev},    {"width", bv.width},       {"height", bv.height},
-                                   {"not_found", bv.not_found}, {"dropped", dropped}, {"iterations", r.iterations}};
+                                   {"not_found", bv.not_found}, {"dropped", dropped}, {"iterations", r.iterations},
+                                   {"visp_fit", visp}};
     std::ofstream f(a.report);
     f << report.dump(1) << "\n";
     if (!f) throw std::runtime_error("cannot write " + a.report);
@@ -412,8 +421,12 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   cc->add_option("--square", ca->target.square, "board: square size, m")->required()->check(CLI::PositiveNumber);
   cc->add_flag("--skew", ca->opt.skew, "estimate the skew K(0,1) (default 0)");
   cc->add_flag("--fix-k3", ca->opt.fix_k3, "k3 = 0 (a lens with little distortion, or few views)");
+  cc->add_flag("--no-distortion", ca->opt.no_distortion, "a pinhole: no distortion coefficients (ViSP's model without distortion)");
   cc->add_flag("--drop-outliers", ca->drop_outliers, "calibrate again without the outlier views");
-  cc->add_option("--format", ca->format, "opencv (FileStorage YAML) or ros (camera_info)")->check(CLI::IsMember({"opencv", "ros"}));
+  cc->add_option("--format", ca->format,
+                 "opencv (FileStorage YAML), ros (camera_info) or visp (vpXmlParserCamera XML: no skew, one radial coefficient "
+                 "fitted, refused where it leaves more than 0.5 px)")
+      ->check(CLI::IsMember({"opencv", "ros", "visp"}));
   cc->add_option("--out", ca->out, "camera file")->required();
   cc->add_option("--report", ca->report, "JSON report: rms_px, per-view errors, parameters and their standard deviations");
   cc->callback([ca, &exit_code] { exit_code = report_errors("calibrate camera", [&] { return run_camera(*ca); }); });

@@ -104,10 +104,16 @@ class CameraBundle {
       }
     std::vector<int> fixed_k, fixed_d;
     if (!opt.skew) fixed_k.push_back(2);
-    if (opt.fix_k3) fixed_d.push_back(4);
+    if (opt.no_distortion)
+      fixed_d = {0, 1, 2, 3, 4};
+    else if (opt.fix_k3)
+      fixed_d.push_back(4);
     for (auto& cam : cams_) {
       if (!fixed_k.empty()) problem_.SetManifold(cam.k, new ceres::SubsetManifold(5, fixed_k));
-      if (!fixed_d.empty()) problem_.SetManifold(cam.d, new ceres::SubsetManifold(5, fixed_d));
+      if (fixed_d.size() == 5)
+        problem_.SetParameterBlockConstant(cam.d);
+      else if (!fixed_d.empty())
+        problem_.SetManifold(cam.d, new ceres::SubsetManifold(5, fixed_d));
     }
     so_.linear_solver_type = ceres::DENSE_SCHUR;
     so_.max_num_iterations = opt.max_iterations;
@@ -159,7 +165,10 @@ class CameraBundle {
   bool standard_deviations(std::array<double, 6>* rig_stddev) {
     ceres::Problem::EvaluateOptions eo;
     eo.residual_blocks = blocks_;
-    for (auto& cam : cams_) eo.parameter_blocks.push_back(cam.k), eo.parameter_blocks.push_back(cam.d);
+    for (auto& cam : cams_) {
+      eo.parameter_blocks.push_back(cam.k);
+      if (!opt_.no_distortion) eo.parameter_blocks.push_back(cam.d);  // a constant block has no columns to invert
+    }
     if (rig_) eo.parameter_blocks.push_back(rig_);
     for (auto& p : poses_)
       if (problem_.HasParameterBlock(p.data())) eo.parameter_blocks.push_back(p.data());
@@ -178,7 +187,7 @@ class CameraBundle {
     int col = 0;
     for (auto& cam : cams_)
       for (int p = 0; p < 10; ++p) {
-        if ((p == 2 && !opt_.skew) || (p == 9 && opt_.fix_k3)) continue;
+        if ((p == 2 && !opt_.skew) || (p >= 5 && opt_.no_distortion) || (p == 9 && opt_.fix_k3)) continue;
         cam.stddev[p] = std::sqrt(std::max(0.0, var[col++]));
       }
     if (rig_ && rig_stddev)

@@ -130,6 +130,71 @@ void save_camera_ros(const PinholeCamera& cam, const std::string& path, const st
   f << out.c_str() << "\n";
 }
 
+VispDistortionFit fit_visp_distortion(const PinholeCamera& cam) {
+  cam.validate();
+  VispDistortionFit fit;
+  if (cam.dist.is_zero()) return fit;
+  // Pairs (ideal x, distorted x_d), normalised, on a 33 x 25 grid over the image.
+  std::vector<std::pair<Vec2, Vec2>> pts;
+  for (int i = 0; i <= 32; ++i)
+    for (int j = 0; j <= 24; ++j) {
+      const Vec2 px(cam.width * i / 32.0, cam.height * j / 24.0);
+      const auto x = cam.undistort(px);
+      if (x) pts.emplace_back(*x, cam.distorted_normalized_from_pixel(px));
+    }
+  // Linear least squares in pixels: fx (x_d - x (1 + kud r^2)) per axis (fy for y); the same for kdu.
+  const Vec2 f(cam.intr.fx, cam.intr.fy);
+  double a = 0, b = 0, c = 0, e = 0;
+  for (const auto& [x, xd] : pts) {
+    const double r2 = x.squaredNorm(), rd2 = xd.squaredNorm();
+    for (int k = 0; k < 2; ++k) {
+      a += std::pow(f[k] * x[k] * r2, 2), b += f[k] * x[k] * r2 * f[k] * (xd[k] - x[k]);
+      c += std::pow(f[k] * xd[k] * rd2, 2), e += f[k] * xd[k] * rd2 * f[k] * (x[k] - xd[k]);
+    }
+  }
+  fit.kud = a > 0 ? b / a : 0;
+  fit.kdu = c > 0 ? e / c : 0;
+  double ss_ud = 0, ss_du = 0;
+  for (const auto& [x, xd] : pts) {
+    const double eu = (f.array() * (x * (1 + fit.kud * x.squaredNorm()) - xd).array()).matrix().norm();
+    const double ed = (f.array() * (xd * (1 + fit.kdu * xd.squaredNorm()) - x).array()).matrix().norm();
+    ss_ud += eu * eu, ss_du += ed * ed;
+    fit.kud_max_px = std::max(fit.kud_max_px, eu);
+    fit.kdu_max_px = std::max(fit.kdu_max_px, ed);
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(1, pts.size()));
+  fit.kud_rms_px = std::sqrt(ss_ud / n);
+  fit.kdu_rms_px = std::sqrt(ss_du / n);
+  return fit;
+}
+
+VispDistortionFit save_camera_visp(const PinholeCamera& cam, const std::string& path, const std::string& camera_name,
+                                   double max_fit_px) {
+  if (cam.intr.skew != 0)
+    throw std::runtime_error("camera file " + path + ": ViSP's camera model has no skew (this camera's is " + std::to_string(cam.intr.skew) +
+                             " px): write it as opencv or ros");
+  const VispDistortionFit fit = fit_visp_distortion(cam);
+  const double worst = std::max(fit.kud_max_px, fit.kdu_max_px);
+  if (worst > max_fit_px) {
+    char why[200];
+    std::snprintf(why, sizeof why, "ViSP's one radial coefficient leaves up to %.2f px of this lens's Plumb Bob model (limit %.2f)",
+                  worst, max_fit_px);
+    throw std::runtime_error("camera file " + path + ": " + why + ": write it as opencv or ros");
+  }
+  std::ostringstream x;
+  x.precision(17);
+  x << "<?xml version=\"1.0\"?>\n<root>\n  <camera>\n    <name>" << camera_name << "</name>\n    <image_width>" << cam.width
+    << "</image_width>\n    <image_height>" << cam.height << "</image_height>\n    <model>\n      <type>"
+    << (cam.dist.is_zero() ? "perspectiveProjWithoutDistortion" : "perspectiveProjWithDistortion") << "</type>\n      <px>" << cam.intr.fx
+    << "</px>\n      <py>" << cam.intr.fy << "</py>\n      <u0>" << cam.intr.cx << "</u0>\n      <v0>" << cam.intr.cy << "</v0>\n";
+  if (!cam.dist.is_zero()) x << "      <kud>" << fit.kud << "</kud>\n      <kdu>" << fit.kdu << "</kdu>\n";
+  x << "    </model>\n  </camera>\n</root>\n";
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("camera file " + path + ": cannot write");
+  f << x.str();
+  return fit;
+}
+
 PinholeCamera load_camera(const std::string& path) {
   std::ifstream f(path);
   if (!f) throw std::runtime_error("camera file " + path + ": cannot open");

@@ -17,6 +17,7 @@ namespace vgrip {
 struct IntrinsicsOptions {
   bool skew = false;     ///< estimate K(0,1); else 0
   bool fix_k3 = false;   ///< k3 = 0
+  bool no_distortion = false;  ///< a pinhole: all five coefficients 0 (what ViSP's model without distortion holds)
   double huber_px = 1.0;     ///< robust loss on each corner's residual (px, 2D); 0: plain least squares
   double huber_sigmas = 3.0; ///< > 0: then again with the threshold at this many times the corners' noise (not below huber_px)
   double outlier_factor = 3.0;  ///< a view whose RMS exceeds this times the median view's is an outlier

@@ -17,6 +17,22 @@ void save_camera_opencv(const PinholeCamera& cam, const std::string& path);
 PinholeCamera load_camera_ros(const std::string& path);
 void save_camera_ros(const PinholeCamera& cam, const std::string& path, const std::string& camera_name = "camera");
 
+/// ViSP's camera model holds no skew and one radial coefficient each way: kud (ideal -> distorted,
+/// u = u0 + px x (1 + kud r^2)) and kdu (distorted -> ideal). This fits both to a Plumb Bob camera
+/// over a grid across the image and says what the fit leaves (px, in the image).
+struct VispDistortionFit {
+  double kud = 0, kdu = 0;
+  double kud_rms_px = 0, kud_max_px = 0;  ///< ViSP's projection against the Plumb Bob one
+  double kdu_rms_px = 0, kdu_max_px = 0;  ///< ViSP's undistortion against the Plumb Bob one (px of the ideal image)
+};
+VispDistortionFit fit_visp_distortion(const PinholeCamera& cam);
+
+/// Writes ViSP's camera XML (vpXmlParserCamera): perspectiveProjWithoutDistortion when the camera has no
+/// distortion, else perspectiveProjWithDistortion with the fitted kud/kdu. Refuses (std::runtime_error
+/// with the reason, nothing written) a camera with skew, or one whose fit leaves more than max_fit_px.
+VispDistortionFit save_camera_visp(const PinholeCamera& cam, const std::string& path, const std::string& camera_name = "Camera",
+                                   double max_fit_px = 0.5);
+
 /// Picks the reader by content: ROS files have "distortion_model", OpenCV files "camera_matrix" with
 /// "!!opencv-matrix" or an XML root.
 PinholeCamera load_camera(const std::string& path);
