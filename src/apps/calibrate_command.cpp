@@ -36,6 +36,8 @@ struct PlanArgs {
   ChessboardTarget target{8, 6, 0.012};
   std::string camera1, camera2, hand_eye, tool1, tool2, board, out;
   bool eye_to_hand = false;
+  bool intrinsics = false;  ///< also a plan per camera for its intrinsics, PLAN-intrinsics-cN.yaml
+  IntrinsicsPlanOptions intrinsics_opt;
 };
 
 struct CameraArgs {
@@ -102,6 +104,23 @@ int run_plan(const PlanArgs& a) {
   for (std::size_t i = 0; i < X_RF.size(); ++i)
     std::cout << "  station " << (i + 1 < 10 ? " " : "") << i + 1 << "  " << format_kuka_frame(kuka_from_transform(X_RF[i]), 2) << "\n";
   std::cout << "stations: " << div.advice << "\n";
+  if (a.intrinsics)
+    for (const auto& [cam, c] : d.cameras) {
+      CalibDataset di;
+      di.target = d.target;
+      di.cameras[cam] = c;
+      for (const Transform& X : plan_intrinsic_stations(d.target, c, hand.at(cam), X_board, a.eye_to_hand, a.intrinsics_opt))
+        di.stations.push_back({X, {}});
+      std::string lower = cam;
+      for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      const std::filesystem::path p(a.out);
+      const std::string file = (p.parent_path() / (p.stem().string() + "-intrinsics-" + lower + ".yaml")).string();
+      save_calib_plan(di, file, "intr_");
+      std::cout << "wrote " << file << ": " << di.stations.size() << " stations for camera " << cam
+                << "'s intrinsics (the board at the image's corners and edges, tilted about both axes); record "
+                << "images/intr_" << lower << "_NNN.png at each, then vgrip calibrate camera --images '"
+                << (p.parent_path() / "images" / ("intr_" + lower + "_*.png")).string() << "'\n";
+    }
   std::cout << "check each pose is reachable and free of collisions before you run it: the plan knows the cameras and the board, not the robot\n";
   return 0;
 }
@@ -410,6 +429,12 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   plan->add_option("--max-tilt", pa->opt.max_tilt_deg, "camera axis off the board's normal, deg")->check(CLI::Range(0.0, 79.0));
   plan->add_option("--max-roll", pa->opt.max_roll_deg, "about the camera axis, deg")->check(CLI::Range(0.0, 180.0));
   plan->add_flag("--eye-to-hand", pa->eye_to_hand, "cameras fixed in the cell, board on the flange");
+  plan->add_flag("--intrinsics", pa->intrinsics,
+                 "also plan each camera's intrinsics calibration: PLAN-intrinsics-c1.yaml (-c2), images/intr_c1_NNN.png");
+  plan->add_option("--intrinsics-views", pa->intrinsics_opt.views, "views per camera for its intrinsics")->check(CLI::Range(3, 200));
+  plan->add_option("--intrinsics-tilt", pa->intrinsics_opt.max_tilt_deg, "the board's tilt in them, deg")->check(CLI::Range(0.0, 79.0));
+  plan->add_option("--intrinsics-fill", pa->intrinsics_opt.fill, "the board's width as a fraction of the image's")
+      ->check(CLI::Range(0.05, 0.95));
   plan->add_option("--out", pa->out, "the plan: a dataset YAML with KUKA frames and image names")->required();
   plan->callback([pa, &exit_code] { exit_code = report_errors("calibrate plan", [&] { return run_plan(*pa); }); });
 

@@ -292,7 +292,7 @@ void save_calib_dataset(const CalibDataset& d, const std::string& path) {
   write_file(out, path, "dataset");
 }
 
-void save_calib_plan(const CalibDataset& d, const std::string& path) {
+void save_calib_plan(const CalibDataset& d, const std::string& path, const std::string& image_prefix) {
   YAML::Emitter out;
   emit_rig(out, d);
   out << YAML::Key << "stations" << YAML::Value << YAML::BeginSeq;
@@ -308,7 +308,7 @@ void save_calib_plan(const CalibDataset& d, const std::string& path) {
     for (const auto& [cam, c] : d.cameras) {
       std::string lower = cam;
       for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-      std::snprintf(file, sizeof file, "images/%s_%03zu.png", lower.c_str(), i + 1);
+      std::snprintf(file, sizeof file, "images/%s%s_%03zu.png", image_prefix.c_str(), lower.c_str(), i + 1);
       out << YAML::Key << cam << YAML::Value << file;
     }
     out << YAML::EndMap << YAML::EndMap;

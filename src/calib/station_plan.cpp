@@ -1,6 +1,7 @@
 #include "vgrip/calib/station_plan.hpp"
 #include "vgrip/geometry/units.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <stdexcept>
 
@@ -85,6 +86,58 @@ std::vector<Transform> plan_stations(const ChessboardTarget& target, const std::
   std::vector<Transform> X_RF;
   for (const Transform& X_C1T : plan_board_views(target, cameras, X_C1C, opt))
     X_RF.push_back(eye_to_hand ? hand.at("C1") * X_C1T * board.inverse() : board * X_C1T.inverse() * hand.at("C1").inverse());
+  return X_RF;
+}
+
+std::vector<Transform> plan_intrinsic_views(const ChessboardTarget& target, const PinholeCamera& cam,
+                                            const IntrinsicsPlanOptions& opt) {
+  if (opt.views < 1 || !(opt.max_tilt_deg >= 0 && opt.max_tilt_deg < 80) || !(opt.fill > 0 && opt.fill < 1))
+    throw std::invalid_argument("intrinsics plan: views >= 1, tilt in [0, 80) deg, fill in (0, 1)");
+  if (target.cols < 2 || target.rows < 2 || !(target.square > 0)) throw std::invalid_argument("intrinsics plan: a board of at least 2x2 corners");
+  cam.validate();
+  std::vector<Vec3> outline;  // the inner corners and half of each outer square beyond them
+  for (int j = -1; j <= 2 * target.rows - 1; ++j)
+    for (int i = -1; i <= 2 * target.cols - 1; ++i) outline.emplace_back(0.5 * i * target.square, 0.5 * j * target.square, 0.0);
+  const double width_m = (target.cols + 1) * target.square;
+  const double distance = cam.intr.fx * width_m / (opt.fill * cam.width);
+  // Image positions as fractions: the centre, the four corners, the four edge midpoints.
+  const double at[9][2] = {{0.5, 0.5}, {0.2, 0.2}, {0.8, 0.2}, {0.8, 0.8}, {0.2, 0.8}, {0.5, 0.2}, {0.8, 0.5}, {0.5, 0.8}, {0.2, 0.5}};
+  std::vector<Transform> views;
+  for (int i = 0; i < opt.views; ++i) {
+    const double tilt = i == 0 ? 0.0 : opt.max_tilt_deg * kDeg;
+    const double az = (i % 4) * M_PI / 2;
+    const double roll = 15 * kDeg * ((i % 3) - 1);
+    const int k = i == 0 ? 0 : (i - 1) % 9;
+    bool placed = false;
+    for (double shrink = 1.0; shrink > 0.05 && !placed; shrink *= 0.97) {
+      const Vec2 px(cam.width * (0.5 + shrink * (at[k][0] - 0.5)), cam.height * (0.5 + shrink * (at[k][1] - 0.5)));
+      const auto ray = cam.ray(px);
+      if (!ray) continue;
+      // Turn the camera's axis onto the ray: the board's centre then lies on it at `distance`.
+      const Mat3 R = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), *ray).toRotationMatrix();
+      const Transform X_CT = make_transform(R, Vec3::Zero()) * board_view(target, shrink * tilt, az, roll, distance);
+      placed = true;
+      for (const Vec3& p : outline) {
+        const auto u = cam.project(X_CT * p);
+        if (!u || !cam.in_image(*u, 2.0)) {
+          placed = false;
+          break;
+        }
+      }
+      if (placed) views.push_back(X_CT);
+    }
+    if (!placed)
+      throw std::runtime_error("intrinsics plan: view " + std::to_string(i + 1) + ": the board with half a square around it does not fit the image at " +
+                               std::to_string(distance) + " m; lower --intrinsics-fill");
+  }
+  return views;
+}
+
+std::vector<Transform> plan_intrinsic_stations(const ChessboardTarget& target, const PinholeCamera& camera, const Transform& hand,
+                                               const Transform& board, bool eye_to_hand, const IntrinsicsPlanOptions& opt) {
+  std::vector<Transform> X_RF;
+  for (const Transform& X_CT : plan_intrinsic_views(target, camera, opt))
+    X_RF.push_back(eye_to_hand ? hand * X_CT * board.inverse() : board * X_CT.inverse() * hand.inverse());
   return X_RF;
 }
 

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <filesystem>
 
+#include <random>
+
+#include "vgrip/calib/intrinsics.hpp"
 #include "vgrip/calib/refine.hpp"
 #include "vgrip/calib/station_plan.hpp"
 #include "vgrip/calib/synth.hpp"
@@ -155,4 +158,65 @@ TEST_CASE("eye-to-hand: the plan carries the board to each view of the fixed cam
   REQUIRE(l.ok());
   CHECK(rot_err_deg(l.calib.X_hand.at("C1"), s.X_RC1) < 0.1);
   CHECK((l.calib.X_hand.at("C1").translation() - s.X_RC1.translation()).norm() < 0.5e-3);
+}
+
+TEST_CASE("an intrinsics plan puts the board at the image's corners, tilts it about both axes, and calibrates the camera",
+          "[calib]") {
+  PinholeCamera cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.intr = {610.0, 604.0, 0.0, 322.5, 236.0};
+  cam.dist = {-0.21, 0.08, 0.0012, -0.0008, -0.01};
+  const ChessboardTarget board{9, 6, 0.025};
+  IntrinsicsPlanOptions o;
+  const std::vector<Transform> views = plan_intrinsic_views(board, cam, o);
+  REQUIRE(views.size() == 15);
+  int near_corner = 0;
+  double max_about_x = 0, max_about_y = 0;
+  for (const Transform& X : views) {
+    for (const Vec3& p : board.corners()) {
+      const auto u = cam.project(X * p);
+      REQUIRE(u);
+      CHECK(cam.in_image(*u, 2.0));
+    }
+    const Vec3 centre(0.5 * (board.cols - 1) * board.square, 0.5 * (board.rows - 1) * board.square, 0);
+    const Vec2 c = *cam.project(X * centre);
+    near_corner += std::abs(c.x() - 320) > 100 && std::abs(c.y() - 240) > 70;
+    // The board's normal seen from the camera's line of sight to it: tilt about the board's x and y.
+    const Vec3 n = X.linear().transpose() * (X * centre).normalized();  // line of sight in the board frame
+    max_about_x = std::max(max_about_x, std::abs(std::atan2(n.y(), n.z())));  // the board's z points away from the camera
+    max_about_y = std::max(max_about_y, std::abs(std::atan2(n.x(), n.z())));
+  }
+  INFO(near_corner << " views near a corner; tilt about x " << max_about_x / kDeg << " deg, about y " << max_about_y / kDeg);
+  CHECK(near_corner >= 4);
+  CHECK(max_about_x > 30 * kDeg);
+  CHECK(max_about_y > 30 * kDeg);
+  // Calibrated from the plan's views with 0.5 px noise: better than from as many random views at the
+  // same distance and tilt limit (their centres in the middle 60 % of the image).
+  const ChessboardTarget& b = board;
+  double planned = 0, random = 0;
+  for (unsigned seed = 1; seed <= 10; ++seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> g(0, 0.5);
+    std::vector<std::vector<Vec2>> px;
+    for (const Transform& X : views) {
+      px.emplace_back();
+      for (const Vec3& p : b.corners()) px.back().push_back(*cam.project(X * p) + Vec2(g(rng), g(rng)));
+    }
+    const IntrinsicsResult rp = calibrate_intrinsics(b, 640, 480, px);
+    SynthViewsOptions so;
+    so.seed = seed;
+    so.distance = cam.intr.fx * (board.cols + 1) * board.square / (o.fill * cam.width);  // the plan's distance
+    so.max_tilt_deg = o.max_tilt_deg;
+    const IntrinsicsResult rr = calibrate_intrinsics(b, 640, 480, make_synth_views(cam, b, so).pixels);
+    REQUIRE(rp.ok());
+    REQUIRE(rr.ok());
+    planned += std::abs(rp.camera.intr.fx - cam.intr.fx) + std::hypot(rp.camera.intr.cx - cam.intr.cx, rp.camera.intr.cy - cam.intr.cy);
+    random += std::abs(rr.camera.intr.fx - cam.intr.fx) + std::hypot(rr.camera.intr.cx - cam.intr.cx, rr.camera.intr.cy - cam.intr.cy);
+  }
+  INFO("focal + principal point error summed over 10 seeds: planned " << planned << " px, random " << random << " px");
+  CHECK(planned < 0.8 * random);  // measured 52.0 against 80.7 px
+  IntrinsicsPlanOptions bad;
+  bad.fill = 1.5;
+  CHECK_THROWS_AS(plan_intrinsic_views(board, cam, bad), std::invalid_argument);
 }

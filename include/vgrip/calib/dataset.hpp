@@ -43,7 +43,8 @@ void save_calib_dataset(const CalibDataset& d, const std::string& path);
 /// Writes a station plan in the dataset format: each station's X_RF as the KUKA frame to jog to (mm,
 /// deg) and, in place of pixels, the images to record there (images/c1_001.png, ...). Once those
 /// images exist the file is a dataset that load_calib_dataset reads.
-void save_calib_plan(const CalibDataset& d, const std::string& path);
+/// `image_prefix` goes before the names: "intr_" gives images/intr_c1_001.png.
+void save_calib_plan(const CalibDataset& d, const std::string& path, const std::string& image_prefix = "");
 
 /// Detects the inner corners of a chessboard in an 8-bit image with cv::findChessboardCornersSB and
 /// orders them so that corner 0 is the same physical corner in every view (by the colour of the

@@ -45,4 +45,25 @@ std::vector<Transform> plan_stations(const ChessboardTarget& target, const std::
                                      const std::map<std::string, Transform>& hand, const Transform& board, bool eye_to_hand,
                                      const StationPlanOptions& opt);
 
+/// Views for calibrating one camera's intrinsics: what a lens's distortion and principal point need is
+/// the board near the image's corners and edges, and tilted about both of its axes (a frontal board
+/// confounds the focal length with the distance).
+struct IntrinsicsPlanOptions {
+  int views = 15;
+  double max_tilt_deg = 45;  ///< about the board's x, then its y, then -x, -y, in turn
+  double fill = 0.5;         ///< the board's width (with its border square) as a fraction of the image's, at its distance
+};
+/// Board poses X_CT: the first view frontal at the image centre, then the centre and the image's four
+/// corners and four edge midpoints (inset a fifth of the image) in turn, tilted as above and rolled
+/// -15, 0, +15 deg. A view where the board with half a square around it leaves the image (2 px inside)
+/// is pulled in: its tilt and its offset from the centre shrink by 3 % until it fits. Throws
+/// std::invalid_argument on bad options, std::runtime_error naming the view that never fits.
+std::vector<Transform> plan_intrinsic_views(const ChessboardTarget& target, const PinholeCamera& camera,
+                                            const IntrinsicsPlanOptions& opt);
+
+/// The same as robot poses X_RF for the camera with hand-eye frame `hand` (X_FC; eye-to-hand X_RC) and
+/// the board at `board` (X_RT; eye-to-hand X_FT).
+std::vector<Transform> plan_intrinsic_stations(const ChessboardTarget& target, const PinholeCamera& camera, const Transform& hand,
+                                               const Transform& board, bool eye_to_hand, const IntrinsicsPlanOptions& opt);
+
 }  // namespace vgrip
