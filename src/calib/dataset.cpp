@@ -66,11 +66,11 @@ std::optional<std::vector<Vec2>> detect_chessboard(const cv::Mat& raw, const Che
   // lens (k1 = -0.21) its corners came out 0.1 % too close to the image centre (scale 0.9986-0.9991 over
   // four views; 0.9999-1.0003 on the same views undistorted first).
   const bool undistort = cam && !cam->dist.is_zero();
+  if (cam && (raw.cols != cam->width || raw.rows != cam->height))
+    throw std::runtime_error("image is " + std::to_string(raw.cols) + "x" + std::to_string(raw.rows) + ", the camera " +
+                             std::to_string(cam->width) + "x" + std::to_string(cam->height));
   cv::Mat img = raw;
   if (undistort) {
-    if (raw.cols != cam->width || raw.rows != cam->height)
-      throw std::runtime_error("image is " + std::to_string(raw.cols) + "x" + std::to_string(raw.rows) + ", the camera " +
-                               std::to_string(cam->width) + "x" + std::to_string(cam->height));
     cv::Mat mx(raw.rows, raw.cols, CV_32FC1), my(raw.rows, raw.cols, CV_32FC1);
     for (int v = 0; v < raw.rows; ++v)
       for (int u = 0; u < raw.cols; ++u) {
@@ -201,7 +201,7 @@ void read_station_images(const YAML::Node& s, const CalibDataset& d, const std::
     try {
       px = detect_chessboard(img.string(), d.target, &d.cameras.at(cam));
     } catch (const std::runtime_error& e) {
-      fail(path, where, e.what());
+      fail(path, where, cam + " " + img.string() + ": " + e.what());
     }
     if (px) {  // a camera that saw no board is absent
       cs.pixels[cam] = *px;

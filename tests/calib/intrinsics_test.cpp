@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
@@ -316,4 +317,18 @@ TEST_CASE("stereo calibration: both cameras and X_C1C2 from synchronised pairs, 
                                   << cv_sum_mm / 4 << " mm");  // measured 0.232 / 1.273 against 0.241 / 1.180
   CHECK(sum_deg < 1.2 * cv_sum_deg);
   CHECK(sum_mm < 1.2 * cv_sum_mm);
+}
+
+TEST_CASE("a hand-eye dataset whose image is not its camera's size is refused naming the station and the file", "[calib]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "vgrip_dataset_size";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "images");
+  cv::imwrite((dir / "images" / "small.png").string(), cv::Mat(240, 320, CV_8UC1, cv::Scalar(128)));
+  std::ofstream(dir / "dataset.yaml") << "version: 1\ntarget: {type: chessboard, cols: 9, rows: 6, square: 0.025}\n"
+                                         "cameras:\n  C1: {width: 640, height: 480, K: [600, 0, 320, 0, 600, 240, 0, 0, 1], dist: [0, 0, 0, 0, 0]}\n"
+                                         "stations:\n  - X_RF: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n    images: {C1: images/small.png}\n";
+  CHECK_THROWS_WITH(load_calib_dataset((dir / "dataset.yaml").string()),
+                    Catch::Contains("station") && Catch::Contains("small.png") && Catch::Contains("image is 320x240, the camera 640x480"));
+  fs::remove_all(dir);
 }
