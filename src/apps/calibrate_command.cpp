@@ -41,15 +41,15 @@ struct PlanArgs {
 };
 
 struct CameraArgs {
-  std::string images, out, report, format = "opencv";
-  ChessboardTarget target{9, 6, 0.0236};
+  std::string images, out, report, format = "opencv", pattern = "chessboard";
+  CalibBoard target;
   IntrinsicsOptions opt;
   bool drop_outliers = false;
 };
 
 struct StereoArgs {
-  std::string images1, images2, out;
-  ChessboardTarget target{9, 6, 0.0236};
+  std::string images1, images2, out, pattern = "chessboard";
+  CalibBoard target;
   IntrinsicsOptions opt;
 };
 
@@ -148,15 +148,17 @@ nlohmann::json calib_json(const CalibDataset& d, const RigCalibration& c) {
 
 // Intrinsics from chessboard images: every view's error, outlier views named (and dropped with
 // --drop-outliers, once), the parameters with their standard deviations; nothing written on failure.
-int run_camera(const CameraArgs& a) {
+int run_camera(const CameraArgs& args) {
+  CameraArgs a = args;
+  a.target.pattern = board_pattern_from_string(a.pattern);
   const std::vector<std::string> files = image_files(a.images);
-  std::cerr << "calibrate camera: " << files.size() << " images, a " << a.target.cols << "x" << a.target.rows << " board of "
-            << a.target.square * 1e3 << " mm squares\n";
+  std::cerr << "calibrate camera: " << files.size() << " images, a " << a.target.cols << "x" << a.target.rows << " " << a.pattern
+            << " of " << a.target.spacing * 1e3 << " mm spacing\n";
   BoardViews bv = detect_board_views(files, a.target, [](std::size_t done, std::size_t total) {
     if (done % 10 == 0 || done == total) std::fprintf(stderr, "detect: %zu/%zu images\n", done, total);
   });
   for (const std::string& f : bv.not_found) std::cerr << "no board in " << f << ": not used\n";
-  IntrinsicsResult r = calibrate_intrinsics(a.target, bv.width, bv.height, bv.views, a.opt);
+  IntrinsicsResult r = calibrate_intrinsics(a.target.points(), bv.width, bv.height, bv.views, a.opt);
   if (!r.ok()) throw std::runtime_error(std::string(to_string(r.status)) + ": " + r.message);
   std::vector<std::string> dropped;
   if (a.drop_outliers && !r.outliers.empty()) {
@@ -168,7 +170,7 @@ int run_camera(const CameraArgs& a) {
     for (std::size_t i = 0; i < bv.views.size(); ++i)
       if (!out[i]) kept.files.push_back(bv.files[i]), kept.views.push_back(bv.views[i]);
     for (const std::string& f : dropped) std::cerr << "dropped " << f << " (outlier view)\n";
-    r = calibrate_intrinsics(a.target, kept.width, kept.height, kept.views, a.opt);
+    r = calibrate_intrinsics(a.target.points(), kept.width, kept.height, kept.views, a.opt);
     if (!r.ok()) throw std::runtime_error("without the outlier views: " + std::string(to_string(r.status)) + ": " + r.message);
     bv = kept;
   }
@@ -225,7 +227,9 @@ nlohmann::json camera_params_json(const PinholeCamera& c, const std::array<doubl
 
 // A stereo pair from synchronised image lists (the n-th file of each, sorted by name, is one shot):
 // DIR/camera1.yaml, DIR/camera2.yaml, DIR/stereo.yaml (X_C1C2) and DIR/report.json.
-int run_stereo(const StereoArgs& a) {
+int run_stereo(const StereoArgs& args) {
+  StereoArgs a = args;
+  a.target.pattern = board_pattern_from_string(a.pattern);
   const std::vector<std::string> f1 = image_files(a.images1), f2 = image_files(a.images2);
   if (f1.size() != f2.size())
     throw std::runtime_error(a.images1 + " names " + std::to_string(f1.size()) + " images, " + a.images2 + " " +
@@ -242,7 +246,7 @@ int run_stereo(const StereoArgs& a) {
   for (std::size_t i = 0; i < b2.views.size(); ++i) v2[b2.file_index[i]] = b2.views[i];
   for (const std::string& f : b1.not_found) std::cerr << "no board in " << f << "\n";
   for (const std::string& f : b2.not_found) std::cerr << "no board in " << f << "\n";
-  const StereoResult r = calibrate_stereo(a.target, b1.width, b1.height, b2.width, b2.height, v1, v2, a.opt);
+  const StereoResult r = calibrate_stereo(a.target.points(), b1.width, b1.height, b2.width, b2.height, v1, v2, a.opt);
   if (!r.ok()) throw std::runtime_error(std::string(to_string(r.status)) + ": " + r.message);
   namespace fs = std::filesystem;
   fs::create_directories(a.out);
@@ -443,7 +447,13 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   cc->add_option("--images", ca->images, "the images: a glob ('DIR/*.png', quoted) or a folder")->required();
   cc->add_option("--cols", ca->target.cols, "board: inner corners along x")->required()->check(CLI::Range(2, 100));
   cc->add_option("--rows", ca->target.rows, "board: inner corners along y")->required()->check(CLI::Range(2, 100));
-  cc->add_option("--square", ca->target.square, "board: square size, m")->required()->check(CLI::PositiveNumber);
+  cc->add_option("--square", ca->target.spacing,
+                 "board: square size, m; circles: centre to centre; asymmetric circles: OpenCV's spacing (circle j of row i at "
+                 "((2j + i mod 2) s, i s))")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  cc->add_option("--pattern", ca->pattern, "chessboard (inner corners), circles or asymmetric-circles (--cols circles per row)")
+      ->check(CLI::IsMember({"chessboard", "circles", "asymmetric-circles"}));
   cc->add_flag("--skew", ca->opt.skew, "estimate the skew K(0,1) (default 0)");
   cc->add_flag("--fix-k3", ca->opt.fix_k3, "k3 = 0 (a lens with little distortion, or few views)");
   cc->add_flag("--no-distortion", ca->opt.no_distortion, "a pinhole: no distortion coefficients (ViSP's model without distortion)");
@@ -463,7 +473,13 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   st->add_option("--images2", sta->images2, "camera 2's images")->required();
   st->add_option("--cols", sta->target.cols, "board: inner corners along x")->required()->check(CLI::Range(2, 100));
   st->add_option("--rows", sta->target.rows, "board: inner corners along y")->required()->check(CLI::Range(2, 100));
-  st->add_option("--square", sta->target.square, "board: square size, m")->required()->check(CLI::PositiveNumber);
+  st->add_option("--square", sta->target.spacing,
+                 "board: square size, m; circles: centre to centre; asymmetric circles: OpenCV's spacing (circle j of row i at "
+                 "((2j + i mod 2) s, i s))")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  st->add_option("--pattern", sta->pattern, "chessboard (inner corners), circles or asymmetric-circles (--cols circles per row)")
+      ->check(CLI::IsMember({"chessboard", "circles", "asymmetric-circles"}));
   st->add_flag("--skew", sta->opt.skew, "estimate each camera's skew");
   st->add_flag("--fix-k3", sta->opt.fix_k3, "k3 = 0 in both");
   st->add_option("--out", sta->out, "folder: camera1.yaml, camera2.yaml, stereo.yaml, report.json")->required();

@@ -242,10 +242,29 @@ std::vector<std::size_t> outliers_of(const std::vector<double>& rms, double fact
 
 }  // namespace
 
+std::vector<Vec3> CalibBoard::points() const {
+  std::vector<Vec3> p;
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < cols; ++j)
+      p.emplace_back((pattern == BoardPattern::AsymmetricCircles ? 2 * j + i % 2 : j) * spacing, i * spacing, 0.0);
+  return p;
+}
+
+BoardPattern board_pattern_from_string(const std::string& s) {
+  if (s == "chessboard") return BoardPattern::Chessboard;
+  if (s == "circles") return BoardPattern::Circles;
+  if (s == "asymmetric-circles") return BoardPattern::AsymmetricCircles;
+  throw std::invalid_argument("board pattern must be chessboard, circles or asymmetric-circles, got '" + s + "'");
+}
+
 IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, int height,
                                       const std::vector<std::vector<Vec2>>& views, const IntrinsicsOptions& opt) {
+  return calibrate_intrinsics(board.corners(), width, height, views, opt);
+}
+
+IntrinsicsResult calibrate_intrinsics(const std::vector<Vec3>& corners, int width, int height,
+                                      const std::vector<std::vector<Vec2>>& views, const IntrinsicsOptions& opt) {
   IntrinsicsResult out;
-  const std::vector<Vec3> corners = board.corners();
   if (views.size() < 3) {
     out.status = CalibStatus::InsufficientData;
     out.message = "camera calibration needs 3 views of the board or more, got " + std::to_string(views.size());
@@ -310,7 +329,7 @@ IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, 
   return out;
 }
 
-StereoResult calibrate_stereo(const ChessboardTarget& board, int w1, int h1, int w2, int h2,
+StereoResult calibrate_stereo(const std::vector<Vec3>& board, int w1, int h1, int w2, int h2,
                               const std::vector<std::optional<std::vector<Vec2>>>& views1,
                               const std::vector<std::optional<std::vector<Vec2>>>& views2, const IntrinsicsOptions& opt) {
   StereoResult out;
@@ -373,7 +392,7 @@ StereoResult calibrate_stereo(const ChessboardTarget& board, int w1, int h1, int
     cams[0].views.push_back(views1[i] ? &*views1[i] : nullptr);
     cams[1].views.push_back(views2[i] ? &*views2[i] : nullptr);
   }
-  CameraBundle bundle(board.corners(), cams, poses, rig.data(), opt);
+  CameraBundle bundle(board, cams, poses, rig.data(), opt);
   if (!bundle.solve(out.iterations, out.message)) {
     out.status = CalibStatus::SolverFailed;
     return out;
@@ -410,6 +429,12 @@ std::vector<std::string> image_files(const std::string& pattern) {
 
 BoardViews detect_board_views(const std::vector<std::string>& files, const ChessboardTarget& board,
                               const std::function<void(std::size_t, std::size_t)>& progress) {
+  return detect_board_views(files, CalibBoard{BoardPattern::Chessboard, board.cols, board.rows, board.square}, progress);
+}
+
+BoardViews detect_board_views(const std::vector<std::string>& files, const CalibBoard& board,
+                              const std::function<void(std::size_t, std::size_t)>& progress) {
+  const ChessboardTarget chess{board.cols, board.rows, board.spacing};
   BoardViews out;
   for (std::size_t i = 0; i < files.size(); ++i) {
     const cv::Mat img = cv::imread(files[i], cv::IMREAD_GRAYSCALE);
@@ -418,11 +443,22 @@ BoardViews detect_board_views(const std::vector<std::string>& files, const Chess
     if (img.cols != out.width || img.rows != out.height)
       throw std::runtime_error(files[i] + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + ", but " + files[0] +
                                " is " + std::to_string(out.width) + "x" + std::to_string(out.height) + ": one camera's images are one size");
-    GrayImage g;
-    g.width = img.cols;
-    g.height = img.rows;
-    g.pixels.assign(img.datastart, img.dataend);
-    if (auto px = detect_chessboard(g, board)) {
+    std::optional<std::vector<Vec2>> px;
+    if (board.pattern == BoardPattern::Chessboard) {
+      GrayImage g;
+      g.width = img.cols;
+      g.height = img.rows;
+      g.pixels.assign(img.datastart, img.dataend);
+      px = detect_chessboard(g, chess);
+    } else {
+      std::vector<cv::Point2f> c;
+      const int flags = board.pattern == BoardPattern::Circles ? cv::CALIB_CB_SYMMETRIC_GRID : cv::CALIB_CB_ASYMMETRIC_GRID;
+      if (cv::findCirclesGrid(img, cv::Size(board.cols, board.rows), c, flags)) {
+        px.emplace();
+        for (const auto& q : c) px->emplace_back(q.x, q.y);
+      }
+    }
+    if (px) {
       out.files.push_back(files[i]);
       out.file_index.push_back(i);
       out.views.push_back(std::move(*px));
@@ -432,7 +468,8 @@ BoardViews detect_board_views(const std::vector<std::string>& files, const Chess
     if (progress) progress(i + 1, files.size());
   }
   if (out.views.empty())
-    throw std::runtime_error("a " + std::to_string(board.cols) + "x" + std::to_string(board.rows) + " chessboard (inner corners) is in none of the " +
+    throw std::runtime_error("a " + std::to_string(board.cols) + "x" + std::to_string(board.rows) +
+                             (board.pattern == BoardPattern::Chessboard ? " chessboard (inner corners)" : " circle grid") + " is in none of the " +
                              std::to_string(files.size()) + " images (first: " + files[0] + "); check --cols and --rows");
   return out;
 }

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "vgrip/calib/intrinsics.hpp"
@@ -331,4 +332,71 @@ TEST_CASE("a hand-eye dataset whose image is not its camera's size is refused na
   CHECK_THROWS_WITH(load_calib_dataset((dir / "dataset.yaml").string()),
                     Catch::Contains("station") && Catch::Contains("small.png") && Catch::Contains("image is 320x240, the camera 640x480"));
   fs::remove_all(dir);
+}
+
+namespace {
+// A circle grid seen by a pinhole camera, rendered by warping a drawn board (40 px per spacing) through
+// the homography of the pose: black discs of 0.3 spacing radius on white, grey around the board.
+cv::Mat render_circles(const CalibBoard& b, const PinholeCamera& cam, const Transform& X_CT) {
+  const double ppm = 40.0 / b.spacing, margin = b.spacing;
+  double w = 0, h = 0;
+  for (const Vec3& p : b.points()) w = std::max(w, p.x()), h = std::max(h, p.y());
+  cv::Mat tex((h + 2 * margin) * ppm, (w + 2 * margin) * ppm, CV_8UC1, cv::Scalar(255));
+  for (const Vec3& p : b.points())
+    cv::circle(tex, cv::Point2d((p.x() + margin) * ppm, (p.y() + margin) * ppm), static_cast<int>(0.3 * 40), cv::Scalar(0), cv::FILLED,
+               cv::LINE_AA);
+  Eigen::Matrix3d M;
+  M << 1 / ppm, 0, -margin, 0, 1 / ppm, -margin, 0, 0, 1;
+  Eigen::Matrix3d Rt;
+  Rt.col(0) = X_CT.linear().col(0);
+  Rt.col(1) = X_CT.linear().col(1);
+  Rt.col(2) = X_CT.translation();
+  const Eigen::Matrix3d H = cam.intr.K() * Rt * M;
+  cv::Mat Hc(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Hc.at<double>(r, c) = H(r, c);
+  cv::Mat img;
+  cv::warpPerspective(tex, img, Hc, cv::Size(cam.width, cam.height), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128));
+  return img;
+}
+}  // namespace
+
+TEST_CASE("circle grids, symmetric and asymmetric, on rendered images: found by vgrip calibrate camera's detector and calibrated",
+          "[calib]") {
+  namespace fs = std::filesystem;
+  PinholeCamera cam = true_camera();
+  cam.dist = {};  // the warp renders a pinhole
+  for (const CalibBoard board : {CalibBoard{BoardPattern::Circles, 7, 5, 0.03}, CalibBoard{BoardPattern::AsymmetricCircles, 4, 11, 0.02}}) {
+    const fs::path dir = fs::temp_directory_path() / "vgrip_circles";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    double w = 0, h = 0;
+    for (const Vec3& p : board.points()) w = std::max(w, p.x()), h = std::max(h, p.y());
+    // Poses that keep a board of this extent (with a spacing around it) in the image.
+    const ChessboardTarget extent{static_cast<int>(std::lround(w / board.spacing)) + 3, static_cast<int>(std::lround(h / board.spacing)) + 3,
+                                  board.spacing};
+    SynthViewsOptions so;
+    so.views = 12;
+    so.distance = 0.45;
+    so.max_tilt_deg = 35;
+    so.seed = 9;
+    const SynthViews v = make_synth_views(cam, extent, so);
+    const Transform shift = make_transform(Mat3::Identity(), Vec3(board.spacing, board.spacing, 0));  // the grid inside the extent
+    for (std::size_t i = 0; i < v.X_CT.size(); ++i)
+      cv::imwrite((dir / ("view_" + std::to_string(10 + i) + ".png")).string(), render_circles(board, cam, v.X_CT[i] * shift));
+    const BoardViews bv = detect_board_views(image_files(dir.string()), board);
+    INFO((board.pattern == BoardPattern::Circles ? "circles" : "asymmetric circles") << ": found in " << bv.views.size() << " of 12");
+    CHECK(bv.views.size() >= 10);
+    const IntrinsicsResult r = calibrate_intrinsics(board.points(), bv.width, bv.height, bv.views);
+    REQUIRE(r.ok());
+    INFO("fx " << r.camera.intr.fx << " fy " << r.camera.intr.fy << " cx " << r.camera.intr.cx << " cy " << r.camera.intr.cy << " rms "
+               << r.rms_px);
+    CHECK(r.rms_px < 0.3);
+    CHECK(std::abs(r.camera.intr.fx - cam.intr.fx) / cam.intr.fx < 0.005);
+    CHECK(std::abs(r.camera.intr.fy - cam.intr.fy) / cam.intr.fy < 0.005);
+    CHECK(std::abs(r.camera.intr.cx - cam.intr.cx) < 3);
+    CHECK(std::abs(r.camera.intr.cy - cam.intr.cy) < 3);
+    CHECK(std::abs(r.camera.dist.k1) < 0.02);
+    fs::remove_all(dir);
+  }
 }

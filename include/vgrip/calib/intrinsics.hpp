@@ -40,8 +40,23 @@ struct IntrinsicsResult {
   int iterations = 0;
 };
 
-/// views[i]: the board's corners (ChessboardTarget::corners() order) in view i. Needs 3 views or more;
-/// every view must hold every corner.
+/// A planar calibration board: what the detector finds on it, where, in the detector's order.
+enum class BoardPattern { Chessboard, Circles, AsymmetricCircles };
+struct CalibBoard {
+  BoardPattern pattern = BoardPattern::Chessboard;
+  int cols = 9, rows = 6;   ///< inner corners, or circles per row and rows of circles
+  /// The square's side; circles: the distance between neighbours; asymmetric circles: OpenCV's
+  /// convention, circle j of row i at ((2 j + i mod 2) s, i s).
+  double spacing = 0.0236;
+  std::vector<Vec3> points() const;  ///< in the board's frame, z = 0
+};
+BoardPattern board_pattern_from_string(const std::string& s);  ///< chessboard, circles, asymmetric-circles
+
+/// views[i]: the board's points (CalibBoard::points() order) in view i. Needs 3 views or more; every
+/// view must hold every point.
+IntrinsicsResult calibrate_intrinsics(const std::vector<Vec3>& board_points, int width, int height,
+                                      const std::vector<std::vector<Vec2>>& views, const IntrinsicsOptions& opt = {});
+/// The same for a chessboard (ChessboardTarget::corners() order).
 IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, int height,
                                       const std::vector<std::vector<Vec2>>& views, const IntrinsicsOptions& opt = {});
 
@@ -62,9 +77,14 @@ struct StereoResult {
   int iterations = 0;
 };
 /// views1[i], views2[i]: shot i in each camera (nullopt: the board not found there).
-StereoResult calibrate_stereo(const ChessboardTarget& board, int width1, int height1, int width2, int height2,
+StereoResult calibrate_stereo(const std::vector<Vec3>& board_points, int width1, int height1, int width2, int height2,
                               const std::vector<std::optional<std::vector<Vec2>>>& views1,
                               const std::vector<std::optional<std::vector<Vec2>>>& views2, const IntrinsicsOptions& opt = {});
+inline StereoResult calibrate_stereo(const ChessboardTarget& board, int width1, int height1, int width2, int height2,
+                                     const std::vector<std::optional<std::vector<Vec2>>>& views1,
+                                     const std::vector<std::optional<std::vector<Vec2>>>& views2, const IntrinsicsOptions& opt = {}) {
+  return calibrate_stereo(board.corners(), width1, height1, width2, height2, views1, views2, opt);
+}
 
 /// Image files a pattern names: a glob (`DIR/*.png`), or a folder (its files, sorted). Throws when
 /// nothing matches.
@@ -78,8 +98,12 @@ struct BoardViews {
   std::vector<std::vector<Vec2>> views;
   std::vector<std::string> not_found;
 };
+/// Chessboards by cv::findChessboardCornersSB (detect_chessboard), circle grids by cv::findCirclesGrid.
 /// Throws std::runtime_error naming the file: unreadable, of another size than the first, or (after all)
 /// the board found in none of them.
+BoardViews detect_board_views(const std::vector<std::string>& files, const CalibBoard& board,
+                              const std::function<void(std::size_t done, std::size_t total)>& progress = nullptr);
+/// The same for a chessboard.
 BoardViews detect_board_views(const std::vector<std::string>& files, const ChessboardTarget& board,
                               const std::function<void(std::size_t done, std::size_t total)>& progress = nullptr);
 
