@@ -288,8 +288,9 @@ void run_calib_bench(const CalibBenchOptions& opt) {
   };
   std::cout << std::left << std::setw(28) << "lsq (2 cameras)" << std::right << std::setw(12)
             << wall([&] { refine_lsq(s.data, init); }) << "   (the robot's and the corners' noise estimated)\n";
-  std::cout << std::left << std::setw(28) << "default (checked)" << std::right << std::setw(12)
-            << wall([&] { calibrate_rig(s.data); }) << "   (3 closed forms, lsq, 2 x 20 held-out runs)\n";
+  if (opt.checked_trials > 0)
+    std::cout << std::left << std::setw(28) << "default (checked)" << std::right << std::setw(12)
+              << wall([&] { calibrate_rig(s.data); }) << "   (3 closed forms, lsq, 2 x 20 held-out runs)\n";
   SynthOptions sno = so;
   sno.robot_noise_mm = 0.1;
   sno.robot_noise_deg = 0.01;

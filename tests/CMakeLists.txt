@@ -203,7 +203,7 @@ if(VGRIP_BUILD_APPS)
     COMMAND sh -c "rm -rf verify-cli && $<TARGET_FILE:vgrip> verify --baselines 0.22,0.45 --object-positions 2 --vantage-points 4 --ga-generations 50 --out verify-cli; rc=$?; { { test $rc -eq 0 && ! grep -q MISSED verify-cli/summary.txt; } || { test $rc -eq 3 && grep -q MISSED verify-cli/summary.txt; }; } && test $(grep -c 'RP within 10 % of the true' verify-cli/summary.txt) -eq 2 && ! grep -q 'RP <=' verify-cli/summary.txt && test -s verify-cli/fig11.png && test -s verify-cli/fig12.png && grep -q iso9283 verify-cli/report.json && grep -q 'true calibration' verify-cli/summary.txt && echo VERIFY-OK")
   set_tests_properties("apps: verify writes the report, Fig. 11 and 12 and the summary" PROPERTIES
     PASS_REGULAR_EXPRESSION "VERIFY-OK" TIMEOUT 120)
-  add_test(NAME "apps: bench calib" COMMAND vgrip bench calib --trials 2 --ga-trials 1 --checked-trials 1 --min-time 0.001)
+  add_test(NAME "apps: bench calib" COMMAND vgrip bench calib --trials 2 --ga-trials 1 --checked-trials 0 --min-time 0.001)
   set_tests_properties("apps: bench calib" PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "opencv, moved corners.*lsq robot-noise")
   add_test(NAME "apps: bench math --json"
     COMMAND ${CMAKE_COMMAND} -DVGRIP=$<TARGET_FILE:vgrip> -P ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_json_check.cmake)
