@@ -128,16 +128,24 @@ RigResult calibrate_rig(const CalibDataset& d, const RigOptions& o) {
   out.verdict = "refined (" + ref->method + "), not checked";
   if (!o.check) return out;
 
-  // The same pipeline without each station in turn: the method the full data chose, then its refinement.
+  // The same pipeline without each station in turn: the method the full data chose, then its refinement,
+  // with the noises the full data gave (one station more or less hardly moves them; estimating them again
+  // in every fold made the check 4 times slower: 6.2 s against 1.5 s on a 15-station stereo set).
   const HandEyeMethod m = out.best_method;
+  RigOptions fold = o;
+  if (out.lsq && out.lsq->pixel_sigma > 0) {
+    fold.lsq.pixel_sigma = out.lsq->pixel_sigma;
+    fold.lsq.robot_sigma_mm = out.lsq->robot_sigma_mm;
+    fold.lsq.robot_sigma_deg = out.lsq->robot_sigma_deg;
+  }
   const auto without = [&](bool refine, const char* what) {
-    return [&o, &d, m, refine, what, done = std::size_t{0}](const CalibDataset& dk) mutable -> std::optional<RigCalibration> {
-      if (o.progress)
-        o.progress("check: " + std::string(what) + ", station " + std::to_string(++done) + "/" + std::to_string(d.stations.size()) +
-                   " held out");
-      const ClosedFormRig r = calibrate_closed_form(dk, m, o.eye_to_hand, o.poses);
+    return [&fold, &d, m, refine, what, done = std::size_t{0}](const CalibDataset& dk) mutable -> std::optional<RigCalibration> {
+      if (fold.progress)
+        fold.progress("check: " + std::string(what) + ", station " + std::to_string(++done) + "/" + std::to_string(d.stations.size()) +
+                      " held out");
+      const ClosedFormRig r = calibrate_closed_form(dk, m, fold.eye_to_hand, fold.poses);
       if (!r.ok()) return std::nullopt;
-      return refine ? refined(dk, r.calib, o) : std::optional<RigCalibration>(r.calib);
+      return refine ? refined(dk, r.calib, fold) : std::optional<RigCalibration>(r.calib);
     };
   };
   out.closed_evidence = held_out_evidence(d, closed, without(false, "closed form"));

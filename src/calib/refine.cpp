@@ -104,10 +104,10 @@ class LsqBundle {
 
   /// Solves; with priors, estimates the noises not given from the residuals (variance components).
   void solve(LsqResult& out) {
-    if (priors_) {
+    if (priors_ && !(given_robot_ && opt_.pixel_sigma > 0)) {
       if (!solve_estimating_noise(out)) return;
     } else {
-      ceres::Solve(so_, &problem_, &summary_);
+      ceres::Solve(so_, &problem_, &summary_);  // no priors, or every noise given
     }
     out.iterations = iterations_ + static_cast<int>(summary_.iterations.size());
     if (priors_) {
