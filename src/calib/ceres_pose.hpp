@@ -2,7 +2,10 @@
 // pieces of the reprojection costs that the hand-eye bundle and the stereo station poses share.
 #pragma once
 
+#include <ceres/crs_matrix.h>
 #include <ceres/rotation.h>
+
+#include <Eigen/Core>
 
 #include "vgrip/camera/projection.hpp"
 #include "vgrip/geometry/rotation.hpp"
@@ -25,15 +28,24 @@ void inverse_transform_point(const T* X, const T* p, T* out) {
   ceres::AngleAxisRotatePoint(mw, d, out);
 }
 
-/// The pixel of p_C less the measured one; false behind the camera.
-template <typename T>
-bool reprojection_residual(const Intrinsics& K, const Distortion& D, const T* p_C, const Vec2& uv, T* res) {
+/// The pixel of p_C less the measured one; false behind the camera. The camera either known
+/// (Intrinsics, Distortion) or unknowns (k = fx fy skew cx cy, d = k1 k2 p1 p2 k3), as project_plumb_bob takes it.
+template <typename Ki, typename Di, typename T>
+bool reprojection_residual(const Ki& K, const Di& D, const T* p_C, const Vec2& uv, T* res) {
   if (!(p_C[2] > T(1e-6))) return false;
   T u[2];
   project_plumb_bob(K, D, p_C, u);
   res[0] = u[0] - T(uv.x());
   res[1] = u[1] - T(uv.y());
   return true;
+}
+
+/// A Jacobian from Problem::Evaluate as a dense matrix (the variance estimates and covariances invert J^T J).
+inline Eigen::MatrixXd dense(const ceres::CRSMatrix& crs) {
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int i = 0; i < crs.num_rows; ++i)
+    for (int k = crs.rows[i]; k < crs.rows[i + 1]; ++k) J(i, crs.cols[k]) = crs.values[k];
+  return J;
 }
 
 }  // namespace vgrip::calib_detail

@@ -28,21 +28,12 @@ struct IntrinsicCornerCost {
   Vec3 p_T;
   Vec2 uv;
   template <typename T>
-  bool project(const T* k, const T* d, const T* p_C, T* res) const {
-    if (!(p_C[2] > T(1e-6))) return false;
-    T u[2];
-    project_plumb_bob(k, d, p_C, u);
-    res[0] = u[0] - T(uv.x());
-    res[1] = u[1] - T(uv.y());
-    return true;
-  }
-  template <typename T>
   bool operator()(const T* k, const T* d, const T* pose, T* res) const {
     const T pt[3] = {T(p_T.x()), T(p_T.y()), T(p_T.z())};
     T p_C[3];
     ceres::AngleAxisRotatePoint(pose, pt, p_C);
     for (int i = 0; i < 3; ++i) p_C[i] += pose[3 + i];
-    return project(k, d, p_C, res);
+    return calib_detail::reprojection_residual(k, d, p_C, uv, res);
   }
   template <typename T>
   bool operator()(const T* k, const T* d, const T* pose, const T* rig, T* res) const {
@@ -51,7 +42,7 @@ struct IntrinsicCornerCost {
     ceres::AngleAxisRotatePoint(pose, pt, p_C1);
     for (int i = 0; i < 3; ++i) p_C1[i] += pose[3 + i];
     calib_detail::inverse_transform_point(rig, p_C1, p_C2);
-    return project(k, d, p_C2, res);
+    return calib_detail::reprojection_residual(k, d, p_C2, uv, res);
   }
 };
 
@@ -175,9 +166,7 @@ class CameraBundle {
     std::vector<double> r;
     ceres::CRSMatrix crs;
     if (!problem_.Evaluate(eo, nullptr, &r, nullptr, &crs)) return false;
-    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-    for (int i = 0; i < crs.num_rows; ++i)
-      for (int c = crs.rows[i]; c < crs.rows[i + 1]; ++c) J(i, crs.cols[c]) = crs.values[c];
+    const Eigen::MatrixXd J = calib_detail::dense(crs);
     double ss = 0;
     for (double v : r) ss += v * v;
     const double dof = std::max(1.0, static_cast<double>(crs.num_rows - crs.num_cols));

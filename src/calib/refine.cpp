@@ -165,9 +165,7 @@ class LsqBundle {
     std::vector<double> r;
     ceres::CRSMatrix crs;
     if (!problem_.Evaluate(eo, nullptr, &r, nullptr, &crs)) return false;
-    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-    for (int i = 0; i < crs.num_rows; ++i)
-      for (int k = crs.rows[i]; k < crs.rows[i + 1]; ++k) J(i, crs.cols[k]) = crs.values[k];
+    const Eigen::MatrixXd J = calib_detail::dense(crs);
     // Residuals are in px; whitened by the pixel noise every row has unit variance.
     const Eigen::MatrixXd N = J.transpose() * J;
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
