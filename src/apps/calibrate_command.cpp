@@ -148,9 +148,7 @@ nlohmann::json calib_json(const CalibDataset& d, const RigCalibration& c) {
 
 // Intrinsics from chessboard images: every view's error, outlier views named (and dropped with
 // --drop-outliers, once), the parameters with their standard deviations; nothing written on failure.
-int run_camera(const CameraArgs& args) {
-  CameraArgs a = args;
-  a.target.pattern = board_pattern_from_string(a.pattern);
+int run_camera(const CameraArgs& a) {
   const std::vector<std::string> files = image_files(a.images);
   std::cerr << "calibrate camera: " << files.size() << " images, a " << a.target.cols << "x" << a.target.rows << " " << a.pattern
             << " of " << a.target.spacing * 1e3 << " mm spacing\n";
@@ -184,7 +182,7 @@ int run_camera(const CameraArgs& args) {
     std::cerr << r.outliers.size() << " outlier view(s), more than " << a.opt.outlier_factor
               << " times the median view's error: --drop-outliers calibrates without them\n";
   const PinholeCamera& c = r.camera;
-  const double v[10] = {c.intr.fx, c.intr.fy, c.intr.skew, c.intr.cx, c.intr.cy, c.dist.k1, c.dist.k2, c.dist.p1, c.dist.p2, c.dist.k3};
+  const std::array<double, 10> v = intrinsics_params(c);
   nlohmann::json params, stddev;
   for (int i = 0; i < 10; ++i) {
     params[kIntrinsicsParams[i]] = v[i];
@@ -219,7 +217,7 @@ int run_camera(const CameraArgs& args) {
 }
 
 nlohmann::json camera_params_json(const PinholeCamera& c, const std::array<double, 10>& sd) {
-  const double v[10] = {c.intr.fx, c.intr.fy, c.intr.skew, c.intr.cx, c.intr.cy, c.dist.k1, c.dist.k2, c.dist.p1, c.dist.p2, c.dist.k3};
+  const std::array<double, 10> v = intrinsics_params(c);
   nlohmann::json j;
   for (int i = 0; i < 10; ++i) j[kIntrinsicsParams[i]] = {{"value", v[i]}, {"stddev", sd[i]}};
   return j;
@@ -227,9 +225,7 @@ nlohmann::json camera_params_json(const PinholeCamera& c, const std::array<doubl
 
 // A stereo pair from synchronised image lists (the n-th file of each, sorted by name, is one shot):
 // DIR/camera1.yaml, DIR/camera2.yaml, DIR/stereo.yaml (X_C1C2) and DIR/report.json.
-int run_stereo(const StereoArgs& args) {
-  StereoArgs a = args;
-  a.target.pattern = board_pattern_from_string(a.pattern);
+int run_stereo(const StereoArgs& a) {
   const std::vector<std::string> f1 = image_files(a.images1), f2 = image_files(a.images2);
   if (f1.size() != f2.size())
     throw std::runtime_error(a.images1 + " names " + std::to_string(f1.size()) + " images, " + a.images2 + " " +
@@ -396,6 +392,20 @@ int run_hand_eye(const HandEyeArgs& a) {
   return 0;
 }
 
+// --cols, --rows, --square and --pattern of the board that camera and stereo calibration look for.
+void add_board_options(CLI::App* c, CalibBoard& board, std::string& pattern) {
+  c->add_option("--cols", board.cols, "board: inner corners along x")->required()->check(CLI::Range(2, 100));
+  c->add_option("--rows", board.rows, "board: inner corners along y")->required()->check(CLI::Range(2, 100));
+  c->add_option("--square", board.spacing,
+                "board: square size, m; circles: centre to centre; asymmetric circles: OpenCV's spacing (circle j of row i at "
+                "((2j + i mod 2) s, i s))")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  c->add_option("--pattern", pattern, "chessboard (inner corners), circles or asymmetric-circles (--cols circles per row)")
+      ->check(CLI::IsMember({"chessboard", "circles", "asymmetric-circles"}))
+      ->each([&board](const std::string& s) { board.pattern = board_pattern_from_string(s); });
+}
+
 }  // namespace
 
 void add_calibrate_command(CLI::App& app, int& exit_code) {
@@ -445,15 +455,7 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   auto ca = std::make_shared<CameraArgs>();
   CLI::App* cc = cal->add_subcommand("camera", "Calibrate one camera's intrinsics and distortion from chessboard images");
   cc->add_option("--images", ca->images, "the images: a glob ('DIR/*.png', quoted) or a folder")->required();
-  cc->add_option("--cols", ca->target.cols, "board: inner corners along x")->required()->check(CLI::Range(2, 100));
-  cc->add_option("--rows", ca->target.rows, "board: inner corners along y")->required()->check(CLI::Range(2, 100));
-  cc->add_option("--square", ca->target.spacing,
-                 "board: square size, m; circles: centre to centre; asymmetric circles: OpenCV's spacing (circle j of row i at "
-                 "((2j + i mod 2) s, i s))")
-      ->required()
-      ->check(CLI::PositiveNumber);
-  cc->add_option("--pattern", ca->pattern, "chessboard (inner corners), circles or asymmetric-circles (--cols circles per row)")
-      ->check(CLI::IsMember({"chessboard", "circles", "asymmetric-circles"}));
+  add_board_options(cc, ca->target, ca->pattern);
   cc->add_flag("--skew", ca->opt.skew, "estimate the skew K(0,1) (default 0)");
   cc->add_flag("--fix-k3", ca->opt.fix_k3, "k3 = 0 (a lens with little distortion, or few views)");
   cc->add_flag("--no-distortion", ca->opt.no_distortion, "a pinhole: no distortion coefficients (ViSP's model without distortion)");
@@ -471,15 +473,7 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   st->add_option("--images1", sta->images1, "camera 1's images: a glob (quoted) or a folder; the n-th by name pairs with camera 2's n-th")
       ->required();
   st->add_option("--images2", sta->images2, "camera 2's images")->required();
-  st->add_option("--cols", sta->target.cols, "board: inner corners along x")->required()->check(CLI::Range(2, 100));
-  st->add_option("--rows", sta->target.rows, "board: inner corners along y")->required()->check(CLI::Range(2, 100));
-  st->add_option("--square", sta->target.spacing,
-                 "board: square size, m; circles: centre to centre; asymmetric circles: OpenCV's spacing (circle j of row i at "
-                 "((2j + i mod 2) s, i s))")
-      ->required()
-      ->check(CLI::PositiveNumber);
-  st->add_option("--pattern", sta->pattern, "chessboard (inner corners), circles or asymmetric-circles (--cols circles per row)")
-      ->check(CLI::IsMember({"chessboard", "circles", "asymmetric-circles"}));
+  add_board_options(st, sta->target, sta->pattern);
   st->add_flag("--skew", sta->opt.skew, "estimate each camera's skew");
   st->add_flag("--fix-k3", sta->opt.fix_k3, "k3 = 0 in both");
   st->add_option("--out", sta->out, "folder: camera1.yaml, camera2.yaml, stereo.yaml, report.json")->required();

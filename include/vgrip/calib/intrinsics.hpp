@@ -26,6 +26,10 @@ struct IntrinsicsOptions {
 
 /// Names of the parameters in IntrinsicsResult::stddev, in order.
 inline constexpr std::array<const char*, 10> kIntrinsicsParams = {"fx", "fy", "skew", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+/// A camera's values of kIntrinsicsParams, in that order.
+inline std::array<double, 10> intrinsics_params(const PinholeCamera& c) {
+  return {c.intr.fx, c.intr.fy, c.intr.skew, c.intr.cx, c.intr.cy, c.dist.k1, c.dist.k2, c.dist.p1, c.dist.p2, c.dist.k3};
+}
 
 struct IntrinsicsResult {
   CalibStatus status = CalibStatus::NotRun;
