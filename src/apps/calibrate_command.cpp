@@ -311,9 +311,7 @@ void report_rig(const HandEyeArgs& a, const CalibDataset& d, const RigResult& r,
       jm["cameras"][cam]["trans_residual_mm"] = he.trans_residual_mm;
     }
     report["methods"][to_string(m)] = jm;
-    double rms = 0;
-    for (const auto& [cam, X] : cf.calib.X_hand) rms += reprojection_rms(d, cf.calib, cam);
-    std::cerr << to_string(m) << ": reprojection " << rms / cf.calib.X_hand.size() << " px\n";
+    std::cerr << to_string(m) << ": reprojection " << r.reprojection_px.at(m) << " px\n";
   }
   if (const auto& l = r.lsq) {
     std::cerr << "lsq: reprojection through the recorded robot poses " << l->initial_rms_px << " -> " << l->final_rms_px

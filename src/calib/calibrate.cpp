@@ -21,8 +21,7 @@ HeldOutEvidence held_out_evidence(const CalibDataset& d, const RigCalibration& f
   for (std::size_t k = 0; k < d.stations.size(); ++k) {
     const std::optional<RigCalibration> c = calibrate(without_station(d, k));
     if (!c) continue;
-    CalibDataset one = d;
-    one.stations = {d.stations[k]};
+    const CalibDataset one{d.target, d.cameras, {d.stations[k]}};  // the held-out station alone
     bool predicted = false;
     for (const auto& [cam, px] : d.stations[k].pixels) {
       if (!c->X_hand.count(cam)) continue;
@@ -101,6 +100,7 @@ RigResult calibrate_rig(const CalibDataset& d, const RigOptions& o) {
       return out;
     }
     const double rms = mean_reprojection(d, r.calib);
+    out.reprojection_px[m] = rms;
     if (rms < best) best = rms, out.best_method = m;
     out.closed_forms.emplace(m, std::move(r));
   }

@@ -50,6 +50,7 @@ struct RigResult {
   std::string message;
   bool ok() const { return status == CalibStatus::Ok; }
   std::map<HandEyeMethod, ClosedFormRig> closed_forms;
+  std::map<HandEyeMethod, double> reprojection_px;  ///< each closed form's RMS reprojection, mean over the cameras
   HandEyeMethod best_method = HandEyeMethod::Tsai;  ///< the closed form with the lowest reprojection error
   std::optional<LsqResult> lsq;
   std::optional<GaResult> ga;
