@@ -145,7 +145,7 @@ Row run_phase(const std::string& phase, bool vgrip_node, const RsiBenchOptions& 
   const auto t_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(opt.seconds));
   while (Clock::now() < t_end) {
     const sim::RsiSetpoint sp = ctl.setpoint();
-    ctl.report(sp.q, sp.qd, 0.0, rsi::GripperInputs{});
+    ctl.report(sp.q, 0.0, rsi::GripperInputs{});
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   const sim::RsiControllerCounters n = ctl.counters();

@@ -192,10 +192,11 @@ std::string ConveyorDemoReport::to_json() const {
   j["planner_kill_to_rest_s"] = planner_kill_to_rest_s;
   if (rsi)
     j["rsi"] = {{"datagrams", rsi->n.sent}, {"answered", rsi->n.answered}, {"late", rsi->n.late}, {"stale", rsi->n.stale}, {"wrong_ipoc", rsi->n.wrong_ipoc},
+                {"cycles_skipped", rsi->n.skipped},
                 {"malformed", rsi->n.malformed}, {"motion_stopped", rsi->n.stopped}, {"max_axis_step_cycles", rsi->n.max_step_ratio}, {"camera_frames_dropped", rsi->frames_dropped},
                 {"round_trip_us", {{"p50", rsi->rtt_p50_us}, {"p99", rsi->rtt_p99_us}, {"max", rsi->rtt_max_us}}},
                 {"sim_behind_wall_clock_us", {{"p50", rsi->behind_p50_us}, {"p99", rsi->behind_p99_us}, {"max", rsi->behind_max_us}}},
-                {"what", "the simulated controller's side: datagrams sent, answered before the next cycle, late"}};
+                {"what", "the simulated controller's side: datagrams sent, answered before the next cycle, late; cycles skipped because the host did not run its thread"}};
   if (!config.faults.empty() || !config.restarts.empty()) {
     nlohmann::json f = nlohmann::json::array();
     for (const auto& [pattern, s] : config.faults)

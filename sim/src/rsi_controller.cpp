@@ -14,6 +14,7 @@
 #include <ctime>
 #include <spdlog/spdlog.h>
 #include <stdexcept>
+#include <tuple>
 
 #include "vgrip/geometry/kuka.hpp"
 #include "vgrip/rsi/udp_address.hpp"
@@ -54,7 +55,6 @@ void RsiController::start(const Joints& q) {
   {
     std::lock_guard<std::mutex> l(m_);
     q_start_ = q_actual_ = set_from_ = set_to_ = out_.q = q;
-    qd_actual_.setZero();
     actual_t_ = steady_s();
     out_.qd.setZero();
     set_t0_ = steady_s();
@@ -64,11 +64,10 @@ void RsiController::start(const Joints& q) {
   thread_ = std::thread([this] { run(); });
 }
 
-void RsiController::report(const Joints& q, const Joints& qd, double behind_s, const rsi::GripperInputs& g) {
+void RsiController::report(const Joints& q, double behind_s, const rsi::GripperInputs& g) {
   const double t = steady_s() - std::max(0.0, behind_s);
   std::lock_guard<std::mutex> l(m_);
   q_actual_ = q;
-  qd_actual_ = qd;
   actual_t_ = t;
   gripper_ = g;
 }
@@ -94,6 +93,11 @@ RsiSetpoint RsiController::setpoint(double behind_s) const {
   const double at = steady_s() - std::max(0.0, behind_s);
   std::lock_guard<std::mutex> l(m_);
   RsiSetpoint s = out_;
+  std::tie(s.q, s.qd) = interpolated_at(at);
+  return s;
+}
+
+std::pair<Joints, Joints> RsiController::interpolated_at(double at) const {
   // The fine interpolator: from the previous correction to the new one over one cycle; for an instant in
   // the past, the cycle that ran then (before the oldest kept: where that one started).
   const std::size_t kept = std::min(segments_n_, kSegments);
@@ -102,16 +106,9 @@ RsiSetpoint RsiController::setpoint(double behind_s) const {
     const Segment& c = segments_[(segments_n_ - 1 - k) % kSegments];
     if (c.t0 <= at) seg = &c;
   }
-  if (!seg) {
-    const Segment& oldest = segments_[(segments_n_ - kept) % kSegments];
-    s.q = oldest.from;
-    s.qd.setZero();
-    return s;
-  }
+  if (!seg) return {segments_[(segments_n_ - kept) % kSegments].from, Joints::Zero()};
   const double u = std::clamp((at - seg->t0) / cfg_.cycle_s, 0.0, 1.0);
-  s.q = seg->from + u * (seg->to - seg->from);
-  s.qd = u < 1.0 ? Joints((seg->to - seg->from) / cfg_.cycle_s) : Joints(Joints::Zero());
-  return s;
+  return {seg->from + u * (seg->to - seg->from), u < 1.0 ? Joints((seg->to - seg->from) / cfg_.cycle_s) : Joints(Joints::Zero())};
 }
 
 RsiControllerCounters RsiController::counters() const {
@@ -124,6 +121,12 @@ rsi::LatencyHistogram RsiController::round_trip() const {
   return rtt_;
 }
 
+void RsiController::stop_if_late(int late_in_row) {
+  if (late_in_row < cfg_.max_late || n_.stopped) return;
+  n_.stopped = true;
+  spdlog::error("sim: RSI: {} late answers in a row: the motion is stopped", late_in_row);
+}
+
 void RsiController::run() {
   const auto cycle = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cfg_.cycle_s));
   const std::uint64_t ipoc_step = static_cast<std::uint64_t>(std::lround(cfg_.cycle_s * 1e3));
@@ -132,16 +135,36 @@ void RsiController::run() {
   char buf[2048], in[2048];
   auto next = Clock::now();
   Joints q_sent = q_start_;
+  std::uint64_t ipoc_sent = 0;
   while (!quit_) {
+    // A host that did not run this thread for a cycle or more (a loaded machine; a KR C4's real-time
+    // kernel never does that): the cycles missed are skipped, IPOC moving on by them as by lost
+    // datagrams, instead of sent late back to back with one jump of the axes and then none. They had no
+    // answer in time, so they count late (in Delay too), as the sensor counts a lost datagram's cycle.
+    const auto overdue = Clock::now() - next;
+    if (overdue >= cycle) {
+      const auto missed = overdue / cycle;
+      next += missed * cycle;
+      ipoc += static_cast<std::uint64_t>(missed) * ipoc_step;
+      std::lock_guard<std::mutex> l(m_);
+      n_.skipped += missed;
+      n_.late += missed;
+      late_in_row += static_cast<int>(std::min<std::int64_t>(missed, cfg_.max_late));
+      stop_if_late(late_in_row);
+    }
     rsi::RobotDatagram d;
     {
       std::lock_guard<std::mutex> l(m_);
       const JointLimits& L = model_.limits();
       const double carry = std::clamp(steady_s() - actual_t_, 0.0, kMaxCarryS);
-      const Joints q_now = (q_actual_ + qd_actual_ * carry).cwiseMax(L.lower).cwiseMin(L.upper);
-      const Joints step = (q_now - q_sent).cwiseAbs().cwiseQuotient(L.max_velocity * cfg_.cycle_s);
+      const Joints q_now = (q_actual_ + interpolated_at(actual_t_ + carry).first - interpolated_at(actual_t_).first)
+                               .cwiseMax(L.lower)
+                               .cwiseMin(L.upper);
+      const double cycles = ipoc_sent ? static_cast<double>((ipoc - ipoc_sent) / ipoc_step) : 1.0;
+      const Joints step = (q_now - q_sent).cwiseAbs().cwiseQuotient(L.max_velocity * cfg_.cycle_s * cycles);
       n_.max_step_ratio = std::max(n_.max_step_ratio, step.maxCoeff());
       q_sent = q_now;
+      ipoc_sent = ipoc;
       const Transform X_RT = model_.forward(q_now) * cfg_.X_F_tool;
       const KukaFrame f = kuka_from_transform(cfg_.X_R_base.inverse() * X_RT);
       d.r_ist = {f.x_mm, f.y_mm, f.z_mm, f.a_deg, f.b_deg, f.c_deg};
@@ -202,10 +225,7 @@ void RsiController::run() {
         }
       } else {
         ++n_.late;
-        if (++late_in_row >= cfg_.max_late && !n_.stopped) {
-          n_.stopped = true;
-          spdlog::error("sim: RSI: {} late answers in a row: the motion is stopped", late_in_row);
-        }
+        stop_if_late(++late_in_row);
       }
       if (n_.stopped && set_from_ != set_to_) start_segment(interpolated(steady_s()));  // the axes stay where it got to
     }

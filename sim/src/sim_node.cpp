@@ -294,7 +294,7 @@ void SimNode::follow_rsi() {
   g.closed = world_.jaws_closed();
   g.holding = world_.held_part() >= 0;
   g.opening_mm = 1e3 * world_.jaw_opening();
-  rsi_->report(world_.joint_positions(), world_.joint_velocities(), behind_wall_clock_s(), g);
+  rsi_->report(world_.joint_positions(), behind_wall_clock_s(), g);
   const RsiSetpoint sp = rsi_->setpoint(behind_wall_clock_s());  // the setpoint of this step's instant
   // The gripper's output is a level: the jaws act on its changes (as the LCM path on CLOSE and OPEN).
   if (sp.has_grip && sp.grip_close != grip_level_) {

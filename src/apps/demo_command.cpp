@@ -86,10 +86,10 @@ int run_demo(DemoArgs& a) {
                 }().c_str(),
                 r.relay_summary.c_str());
   if (r.rsi)
-    std::printf("RSI (the controller's side): %lld datagrams, %lld answered in time, %lld late%s; round trip p50 %.0f us, p99 %.0f us, max %.0f us; "
+    std::printf("RSI (the controller's side): %lld datagrams, %lld answered in time, %lld late%s, %lld cycles skipped (thread not run); round trip p50 %.0f us, p99 %.0f us, max %.0f us; "
                 "largest axis step between datagrams %.1f cycles at the joint's speed limit; %lld camera frames dropped to keep up\n",
                 static_cast<long long>(r.rsi->n.sent), static_cast<long long>(r.rsi->n.answered), static_cast<long long>(r.rsi->n.late),
-                r.rsi->n.stopped ? ", the motion stopped on them" : "", r.rsi->rtt_p50_us, r.rsi->rtt_p99_us, r.rsi->rtt_max_us,
+                r.rsi->n.stopped ? ", the motion stopped on them" : "", static_cast<long long>(r.rsi->n.skipped), r.rsi->rtt_p50_us, r.rsi->rtt_p99_us, r.rsi->rtt_max_us,
                 r.rsi->n.max_step_ratio, static_cast<long long>(r.rsi->frames_dropped));
   std::printf("exposure-to-command compute: median %.2f ms, p95 %.2f ms; %.1f s simulated in %.1f s (%.2fx real time)\n",
               r.latency_ms.median, r.latency_ms.p95, r.sim_time_s, r.wall_s, r.realtime_factor);

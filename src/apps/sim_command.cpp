@@ -102,9 +102,9 @@ int run_sim(const SimArgs& a) {
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (const sim::RsiController* r = node.rsi()) {
         const sim::RsiControllerCounters n = r->counters();
-        std::fprintf(stderr, "sim: t = %5.1f s  (%.2fx real time)  RSI: %lld datagrams, %lld answered, %lld late%s\n", node.time(),
+        std::fprintf(stderr, "sim: t = %5.1f s  (%.2fx real time)  RSI: %lld datagrams, %lld answered, %lld late, %lld skipped%s\n", node.time(),
                      node.time() / wall, static_cast<long long>(n.sent), static_cast<long long>(n.answered),
-                     static_cast<long long>(n.late), n.stopped ? ", motion stopped" : "");
+                     static_cast<long long>(n.late), static_cast<long long>(n.skipped), n.stopped ? ", motion stopped" : "");
       } else {
         std::fprintf(stderr, "sim: t = %5.1f s  (%.2fx real time)  arm %s  commands rejected %lld\n", node.time(),
                      node.time() / wall, to_string(node.controller().status().mode),

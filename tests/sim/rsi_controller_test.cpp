@@ -153,9 +153,13 @@ TEST_CASE("the simulated controller over RSI: a simulation that stalls (a frame 
   });
   const RsiControllerCounters n = sim.rsi()->counters();
   INFO("largest axis step between datagrams, in cycles at the speed limit: " << before << " before the stalls, "
-                                                                                << n.max_step_ratio << " with them");
+                                                                                << n.max_step_ratio << " with them; "
+                                                                                << n.skipped << " cycles skipped; the simulation up to "
+                                                                                << sim.behind_wall_clock().max_us << " us behind the clock");
   // Half speed: 0.46 here without stalls, 0.50-0.73 with them (the physics' own jitter on a loaded machine adds
-  // some); with the carry but no setpoint replay (a late step jumped to the newest setpoint): 3.1.
+  // some); with the carry but no setpoint replay (a late step jumped to the newest setpoint): 3.1. Under ASan
+  // with three busy loops on two cores: 0.71-0.90 in ten runs; carried by the axes' velocity instead of the
+  // setpoint's motion, 2.4-4.3 in four of eight (a late answer's braking carried backwards through a stall).
   CHECK(n.max_step_ratio < 2.0);
   CHECK(sensor.driver.counters().jumps == 0);
 }

@@ -15,6 +15,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include "vgrip/robot/arm_model.hpp"
 #include "vgrip/rsi/rsi_node.hpp"
@@ -42,9 +43,10 @@ struct RsiControllerCounters {
   std::int64_t sent = 0, answered = 0, late = 0, malformed = 0;
   std::int64_t stale = 0;       ///< answers that came after their cycle (each counted late too)
   std::int64_t wrong_ipoc = 0;  ///< answers with an IPOC never sent
+  std::int64_t skipped = 0;     ///< cycles the host did not run the controller's thread in: no datagram (counted late too)
   bool stopped = false;  ///< max_late in a row: the motion was stopped
-  /// The largest step of an axis between two datagrams, over what its speed limit allows in one cycle
-  /// (a real controller: at most 1; the simulator catching up after a stereo render: more).
+  /// The largest step of an axis between two datagrams, over what its speed limit allows in the cycles
+  /// between their IPOCs (a real controller: at most 1; the simulator catching up after a stall: more).
   double max_step_ratio = 0;
 };
 
@@ -57,11 +59,13 @@ class RsiController {
   RsiController& operator=(const RsiController&) = delete;
   /// RSI_ON with the axes at q: the correction is relative to them from now on; the thread starts.
   void start(const Joints& q);
-  /// The simulator, every physics step: the axes and their velocities, the gripper's inputs, and how far
-  /// the simulation's time is behind the wall clock (s). A datagram carries the axes at its own instant,
-  /// as a controller reads its encoders at the cycle: the last step's axes carried on by their velocities
-  /// over the time since that step's instant (at most kMaxCarryS), not the last step's as they were.
-  void report(const Joints& q, const Joints& qd, double behind_s, const rsi::GripperInputs& g);
+  /// The simulator, every physics step: the axes, the gripper's inputs, and how far the simulation's
+  /// time is behind the wall clock (s). A datagram carries the axes at its own instant, as a controller
+  /// reads its encoders at the cycle: the last step's axes carried on by as far as the interpolator's
+  /// setpoint moved since that step's instant (at most kMaxCarryS; the servo's lag kept as it was), not
+  /// the last step's as they were. By the setpoint, not the axes' velocity: a step that caught a motor
+  /// braking on a late answer's standing setpoint would carry the axes backwards through a whole stall.
+  void report(const Joints& q, double behind_s, const rsi::GripperInputs& g);
   static constexpr double kMaxCarryS = 0.05;
   /// The setpoint behind_s before now: the simulator asks for its step's own instant, so a simulation
   /// catching up after a stall replays the cycles it missed instead of jumping to the newest setpoint.
@@ -72,6 +76,7 @@ class RsiController {
 
  private:
   void run();
+  void stop_if_late(int late_in_row);  // max_late in a row: the motion stops for the rest of the run; m_ held
   const ArmModel& model_;
   RsiControllerConfig cfg_;
   int fd_ = -1;
@@ -80,7 +85,6 @@ class RsiController {
   mutable std::mutex m_;
   Joints q_start_ = Joints::Zero();   // axes at RSI_ON
   Joints q_actual_ = Joints::Zero();  // the last report
-  Joints qd_actual_ = Joints::Zero();
   double actual_t_ = 0;               // steady seconds of the last report's instant
   rsi::GripperInputs gripper_;
   Joints set_from_ = Joints::Zero(), set_to_ = Joints::Zero();  // the cycle's interpolation
@@ -95,6 +99,7 @@ class RsiController {
   std::size_t segments_n_ = 0;  // pushed so far
   void push_segment();          // the newest cycle's (set_t0_, set_from_, set_to_); m_ held
   Joints interpolated(double t) const;  // the current cycle's interpolation at steady time t; m_ held
+  std::pair<Joints, Joints> interpolated_at(double t) const;  // setpoint and its rate at steady time t, of the cycle then; m_ held
   void start_segment(const Joints& to);  // a new cycle from where the interpolation is now to `to`; m_ held
   RsiSetpoint out_;
   RsiControllerCounters n_;
