@@ -12,8 +12,8 @@ PACKAGES=(
   liblcm-dev liblcm-bin liblcm-java default-jdk-headless libbullet-dev
   # configuration, command line, logging, reports
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
-  # tests and benchmarks
-  catch2 libbenchmark-dev
+  # tests and benchmarks; ViSP's own recordings (a real cube sequence, AprilTag photos: 75 MB download)
+  catch2 libbenchmark-dev visp-images-data
   # command authentication (HMAC-SHA256); fuzzing (clang with libFuzzer)
   libssl-dev clang libclang-rt-14-dev libomp-dev  # (libomp-dev: ViSP puts -fopenmp on every target; clang needs its omp.h)
 )

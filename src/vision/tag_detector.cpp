@@ -1,20 +1,106 @@
 #include "vgrip/vision/tag_detector.hpp"
 
-#include <visp3/core/vpImage.h>
-#include <visp3/detection/vpDetectorAprilTag.h>
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/tag16h5.h>
+#include <apriltag/tag25h9.h>
+#include <apriltag/tag36h10.h>
+#include <apriltag/tag36h11.h>
+#include <apriltag/tagCircle21h7.h>
+#include <apriltag/tagCircle49h12.h>
+#include <apriltag/tagCustom48h12.h>
+#include <apriltag/tagStandard41h12.h>
+#include <apriltag/tagStandard52h13.h>
+}
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <stdexcept>
+
+#include "vgrip/pose/pnp.hpp"
 
 namespace vgrip {
 
+namespace {
+
+struct FamilyEntry {
+  TagFamily family;
+  const char* name;
+  apriltag_family_t* (*create)();
+  void (*destroy)(apriltag_family_t*);
+};
+
+const FamilyEntry kFamilies[] = {
+    {TagFamily::Tag16h5, "tag16h5", tag16h5_create, tag16h5_destroy},
+    {TagFamily::Tag25h9, "tag25h9", tag25h9_create, tag25h9_destroy},
+    {TagFamily::Tag36h10, "tag36h10", tag36h10_create, tag36h10_destroy},
+    {TagFamily::Tag36h11, "tag36h11", tag36h11_create, tag36h11_destroy},
+    {TagFamily::Circle21h7, "tagCircle21h7", tagCircle21h7_create, tagCircle21h7_destroy},
+    {TagFamily::Circle49h12, "tagCircle49h12", tagCircle49h12_create, tagCircle49h12_destroy},
+    {TagFamily::Custom48h12, "tagCustom48h12", tagCustom48h12_create, tagCustom48h12_destroy},
+    {TagFamily::Standard41h12, "tagStandard41h12", tagStandard41h12_create, tagStandard41h12_destroy},
+    {TagFamily::Standard52h13, "tagStandard52h13", tagStandard52h13_create, tagStandard52h13_destroy},
+};
+
+const FamilyEntry& entry(TagFamily f) {
+  for (const FamilyEntry& e : kFamilies)
+    if (e.family == f) return e;
+  throw std::invalid_argument("AprilTag: unknown family");
+}
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+}  // namespace
+
+TagFamily parse_tag_family(const std::string& name) {
+  std::string n = lower(name);
+  if (n.rfind("tag", 0) != 0) n = "tag" + n;
+  std::string all;
+  for (const FamilyEntry& e : kFamilies) {
+    if (lower(e.name) == n) return e.family;
+    all += std::string(all.empty() ? "" : ", ") + (e.name + 3);
+  }
+  throw std::invalid_argument("AprilTag family '" + name + "': one of " + all);
+}
+
+const char* to_string(TagFamily f) { return entry(f).name; }
+
+double tag_border_fraction(TagFamily f) {
+  const FamilyEntry& e = entry(f);
+  apriltag_family_t* tf = e.create();
+  const double r = static_cast<double>(tf->width_at_border) / tf->total_width;
+  e.destroy(tf);
+  return r;
+}
+
 struct TagDetector::Impl {
-  vpDetectorAprilTag det{vpDetectorAprilTag::TAG_36h11};
-  vpImage<unsigned char> I;
+  const FamilyEntry* family = nullptr;
+  apriltag_family_t* tf = nullptr;
+  apriltag_detector_t* td = nullptr;
+  ~Impl() {
+    if (td) apriltag_detector_destroy(td);
+    if (tf) family->destroy(tf);
+  }
 };
 
 TagDetector::TagDetector(const TagDetectorConfig& cfg) : impl_(std::make_unique<Impl>()), cfg_(cfg) {
-  impl_->det.setAprilTagQuadDecimate(cfg.quad_decimate);
-  impl_->det.setAprilTagNbThreads(cfg.threads);
-  impl_->det.setAprilTagRefineEdges(cfg.refine_edges);
-  impl_->det.setAprilTagDecodeSharpening(cfg.decode_sharpening);
+  if (!(cfg.quad_decimate >= 1)) throw std::invalid_argument("AprilTag: quad_decimate must be at least 1");
+  if (cfg.threads < 1) throw std::invalid_argument("AprilTag: at least one thread");
+  if (cfg.max_hamming < 0 || cfg.max_hamming > 3) throw std::invalid_argument("AprilTag: max_hamming 0 to 3");
+  Impl& m = *impl_;
+  m.family = &entry(cfg.family);
+  m.tf = m.family->create();
+  m.td = apriltag_detector_create();
+  if (!m.tf || !m.td) throw std::runtime_error("AprilTag: cannot create the detector");
+  apriltag_detector_add_family_bits(m.td, m.tf, cfg.max_hamming);
+  m.td->quad_decimate = cfg.quad_decimate;
+  m.td->nthreads = cfg.threads;
+  m.td->refine_edges = cfg.refine_edges;
+  m.td->decode_sharpening = cfg.decode_sharpening;
 }
 
 TagDetector::~TagDetector() = default;
@@ -23,25 +109,23 @@ std::vector<TagDetection> TagDetector::detect(const GrayImage& img) {
   std::vector<TagDetection> out;
   if (img.width <= 0 || img.height <= 0 || img.pixels.size() != static_cast<std::size_t>(img.width) * img.height)
     return out;
-  vpImage<unsigned char>& I = impl_->I;
-  if (I.getWidth() != static_cast<unsigned>(img.width) || I.getHeight() != static_cast<unsigned>(img.height))
-    I.resize(static_cast<unsigned>(img.height), static_cast<unsigned>(img.width));
-  std::copy(img.pixels.begin(), img.pixels.end(), I.bitmap);
-  impl_->det.detect(I);
-  const std::vector<int> ids = impl_->det.getTagsId();
-  for (std::size_t i = 0; i < impl_->det.getNbObjects(); ++i) {
-    const std::vector<vpImagePoint> p = impl_->det.getPolygon(i);
-    if (p.size() != 4) continue;
+  image_u8_t im{img.width, img.height, img.width, const_cast<std::uint8_t*>(img.pixels.data())};
+  zarray_t* found = apriltag_detector_detect(impl_->td, &im);
+  for (int i = 0; i < zarray_size(found); ++i) {
+    apriltag_detection_t* det = nullptr;
+    zarray_get(found, i, &det);
     TagDetection d;
-    d.id = ids[i];
-    // ViSP gives the corners counter-clockwise from the printed face's bottom-left; vgrip's order is
-    // top-left, top-right, bottom-right, bottom-left. The detector's +0.5 px offset is removed.
+    d.id = det->id;
+    d.hamming = det->hamming;
+    d.decision_margin = det->decision_margin;
+    // libapriltag (and so ViSP) gives the corners counter-clockwise from the printed face's bottom-left;
+    // vgrip's order is top-left, top-right, bottom-right, bottom-left. The detector's +0.5 px offset is removed.
     static const int kOrder[4] = {3, 2, 1, 0};
-    double side = INFINITY;
     for (int k = 0; k < 4; ++k) {
-      const vpImagePoint& q = p[static_cast<std::size_t>(kOrder[k])];
-      d.corners[static_cast<std::size_t>(k)] = Vec2(q.get_u() - 0.5, q.get_v() - 0.5);
+      const double* q = det->p[kOrder[k]];
+      d.corners[static_cast<std::size_t>(k)] = Vec2(q[0] - 0.5, q[1] - 0.5);
     }
+    double side = INFINITY;
     bool inside = true;
     for (int k = 0; k < 4; ++k) {
       side = std::min(side, (d.corners[k] - d.corners[(k + 1) % 4]).norm());
@@ -53,7 +137,29 @@ std::vector<TagDetection> TagDetector::detect(const GrayImage& img) {
     if (side < cfg_.min_side_px || !inside) continue;
     out.push_back(d);
   }
+  apriltag_detections_destroy(found);
+  std::sort(out.begin(), out.end(), [](const TagDetection& a, const TagDetection& b) { return a.id < b.id; });
   return out;
+}
+
+std::array<Vec2, 4> visp_corners(const TagDetection& d) {
+  std::array<Vec2, 4> c;
+  static const int kOrder[4] = {3, 2, 1, 0};
+  for (int k = 0; k < 4; ++k) c[static_cast<std::size_t>(k)] = d.corners[static_cast<std::size_t>(kOrder[k])] + Vec2(0.5, 0.5);
+  return c;
+}
+
+Transform tag_pose_visp_frame(const TagDetection& d, const PinholeCamera& cam, double size_m) {
+  if (!(size_m > 0) || !std::isfinite(size_m)) throw std::invalid_argument("tag pose: the tag size must be positive");
+  const double h = size_m / 2;
+  // vgrip's corner order (top-left, top-right, bottom-right, bottom-left) in ViSP's tag frame.
+  const std::vector<Vec3> p_T = {Vec3(-h, h, 0), Vec3(h, h, 0), Vec3(h, -h, 0), Vec3(-h, -h, 0)};
+  const std::vector<Vec2> px(d.corners.begin(), d.corners.end());
+  PnpOptions o;
+  o.seed = PnpSeed::Ippe;
+  const PnpResult r = solve_pnp(cam, p_T, px, o);
+  if (!r.fit.ok()) throw std::runtime_error("tag pose: " + r.fit.message);
+  return r.fit.X;
 }
 
 }  // namespace vgrip

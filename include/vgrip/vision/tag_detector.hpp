@@ -1,12 +1,14 @@
-// AprilTag 36h11 detection on vgrip images through ViSP's vpDetectorAprilTag, with the corners moved
-// to vgrip's pixel convention (the detector reports them half a pixel down-right) and put in the part
-// model's corner order.
+// AprilTag detection on vgrip images through libapriltag itself (every family it ships: Debian's ViSP
+// is built without the big ones), with the corners moved to vgrip's pixel convention (the detector
+// reports them half a pixel down-right) and put in the part model's corner order.
 #pragma once
 
 #include <array>
 #include <memory>
+#include <string>
 #include <vector>
 
+#include "vgrip/camera/camera.hpp"
 #include "vgrip/camera/image.hpp"
 #include "vgrip/geometry/transform.hpp"
 
@@ -14,33 +16,64 @@ namespace vgrip {
 
 using Vec2 = Eigen::Vector2d;
 
+/// The families of libapriltag 3.3. The corners found are those of the square whose edge is the tag
+/// size: the outer black border for the classic families (16h5, 25h9, 36h10, 36h11), the inner border
+/// where the data bits lie outside it (Circle21h7, Circle49h12, Custom48h12, Standard41h12, Standard52h13).
+enum class TagFamily { Tag16h5, Tag25h9, Tag36h10, Tag36h11, Circle21h7, Circle49h12, Custom48h12, Standard41h12, Standard52h13 };
+
+/// "36h11", "tag36h11", "Standard41h12", "tagStandard41h12", case-insensitive; std::invalid_argument
+/// naming the families otherwise.
+TagFamily parse_tag_family(const std::string& name);
+/// libapriltag's name: "tag36h11", "tagStandard41h12".
+const char* to_string(TagFamily f);
+/// The edge of the square the detector's corners bound, over the printed tag's whole width (white
+/// border included): 0.8 for 36h11 (8 of 10 cells), 5/9 for Standard41h12. A tag printed W wide has
+/// a tag size of W times this.
+double tag_border_fraction(TagFamily f);
+
 struct TagDetection {
   int id = -1;
   /// Corners in the order of TagPlacement::corners_W (top-left, top-right, bottom-right, bottom-left of
   /// the printed face), pixel centres at integers.
   std::array<Vec2, 4> corners;
+  int hamming = 0;             ///< bits corrected to decode it
+  double decision_margin = 0;  ///< libapriltag's measure of the decoding's quality
 };
 
 struct TagDetectorConfig {
+  TagFamily family = TagFamily::Tag36h11;
   float quad_decimate = 1.0f;  ///< 2 halves the detection time at 640x480 (and the corner precision)
   int threads = 1;
   bool refine_edges = true;       ///< fit the quad's edges on the full image (what keeps decimation precise)
   double decode_sharpening = 0.25;  ///< AprilTag's sharpening before decoding (its default)
+  int max_hamming = 2;         ///< bits the decoder may correct (libapriltag's and ViSP's default)
   double min_side_px = 12;     ///< smaller quads are too unreliable to use
   double border_margin_px = 4; ///< a tag with a corner this close to the image edge is cut off: dropped
 };
 
 class TagDetector {
  public:
+  /// std::invalid_argument on a bad configuration.
   explicit TagDetector(const TagDetectorConfig& cfg = {});
   ~TagDetector();
-  /// Tags found in an 8-bit image; an empty or inconsistent image gives none.
+  TagDetector(const TagDetector&) = delete;
+  TagDetector& operator=(const TagDetector&) = delete;
+  /// Tags found in an 8-bit image, by increasing id; an empty or inconsistent image gives none.
   std::vector<TagDetection> detect(const GrayImage& img);
+  const TagDetectorConfig& config() const { return cfg_; }
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
   TagDetectorConfig cfg_;
 };
+
+/// ViSP's convention for a tag's corners (vpDetectorAprilTag's polygon and ViSP's data files):
+/// counter-clockwise on the image from the printed face's bottom-left, pixel centres at +0.5.
+std::array<Vec2, 4> visp_corners(const TagDetection& d);
+/// The pose of the tag frame ViSP's detector uses (origin at the centre, x right and y up on the printed
+/// face, z out of it towards the camera) from vgrip corners, in the camera (homography, then
+/// reprojection refined). size_m: the edge of the square the corners bound.
+Transform tag_pose_visp_frame(const TagDetection& d, const PinholeCamera& cam, double size_m);
 
 }  // namespace vgrip
