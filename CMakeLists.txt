@@ -90,9 +90,9 @@ find_package(VISP REQUIRED visp_core visp_robot visp_detection visp_mbt visp_klt
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision
   SOURCES src/vision/render.cpp src/vision/part_model.cpp src/vision/tag_detector.cpp src/vision/tag_pose.cpp
-    src/vision/model_tracker.cpp
+    src/vision/model_tracker.cpp src/vision/pose_file.cpp src/vision/image_sequence.cpp
   PUBLIC_DEPS vgrip::camera vgrip::stereo vgrip::pose
-  PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG)
+  PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
 vgrip_add_module(calib
   SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp
           src/calib/station_poses.cpp src/calib/station_plan.cpp src/calib/refine.cpp src/calib/refine_ga.cpp
@@ -167,9 +167,9 @@ if(VGRIP_BUILD_APPS)
   add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp
     src/apps/calibrate_camera_command.cpp src/apps/sim_command.cpp src/apps/demo_command.cpp src/apps/planner_command.cpp src/apps/yaml_config.cpp
     src/apps/tracker_command.cpp src/apps/node_runner.cpp src/apps/cell_files.cpp src/apps/verify_command.cpp
-    src/apps/bus_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp src/apps/rsi_command.cpp)
+    src/apps/bus_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp src/apps/rsi_command.cpp src/apps/track_command.cpp)
   target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::verify vgrip::sim vgrip::demo vgrip::rsi vgrip_bench CLI11::CLI11
-    nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
+    nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

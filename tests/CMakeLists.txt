@@ -47,6 +47,7 @@ target_compile_definitions(test_rsi PRIVATE VGRIP_RSI_DATA="${CMAKE_CURRENT_SOUR
 # The vision tests render their images with the simulated cameras (sim's StereoCamera).
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp
     vision/tag_pose_test.cpp vision/model_tracker_test.cpp vision/visp_camera_xml_test.cpp vision/visp_data_test.cpp
+    vision/visp_cube_test.cpp
   DEPS vgrip::vision vgrip::sim vgrip::nodes ${VISP_LIBRARIES})
 vgrip_add_test(verify SCENARIOS SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/auth_test.cpp msgs/relay_test.cpp DEPS vgrip::msgs)
@@ -114,6 +115,11 @@ if(VGRIP_BUILD_APPS)
       "test -d ${franka_images} || { echo 'SKIPPED: no images at ${franka_images}'; exit 77; }; rm -rf camera-cli && mkdir camera-cli && $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}/*.png' --cols 9 --rows 6 --square 0.0236 --fix-k3 --format ros --out camera-cli/camera.yaml --report camera-cli/report.json 2> camera-cli/err.txt && grep -q distortion_model camera-cli/camera.yaml && grep -q rms_px camera-cli/report.json && grep -q 'franka_image-8.png' camera-cli/err.txt && { $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}' --cols 8 --rows 6 --square 0.0236 --out camera-cli/bad.yaml 2> camera-cli/bad.txt; test $? -eq 2; } && grep -q 'in none of the 8 images' camera-cli/bad.txt && test ! -e camera-cli/bad.yaml && { $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}' --cols 9 --rows 6 --square 0.0236 --fix-k3 --format visp --out camera-cli/lens.xml 2> camera-cli/lens.txt; test $? -eq 2; } && grep -q 'write it as opencv or ros' camera-cli/lens.txt && test ! -e camera-cli/lens.xml && $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}' --cols 9 --rows 6 --square 0.0236 --no-distortion --format visp --out camera-cli/pinhole.xml 2> /dev/null && grep -q perspectiveProjWithoutDistortion camera-cli/pinhole.xml && echo CAMERA-OK")
   set_tests_properties("apps: calibrate camera on the Franka images, and a board size they do not hold refused"
     PROPERTIES PASS_REGULAR_EXPRESSION "CAMERA-OK" SKIP_RETURN_CODE 77)
+  # vgrip track on ViSP's real cube sequence and AprilTag photo, and malformed inputs refused (exit 2, nothing written).
+  add_test(NAME "apps: track follows ViSP's real cube through all 218 frames and reads its AprilTag photo, and refuses malformed inputs"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/track_cli.sh $<TARGET_FILE:vgrip> ${CMAKE_CURRENT_BINARY_DIR}/track-cli)
+  set_tests_properties("apps: track follows ViSP's real cube through all 218 frames and reads its AprilTag photo, and refuses malformed inputs"
+    PROPERTIES PASS_REGULAR_EXPRESSION "PASS" SKIP_RETURN_CODE 77)
   # calibrate stereo with the Franka images as both cameras: the pair is the identity; lists of two lengths refused.
   add_test(NAME "apps: calibrate stereo writes both cameras and X_C1C2, and refuses image lists that do not pair"
     COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c

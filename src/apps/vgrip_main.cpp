@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "calibrate_command.hpp"
+#include "track_command.hpp"
 #include "bus_key_args.hpp"
 #include "demo_command.hpp"
 #include "frame_command.hpp"
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   vgrip::apps::add_calibrate_command(app, exit_code);
   vgrip::apps::add_sim_command(app, exit_code);
   vgrip::apps::add_tracker_command(app, exit_code);
+  vgrip::apps::add_track_command(app, exit_code);
   vgrip::apps::add_demo_command(app, exit_code);
   vgrip::apps::add_planner_command(app, exit_code);
   vgrip::apps::add_verify_command(app, exit_code);

@@ -2,7 +2,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <fstream>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -195,13 +197,83 @@ VispDistortionFit save_camera_visp(const PinholeCamera& cam, const std::string& 
   return fit;
 }
 
-PinholeCamera load_camera(const std::string& path) {
+namespace {
+
+/// The text of the first <tag>...</tag> in s[from, to), or nullopt.
+std::optional<std::string> xml_element(const std::string& s, const std::string& tag, std::size_t from = 0,
+                                       std::size_t to = std::string::npos) {
+  const std::size_t a = s.find("<" + tag + ">", from);
+  if (a == std::string::npos || a >= to) return std::nullopt;
+  const std::size_t b = s.find("</" + tag + ">", a);
+  if (b == std::string::npos || (to != std::string::npos && b > to)) return std::nullopt;
+  const std::size_t start = a + tag.size() + 2;
+  return s.substr(start, b - start);
+}
+
+double xml_number(const std::string& path, const std::string& text, const std::string& tag) {
+  std::istringstream in(text);
+  double v;
+  if (!(in >> v) || !std::isfinite(v)) fail(path, "<" + tag + "> is not a number: '" + text + "'");
+  return v;
+}
+
+std::string read_all(const std::string& path) {
   std::ifstream f(path);
-  if (!f) throw std::runtime_error("camera file " + path + ": cannot open");
+  if (!f) fail(path, "cannot open");
   std::stringstream ss;
   ss << f.rdbuf();
-  const std::string s = ss.str();
+  return ss.str();
+}
+
+}  // namespace
+
+PinholeCamera load_camera_visp(const std::string& path, const std::string& camera_name) {
+  const std::string s = read_all(path);
+  // The <camera> block: the named one (or the first) of a camera file, the one of a tracker's settings.
+  std::size_t from = 0, to = std::string::npos;
+  for (;;) {
+    from = s.find("<camera>", from);
+    if (from == std::string::npos) fail(path, camera_name.empty() ? "no <camera> block" : "no <camera> named " + camera_name);
+    to = s.find("</camera>", from);
+    if (to == std::string::npos) fail(path, "a <camera> block that does not end");
+    const std::optional<std::string> name = xml_element(s, "name", from, to);
+    if (camera_name.empty() || (name && *name == camera_name)) break;
+    from = to;
+  }
+  // A camera file's models: the first of perspectiveProjWithoutDistortion / WithDistortion; a tracker's
+  // settings hold px, py, u0, v0 in the block itself.
+  std::size_t m_from = from, m_to = to;
+  if (const std::size_t m = s.find("<model>", from); m != std::string::npos && m < to) {
+    m_from = m;
+    m_to = s.find("</model>", m);
+  }
+  const auto number = [&](const char* tag, bool required) -> std::optional<double> {
+    const std::optional<std::string> t = xml_element(s, tag, m_from, m_to);
+    if (!t) {
+      if (required) fail(path, std::string("the camera has no <") + tag + ">");
+      return std::nullopt;
+    }
+    return xml_number(path, *t, tag);
+  };
+  PinholeCamera cam;
+  cam.intr.fx = *number("px", true);
+  cam.intr.fy = *number("py", true);
+  cam.intr.cx = *number("u0", true);
+  cam.intr.cy = *number("v0", true);
+  // ViSP's kud maps ideal to distorted pixels as Plumb Bob's k1 does (u = u0 + px x (1 + kud r^2)).
+  if (const std::optional<std::string> type = xml_element(s, "type", m_from, m_to); type && *type == "perspectiveProjWithDistortion")
+    cam.dist.k1 = number("kud", true).value();
+  const std::optional<std::string> w = xml_element(s, "image_width", from, to), h = xml_element(s, "image_height", from, to);
+  cam.width = w ? static_cast<int>(xml_number(path, *w, "image_width")) : 0;
+  cam.height = h ? static_cast<int>(xml_number(path, *h, "image_height")) : 0;
+  if (!(cam.intr.fx > 0 && cam.intr.fy > 0)) fail(path, "px and py must be positive");
+  return cam;
+}
+
+PinholeCamera load_camera(const std::string& path) {
+  const std::string s = read_all(path);
   if (s.find("distortion_model") != std::string::npos) return load_camera_ros(path);
+  if (s.find("<camera>") != std::string::npos) return load_camera_visp(path);
   return load_camera_opencv(path);
 }
 

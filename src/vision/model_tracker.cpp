@@ -33,6 +33,16 @@ vpHomogeneousMatrix to_visp(const Transform& X) {
   return M;
 }
 
+// ViSP's exceptions from reading a file, as vgrip's: std::runtime_error naming the file.
+template <class F>
+void reading(const std::string& what, const std::string& path, F&& f) {
+  try {
+    f();
+  } catch (const vpException& e) {
+    throw std::runtime_error(what + " " + path + ": " + e.getStringMessage());
+  }
+}
+
 Transform from_visp(const vpHomogeneousMatrix& M) {
   Mat3 R;
   Vec3 t;
@@ -46,7 +56,8 @@ Transform from_visp(const vpHomogeneousMatrix& M) {
 }  // namespace
 
 struct ModelTracker::Impl {
-  StereoRig rig;
+  int cameras = 2;
+  StereoRig rig;  // mono: c1 only
   ModelTrackerConfig cfg;
   std::unique_ptr<vpMbGenericTracker> owned;  // made with the tracker types the config asks for
   // The undistortion warp of each camera: for every pixel of the ideal image (the camera's K, no
@@ -54,8 +65,31 @@ struct ModelTracker::Impl {
   std::array<std::vector<std::int32_t>, 2> idx;
   std::array<std::vector<std::uint8_t>, 2> wx, wy;
   std::array<vpImage<unsigned char>, 2> ideal;
+  std::array<bool, 2> identity{};  // a camera without distortion or skew: the image is its ideal image
   bool tracking = false;
   std::string error;
+
+  // The undistortion warp of camera k, its ideal image and ViSP's camera for it.
+  void prepare(int k, vpCameraParameters& K) {
+    const PinholeCamera& cam = k == 0 ? rig.c1 : rig.c2;
+    K.initPersProjWithoutDistortion(cam.intr.fx, cam.intr.fy, cam.intr.cx, cam.intr.cy);
+    ideal[k].resize(static_cast<unsigned>(cam.height), static_cast<unsigned>(cam.width), 0);
+    identity[k] = cam.dist.is_zero() && cam.intr.skew == 0;
+    if (identity[k]) return;
+    const std::size_t n = static_cast<std::size_t>(cam.width) * cam.height;
+    idx[k].assign(n, -1);
+    wx[k].assign(n, 0);
+    wy[k].assign(n, 0);
+    for (int v = 0, i = 0; v < cam.height; ++v)
+      for (int u = 0; u < cam.width; ++u, ++i) {
+        const Vec2 px = cam.pixel_from_normalized(Vec2((u - cam.intr.cx) / cam.intr.fx, (v - cam.intr.cy) / cam.intr.fy));
+        const double x0 = std::floor(px.x()), y0 = std::floor(px.y());
+        if (!(x0 >= 0 && y0 >= 0 && x0 + 1 < cam.width && y0 + 1 < cam.height)) continue;
+        idx[k][i] = static_cast<std::int32_t>(y0) * cam.width + static_cast<std::int32_t>(x0);
+        wx[k][i] = static_cast<std::uint8_t>(std::min(255.0, std::round((px.x() - x0) * 256)));
+        wy[k][i] = static_cast<std::uint8_t>(std::min(255.0, std::round((px.y() - y0) * 256)));
+      }
+  }
 
   void warp(int k, const GrayImage& in) {
     const PinholeCamera& cam = k == 0 ? rig.c1 : rig.c2;
@@ -64,6 +98,10 @@ struct ModelTracker::Impl {
                                   " for a " + std::to_string(cam.width) + "x" + std::to_string(cam.height) + " camera");
     unsigned char* out = ideal[k].bitmap;
     const std::uint8_t* src = in.pixels.data();
+    if (identity[k]) {
+      std::copy(in.pixels.begin(), in.pixels.end(), out);
+      return;
+    }
     const std::size_t n = idx[k].size(), w = static_cast<std::size_t>(in.width);
     for (std::size_t i = 0; i < n; ++i) {
       const std::int32_t j = idx[k][i];
@@ -138,6 +176,10 @@ void configure_tracking(vpMbGenericTracker& tracker, const ModelTrackerConfig& c
   tracker.setNearClippingDistance(0.05);
   tracker.setFarClippingDistance(5.0);
   tracker.setClipping(vpPolygon3D::NEAR_CLIPPING | vpPolygon3D::FAR_CLIPPING);
+  if (!cfg.visp_settings.empty()) {
+    if (!std::filesystem::exists(cfg.visp_settings)) throw std::runtime_error("tracker settings " + cfg.visp_settings + ": no such file");
+    reading("tracker settings", cfg.visp_settings, [&] { tracker.loadConfigFile(cfg.visp_settings, false); });
+  }
   tracker.setProjectionErrorComputation(true);
 }
 
@@ -155,37 +197,48 @@ ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const Mod
       2, cfg.klt ? (vpMbGenericTracker::EDGE_TRACKER | vpMbGenericTracker::KLT_TRACKER) : vpMbGenericTracker::EDGE_TRACKER);
   vpMbGenericTracker& tracker = *m.owned;
   vpCameraParameters K[2];
-  for (int k = 0; k < 2; ++k) {
-    const PinholeCamera& cam = k == 0 ? rig.c1 : rig.c2;
-    K[k].initPersProjWithoutDistortion(cam.intr.fx, cam.intr.fy, cam.intr.cx, cam.intr.cy);
-    const std::size_t n = static_cast<std::size_t>(cam.width) * cam.height;
-    m.idx[k].assign(n, -1);
-    m.wx[k].assign(n, 0);
-    m.wy[k].assign(n, 0);
-    for (int v = 0, i = 0; v < cam.height; ++v)
-      for (int u = 0; u < cam.width; ++u, ++i) {
-        const Vec2 px = cam.pixel_from_normalized(Vec2((u - cam.intr.cx) / cam.intr.fx, (v - cam.intr.cy) / cam.intr.fy));
-        const double x0 = std::floor(px.x()), y0 = std::floor(px.y());
-        if (!(x0 >= 0 && y0 >= 0 && x0 + 1 < cam.width && y0 + 1 < cam.height)) continue;
-        m.idx[k][i] = static_cast<std::int32_t>(y0) * cam.width + static_cast<std::int32_t>(x0);
-        m.wx[k][i] = static_cast<std::uint8_t>(std::min(255.0, std::round((px.x() - x0) * 256)));
-        m.wy[k][i] = static_cast<std::uint8_t>(std::min(255.0, std::round((px.y() - y0) * 256)));
-      }
-    m.ideal[k].resize(static_cast<unsigned>(cam.height), static_cast<unsigned>(cam.width), 0);
-  }
+  for (int k = 0; k < 2; ++k) m.prepare(k, K[k]);
   load_box_model(tracker, box_size);
+  configure_tracking(tracker, cfg);
   tracker.setCameraParameters(K[0], K[1]);
   std::map<std::string, vpHomogeneousMatrix> X;
   X["Camera1"] = vpHomogeneousMatrix();
   X["Camera2"] = to_visp(rig.X_C1C2.inverse());
   tracker.setCameraTransformationMatrix(X);
-  configure_tracking(tracker, cfg);
 }
+
+ModelTracker::ModelTracker(const PinholeCamera& cam, const std::string& cao_path, const ModelTrackerConfig& cfg)
+    : impl_(std::make_unique<Impl>()) {
+  cam.validate();
+  if (!std::filesystem::exists(cao_path)) throw std::runtime_error("model " + cao_path + ": no such file");
+  Impl& m = *impl_;
+  m.cameras = 1;
+  m.rig.c1 = cam;
+  m.cfg = cfg;
+  m.owned = std::make_unique<vpMbGenericTracker>(
+      1, cfg.klt ? (vpMbGenericTracker::EDGE_TRACKER | vpMbGenericTracker::KLT_TRACKER) : vpMbGenericTracker::EDGE_TRACKER);
+  vpMbGenericTracker& tracker = *m.owned;
+  vpCameraParameters K;
+  m.prepare(0, K);
+  configure_tracking(tracker, cfg);
+  {
+    std::ostringstream quiet;  // loadModel prints the model's summary to std::cout even when not verbose
+    std::streambuf* out = std::cout.rdbuf(quiet.rdbuf());
+    struct Restore {
+      std::streambuf* out;
+      ~Restore() { std::cout.rdbuf(out); }
+    } restore{out};
+    reading("model", cao_path, [&] { tracker.loadModel(cao_path, false); });
+  }
+  tracker.setCameraParameters(K);
+}
+
 
 ModelTracker::~ModelTracker() = default;
 
 void ModelTracker::init(const GrayImage& c1, const GrayImage& c2, const Transform& X_C1W) {
   Impl& m = *impl_;
+  if (m.cameras != 2) throw std::logic_error("model tracker: a stereo pair for a tracker of one camera");
   m.warp(0, c1);
   m.warp(1, c2);
   m.owned->initFromPose(m.ideal[0], m.ideal[1], to_visp(X_C1W), to_visp(m.rig.X_C1C2.inverse() * X_C1W));
@@ -195,6 +248,7 @@ void ModelTracker::init(const GrayImage& c1, const GrayImage& c2, const Transfor
 
 std::optional<ModelTrack> ModelTracker::track(const GrayImage& c1, const GrayImage& c2, const std::optional<Transform>& seed) {
   Impl& m = *impl_;
+  if (m.cameras != 2) throw std::logic_error("model tracker: a stereo pair for a tracker of one camera");
   if (!m.tracking) {
     m.error = "not tracking: init() from a tag pose first";
     return std::nullopt;
@@ -220,6 +274,56 @@ std::optional<ModelTrack> ModelTracker::track(const GrayImage& c1, const GrayIma
     return std::nullopt;
   }
   return t;
+}
+
+void ModelTracker::init(const GrayImage& c1, const Transform& X_C1W) {
+  Impl& m = *impl_;
+  if (m.cameras != 1) throw std::logic_error("model tracker: one image for a stereo tracker");
+  m.warp(0, c1);
+  m.owned->initFromPose(m.ideal[0], to_visp(X_C1W));
+  m.tracking = true;
+  m.error.clear();
+}
+
+std::optional<ModelTrack> ModelTracker::track(const GrayImage& c1, const std::optional<Transform>& seed) {
+  Impl& m = *impl_;
+  if (m.cameras != 1) throw std::logic_error("model tracker: one image for a stereo tracker");
+  if (!m.tracking) {
+    m.error = "not tracking: init() from a pose first";
+    return std::nullopt;
+  }
+  m.warp(0, c1);
+  try {
+    if (seed) m.owned->setPose(m.ideal[0], to_visp(*seed));
+    m.owned->track(m.ideal[0]);
+  } catch (const vpException& e) {
+    m.tracking = false;
+    m.error = std::string("lost: ") + e.what();
+    return std::nullopt;
+  }
+  vpHomogeneousMatrix cMo;
+  m.owned->getPose(cMo);
+  ModelTrack t;
+  t.X_C1W = from_visp(cMo);
+  t.projection_error_deg = m.owned->getProjectionError();
+  if (!t.X_C1W.matrix().allFinite() || !(t.projection_error_deg <= m.cfg.max_projection_error_deg)) {
+    m.tracking = false;
+    m.error = "lost: projection error " + std::to_string(t.projection_error_deg) + " deg";
+    return std::nullopt;
+  }
+  return t;
+}
+
+std::vector<ModelLine> ModelTracker::model_lines(const Transform& X_C1W) const {
+  const Impl& m = *impl_;
+  vpCameraParameters K;
+  K.initPersProjWithoutDistortion(m.rig.c1.intr.fx, m.rig.c1.intr.fy, m.rig.c1.intr.cx, m.rig.c1.intr.cy);
+  std::vector<ModelLine> out;
+  // ViSP: per primitive {0 (a line), i1, j1, i2, j2} in rows and columns; circles and cylinders not drawn.
+  for (const std::vector<double>& l :
+       m.owned->getModelForDisplay(static_cast<unsigned>(m.rig.c1.width), static_cast<unsigned>(m.rig.c1.height), to_visp(X_C1W), K))
+    if (l.size() >= 5 && l[0] == 0) out.push_back({Vec2(l[2], l[1]), Vec2(l[4], l[3])});
+  return out;
 }
 
 void ModelTracker::stop() { impl_->tracking = false; }

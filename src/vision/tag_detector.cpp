@@ -90,13 +90,13 @@ struct TagDetector::Impl {
 TagDetector::TagDetector(const TagDetectorConfig& cfg) : impl_(std::make_unique<Impl>()), cfg_(cfg) {
   if (!(cfg.quad_decimate >= 1)) throw std::invalid_argument("AprilTag: quad_decimate must be at least 1");
   if (cfg.threads < 1) throw std::invalid_argument("AprilTag: at least one thread");
-  if (cfg.max_hamming < 0 || cfg.max_hamming > 3) throw std::invalid_argument("AprilTag: max_hamming 0 to 3");
+  if (cfg.max_hamming < -1 || cfg.max_hamming > 3) throw std::invalid_argument("AprilTag: max_hamming -1 (the family's default) to 3");
   Impl& m = *impl_;
   m.family = &entry(cfg.family);
   m.tf = m.family->create();
   m.td = apriltag_detector_create();
   if (!m.tf || !m.td) throw std::runtime_error("AprilTag: cannot create the detector");
-  apriltag_detector_add_family_bits(m.td, m.tf, cfg.max_hamming);
+  apriltag_detector_add_family_bits(m.td, m.tf, cfg.max_hamming >= 0 ? cfg.max_hamming : m.tf->nbits <= 36 ? 2 : 1);
   m.td->quad_decimate = cfg.quad_decimate;
   m.td->nthreads = cfg.threads;
   m.td->refine_edges = cfg.refine_edges;

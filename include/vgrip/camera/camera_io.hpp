@@ -33,8 +33,14 @@ VispDistortionFit fit_visp_distortion(const PinholeCamera& cam);
 VispDistortionFit save_camera_visp(const PinholeCamera& cam, const std::string& path, const std::string& camera_name = "Camera",
                                    double max_fit_px = 0.5);
 
-/// Picks the reader by content: ROS files have "distortion_model", OpenCV files "camera_matrix" with
-/// "!!opencv-matrix" or an XML root.
+/// Reads ViSP's camera XML (the camera named camera_name, or the first) or the <camera> block of a ViSP
+/// tracker's settings (mbt/cube.xml): px, py, u0, v0 and, with distortion, kud as k1. Their image size
+/// where the file has one, else 0 x 0 (the caller takes it from the images). std::runtime_error naming
+/// the file and what is missing.
+PinholeCamera load_camera_visp(const std::string& path, const std::string& camera_name = "");
+
+/// Picks the reader by content: ROS files have "distortion_model", ViSP files a <camera> block,
+/// OpenCV files "camera_matrix" with "!!opencv-matrix" or an XML root.
 PinholeCamera load_camera(const std::string& path);
 
 }  // namespace vgrip

@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "vgrip/camera/image.hpp"
 #include "vgrip/stereo/stereo.hpp"
@@ -19,6 +20,15 @@ struct ModelTrackerConfig {
   int edge_step_px = 4;                   ///< between moving-edge sites along the model's edges
   double max_projection_error_deg = 30;  ///< above it (ViSP's measure, 0-90 deg) the track is lost
   bool klt = false;                       ///< also KLT points on the faces, where they carry texture
+  /// A ViSP tracker settings file (mbt/cube.xml): its moving-edge, KLT, face-visibility and clipping
+  /// settings replace vgrip's (edge_range_px, edge_step_px above); its <camera> is not used (the camera
+  /// given to the tracker is).
+  std::string visp_settings;
+};
+
+/// A model edge drawn at a pose: its two ends in the image (ideal pixels of the tracker's camera).
+struct ModelLine {
+  Vec2 a, b;
 };
 
 struct ModelTrack {
@@ -31,6 +41,9 @@ class ModelTracker {
   /// box_size: the part's edges along its x, y, z (W at the box's centre). Throws std::invalid_argument
   /// on a bad rig or size.
   ModelTracker(const StereoRig& rig, const Vec3& box_size, const ModelTrackerConfig& cfg = {});
+  /// One camera and a model in ViSP's .cao format (points, faces from points, lines, in metres, W the
+  /// model's own frame). std::runtime_error naming the file when ViSP cannot read the model or settings.
+  ModelTracker(const PinholeCamera& cam, const std::string& cao_path, const ModelTrackerConfig& cfg = {});
   ~ModelTracker();
   ModelTracker(const ModelTracker&) = delete;
   ModelTracker& operator=(const ModelTracker&) = delete;
@@ -41,6 +54,11 @@ class ModelTracker {
   /// the last pose. nullopt, and not tracking any more, when the track is lost; last_error() says why.
   /// Images of another size than the rig's cameras throw std::invalid_argument.
   std::optional<ModelTrack> track(const GrayImage& c1, const GrayImage& c2, const std::optional<Transform>& seed);
+  /// The same with one camera (the tracker made with one); std::logic_error on a stereo tracker.
+  void init(const GrayImage& c1, const Transform& X_C1W);
+  std::optional<ModelTrack> track(const GrayImage& c1, const std::optional<Transform>& seed);
+  /// The model's visible edges at X_C1W in camera 1, for drawing.
+  std::vector<ModelLine> model_lines(const Transform& X_C1W) const;
   /// Ends the track (the next one starts with init()).
   void stop();
   bool tracking() const;

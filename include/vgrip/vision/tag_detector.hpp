@@ -46,7 +46,9 @@ struct TagDetectorConfig {
   int threads = 1;
   bool refine_edges = true;       ///< fit the quad's edges on the full image (what keeps decimation precise)
   double decode_sharpening = 0.25;  ///< AprilTag's sharpening before decoding (its default)
-  int max_hamming = 2;         ///< bits the decoder may correct (libapriltag's and ViSP's default)
+  /// Bits the decoder may correct; -1: 2 for the families of up to 36 bits (libapriltag's and ViSP's
+  /// default), 1 for the bigger ones, whose table for 2 takes a minute and gigabytes to build.
+  int max_hamming = -1;
   double min_side_px = 12;     ///< smaller quads are too unreliable to use
   double border_margin_px = 4; ///< a tag with a corner this close to the image edge is cut off: dropped
 };
