@@ -6,14 +6,23 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <vector>
+#include <visp3/core/vpImage.h>
+#include <visp3/detection/vpDetectorAprilTag.h>
+#include <visp3/mbt/vpMbGenericTracker.h>
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/demo/conveyor_demo.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
+#include "vgrip/camera/camera_io.hpp"
 #include "vgrip/vision/model_tracker.hpp"
+#include "vgrip/vision/pose_file.hpp"
 #include "vgrip/vision/tag_pose.hpp"
 
 namespace vgrip::bench {
@@ -59,6 +68,136 @@ class RawDetector {
   apriltag_family_t* family_;
   apriltag_detector_t* det_;
 };
+GrayImage read_gray(const std::string& path) {
+  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (m.empty()) throw std::runtime_error("bench tracker: cannot read " + path);
+  GrayImage g;
+  g.width = m.cols;
+  g.height = m.rows;
+  g.pixels.assign(m.data, m.data + m.total());
+  return g;
+}
+
+Transform from_visp(const vpHomogeneousMatrix& M) {
+  Transform X = Transform::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) X(r, c) = M[r][c];
+  return X;
+}
+
+// ViSP's own recordings (Debian's visp-images-data): the real cube sequence tracked by vgrip's model
+// tracker (with the sequence's cube.xml, with vgrip's own settings, with KLT) next to vpMbGenericTracker
+// on the same frames; the real AprilTag photo detected by vgrip next to vpDetectorAprilTag.
+void run_real_rows(int repeats) {
+  const std::string root = "/usr/share/visp-images-data/ViSP-images";
+  const std::string mbt = root + "/mbt";
+  if (!std::filesystem::exists(mbt + "/cube/image0000.pgm")) {
+    std::printf("ViSP's recordings: not installed (apt-get install visp-images-data): rows skipped\n");
+    return;
+  }
+  std::vector<GrayImage> frames;
+  for (int i = 0;; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "/cube/image%04d.pgm", i);
+    if (!std::filesystem::exists(mbt + name)) break;
+    frames.push_back(read_gray(mbt + name));
+  }
+  PinholeCamera cam = load_camera_visp(mbt + "/cube.xml");
+  cam.width = frames[0].width;
+  cam.height = frames[0].height;
+  const Transform X_CW0 = load_pose_file(mbt + "/cube.0.pos");
+  vpHomogeneousMatrix M0;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) M0[r][c] = X_CW0(r, c);
+  vpImage<unsigned char> I(static_cast<unsigned>(cam.height), static_cast<unsigned>(cam.width));
+  // The peer's poses and time.
+  std::vector<Transform> peer_pose;
+  Stat peer_ms;
+  for (int rep = 0; rep < repeats; ++rep) {
+    vpMbGenericTracker peer(1, vpMbGenericTracker::EDGE_TRACKER);
+    peer.loadConfigFile(mbt + "/cube.xml", false);
+    {
+      std::ostringstream quiet;  // loadModel prints the model's summary to std::cout even when not verbose
+      std::streambuf* out = std::cout.rdbuf(quiet.rdbuf());
+      peer.loadModel(mbt + "/cube.cao", false);
+      std::cout.rdbuf(out);
+    }
+    peer_pose.clear();
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      std::copy(frames[i].pixels.begin(), frames[i].pixels.end(), I.bitmap);
+      const auto t0 = Clock::now();
+      if (i == 0) peer.initFromPose(I, M0);
+      peer.track(I);
+      peer_ms.ms.push_back(ms_since(t0));
+      vpHomogeneousMatrix cMo;
+      peer.getPose(cMo);
+      peer_pose.push_back(from_visp(cMo));
+    }
+  }
+  std::printf("\nViSP's real cube sequence, %zu frames (640x480, one camera, from cube.0.pos), %d runs each\n", frames.size(), repeats);
+  std::printf("%-44s %8s %6s %9s %9s %9s %9s %8s\n", "tracker", "median ms", "x peer", "lost", "med mm", "med deg", "worst mm", "worst deg");
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
+  std::printf("%-44s %8.3f %6.2f %9d %9s %9s %9s %8s\n", "vpMbGenericTracker, cube.xml (peer)", peer_ms.median(), 1.0, 0, "-", "-", "-", "-");
+  const auto row = [&](const char* what, const ModelTrackerConfig& cfg) {
+    Stat ms;
+    int lost = 0;
+    std::vector<double> dt, dr;
+    for (int rep = 0; rep < repeats; ++rep) {
+      ModelTracker t(cam, mbt + "/cube.cao", cfg);
+      lost = 0;
+      dt.clear();
+      dr.clear();
+      for (std::size_t i = 0; i < frames.size(); ++i) {
+        const auto t0 = Clock::now();
+        if (i == 0) t.init(frames[i], X_CW0);
+        const std::optional<ModelTrack> m = t.tracking() ? t.track(frames[i], std::nullopt) : std::nullopt;
+        ms.ms.push_back(ms_since(t0));
+        if (!m) {
+          ++lost;
+          continue;
+        }
+        dt.push_back((m->X_C1W.translation() - peer_pose[i].translation()).norm());
+        dr.push_back(rotation_distance(m->X_C1W.linear(), peer_pose[i].linear()));
+      }
+    }
+    std::printf("%-44s %8.3f %6.2f %9d %9.2f %9.2f %9.2f %8.2f\n", what, ms.median(), ms.median() / std::max(1e-9, peer_ms.median()), lost,
+                1e3 * median(dt), median(dr) * 180 / M_PI, dt.empty() ? 0.0 : 1e3 * *std::max_element(dt.begin(), dt.end()),
+                dr.empty() ? 0.0 : *std::max_element(dr.begin(), dr.end()) * 180 / M_PI);
+  };
+  ModelTrackerConfig settings;
+  settings.visp_settings = mbt + "/cube.xml";
+  row("vgrip ModelTracker, cube.xml", settings);
+  ModelTrackerConfig with_klt = settings;
+  with_klt.klt = true;
+  row("vgrip ModelTracker, cube.xml, edges + KLT", with_klt);
+  row("vgrip ModelTracker, vgrip's own settings", ModelTrackerConfig{});
+  std::printf("(differences are from the peer's pose in the same frame: the cube has no ground truth)\n");
+
+  // The AprilTag photo: 12 tags of 36h11.
+  const GrayImage photo = read_gray(root + "/AprilTag/AprilTag.pgm");
+  vpImage<unsigned char> P(static_cast<unsigned>(photo.height), static_cast<unsigned>(photo.width));
+  std::copy(photo.pixels.begin(), photo.pixels.end(), P.bitmap);
+  vpDetectorAprilTag vdet(vpDetectorAprilTag::TAG_36h11);
+  TagDetector det;
+  Stat vms, ms;
+  std::size_t vn = 0, n = 0;
+  for (int rep = 0; rep < 5 * repeats; ++rep) {
+    auto t0 = Clock::now();
+    vdet.detect(P);
+    vms.ms.push_back(ms_since(t0));
+    vn = vdet.getNbObjects();
+    t0 = Clock::now();
+    n = det.detect(photo).size();
+    ms.ms.push_back(ms_since(t0));
+  }
+  std::printf("\nViSP's real AprilTag photo (640x480, 36h11, decimate 1, one thread)\n");
+  std::printf("%-44s %8.2f %6.2f %9zu tags\n", "vpDetectorAprilTag (peer)", vms.median(), 1.0, vn);
+  std::printf("%-44s %8.2f %6.2f %9zu tags\n", "vgrip TagDetector (libapriltag)", ms.median(), ms.median() / std::max(1e-9, vms.median()), n);
+}
+
 }  // namespace
 
 void run_tracker_bench(const TrackerBenchOptions& opt) {
@@ -121,7 +260,7 @@ void run_tracker_bench(const TrackerBenchOptions& opt) {
   std::printf("tracker, per stereo frame (640x480, one core, quad decimate %.0f), %d frames\n", opt.quad_decimate, opt.frames);
   std::printf("%-52s %10s %10s\n", "stage", "median ms", "p95 ms");
   const auto row = [](const char* what, const Stat& s) { std::printf("%-52s %10.2f %10.2f\n", what, s.median(), s.p95()); };
-  row("tag detection, both images (vpDetectorAprilTag)", det);
+  row("tag detection, both images (TagDetector, libapriltag)", det);
   row("matching + triangulation + pose (TagPoseEstimator)", pose);
   row("tag tracker total", total);
   row("model-based tracking, both cameras (vpMbGenericTracker)", mbt);
@@ -130,6 +269,7 @@ void run_tracker_bench(const TrackerBenchOptions& opt) {
               "(goal <= 3 ms); poses %d/%d, model tracked %d/%d, raw tags %d\n",
               total.median() / std::max(1e-9, raw2.median()), 0.5 * mbt.median(), poses, opt.frames, tracked, opt.frames,
               raw_tags / 2);
+  if (opt.real) run_real_rows(opt.real_repeats);
 }
 
 void add_tracker_bench(CLI::App& bench, int& exit_code) {
@@ -137,6 +277,8 @@ void add_tracker_bench(CLI::App& bench, int& exit_code) {
   CLI::App* c = bench.add_subcommand("tracker", "Tracker stages per stereo frame next to the raw AprilTag detector, same images");
   c->add_option("--frames", opt->frames, "stereo frames rendered and timed")->check(CLI::Range(2, 1000));
   c->add_option("--quad-decimate", opt->quad_decimate, "AprilTag quad decimation (the tracker node uses 3)")->check(CLI::Range(1.0, 4.0));
+  c->add_option("--real-repeats", opt->real_repeats, "runs of each tracker over ViSP's real cube sequence")->check(CLI::Range(1, 100));
+  c->add_flag("!--no-real", opt->real, "skip the rows on ViSP's recordings");
   c->callback([opt, &exit_code] {
     run_tracker_bench(*opt);
     exit_code = 0;

@@ -82,6 +82,7 @@ struct World::Impl {
   btCollisionObject* belt_object = nullptr;
   btCollisionObject* floor_object = nullptr;
   int held = -1;
+  int released = -1;  ///< the part the jaws let go of last (their touch while they open is the release)
   enum class Jaws { Open, Closing, Closed, Opening } jaws = Jaws::Open;
   int clear_between = -1;  // the part between the fingers, clear of both, at the end of the last step
   double opening = 0;  // m, set to the maximum in the constructor
@@ -423,6 +424,7 @@ void World::close_gripper() {
 void World::open_gripper() {
   if (impl_->grasp) impl_->world->removeMultiBodyConstraint(impl_->grasp.get());
   impl_->grasp.reset();
+  impl_->released = impl_->held;
   impl_->held = -1;
   if (impl_->jaws == Impl::Jaws::Closed || impl_->jaws == Impl::Jaws::Closing) impl_->jaws = Impl::Jaws::Opening;
 }
@@ -433,6 +435,7 @@ bool World::jaws_open() const { return impl_->jaws == Impl::Jaws::Open; }
 int World::held_part() const { return impl_->held; }
 
 namespace {
+constexpr double kReleaseGrazeM = 0.0005;
 struct DeepestContact : btCollisionWorld::ContactResultCallback {
   double depth = 0;
   btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper*, int, int, const btCollisionObjectWrapper*, int,
@@ -448,15 +451,19 @@ std::vector<GripperContact> World::gripper_contacts() const {
   m.place_fingers();
   m.gripper_body->setWorldTransform(bt(X_RF()));
   std::vector<GripperContact> out;
-  const auto test = [&](btCollisionObject* o, const std::string& name) {
+  const auto test = [&](btCollisionObject* o, const std::string& name, double allowed_m) {
     DeepestContact cb;
     m.world->contactPairTest(m.gripper_body.get(), o, cb);
-    if (cb.depth > 0) out.push_back({name, cb.depth});
+    if (cb.depth > allowed_m) out.push_back({name, cb.depth});
   };
-  if (m.belt_object) test(m.belt_object, "belt");
-  if (m.floor_object) test(m.floor_object, "floor");
+  if (m.belt_object) test(m.belt_object, "belt", 0);
+  if (m.floor_object) test(m.floor_object, "floor", 0);
+  // The part just let go of, while the jaws open off it: a graze is the fingers leaving it (a lossy run
+  // counted one 0.0001 mm sample so); pushing into it still counts.
   for (std::size_t i = 0; i < m.parts.size(); ++i)
-    if (m.parts[i] && static_cast<int>(i) != m.held) test(m.parts[i].get(), "part" + std::to_string(i));
+    if (m.parts[i] && static_cast<int>(i) != m.held)
+      test(m.parts[i].get(), "part" + std::to_string(i),
+           static_cast<int>(i) == m.released && m.jaws == Impl::Jaws::Opening ? kReleaseGrazeM : 0.0);
   return out;
 }
 

@@ -1,6 +1,8 @@
 // `vgrip bench tracker`: per stereo frame at 640x480 on one core, the tracker's stages — tag detection
 // in both images, matching + triangulation + pose, model-based tracking — next to the raw AprilTag
-// detector (libapriltag's apriltag_detector_detect, same settings) on the same rendered images.
+// detector (libapriltag's apriltag_detector_detect, same settings) on the same rendered images; then
+// ViSP's real recordings: the cube sequence next to vpMbGenericTracker, the AprilTag photo next to
+// vpDetectorAprilTag, in the same run.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -11,6 +13,8 @@ struct TrackerBenchOptions {
   int frames = 60;
   float quad_decimate = 3.0f;  ///< the tracker node's setting
   bool progress = true;
+  bool real = true;      ///< the rows on ViSP's recordings (where visp-images-data is installed)
+  int real_repeats = 3;
 };
 
 void run_tracker_bench(const TrackerBenchOptions& opt);

@@ -98,6 +98,7 @@ class World {
   /// Where the gripper body touches the belt, the floor or a part other than the one it holds, now (a
   /// collision check only: the gripper body exerts no force). The palm spans the flange to 6 cm above the
   /// TCP, the 2 cm fingers stand at the jaw opening along the jaw axis (x) down to 2 cm past the TCP.
+  /// The part just released, while the jaws open off it, counts only deeper than 0.5 mm (the release).
   std::vector<GripperContact> gripper_contacts() const;
 
  private:
