@@ -233,7 +233,6 @@ ModelTracker::ModelTracker(const PinholeCamera& cam, const std::string& cao_path
   tracker.setCameraParameters(K);
 }
 
-
 ModelTracker::~ModelTracker() = default;
 
 void ModelTracker::init(const GrayImage& c1, const GrayImage& c2, const Transform& X_C1W) {
