@@ -10,7 +10,6 @@
 #include <iostream>
 #include <sstream>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <vector>
 #include <visp3/core/vpImage.h>
@@ -21,6 +20,7 @@
 #include "vgrip/demo/conveyor_demo.hpp"
 #include "vgrip/sim/stereo_camera.hpp"
 #include "vgrip/camera/camera_io.hpp"
+#include "vgrip/vision/image_sequence.hpp"
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/pose_file.hpp"
 #include "vgrip/vision/tag_pose.hpp"
@@ -68,16 +68,6 @@ class RawDetector {
   apriltag_family_t* family_;
   apriltag_detector_t* det_;
 };
-GrayImage read_gray(const std::string& path) {
-  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (m.empty()) throw std::runtime_error("bench tracker: cannot read " + path);
-  GrayImage g;
-  g.width = m.cols;
-  g.height = m.rows;
-  g.pixels.assign(m.data, m.data + m.total());
-  return g;
-}
-
 Transform from_visp(const vpHomogeneousMatrix& M) {
   Transform X = Transform::Identity();
   for (int r = 0; r < 3; ++r)
@@ -100,7 +90,7 @@ void run_real_rows(int repeats) {
     char name[64];
     std::snprintf(name, sizeof name, "/cube/image%04d.pgm", i);
     if (!std::filesystem::exists(mbt + name)) break;
-    frames.push_back(read_gray(mbt + name));
+    frames.push_back(read_gray_image(mbt + name));
   }
   PinholeCamera cam = load_camera_visp(mbt + "/cube.xml");
   cam.width = frames[0].width;
@@ -177,7 +167,7 @@ void run_real_rows(int repeats) {
   std::printf("(differences are from the peer's pose in the same frame: the cube has no ground truth)\n");
 
   // The AprilTag photo: 12 tags of 36h11.
-  const GrayImage photo = read_gray(root + "/AprilTag/AprilTag.pgm");
+  const GrayImage photo = read_gray_image(root + "/AprilTag/AprilTag.pgm");
   vpImage<unsigned char> P(static_cast<unsigned>(photo.height), static_cast<unsigned>(photo.width));
   std::copy(photo.pixels.begin(), photo.pixels.end(), P.bitmap);
   vpDetectorAprilTag vdet(vpDetectorAprilTag::TAG_36h11);

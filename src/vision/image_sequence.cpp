@@ -39,6 +39,12 @@ GrayImage to_gray(const cv::Mat& m) {
 
 }  // namespace
 
+GrayImage read_gray_image(const std::string& path) {
+  const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (img.empty()) throw std::runtime_error("image " + path + ": cannot be read as an image");
+  return to_gray(img);
+}
+
 struct ImageSequence::Impl {
   std::string kind;
   std::string pattern;  // printf
@@ -123,9 +129,7 @@ std::optional<SequenceFrame> ImageSequence::next() {
     f.name = m.files[m.next_file++];
   }
   ++m.next_number;
-  const cv::Mat img = cv::imread(f.name, cv::IMREAD_UNCHANGED);
-  if (img.empty()) throw std::runtime_error("image " + f.name + ": cannot be read as an image");
-  f.image = to_gray(img);
+  f.image = read_gray_image(f.name);
   return f;
 }
 

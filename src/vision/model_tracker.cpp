@@ -91,6 +91,30 @@ struct ModelTracker::Impl {
       }
   }
 
+  // One tracking step (step: ViSP's setPose and track on the ideal images), then camera 1's pose (the
+  // generic tracker's reference camera) kept only when its projection error says the edges sit.
+  template <class Step>
+  std::optional<ModelTrack> track_step(Step&& step) {
+    try {
+      step();
+    } catch (const vpException& e) {  // ViSP's way of saying the track is lost (too few moving edges remain)
+      tracking = false;
+      error = std::string("lost: ") + e.what();
+      return std::nullopt;
+    }
+    vpHomogeneousMatrix c1Mo;
+    owned->getPose(c1Mo);
+    ModelTrack t;
+    t.X_C1W = from_visp(c1Mo);
+    t.projection_error_deg = owned->getProjectionError();
+    if (!t.X_C1W.matrix().allFinite() || !(t.projection_error_deg <= cfg.max_projection_error_deg)) {
+      tracking = false;
+      error = "lost: projection error " + std::to_string(t.projection_error_deg) + " deg";
+      return std::nullopt;
+    }
+    return t;
+  }
+
   void warp(int k, const GrayImage& in) {
     const PinholeCamera& cam = k == 0 ? rig.c1 : rig.c2;
     if (in.width != cam.width || in.height != cam.height || in.pixels.size() != static_cast<std::size_t>(in.width) * in.height)
@@ -254,25 +278,10 @@ std::optional<ModelTrack> ModelTracker::track(const GrayImage& c1, const GrayIma
   }
   m.warp(0, c1);  // a wrong image is the caller's mistake: it throws std::invalid_argument
   m.warp(1, c2);
-  try {
+  return m.track_step([&] {
     if (seed) m.owned->setPose(m.ideal[0], m.ideal[1], to_visp(*seed), to_visp(m.rig.X_C1C2.inverse() * *seed));
     m.owned->track(m.ideal[0], m.ideal[1]);
-  } catch (const vpException& e) {  // ViSP's way of saying the track is lost (too few moving edges remain)
-    m.tracking = false;
-    m.error = std::string("lost: ") + e.what();
-    return std::nullopt;
-  }
-  vpHomogeneousMatrix c1Mo, c2Mo;
-  m.owned->getPose(c1Mo, c2Mo);
-  ModelTrack t;
-  t.X_C1W = from_visp(c1Mo);
-  t.projection_error_deg = m.owned->getProjectionError();
-  if (!t.X_C1W.matrix().allFinite() || !(t.projection_error_deg <= m.cfg.max_projection_error_deg)) {
-    m.tracking = false;
-    m.error = "lost: projection error " + std::to_string(t.projection_error_deg) + " deg";
-    return std::nullopt;
-  }
-  return t;
+  });
 }
 
 void ModelTracker::init(const GrayImage& c1, const Transform& X_C1W) {
@@ -292,25 +301,10 @@ std::optional<ModelTrack> ModelTracker::track(const GrayImage& c1, const std::op
     return std::nullopt;
   }
   m.warp(0, c1);
-  try {
+  return m.track_step([&] {
     if (seed) m.owned->setPose(m.ideal[0], to_visp(*seed));
     m.owned->track(m.ideal[0]);
-  } catch (const vpException& e) {
-    m.tracking = false;
-    m.error = std::string("lost: ") + e.what();
-    return std::nullopt;
-  }
-  vpHomogeneousMatrix cMo;
-  m.owned->getPose(cMo);
-  ModelTrack t;
-  t.X_C1W = from_visp(cMo);
-  t.projection_error_deg = m.owned->getProjectionError();
-  if (!t.X_C1W.matrix().allFinite() || !(t.projection_error_deg <= m.cfg.max_projection_error_deg)) {
-    m.tracking = false;
-    m.error = "lost: projection error " + std::to_string(t.projection_error_deg) + " deg";
-    return std::nullopt;
-  }
-  return t;
+  });
 }
 
 std::vector<ModelLine> ModelTracker::model_lines(const Transform& X_C1W) const {

@@ -7,12 +7,12 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 #include <visp3/core/vpImage.h>
 #include <visp3/mbt/vpMbGenericTracker.h>
 
 #include "vgrip/camera/camera_io.hpp"
 #include "vgrip/geometry/rotation.hpp"
+#include "vgrip/vision/image_sequence.hpp"
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/pose_file.hpp"
 
@@ -26,16 +26,6 @@ std::string frame_path(int i) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "/cube/image%04d.pgm", i);
   return kMbt + buf;
-}
-
-GrayImage read_gray(const std::string& path) {
-  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  REQUIRE_FALSE(m.empty());
-  GrayImage g;
-  g.width = m.cols;
-  g.height = m.rows;
-  g.pixels.assign(m.data, m.data + m.total());
-  return g;
 }
 
 double median(std::vector<double> v) {
@@ -53,7 +43,7 @@ TEST_CASE("ViSP's real cube sequence: all 218 frames tracked, within 1 mm and 0.
   PinholeCamera cam = load_camera_visp(kMbt + "/cube.xml");
   CHECK(cam.intr.fx == Approx(547.7367575));
   CHECK(cam.intr.cy == Approx(234.5083345));
-  GrayImage first = read_gray(frame_path(0));
+  GrayImage first = read_gray_image(frame_path(0));
   cam.width = first.width;
   cam.height = first.height;
   const Transform X_CW0 = load_pose_file(kMbt + "/cube.0.pos");
@@ -78,7 +68,7 @@ TEST_CASE("ViSP's real cube sequence: all 218 frames tracked, within 1 mm and 0.
   int lost = 0, lost_own = 0;
   using Clock = std::chrono::steady_clock;
   for (int i = 0; std::filesystem::exists(frame_path(i)); ++i) {
-    const GrayImage img = i == 0 ? first : read_gray(frame_path(i));
+    const GrayImage img = i == 0 ? first : read_gray_image(frame_path(i));
     std::copy(img.pixels.begin(), img.pixels.end(), I.bitmap);
     const auto t0 = Clock::now();
     if (i == 0) peer.initFromPose(I, M0);

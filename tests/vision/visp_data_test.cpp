@@ -7,11 +7,11 @@
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <opencv2/imgcodecs.hpp>
 #include <visp3/core/vpImage.h>
 #include <visp3/detection/vpDetectorAprilTag.h>
 
 #include "vgrip/geometry/rotation.hpp"
+#include "vgrip/vision/image_sequence.hpp"
 #include "vgrip/vision/tag_detector.hpp"
 
 using namespace vgrip;
@@ -24,16 +24,6 @@ bool have_data() {
   if (std::filesystem::exists(kData + "/AprilTag.pgm")) return true;
   WARN("SKIPPED: ViSP's dataset is not installed (apt-get install visp-images-data): " << kData);
   return false;
-}
-
-GrayImage read_gray(const std::string& path) {
-  const cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  REQUIRE_FALSE(m.empty());
-  GrayImage g;
-  g.width = m.cols;
-  g.height = m.rows;
-  g.pixels.assign(m.data, m.data + m.total());
-  return g;
 }
 
 PinholeCamera camera(int w, int h, double fx, double fy, double cx, double cy) {
@@ -52,7 +42,7 @@ Vec3 theta_u(const Mat3& R) { return rotation_log(R); }
 TEST_CASE("ViSP's AprilTag photo: the 12 tags with their ids, corners within 0.5 px and poses within ViSP's tolerance of its ground truth",
           "[vision]") {
   if (!have_data()) return;
-  const GrayImage img = read_gray(kData + "/AprilTag.pgm");
+  const GrayImage img = read_gray_image(kData + "/AprilTag.pgm");
   // The ground truth: per tag "36h11_id:_N", then 4 corners as "v u" (ViSP's convention), and its pose.
   std::map<int, std::array<Vec2, 4>> gt_corners;
   std::map<int, Eigen::Matrix<double, 6, 1>> gt_pose;
@@ -129,7 +119,7 @@ TEST_CASE("ViSP's rendered AprilTag benchmark: every family's five tags, corners
   double worst_px = 0, worst_t = 0, worst_r = 0;
   for (const auto& [name, family] : families) {
     INFO("family " << to_string(family));
-    const GrayImage img = read_gray(dir + "tag" + name + "_640x480.png");
+    const GrayImage img = read_gray_image(dir + "tag" + name + "_640x480.png");
     std::map<int, std::array<Vec2, 4>> gt;
     std::ifstream f(dir + "corners_tag" + name + ".txt");
     int id;

@@ -13,6 +13,10 @@
 
 namespace vgrip {
 
+/// One image file as an 8-bit grey image (colour converted, deeper images scaled down); std::runtime_error
+/// naming the file when it cannot be read as an image.
+GrayImage read_gray_image(const std::string& path);
+
 struct SequenceFrame {
   int number = 0;
   std::string name;  ///< the file (or "VIDEO#index")
