@@ -90,9 +90,9 @@ find_package(VISP REQUIRED visp_core visp_robot visp_detection visp_mbt visp_klt
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision
   SOURCES src/vision/render.cpp src/vision/part_model.cpp src/vision/tag_detector.cpp src/vision/tag_pose.cpp
-    src/vision/model_tracker.cpp src/vision/pose_file.cpp src/vision/image_sequence.cpp
+    src/vision/model_tracker.cpp src/vision/pose_file.cpp src/vision/image_sequence.cpp src/vision/tag_layout.cpp
   PUBLIC_DEPS vgrip::camera vgrip::stereo vgrip::pose
-  PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+  PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio yaml-cpp)
 vgrip_add_module(calib
   SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp
           src/calib/station_poses.cpp src/calib/station_plan.cpp src/calib/refine.cpp src/calib/refine_ga.cpp

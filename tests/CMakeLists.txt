@@ -47,7 +47,7 @@ target_compile_definitions(test_rsi PRIVATE VGRIP_RSI_DATA="${CMAKE_CURRENT_SOUR
 # The vision tests render their images with the simulated cameras (sim's StereoCamera).
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp
     vision/tag_pose_test.cpp vision/model_tracker_test.cpp vision/visp_camera_xml_test.cpp vision/visp_data_test.cpp
-    vision/visp_cube_test.cpp
+    vision/visp_cube_test.cpp vision/tag_layout_test.cpp
   DEPS vgrip::vision vgrip::sim vgrip::nodes ${VISP_LIBRARIES})
 vgrip_add_test(verify SCENARIOS SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/auth_test.cpp msgs/relay_test.cpp DEPS vgrip::msgs)
@@ -267,9 +267,9 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> keychange)
   set_tests_properties("demo: the three processes change the cell key while they grip three parts, and refuse nothing for it"
     PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
-  add_test(NAME "demo: the three processes through vgrip relay losing 20 % of the commands grip a part"
+  add_test(NAME "demo: the three processes through vgrip relay losing 20 % of the commands grip a part printed with Standard41h12 tags"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> relay)
-  set_tests_properties("demo: the three processes through vgrip relay losing 20 % of the commands grip a part"
+  set_tests_properties("demo: the three processes through vgrip relay losing 20 % of the commands grip a part printed with Standard41h12 tags"
     PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 endif()
 

@@ -28,6 +28,7 @@
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/nodes/teach_recorder.hpp"
 #include "vgrip/nodes/tracker_node.hpp"
+#include "vgrip/vision/tag_layout.hpp"
 
 namespace vgrip::demo {
 using namespace vgrip::sim;  // the demo drives the simulated cell
@@ -80,7 +81,8 @@ nodes::TrackerNodeConfig demo_tracker_config(const SimNodeConfig& sc) {
   nodes::TrackerNodeConfig tc;
   tc.rig = StereoRig{sc.rig.c1, sc.rig.c2, sc.rig.X_FC1.inverse() * sc.rig.X_FC2};
   tc.X_FC1 = sc.rig.X_FC1;
-  tc.part = BoxPartModel::with_tags(demo_part_size(), 0, sc.tag_fill);
+  tc.part = BoxPartModel::with_tags(demo_part_size(), 0, sc.tag_fill, sc.tag_family);
+  tc.detector.family = sc.tag_family;
   tc.channels = sc.channels;
   tc.auth = sc.auth;
   return tc;
@@ -115,6 +117,7 @@ SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
   c.spawn_along_m = 0.25;
   c.spawn_offset_m = 0.015;
   c.tag_fill = 0.5;  // 40 mm tags: a turned part's top tag fits the view over a longer stretch of belt
+  c.tag_family = cfg.tag_family;
   c.spawn_yaw_rad = M_PI;
   c.identical_parts = true;
   c.seed = cfg.seed;
@@ -252,7 +255,7 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   t << YAML::Key << "part-size" << YAML::Value;
   seq(t, demo_part_size().data(), 3);
   t << YAML::Key << "tag-fill" << YAML::Value << sc.tag_fill << YAML::Key << "first-tag-id" << YAML::Value
-    << tc.part.tags.front().id << YAML::Key << "quad-decimate" << YAML::Value << tc.detector.quad_decimate;
+    << tc.part.tags.front().id << YAML::Key << "tag-family" << YAML::Value << to_string(sc.tag_family) << YAML::Key << "quad-decimate" << YAML::Value << tc.detector.quad_decimate;
   if (!cfg.channel_prefix.empty()) t << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
   t << YAML::EndMap;
   save("tracker.yaml", t);
@@ -274,7 +277,9 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   std::ofstream cao(path("part.cao"));
   cao << tc.part.cao();
   if (!cao) throw std::runtime_error("cannot write " + path("part.cao"));
-  return {"taught_cell.yaml", "camera1.yaml", "camera2.yaml", "hand_eye.yaml", "tracker.yaml", "planner.yaml", "part.cao"};
+  save_tag_layout(TagLayout{sc.tag_family, tc.part.tags}, path("part_tags.yaml"));
+  return {"taught_cell.yaml", "camera1.yaml", "camera2.yaml", "hand_eye.yaml", "tracker.yaml", "planner.yaml", "part.cao",
+          "part_tags.yaml"};
 }
 
 }  // namespace vgrip::demo

@@ -24,7 +24,7 @@ void write_tracked_views(const std::string& path, const SimNodeConfig& sc, const
     if (f.seen_c2) draw::circle(v2, Vec2(f.px_c2[0], f.px_c2[1]), cv::Scalar(0, 255, 0));
   }
   if (X_RW_next) {  // tags facing the camera only
-    const BoxPartModel m = BoxPartModel::with_tags(part_size, 0, sc.tag_fill);
+    const BoxPartModel m = BoxPartModel::with_tags(part_size, 0, sc.tag_fill, sc.tag_family);
     for (const TagPlacement& tag : m.tags)
       for (auto [cam, X_RC, img] : {std::tuple{&sc.rig.c1, X_RC1, &v1}, std::tuple{&sc.rig.c2, X_RC2, &v2}}) {
         const Transform X_CT = X_RC.inverse() * *X_RW_next * tag.X_WT;

@@ -155,7 +155,7 @@ void SimNode::place_in_station(int i) {
 }
 
 int SimNode::place_part(int index, const Transform& X_RW, bool fixtured) {
-  part_models_.push_back(BoxPartModel::with_tags(kCellPartSize, cfg_.identical_parts ? 0 : 6 * index, cfg_.tag_fill));
+  part_models_.push_back(BoxPartModel::with_tags(kCellPartSize, cfg_.identical_parts ? 0 : 6 * index, cfg_.tag_fill, cfg_.tag_family));
   PartSpec spec{kCellPartSize, 1.0, 0.8};
   spec.fixtured = fixtured;
   return world_.add_part(spec, X_RW);

@@ -1,4 +1,5 @@
 #include "demo_command.hpp"
+#include "tag_family_option.hpp"
 
 #include <cstdio>
 #include <stdexcept>
@@ -106,6 +107,7 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   c->add_option("--speed", a->cfg.belt_speed, "belt speed, m/s")->check(CLI::Range(0.0, 0.6));
   c->add_option("--parts", a->cfg.parts, "parts fed onto the belt")->check(CLI::Range(1, 2000));
   c->add_option("--seed", a->cfg.seed, "scenario seed (part offsets and yaw, image noise)");
+  add_tag_family_option(c, a->cfg.tag_family);
   c->add_option("--method", a->method, "loop equation: 15a (exterior orientation) or 15b (relative orientation)")
       ->check(CLI::IsMember({"15a", "15b"}));
   c->add_option("--baseline", a->cfg.baseline, "stereo baseline, m")->check(CLI::Range(0.1, 0.5));

@@ -1,4 +1,5 @@
 #include "sim_command.hpp"
+#include "tag_family_option.hpp"
 #include "cell_files.hpp"
 #include "vgrip/calib/calib_file.hpp"
 #include "bus_key_args.hpp"
@@ -136,6 +137,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   c->add_option("--hand-eye", a->hand_eye, "calib.yaml with the cameras' X_FC1 and X_FC2 (default: the chapter's rig from --baseline, --focus)");
   c->add_option("--part-spacing", s.part_spacing, "distance between parts, m")->check(CLI::Range(0.12, 2.0));
   c->add_option("--seed", s.seed, "scenario seed (part offsets, image noise)");
+  add_tag_family_option(c, s.tag_family);
   c->add_option("--baseline", a->baseline, "stereo baseline, m")->check(CLI::Range(0.05, 0.6));
   c->add_option("--focus", a->focus, "distance the cameras converge at, m")->check(CLI::Range(0.2, 1.0));
   c->add_option("--noise-gray", s.rig.noise_gray, "image noise, grey levels (sigma)")->check(CLI::Range(0.0, 20.0));

@@ -1,4 +1,5 @@
 #include "tracker_command.hpp"
+#include "tag_family_option.hpp"
 
 #include <memory>
 
@@ -19,6 +20,7 @@ struct TrackerArgs {
   std::vector<double> part_size{kCellPartSize.x(), kCellPartSize.y(), kCellPartSize.z()};
   double tag_fill = 0.5;
   int first_tag_id = 0;
+  TagFamily tag_family = TagFamily::Tag36h11;
   float quad_decimate = 3.0f;
   bool no_model = false, klt = false;
 };
@@ -34,7 +36,11 @@ int run_tracker(const TrackerArgs& a) {
   }
   cfg.model_tracking = !a.no_model;
   cfg.model.klt = a.klt;
-  cfg.part = BoxPartModel::with_tags(Vec3(a.part_size[0], a.part_size[1], a.part_size[2]), a.first_tag_id, a.tag_fill);
+  if (a.first_tag_id + 5 >= tag_family_size(a.tag_family))
+    throw std::invalid_argument("--first-tag-id " + std::to_string(a.first_tag_id) + ": " + to_string(a.tag_family) + " has ids 0 to " +
+                                std::to_string(tag_family_size(a.tag_family) - 1) + ", the part needs six");
+  cfg.part = BoxPartModel::with_tags(Vec3(a.part_size[0], a.part_size[1], a.part_size[2]), a.first_tag_id, a.tag_fill, a.tag_family);
+  cfg.detector.family = a.tag_family;
   cfg.detector.quad_decimate = a.quad_decimate;
   cfg.channels.prefix = a.node.prefix;
   const NodeRun r = a.node.run("tracker", cfg.channels, cfg.channels.stereo(), {cfg.channels.features(), cfg.channels.health()});
@@ -61,8 +67,9 @@ void add_tracker_command(CLI::App& app, int& exit_code) {
   c->add_option("--hand-eye", a->hand_eye, "calib.yaml with X_FC1 and X_FC2 (vgrip calibrate hand-eye; default: the demo cell's)");
   c->add_option("--part-size", a->part_size, "the box's edges along its x, y, z, m")->expected(3)->check(CLI::Range(0.01, 2.0));
   c->add_option("--tag-fill", a->tag_fill, "tag side over each face's shorter side")->check(CLI::Range(0.1, 0.95));
-  c->add_option("--first-tag-id", a->first_tag_id, "AprilTag 36h11 ids of the faces +x -x +y -y +z -z: this and the next five")
-      ->check(CLI::Range(0, 581));
+  c->add_option("--first-tag-id", a->first_tag_id, "AprilTag ids of the faces +x -x +y -y +z -z: this and the next five")
+      ->check(CLI::NonNegativeNumber);
+  add_tag_family_option(c, a->tag_family);
   c->add_option("--quad-decimate", a->quad_decimate, "AprilTag quad search on an image this much smaller")->check(CLI::Range(1.0, 4.0));
   c->add_flag("--no-model-tracking", a->no_model, "publish tag poses only (no edge tracking where the tags fail)");
   c->add_flag("--model-klt", a->klt, "the model-based tracker also follows KLT points on textured faces (slow parts only)");

@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <future>
+#include <stdexcept>
+#include <string>
 
 #include "vgrip/geometry/se3.hpp"
 #include "vgrip/msgs/convert.hpp"
@@ -16,6 +18,10 @@ TrackerNode::TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg)
       det2_(cfg.detector),
       estimator_(cfg.rig, cfg.part, cfg.pose),
       monitor_(cfg.epipolar) {
+  for (const TagPlacement& t : cfg.part.tags)
+    if (t.family != cfg.detector.family)
+      throw std::invalid_argument(std::string("tracker: the part's tag ") + std::to_string(t.id) + " is " + to_string(t.family) +
+                                  ", the detector looks for " + to_string(cfg.detector.family));
   runtime::InboxConfig ic;
   ic.max_age_us = cfg.max_image_age_us;
   if (cfg.model_tracking) model_ = std::make_unique<ModelTracker>(cfg.rig, cfg.part.size, cfg.model);

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
+#include <stdexcept>
 
 namespace vgrip {
 
@@ -39,21 +41,34 @@ std::array<Face, 6> faces(const Vec3& s) {
 }
 }  // namespace
 
-BoxPartModel BoxPartModel::with_tags(const Vec3& size, int first_id, double fill) {
+BoxPartModel BoxPartModel::with_tags(const Vec3& size, int first_id, double fill, TagFamily family) {
   BoxPartModel m;
   m.size = size;
   const auto fs = faces(size);
+  for (int i = 0; i < 6; ++i) {
+    const double side = std::min(fs[i].w, fs[i].h), printed = fill * side / tag_border_fraction(family);
+    if (!(printed <= side)) {
+      char msg[200];
+      std::snprintf(msg, sizeof msg, "box part: a %s tag of %.3g mm on a %.3g mm face is printed %.3g mm wide: it does not fit (a smaller fill)",
+                    to_string(family), fill * side * 1e3, side * 1e3, printed * 1e3);
+      throw std::invalid_argument(msg);
+    }
+  }
   for (int i = 0; i < 6; ++i)
-    m.tags.push_back({first_id + i, apriltag_36h11_texture(first_id + i, 10), fill * std::min(fs[i].w, fs[i].h), fs[i].X_WF});
+    m.tags.push_back(
+        {first_id + i, apriltag_texture(family, first_id + i, 10), fill * std::min(fs[i].w, fs[i].h), fs[i].X_WF, family});
   return m;
 }
 
 std::vector<TexturedQuad> BoxPartModel::quads(const Transform& X_CW) const {
   std::vector<TexturedQuad> out;
+  if (!face_grays.empty() && face_grays.size() != 6) throw std::invalid_argument("box part: face_grays needs one grey per face, 6");
   std::shared_ptr<const GrayImage> paint = face_texture ? face_texture : std::make_shared<GrayImage>(4, 4, face_gray);
+  int i = 0;
   for (const Face& f : faces(size)) {
     TexturedQuad q;
-    q.texture = paint;
+    q.texture = face_texture || face_grays.empty() ? paint : std::make_shared<GrayImage>(4, 4, face_grays[static_cast<std::size_t>(i)]);
+    ++i;
     const double a = 0.5 * f.w, b = 0.5 * f.h;
     const Vec3 c[4] = {Vec3(-a, -b, 0), Vec3(a, -b, 0), Vec3(a, b, 0), Vec3(-a, b, 0)};
     for (int k = 0; k < 4; ++k) q.corners_C[k] = X_CW * (f.X_WF * c[k]);
@@ -61,8 +76,8 @@ std::vector<TexturedQuad> BoxPartModel::quads(const Transform& X_CW) const {
   }
   for (const TagPlacement& t : tags) {
     TexturedQuad q;
-    q.texture = t.texture ? t.texture : apriltag_36h11_texture(t.id, 10);
-    const double h = 0.5 * t.size / apriltag_36h11_black_fraction();
+    q.texture = t.texture ? t.texture : apriltag_texture(t.family, t.id, 10);
+    const double h = 0.5 * t.size / tag_border_fraction(t.family);
     const Vec3 c[4] = {Vec3(-h, -h, -1e-4), Vec3(h, -h, -1e-4), Vec3(h, h, -1e-4), Vec3(-h, h, -1e-4)};  // just off the face
     for (int k = 0; k < 4; ++k) q.corners_C[k] = X_CW * (t.X_WT * c[k]);
     out.push_back(q);

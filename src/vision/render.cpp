@@ -11,29 +11,12 @@
 #include <visp3/core/vpPoint.h>
 #include <visp3/robot/vpImageSimulator.h>
 
-extern "C" {
-#include <apriltag/apriltag.h>
-#include <apriltag/tag36h11.h>
-}
+#include "vgrip/vision/tag_detector.hpp"
 
 namespace vgrip {
 
 std::shared_ptr<const GrayImage> apriltag_36h11_texture(int id, int px_per_bit) {
-  if (px_per_bit < 1) throw std::invalid_argument("apriltag texture: px_per_bit must be >= 1");
-  apriltag_family_t* fam = tag36h11_create();
-  if (id < 0 || id >= static_cast<int>(fam->ncodes)) {
-    tag36h11_destroy(fam);
-    throw std::invalid_argument("apriltag 36h11 has no tag " + std::to_string(id));
-  }
-  image_u8_t* im = apriltag_to_image(fam, id);
-  auto tex = std::make_shared<GrayImage>(im->width * px_per_bit, im->height * px_per_bit);
-  for (int y = 0; y < tex->height; ++y)
-    for (int x = 0; x < tex->width; ++x) tex->at(x, y) = im->buf[(y / px_per_bit) * im->stride + x / px_per_bit];
-  // Debian's libapriltag does not export image_u8_destroy: its buffer and struct are plain malloc'd memory.
-  std::free(im->buf);
-  std::free(im);
-  tag36h11_destroy(fam);
-  return tex;
+  return apriltag_texture(TagFamily::Tag36h11, id, px_per_bit);
 }
 
 double apriltag_36h11_black_fraction() { return 8.0 / 10.0; }

@@ -16,6 +16,7 @@ extern "C" {
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "vgrip/pose/pnp.hpp"
@@ -69,12 +70,70 @@ TagFamily parse_tag_family(const std::string& name) {
 
 const char* to_string(TagFamily f) { return entry(f).name; }
 
-double tag_border_fraction(TagFamily f) {
+namespace {
+
+// What a family's layout says, read once per process (a renderer asks for it every frame).
+struct FamilyInfo {
+  double border_fraction;
+  int codes;
+};
+
+const FamilyInfo& info(TagFamily f) {
+  static const std::vector<FamilyInfo> table = [] {
+    std::vector<FamilyInfo> t;
+    for (const FamilyEntry& e : kFamilies) {
+      apriltag_family_t* tf = e.create();
+      t.push_back({static_cast<double>(tf->width_at_border) / tf->total_width, static_cast<int>(tf->ncodes)});
+      e.destroy(tf);
+    }
+    return t;
+  }();
+  return table[static_cast<std::size_t>(&entry(f) - kFamilies)];
+}
+
+}  // namespace
+
+double tag_border_fraction(TagFamily f) { return info(f).border_fraction; }
+
+int tag_family_size(TagFamily f) { return info(f).codes; }
+
+std::shared_ptr<const GrayImage> apriltag_texture(TagFamily f, int id, int px_per_bit) {
+  if (px_per_bit < 1) throw std::invalid_argument("apriltag texture: px_per_bit must be >= 1");
+  if (id < 0 || id >= tag_family_size(f))
+    throw std::invalid_argument(std::string("AprilTag ") + to_string(f) + " has no tag " + std::to_string(id) + " (ids 0 to " +
+                                std::to_string(tag_family_size(f) - 1) + ")");
   const FamilyEntry& e = entry(f);
-  apriltag_family_t* tf = e.create();
-  const double r = static_cast<double>(tf->width_at_border) / tf->total_width;
-  e.destroy(tf);
-  return r;
+  apriltag_family_t* fam = e.create();
+  // apriltag_to_image leaves the cells that are neither bit nor border at 0: the transparent corners of the
+  // circle families, which print as the paper. They are the cells black whatever the code (a tag rendered
+  // with every bit set, and with none) outside the black border ring (the ring the white one sits in).
+  auto render = [&](std::uint64_t code) {
+    const std::uint64_t kept = fam->codes[id];
+    fam->codes[id] = code;
+    image_u8_t* im = apriltag_to_image(fam, id);
+    fam->codes[id] = kept;
+    std::vector<std::uint8_t> cells(static_cast<std::size_t>(fam->total_width) * fam->total_width);
+    for (int y = 0; y < fam->total_width; ++y)
+      for (int x = 0; x < fam->total_width; ++x) cells[static_cast<std::size_t>(y * fam->total_width + x)] = im->buf[y * im->stride + x];
+    // Debian's libapriltag does not export image_u8_destroy: its buffer and struct are plain malloc'd memory.
+    std::free(im->buf);
+    std::free(im);
+    return cells;
+  };
+  std::vector<std::uint8_t> cells = render(fam->codes[id]);
+  const std::vector<std::uint8_t> ones = render(~std::uint64_t{0}), zeros = render(0);
+  const int w = fam->total_width, ring = (w - fam->width_at_border) / 2 - (fam->reversed_border ? 1 : 0);
+  for (int y = 0; y < w; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y * w + x);
+      const bool outside_ring = x < ring || y < ring || x >= w - ring || y >= w - ring;
+      if (outside_ring && ones[i] == 0 && zeros[i] == 0) cells[i] = 255;
+    }
+  e.destroy(fam);
+  auto tex = std::make_shared<GrayImage>(w * px_per_bit, w * px_per_bit);
+  for (int y = 0; y < tex->height; ++y)
+    for (int x = 0; x < tex->width; ++x) tex->at(x, y) = cells[static_cast<std::size_t>((y / px_per_bit) * w + x / px_per_bit)];
+  return tex;
 }
 
 struct TagDetector::Impl {

@@ -4,7 +4,8 @@
 # simulator process writes — over LCM's UDP multicast inside a private network namespace whose only
 # interface is lo: one part is gripped. With `relay`, the simulator talks on a multicast port of its own
 # and a fourth process, `vgrip relay`, carries images and arm status to the nodes and their commands back,
-# losing 20 % of the commands and delaying the images: the part is still gripped. With `keychange`, three
+# losing 20 % of the commands and delaying the images, and the part printed with AprilTag Standard41h12
+# (simulator and tracker told so): the part is still gripped. With `keychange`, three
 # parts at 0.25 m/s and the cell key changed while they run, as an operator does it (a new key as KEY.next
 # beside every node's key file, then moved onto it): every part gripped, no message refused for its key.
 # Usage: multiprocess_demo.sh VGRIP_BINARY [relay|keychange]
@@ -19,11 +20,13 @@ if [ "$mode" = relay ]; then
   "$vgrip" relay --from "$sim_url" --to "$url" --channels "VGRIP_(STEREO|ARM_STATUS)" --back VGRIP_ARM_COMMAND \
     --fault "VGRIP_ARM_COMMAND:drop=0.2" --fault "VGRIP_STEREO:delay=0.005,jitter=0.005" > "$work/relay.log" 2>&1 & relay=$!
 fi
-cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$sim_url")
+family=()
+[ "$mode" = relay ] && family=(--tag-family Standard41h12)
+cell=(--speed 0.1 --parts 1 --seed 3 --lcm-url "$sim_url" "${family[@]}")
 [ "$mode" = keychange ] && cell=(--speed 0.25 --parts 3 --seed 3 --lcm-url "$sim_url")
 
 "$vgrip" keygen "$work/cell.key" > /dev/null
-"$vgrip" tracker --lcm-url "$url" --key-file "$work/cell.key" > "$work/tracker.log" 2>&1 & tracker=$!
+"$vgrip" tracker --lcm-url "$url" --key-file "$work/cell.key" "${family[@]}" > "$work/tracker.log" 2>&1 & tracker=$!
 # The simulator process teaches the cell first and writes taught_cell.yaml; the plant-side planner
 # command then runs with that file (its place position: A1 swung away from the belt).
 "$vgrip" demo conveyor "${cell[@]}" --node sim --no-video --out "$work/out" --key-file "$work/cell.key" > "$work/sim.log" 2>&1 & sim=$!

@@ -30,6 +30,11 @@ const char* to_string(TagFamily f);
 /// border included): 0.8 for 36h11 (8 of 10 cells), 5/9 for Standard41h12. A tag printed W wide has
 /// a tag size of W times this.
 double tag_border_fraction(TagFamily f);
+/// How many ids the family has (587 for 36h11, 2115 for Standard41h12).
+int tag_family_size(TagFamily f);
+/// Tag `id` of the family as printed, its white quiet border included: (the family's total width in
+/// cells) x px_per_bit pixels square. std::invalid_argument on an id the family does not have.
+std::shared_ptr<const GrayImage> apriltag_texture(TagFamily f, int id, int px_per_bit = 8);
 
 struct TagDetection {
   int id = -1;

@@ -50,6 +50,7 @@ struct ConveyorDemoConfig {
   bool predict = true;        ///< false: the planner uses each measurement as it is (horizon 0)
   double baseline = 0.22;     ///< stereo baseline, m
   double spawn_period_s = 7;  ///< a part is fed every this many seconds
+  TagFamily tag_family = TagFamily::Tag36h11;  ///< the AprilTags on the parts (simulator and tracker)
   std::string lcm_url = "memq://";
   std::string channel_prefix;  ///< before every channel name (two cells on one network)
   /// node = Sim: the simulated arm as a KUKA controller over RSI (vgrip arm rsi drives it), else on the bus.
@@ -128,7 +129,7 @@ nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, cons
 /// Files in dir that run the demo cell's tracker and planner as processes: tracker.yaml and planner.yaml
 /// (`--config` files of `vgrip tracker` and `vgrip planner run`), with camera1.yaml, camera2.yaml
 /// (OpenCV), hand_eye.yaml (X_FC1, X_FC2 as `vgrip calibrate hand-eye` writes them) and the taught cell
-/// (taught_cell.yaml) they name, and the part's ViSP model (part.cao); returns the file names. Every number is written in full, so the
+/// (taught_cell.yaml) they name, and the part's ViSP model (part.cao) with its tags (part_tags.yaml, for `vgrip track`); returns the file names. Every number is written in full, so the
 /// processes compute what the demo's own nodes do.
 std::vector<std::string> write_node_configs(const std::string& dir, const ConveyorDemoConfig& cfg,
                                             const nodes::TaughtCell& taught);

@@ -50,6 +50,7 @@ struct SimNodeConfig {
   double spawn_yaw_rad = M_PI;         ///< yaw, uniform in +-this
   bool identical_parts = false;        ///< every part carries tags 0..5 (one product), else part i 6i..6i+5
   double tag_fill = 0.6;               ///< tag side over the face's shorter side (BoxPartModel::with_tags)
+  TagFamily tag_family = TagFamily::Tag36h11;  ///< the family printed on the parts
   Placement placement = Placement::Belt;
   /// Rack and pallet: the first slot's centre (the part's nominal centre), slots along +y (rack: one row;
   /// pallet: rows of three along +y, rows 0.2 m apart along +x) part_spacing apart.
