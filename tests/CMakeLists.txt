@@ -70,6 +70,8 @@ add_test(NAME "runtime: three processes over UDP multicast in a private network 
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/runtime/multiprocess_udpm.sh $<TARGET_FILE:lcm_peer>)
 set_tests_properties("runtime: three processes over UDP multicast in a private network namespace" PROPERTIES
   TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+add_executable(render_sequence vision/render_sequence.cpp)
+target_link_libraries(render_sequence PRIVATE vgrip::sim vgrip::calib CLI11::CLI11 opencv_core opencv_imgcodecs)
 add_executable(rsi_peer rsi/rsi_peer.cpp)
 target_link_libraries(rsi_peer PRIVATE vgrip::rsi vgrip::msgs CLI11::CLI11)
 # The shared folder beside the checkout holds the real ViSP dataset.
@@ -120,6 +122,11 @@ if(VGRIP_BUILD_APPS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/track_cli.sh $<TARGET_FILE:vgrip> ${CMAKE_CURRENT_BINARY_DIR}/track-cli)
   set_tests_properties("apps: track follows ViSP's real cube through all 218 frames and reads its AprilTag photo, and refuses malformed inputs"
     PROPERTIES PASS_REGULAR_EXPRESSION "PASS" SKIP_RETURN_CODE 77)
+  # vgrip track on a rendered stereo sequence with ground truth: stereo, KLT, mono, re-starts from the tags, bad rigs and pairs.
+  add_test(NAME "apps: track on a rendered stereo sequence meets its error bounds against the truth and re-starts from the part's tags"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/track_truth.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:render_sequence> ${CMAKE_CURRENT_BINARY_DIR}/track-truth)
+  set_tests_properties("apps: track on a rendered stereo sequence meets its error bounds against the truth and re-starts from the part's tags"
+    PROPERTIES PASS_REGULAR_EXPRESSION "PASS" TIMEOUT 300)
   # calibrate stereo with the Franka images as both cameras: the pair is the identity; lists of two lengths refused.
   add_test(NAME "apps: calibrate stereo writes both cameras and X_C1C2, and refuses image lists that do not pair"
     COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
@@ -283,7 +290,7 @@ foreach(t ${vgrip_script_tests})
     set(label package)
   elseif(t MATCHES "processes|namespace|replayed through")
     set(label multiprocess)
-  elseif(t MATCHES "^demo:|^apps: (sim (runs|puts|holds|--insecure)|demo conveyor grips|verify|bench|calibrate (synth|plan)|keygen|--config: the command line)")
+  elseif(t MATCHES "^demo:|^apps: (sim (runs|puts|holds|--insecure)|demo conveyor grips|verify|bench|calibrate (synth|plan)|keygen|--config: the command line|track on a rendered)")
     set(label scenario)
   else()
     set(label unit)

@@ -15,6 +15,8 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -68,6 +70,10 @@ struct ModelTracker::Impl {
   std::array<bool, 2> identity{};  // a camera without distortion or skew: the image is its ideal image
   bool tracking = false;
   std::string error;
+
+  /// The tracker for `cameras` cameras of rig, configured, its model loaded by load_model.
+  void setup(const StereoRig& rig, int cameras, const std::function<void(vpMbGenericTracker&)>& load_model,
+             const ModelTrackerConfig& cfg);
 
   // The undistortion warp of camera k, its ideal image and ViSP's camera for it.
   void prepare(int k, vpCameraParameters& K) {
@@ -142,36 +148,6 @@ struct ModelTracker::Impl {
 
 namespace {
 
-// ViSP reads its models from files only: the box's, written once to a private temporary file.
-void load_box_model(vpMbGenericTracker& tracker, const Vec3& box_size) {
-  static std::atomic<int> counter{0};
-  const std::filesystem::path cao = std::filesystem::temp_directory_path() /
-                                    ("vgrip_box_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".cao");
-  BoxPartModel box;
-  box.size = box_size;
-  {
-    std::ofstream f(cao);
-    f << box.cao();
-    if (!f) throw std::runtime_error("model tracker: cannot write its model to " + cao.string());
-  }
-  {
-    // loadModel prints the model's summary to std::cout even when not verbose: keep it off the output.
-    // The file goes and std::cout comes back however loadModel ends.
-    struct Restore {
-      std::filesystem::path file;
-      std::streambuf* out;
-      ~Restore() {
-        std::cout.rdbuf(out);
-        std::error_code ec;
-        std::filesystem::remove(file, ec);
-      }
-    };
-    std::ostringstream quiet;
-    const Restore restore{cao, std::cout.rdbuf(quiet.rdbuf())};
-    tracker.loadModel(cao.string(), cao.string(), false);
-  }
-}
-
 // The moving edges (and KLT points) as configured; faces appear at 70 deg, vanish at 80; clipped to 5 cm .. 5 m.
 void configure_tracking(vpMbGenericTracker& tracker, const ModelTrackerConfig& cfg) {
   vpMe me;
@@ -209,52 +185,89 @@ void configure_tracking(vpMbGenericTracker& tracker, const ModelTrackerConfig& c
 
 }  // namespace
 
+namespace {
+
+// A .cao ViSP reads, its summary (printed to std::cout even when not verbose) kept off the output.
+void load_cao(vpMbGenericTracker& tracker, const std::string& cao_path) {
+  std::ostringstream quiet;
+  std::streambuf* out = std::cout.rdbuf(quiet.rdbuf());
+  struct Restore {
+    std::streambuf* out;
+    ~Restore() { std::cout.rdbuf(out); }
+  } restore{out};
+  reading("model", cao_path, [&] { tracker.loadModel(cao_path, false); });
+}
+
+// The box's model, written once to a private temporary file (ViSP reads its models from files only).
+void load_box_model(vpMbGenericTracker& tracker, const Vec3& box_size) {
+  static std::atomic<int> counter{0};
+  const std::filesystem::path cao = std::filesystem::temp_directory_path() /
+                                    ("vgrip_box_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".cao");
+  BoxPartModel box;
+  box.size = box_size;
+  {
+    std::ofstream f(cao);
+    f << box.cao();
+    if (!f) throw std::runtime_error("model tracker: cannot write its model to " + cao.string());
+  }
+  struct Remove {
+    std::filesystem::path file;
+    ~Remove() {
+      std::error_code ec;
+      std::filesystem::remove(file, ec);
+    }
+  } remove{cao};
+  load_cao(tracker, cao.string());
+}
+
+}  // namespace
+
+void ModelTracker::Impl::setup(const StereoRig& r, int n, const std::function<void(vpMbGenericTracker&)>& load_model,
+                               const ModelTrackerConfig& c) {
+  cameras = n;
+  rig = r;
+  cfg = c;
+  const int types = cfg.klt ? (vpMbGenericTracker::EDGE_TRACKER | vpMbGenericTracker::KLT_TRACKER) : vpMbGenericTracker::EDGE_TRACKER;
+  owned = std::make_unique<vpMbGenericTracker>(static_cast<unsigned>(cameras), types);
+  vpCameraParameters K[2];
+  for (int k = 0; k < cameras; ++k) prepare(k, K[k]);
+  configure_tracking(*owned, cfg);
+  load_model(*owned);
+  if (cameras == 1) {
+    owned->setCameraParameters(K[0]);
+    return;
+  }
+  owned->setCameraParameters(K[0], K[1]);
+  std::map<std::string, vpHomogeneousMatrix> X;
+  X["Camera1"] = vpHomogeneousMatrix();
+  X["Camera2"] = to_visp(rig.X_C1C2.inverse());
+  owned->setCameraTransformationMatrix(X);
+}
+
 ModelTracker::ModelTracker(const StereoRig& rig, const Vec3& box_size, const ModelTrackerConfig& cfg)
     : impl_(std::make_unique<Impl>()) {
   rig.c1.validate();
   rig.c2.validate();
   if (!(box_size.minCoeff() > 0) || !box_size.allFinite()) throw std::invalid_argument("model tracker: the box needs a positive size");
-  Impl& m = *impl_;
-  m.rig = rig;
-  m.cfg = cfg;
-  m.owned = std::make_unique<vpMbGenericTracker>(
-      2, cfg.klt ? (vpMbGenericTracker::EDGE_TRACKER | vpMbGenericTracker::KLT_TRACKER) : vpMbGenericTracker::EDGE_TRACKER);
-  vpMbGenericTracker& tracker = *m.owned;
-  vpCameraParameters K[2];
-  for (int k = 0; k < 2; ++k) m.prepare(k, K[k]);
-  load_box_model(tracker, box_size);
-  configure_tracking(tracker, cfg);
-  tracker.setCameraParameters(K[0], K[1]);
-  std::map<std::string, vpHomogeneousMatrix> X;
-  X["Camera1"] = vpHomogeneousMatrix();
-  X["Camera2"] = to_visp(rig.X_C1C2.inverse());
-  tracker.setCameraTransformationMatrix(X);
+  impl_->setup(rig, 2, [&](vpMbGenericTracker& t) { load_box_model(t, box_size); }, cfg);
+}
+
+ModelTracker::ModelTracker(const StereoRig& rig, const std::string& cao_path, const ModelTrackerConfig& cfg)
+    : impl_(std::make_unique<Impl>()) {
+  rig.c1.validate();
+  rig.c2.validate();
+  if (!rig.X_C1C2.matrix().allFinite()) throw std::invalid_argument("model tracker: X_C1C2 is not finite");
+  if (!std::filesystem::exists(cao_path)) throw std::runtime_error("model " + cao_path + ": no such file");
+  impl_->setup(rig, 2, [&](vpMbGenericTracker& t) { load_cao(t, cao_path); }, cfg);
 }
 
 ModelTracker::ModelTracker(const PinholeCamera& cam, const std::string& cao_path, const ModelTrackerConfig& cfg)
     : impl_(std::make_unique<Impl>()) {
   cam.validate();
   if (!std::filesystem::exists(cao_path)) throw std::runtime_error("model " + cao_path + ": no such file");
-  Impl& m = *impl_;
-  m.cameras = 1;
-  m.rig.c1 = cam;
-  m.cfg = cfg;
-  m.owned = std::make_unique<vpMbGenericTracker>(
-      1, cfg.klt ? (vpMbGenericTracker::EDGE_TRACKER | vpMbGenericTracker::KLT_TRACKER) : vpMbGenericTracker::EDGE_TRACKER);
-  vpMbGenericTracker& tracker = *m.owned;
-  vpCameraParameters K;
-  m.prepare(0, K);
-  configure_tracking(tracker, cfg);
-  {
-    std::ostringstream quiet;  // loadModel prints the model's summary to std::cout even when not verbose
-    std::streambuf* out = std::cout.rdbuf(quiet.rdbuf());
-    struct Restore {
-      std::streambuf* out;
-      ~Restore() { std::cout.rdbuf(out); }
-    } restore{out};
-    reading("model", cao_path, [&] { tracker.loadModel(cao_path, false); });
-  }
-  tracker.setCameraParameters(K);
+  StereoRig rig;
+  rig.c1 = cam;
+  impl_->setup(rig, 1, [&](vpMbGenericTracker& t) { load_cao(t, cao_path); }, cfg);
 }
 
 ModelTracker::~ModelTracker() = default;

@@ -44,6 +44,8 @@ class ModelTracker {
   /// One camera and a model in ViSP's .cao format (points, faces from points, lines, in metres, W the
   /// model's own frame). std::runtime_error naming the file when ViSP cannot read the model or settings.
   ModelTracker(const PinholeCamera& cam, const std::string& cao_path, const ModelTrackerConfig& cfg = {});
+  /// Both cameras of rig and a ViSP .cao model.
+  ModelTracker(const StereoRig& rig, const std::string& cao_path, const ModelTrackerConfig& cfg = {});
   ~ModelTracker();
   ModelTracker(const ModelTracker&) = delete;
   ModelTracker& operator=(const ModelTracker&) = delete;
