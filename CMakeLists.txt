@@ -90,7 +90,7 @@ find_package(VISP REQUIRED visp_core visp_robot visp_detection visp_mbt visp_klt
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision
   SOURCES src/vision/render.cpp src/vision/part_model.cpp src/vision/tag_detector.cpp src/vision/tag_pose.cpp
-    src/vision/model_tracker.cpp src/vision/pose_file.cpp src/vision/image_sequence.cpp src/vision/tag_layout.cpp
+    src/vision/model_tracker.cpp src/vision/pose_file.cpp src/vision/image_sequence.cpp src/vision/tag_layout.cpp src/vision/frame_source.cpp
   PUBLIC_DEPS vgrip::camera vgrip::stereo vgrip::pose
   PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio yaml-cpp)
 vgrip_add_module(calib
@@ -153,7 +153,7 @@ vgrip_add_module(rsi
   PUBLIC_DEPS vgrip::robot vgrip::runtime
   PRIVATE_DEPS spdlog::spdlog)
 vgrip_add_module(nodes
-  SOURCES src/nodes/tracker_node.cpp src/nodes/planner_node.cpp src/nodes/planner_follow.cpp src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp
+  SOURCES src/nodes/tracker_node.cpp src/nodes/camera_node.cpp src/nodes/planner_node.cpp src/nodes/planner_follow.cpp src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp
   PUBLIC_DEPS vgrip::runtime vgrip::vision vgrip::grip vgrip::track vgrip::robot
   PRIVATE_DEPS spdlog::spdlog yaml-cpp)
 
@@ -167,7 +167,8 @@ if(VGRIP_BUILD_APPS)
   add_executable(vgrip src/apps/vgrip_main.cpp src/apps/frame_command.cpp src/apps/calibrate_command.cpp
     src/apps/calibrate_camera_command.cpp src/apps/sim_command.cpp src/apps/demo_command.cpp src/apps/planner_command.cpp src/apps/yaml_config.cpp
     src/apps/tracker_command.cpp src/apps/node_runner.cpp src/apps/cell_files.cpp src/apps/verify_command.cpp
-    src/apps/bus_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp src/apps/rsi_command.cpp src/apps/track_command.cpp)
+    src/apps/bus_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp src/apps/rsi_command.cpp src/apps/track_command.cpp
+    src/apps/camera_command.cpp)
   target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::verify vgrip::sim vgrip::demo vgrip::rsi vgrip_bench CLI11::CLI11
     nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

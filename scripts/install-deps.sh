@@ -14,6 +14,8 @@ PACKAGES=(
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   # tests and benchmarks; ViSP's own recordings (a real cube sequence, AprilTag photos: 75 MB download)
   catch2 libbenchmark-dev visp-images-data
+  # live camera sources through OpenCV's GStreamer backend (videotestsrc, appsink, videoconvert: vgrip camera's tests)
+  gstreamer1.0-plugins-base
   # command authentication (HMAC-SHA256); fuzzing (clang with libFuzzer)
   libssl-dev clang libclang-rt-14-dev libomp-dev  # (libomp-dev: ViSP puts -fopenmp on every target; clang needs its omp.h)
 )

@@ -53,7 +53,7 @@ vgrip_add_test(verify SCENARIOS SOURCES verify/experiment_test.cpp DEPS vgrip::v
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/auth_test.cpp msgs/relay_test.cpp DEPS vgrip::msgs)
 vgrip_add_test(runtime SOURCES runtime/inbox_test.cpp runtime/lockstep_test.cpp DEPS vgrip::runtime)
 vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/tracker_node_test.cpp
-    nodes/planner_node_test.cpp
+    nodes/planner_node_test.cpp nodes/camera_node_test.cpp
   DEPS vgrip::nodes vgrip::sim ${VISP_LIBRARIES})
 vgrip_add_test(sim SCENARIOS SOURCES sim/world_test.cpp sim/stereo_camera_test.cpp sim/arm_controller_test.cpp sim/sim_node_test.cpp sim/rsi_controller_test.cpp
     sim/pipeline_test.cpp sim/scenario_test.cpp
@@ -70,6 +70,8 @@ add_test(NAME "runtime: three processes over UDP multicast in a private network 
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/runtime/multiprocess_udpm.sh $<TARGET_FILE:lcm_peer>)
 set_tests_properties("runtime: three processes over UDP multicast in a private network namespace" PROPERTIES
   TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+add_executable(camera_peer nodes/camera_peer.cpp)
+target_link_libraries(camera_peer PRIVATE vgrip::msgs vgrip::vision CLI11::CLI11)
 add_executable(render_sequence vision/render_sequence.cpp)
 target_link_libraries(render_sequence PRIVATE vgrip::sim vgrip::calib CLI11::CLI11 opencv_core opencv_imgcodecs)
 add_executable(rsi_peer rsi/rsi_peer.cpp)
@@ -122,6 +124,11 @@ if(VGRIP_BUILD_APPS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/track_cli.sh $<TARGET_FILE:vgrip> ${CMAKE_CURRENT_BINARY_DIR}/track-cli)
   set_tests_properties("apps: track follows ViSP's real cube through all 218 frames and reads its AprilTag photo, and refuses malformed inputs"
     PROPERTIES PASS_REGULAR_EXPRESSION "PASS" SKIP_RETURN_CODE 77)
+  # vgrip camera on two live GStreamer cameras (videotestsrc at 30 Hz, free-running: up to half a period apart).
+  add_test(NAME "apps: camera pairs two live GStreamer cameras and stops at their end"
+    COMMAND sh -c "P='videotestsrc is-live=true num-buffers=30 pattern=ball ! video/x-raw,format=GRAY8,width=320,height=240,framerate=30/1 ! appsink'; $<TARGET_FILE:vgrip> camera --source1 \"$P\" --source2 \"$P\" --eye-to-hand --max-skew-ms 20 --lcm-url memq:// --insecure --exit-at-end 2>&1")
+  set_tests_properties("apps: camera pairs two live GStreamer cameras and stops at their end" PROPERTIES
+    PASS_REGULAR_EXPRESSION "ended after 30 frames.*camera: stopped. (2[5-9]|30) stereo pairs published" TIMEOUT 60)
   # vgrip track on a rendered stereo sequence with ground truth: stereo, KLT, mono, re-starts from the tags, bad rigs and pairs.
   add_test(NAME "apps: track on a rendered stereo sequence meets its error bounds against the truth and re-starts from the part's tags"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/track_truth.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:render_sequence> ${CMAKE_CURRENT_BINARY_DIR}/track-truth)
@@ -274,6 +281,10 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> keychange)
   set_tests_properties("demo: the three processes change the cell key while they grip three parts, and refuse nothing for it"
     PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+  add_test(NAME "nodes: vgrip camera plays a stereo recording into vgrip tracker as processes over UDP multicast, and says when a source ends or fails"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/nodes/camera_cell.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:render_sequence> $<TARGET_FILE:camera_peer>)
+  set_tests_properties("nodes: vgrip camera plays a stereo recording into vgrip tracker as processes over UDP multicast, and says when a source ends or fails"
+    PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
   add_test(NAME "demo: the three processes through vgrip relay losing 20 % of the commands grip a part printed with Standard41h12 tags"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> relay)
   set_tests_properties("demo: the three processes through vgrip relay losing 20 % of the commands grip a part printed with Standard41h12 tags"

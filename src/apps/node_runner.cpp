@@ -81,6 +81,7 @@ int live(const NodeRun& r, const std::function<std::function<std::string()>(lcm:
   InsecureWarning warn(r.name, !r.key.auth.secure());
   while (!stop_requested() && (r.duration <= 0 || since(t0) < r.duration)) {
     lcm.handleTimeout(50);
+    if (r.tick) r.tick();
     if (acker) acker->idle();
     warn.tick();
     r.key.poll();

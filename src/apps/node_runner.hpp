@@ -26,6 +26,7 @@ struct NodeRun {
   std::string stepping_channel;      ///< the input that paces the node (stereo for the tracker, arm status for the planner)
   std::vector<std::string> outputs;  ///< the channels the node publishes: not fed back to it on replay
   msgs::Channels channels;
+  std::function<void()> tick;        ///< live: called between messages (at least every 50 ms), if set
 };
 
 /// The options every node command takes, and the NodeRun they make.

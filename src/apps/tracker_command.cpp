@@ -23,6 +23,7 @@ struct TrackerArgs {
   TagFamily tag_family = TagFamily::Tag36h11;
   float quad_decimate = 3.0f;
   bool no_model = false, klt = false;
+  double images_timeout_s = 0.25;
 };
 
 int run_tracker(const TrackerArgs& a) {
@@ -43,10 +44,18 @@ int run_tracker(const TrackerArgs& a) {
   cfg.detector.family = a.tag_family;
   cfg.detector.quad_decimate = a.quad_decimate;
   cfg.channels.prefix = a.node.prefix;
-  const NodeRun r = a.node.run("tracker", cfg.channels, cfg.channels.stereo(), {cfg.channels.features(), cfg.channels.health()});
+  cfg.images_timeout_us = static_cast<std::int64_t>(a.images_timeout_s * 1e6);
+  NodeRun r = a.node.run("tracker", cfg.channels, cfg.channels.stereo(), {cfg.channels.features(), cfg.channels.health()});
   cfg.auth = r.key.auth;
+  // Live and free-running, the tracker watches the images' silence (in lockstep the simulator paces it).
+  auto live_node = std::make_shared<std::weak_ptr<nodes::TrackerNode>>();
+  if (!r.lockstep)
+    r.tick = [live_node] {
+      if (const auto n = live_node->lock()) n->idle(runtime::steady_now_us());
+    };
   return run_node(r, [&](lcm::LCM& lcm) {
     auto node = std::make_shared<nodes::TrackerNode>(lcm, cfg);
+    *live_node = node;
     return [node] {
       const nodes::TrackerNode& n = *node;
       return std::to_string(n.health().received_count()) + " stereo pairs, " + std::to_string(n.published()) +
@@ -71,6 +80,9 @@ void add_tracker_command(CLI::App& app, int& exit_code) {
       ->check(CLI::NonNegativeNumber);
   add_tag_family_option(c, a->tag_family);
   c->add_option("--quad-decimate", a->quad_decimate, "AprilTag quad search on an image this much smaller")->check(CLI::Range(1.0, 4.0));
+  c->add_option("--images-timeout", a->images_timeout_s,
+                "no stereo pair for this long (s): publish STATUS_LOST once instead of leaving the last features standing; 0: never")
+      ->check(CLI::Range(0.0, 60.0));
   c->add_flag("--no-model-tracking", a->no_model, "publish tag poses only (no edge tracking where the tags fail)");
   c->add_flag("--model-klt", a->klt, "the model-based tracker also follows KLT points on textured faces (slow parts only)");
   c->callback([a, &exit_code] { exit_code = report_errors("tracker", [&] { return run_tracker(*a); }); });

@@ -14,6 +14,7 @@
 #include "rsi_command.hpp"
 #include "sim_command.hpp"
 #include "tracker_command.hpp"
+#include "camera_command.hpp"
 #include "verify_command.hpp"
 #include "vgrip/bench/math_bench.hpp"
 #include "yaml_config.hpp"
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   vgrip::apps::add_calibrate_command(app, exit_code);
   vgrip::apps::add_sim_command(app, exit_code);
   vgrip::apps::add_tracker_command(app, exit_code);
+  vgrip::apps::add_camera_command(app, exit_code);
   vgrip::apps::add_track_command(app, exit_code);
   vgrip::apps::add_demo_command(app, exit_code);
   vgrip::apps::add_planner_command(app, exit_code);

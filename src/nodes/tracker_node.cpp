@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <future>
+#include <spdlog/spdlog.h>
 #include <stdexcept>
 #include <string>
 
@@ -31,11 +32,37 @@ TrackerNode::TrackerNode(lcm::LCM& lcm, const TrackerNodeConfig& cfg)
 
 TrackerNode::~TrackerNode() = default;
 
+void TrackerNode::idle(std::int64_t steady_us) {
+  if (cfg_.images_timeout_us <= 0 || last_image_steady_us_ == INT64_MIN || silence_said_) return;
+  if (steady_us - last_image_steady_us_ < cfg_.images_timeout_us) return;
+  // Stamped just after the last images: nothing newer was seen, and the next real pair is not older.
+  features_t f{};
+  f.utime = last_image_utime_ + 1;
+  f.seq = seq_++;
+  f.images_seq = last_image_seq_;
+  f.num_features = 0;
+  f.has_pose = false;
+  msgs::to_lcm(Transform::Identity(), f.X_C1W);
+  std::copy_n(last_X_RF_, 16, f.X_RF);
+  f.status = features_t::STATUS_LOST;
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), f);
+  ++silence_lost_;
+  silence_said_ = true;
+  past_.clear();  // the next pose starts a new track: no prediction across the silence
+  if (model_) model_->stop();
+  spdlog::warn("tracker: no stereo pair for {} ms: STATUS_LOST published", (steady_us - last_image_steady_us_) / 1000);
+}
+
 void TrackerNode::on_images(const stereo_image_t& m) {
   const auto t0 = std::chrono::steady_clock::now();
   if (m.c1.width != cfg_.rig.c1.width || m.c1.height != cfg_.rig.c1.height || m.c2.width != cfg_.rig.c2.width ||
       m.c2.height != cfg_.rig.c2.height)
     return health_.reject(msgs::Reject::Invalid, cfg_.channels.stereo(), "image size does not match the calibration");
+  last_image_steady_us_ = runtime::steady_now_us();
+  last_image_utime_ = m.utime;
+  last_image_seq_ = m.seq;
+  std::copy_n(m.X_RF, 16, last_X_RF_);
+  silence_said_ = false;
   // The two images are independent until matching: camera 2's tags are found on a second thread.
   const GrayImage i1 = msgs::from_lcm(m.c1), i2 = msgs::from_lcm(m.c2);
   std::vector<TagDetection> d2;

@@ -27,6 +27,16 @@ void Health::reject(msgs::Reject why, const std::string& channel, const std::str
                  msgs::to_string(why), detail);
 }
 
+void Health::event(const std::string& what, const std::string& detail, bool log) {
+  last_error_ = what + ": " + detail;
+  if (events_[what]++ == 0 && log) spdlog::warn("{}: {}: {} (further ones are counted, not logged)", node_, what, detail);
+}
+
+std::int64_t Health::event_count(const std::string& what) const {
+  const auto it = events_.find(what);
+  return it == events_.end() ? 0 : it->second;
+}
+
 void Health::resynced(const std::string& channel, const std::string& detail) {
   ++inputs_[channel].resyncs;
   spdlog::warn("{}: {} {}", node_, channel, detail);
@@ -72,6 +82,10 @@ health_t Health::to_lcm(std::int64_t utime, std::int64_t seq) const {
   h.late = late_;
   for (const auto& [r, n] : reasons_) {
     h.reasons.push_back(msgs::to_string(r));
+    h.reason_counts.push_back(n);
+  }
+  for (const auto& [what, n] : events_) {
+    h.reasons.push_back(what);
     h.reason_counts.push_back(n);
   }
   h.num_reasons = static_cast<int32_t>(h.reasons.size());

@@ -1,5 +1,7 @@
 #include "vgrip/vision/image_sequence.hpp"
 
+#include "cv_gray.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -22,7 +24,9 @@ bool is_image_name(const fs::path& p) {
   return e == ".png" || e == ".pgm" || e == ".ppm" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".tif" || e == ".tiff";
 }
 
-GrayImage to_gray(const cv::Mat& m) {
+}  // namespace
+
+GrayImage gray_from_mat(const cv::Mat& m) {
   cv::Mat g;
   if (m.channels() == 1)
     g = m;
@@ -37,12 +41,10 @@ GrayImage to_gray(const cv::Mat& m) {
   return out;
 }
 
-}  // namespace
-
 GrayImage read_gray_image(const std::string& path) {
   const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (img.empty()) throw std::runtime_error("image " + path + ": cannot be read as an image");
-  return to_gray(img);
+  return gray_from_mat(img);
 }
 
 struct ImageSequence::Impl {
@@ -118,7 +120,7 @@ std::optional<SequenceFrame> ImageSequence::next() {
     cv::Mat img;
     if (!m.video.read(img) || img.empty()) return std::nullopt;
     f.name = "VIDEO#" + std::to_string(m.video_index++);
-    f.image = to_gray(img);
+    f.image = gray_from_mat(img);
     return f;
   }
   if (m.kind == "pattern") {

@@ -43,6 +43,9 @@ struct TrackerNodeConfig {
   std::int64_t model_max_gap_us = 250000;
   ModelTrackerConfig model;
   double model_quality = 0.5;  ///< quality of a model-based pose (tag poses: 1 - rms / max_rms)
+  /// No stereo pair for this long (wall time, idle() called): one features_t with STATUS_LOST and no pose,
+  /// so that nothing downstream takes the last features for current ones. 0: never.
+  std::int64_t images_timeout_us = 250000;
 };
 
 class TrackerNode {
@@ -53,6 +56,9 @@ class TrackerNode {
   const EpipolarMonitor& epipolar() const { return monitor_; }
   std::int64_t published() const { return seq_; }
   std::int64_t model_poses() const { return model_poses_; }  ///< poses published from the model-based tracker
+  std::int64_t lost_for_silence() const { return silence_lost_; }  ///< STATUS_LOST published for want of images
+  /// Between messages, from the node's loop (live, not in lockstep): the images' silence watch.
+  void idle(std::int64_t steady_us);
 
  private:
   void on_images(const stereo_image_t& m);
@@ -79,6 +85,9 @@ class TrackerNode {
   std::vector<PastPose> past_;                         ///< the last two poses published, in the robot base
   Eigen::Matrix<double, 6, 6> last_tag_cov_ = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
   std::int64_t seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN, model_poses_ = 0;
+  std::int64_t last_image_steady_us_ = INT64_MIN, last_image_utime_ = 0, last_image_seq_ = -1, silence_lost_ = 0;
+  double last_X_RF_[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  bool silence_said_ = false;
 };
 
 }  // namespace vgrip::nodes

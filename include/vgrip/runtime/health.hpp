@@ -29,6 +29,11 @@ class Health {
   /// The input's stream moved by a confirmed jump or went back (logged).
   void resynced(const std::string& channel, const std::string& detail);
   void late() { ++late_; }
+  /// Counts something the node itself could not do, by name ("unpaired", "source_ended": what no Reject
+  /// of an input says), reported among health_t's reasons; the first of each name is logged with its detail
+  /// unless the caller logs them itself (log false).
+  void event(const std::string& what, const std::string& detail, bool log = true);
+  std::int64_t event_count(const std::string& what) const;
   std::int64_t received_count() const { return received_; }
   std::int64_t rejected_count() const { return rejected_; }
   std::int64_t count(msgs::Reject why) const;
@@ -48,6 +53,7 @@ class Health {
   std::string node_;
   std::int64_t received_ = 0, rejected_ = 0, late_ = 0;
   std::map<msgs::Reject, std::int64_t> reasons_;
+  std::map<std::string, std::int64_t> events_;
   std::map<std::pair<std::string, msgs::Reject>, std::int64_t> drops_;
   std::map<std::string, Input> inputs_;
   std::string last_error_;
