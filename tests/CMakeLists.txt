@@ -129,6 +129,11 @@ if(VGRIP_BUILD_APPS)
     COMMAND sh -c "P='videotestsrc is-live=true num-buffers=30 pattern=ball ! video/x-raw,format=GRAY8,width=320,height=240,framerate=30/1 ! appsink'; $<TARGET_FILE:vgrip> camera --source1 \"$P\" --source2 \"$P\" --eye-to-hand --max-skew-ms 20 --lcm-url memq:// --insecure --exit-at-end 2>&1")
   set_tests_properties("apps: camera pairs two live GStreamer cameras and stops at their end" PROPERTIES
     PASS_REGULAR_EXPRESSION "ended after 30 frames.*camera: stopped. (2[5-9]|30) stereo pairs published" TIMEOUT 60)
+  # A camera that is not there: the reason, exit 2 (the V4L2 path, as far as a machine without a camera reaches).
+  add_test(NAME "apps: camera refuses a V4L2 device that is not there"
+    COMMAND sh -c "$<TARGET_FILE:vgrip> camera --source1 /dev/video99 --source2 /dev/video98 --eye-to-hand --lcm-url memq:// --insecure; echo exit=$?")
+  set_tests_properties("apps: camera refuses a V4L2 device that is not there" PROPERTIES
+    PASS_REGULAR_EXPRESSION "camera /dev/video99: V4L2 cannot open it.*exit=2" TIMEOUT 30)
   # vgrip track on a rendered stereo sequence with ground truth: stereo, KLT, mono, re-starts from the tags, bad rigs and pairs.
   add_test(NAME "apps: track on a rendered stereo sequence meets its error bounds against the truth and re-starts from the part's tags"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/track_truth.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:render_sequence> ${CMAKE_CURRENT_BINARY_DIR}/track-truth)

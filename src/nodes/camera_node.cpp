@@ -81,7 +81,10 @@ CameraNode::CameraNode(lcm::LCM& lcm, const CameraNodeConfig& cfg, std::unique_p
 }
 
 CameraNode::~CameraNode() {
-  for (Grabber* g : {g1_.get(), g2_.get()}) g->stop = true;
+  for (Grabber* g : {g1_.get(), g2_.get()}) {
+    g->stop = true;
+    g->src->interrupt();
+  }
   for (Grabber* g : {g1_.get(), g2_.get()})
     if (g->thread.joinable()) g->thread.join();
 }

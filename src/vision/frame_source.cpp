@@ -2,6 +2,7 @@
 
 #include <opencv2/videoio.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <stdexcept>
@@ -39,6 +40,7 @@ struct FrameSource::Impl {
   std::unique_ptr<ImageSequence> recording;
   std::optional<std::chrono::steady_clock::time_point> t0;
   std::int64_t index = 0;
+  std::atomic<bool> interrupted{false};
 };
 
 FrameSource::FrameSource(const std::string& spec, const FrameSourceConfig& cfg) : impl_(std::make_unique<Impl>()) {
@@ -64,6 +66,8 @@ FrameSource::~FrameSource() = default;
 
 void FrameSource::start(std::chrono::steady_clock::time_point t0) { impl_->t0 = t0; }
 
+void FrameSource::interrupt() { impl_->interrupted = true; }
+
 SourceKind FrameSource::kind() const { return impl_->kind; }
 const std::string& FrameSource::spec() const { return impl_->spec; }
 
@@ -76,7 +80,10 @@ std::optional<SourceFrame> FrameSource::next() {
     const auto due = *m.t0 + std::chrono::microseconds(static_cast<std::int64_t>(std::llround(1e6 * static_cast<double>(m.index) / m.cfg.fps)));
     std::optional<SequenceFrame> s = m.recording->next();  // read ahead of its time: the file's reading is not its exposure
     if (!s) return std::nullopt;
-    std::this_thread::sleep_until(due);
+    while (std::chrono::steady_clock::now() < due) {  // in slices, so that interrupt() is heard at a slow rate
+      if (m.interrupted) return std::nullopt;
+      std::this_thread::sleep_until(std::min(due, std::chrono::steady_clock::now() + std::chrono::milliseconds(20)));
+    }
     const auto late = std::chrono::steady_clock::now() - due;
     f.exposure_us = realtime_now_us() - std::chrono::duration_cast<std::chrono::microseconds>(late).count();
     f.image = std::move(s->image);

@@ -39,15 +39,7 @@ XML
 # Tag 8's first corner: ViSP's ground truth (v u) 51.611 245.347.
 grep -q '^0,8,245.3[0-9]*,51.6[0-9]*,' "$work/tags/tags.csv" || fail "tag 8's corner in ViSP's convention"
 
-refused() {  # NAME EXPECTED-MESSAGE ARGS...: exit 2, the message, no output folder
-  local name=$1 msg=$2
-  shift 2
-  "$vgrip" track "$@" --out "$work/$name" 2> "$work/$name.err"
-  local rc=$?
-  [ $rc -eq 2 ] || fail "$name: exit $rc, not 2"
-  grep -q "$msg" "$work/$name.err" || fail "$name: no '$msg' in: $(cat "$work/$name.err")"
-  [ ! -e "$work/$name" ] || fail "$name: wrote $work/$name"
-}
+source "$(dirname "$0")/../support/track_refused.sh"
 refused missing-model "model $work/none.cao: no such file" --images "$m/cube/image%04d.pgm" --camera "$m/cube.xml" --model "$work/none.cao" --init-pose "$m/cube.0.pos"
 refused missing-images "no frame" --images "$work/nothing%04d.pgm" --camera "$m/cube.xml" --model "$m/cube.cao" --init-pose "$m/cube.0.pos"
 printf 'V1\n4\n0 0 0\n0.1 0 0\n0.1 0.1 0\n0 0.1 0\n0\n0\n1\n4 0 1 2 9\n0\n0\n' > "$work/bad.cao"

@@ -64,15 +64,7 @@ rc=$?
 [ "$(awk -F, 'NR > 1 && $1 >= 90 && $2 == "ok"' "$work/no-tags/poses.csv" | wc -l)" = 0 ] || fail "no tags: a pose after the gap"
 grep -q '"reinits": 0' "$work/no-tags/report.json" || fail "no tags: re-initialised"
 
-refused() {  # NAME EXPECTED-MESSAGE ARGS...: exit 2, the message, no output folder
-  local name=$1 msg=$2
-  shift 2
-  "$vgrip" track "$@" --out "$work/$name" 2> "$work/$name.err"
-  local rc=$?
-  [ $rc -eq 2 ] || fail "$name: exit $rc, not 2"
-  grep -q -e "$msg" "$work/$name.err" || fail "$name: no '$msg' in: $(cat "$work/$name.err")"
-  [ ! -e "$work/$name" ] || fail "$name: wrote $work/$name"
-}
+source "$(dirname "$0")/../support/track_refused.sh"
 refused no-camera2 "--images2 and --camera2 go together" "${c1[@]}" --images2 "$s/c2/image%04d.png" --init-pose "$s/init.pos"
 refused no-rig "--images2 needs the rig" "${c1[@]}" --images2 "$s/c2/image%04d.png" --camera2 "$s/camera2.yaml" --init-pose "$s/init.pos"
 refused init-tags-alone "--init-tags needs --part-tags" "${c1[@]}" --init-tags

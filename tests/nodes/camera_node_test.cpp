@@ -186,3 +186,24 @@ TEST_CASE("tracker node: a stereo stream that falls silent gets one STATUS_LOST,
   CHECK(got[1].images_seq == 1);
   CHECK(node.lost_for_silence() == 1);
 }
+
+TEST_CASE("camera node: a source silent for longer than the stall time is said stalled, and its frames still pair after", "[nodes]") {
+  // 4 Hz recordings against a 150 ms stall time: each gap between frames is a stall, said once per gap.
+  const std::string a = recording("g", 3, 10), b = recording("h", 3, 100);
+  nodes::CameraNodeConfig cfg;
+  cfg.eye_to_hand = true;
+  cfg.stall_us = 150000;
+  lcm::LCM lcm("memq://");
+  FrameSourceConfig sc;
+  sc.fps = 4;
+  nodes::CameraNode node(lcm, cfg, std::make_unique<FrameSource>(a, sc), std::make_unique<FrameSource>(b, sc));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (!node.finished() && std::chrono::steady_clock::now() < deadline) {
+    lcm.handleTimeout(5);
+    node.poll();
+  }
+  REQUIRE(node.finished());
+  CHECK(node.published() == 3);
+  CHECK(node.health().event_count("source_stalled") >= 2);  // both sources, in the gaps
+  CHECK(node.health().event_count("source_ended") == 2);
+}

@@ -20,8 +20,8 @@
 namespace {
 
 struct Recorder {
-  const vgrip::msgs::BusAuth* auth;
-  std::ofstream* csv;
+  const vgrip::msgs::BusAuth* auth = nullptr;
+  std::ofstream* csv = nullptr;
   std::int64_t pairs = 0, max_skew_us = 0, last_pair_seq = -1, features = 0, with_pose = 0;
   int last_status = -1;
   std::map<std::string, std::int64_t> camera_reasons;
@@ -75,7 +75,9 @@ int main(int argc, char** argv) {
   if (!lcm.good()) return 2;
   std::ofstream csv(out);
   csv << "images_seq,status,tx,ty,tz,tux,tuy,tuz\n";
-  Recorder rec{&auth, &csv};
+  Recorder rec;
+  rec.auth = &auth;
+  rec.csv = &csv;
   for (const char* c : {"VGRIP_STEREO", "VGRIP_FEATURES", "VGRIP_HEALTH"}) lcm_subscribe(lcm.getUnderlyingLCM(), c, &Recorder::on, &rec);
   const auto t0 = std::chrono::steady_clock::now();
   auto next = t0;

@@ -36,7 +36,7 @@ struct CameraNodeConfig {
   std::int64_t status_wait_us = 50000;     ///< a pair waits this long (wall) for a status after its exposure
   std::int64_t status_history_us = 2000000;  ///< arm status kept to interpolate in
   std::int64_t max_status_gap_us = 100000;   ///< two statuses further apart than this bracket nothing
-  std::int64_t stall_us = 1000000;         ///< a live source silent this long is stalled
+  std::int64_t stall_us = 1000000;         ///< a source silent this long is stalled (said once a silence)
   runtime::InboxConfig inbox;
 };
 

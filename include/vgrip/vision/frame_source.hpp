@@ -6,6 +6,7 @@
 // configured latency; a recording's frame is exposed when it is due.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -47,6 +48,8 @@ class FrameSource {
   /// The next frame, waiting for it (a recording: until it is due); nullopt at the end of a recording or
   /// a pipeline. std::runtime_error when the source fails (a device unplugged, a file unreadable).
   std::optional<SourceFrame> next();
+  /// From another thread: a recording waiting for its next frame's time gives up (next() returns nullopt).
+  void interrupt();
   SourceKind kind() const;
   const std::string& spec() const;
 
