@@ -9,6 +9,7 @@
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/nodes/camera_node.hpp"
 #include "vgrip/nodes/tracker_node.hpp"
+#include "vgrip/runtime/inbox.hpp"
 #include "vgrip/features_t.hpp"
 #include "vgrip/stereo_image_t.hpp"
 
@@ -48,11 +49,13 @@ Run run(const std::string& s1, const std::string& s2, double fps1, double fps2, 
   lcm::LCM lcm("memq://");
   cfg.auth = msgs::BusAuth::insecure();
   Run out;
-  struct Sub {
-    Run* out;
-    void on(const lcm::ReceiveBuffer*, const std::string&, const stereo_image_t* m) { out->pairs.push_back(*m); }
-  } sub{&out};
-  lcm.subscribe(cfg.channels.stereo(), &Sub::on, &sub);
+  // The test's listener (through an Inbox, like a node's: LCM 1.3's typed C++ subscribe trips UBSan's
+  // vptr check) takes every pair, the first included.
+  runtime::Health h("test");
+  runtime::MessageClock clock;
+  runtime::InboxConfig ic;
+  ic.order.confirm_first = false;
+  runtime::Inbox<stereo_image_t> pairs(lcm, cfg.auth, cfg.channels.stereo(), h, clock, [&](const stereo_image_t& m) { out.pairs.push_back(m); }, ic);
   FrameSourceConfig c1, c2;
   c1.fps = fps1;
   c2.fps = fps2;
@@ -155,11 +158,11 @@ TEST_CASE("tracker node: a stereo stream that falls silent gets one STATUS_LOST,
   tc.model_tracking = false;
   tc.images_timeout_us = 100000;
   std::vector<features_t> got;
-  struct Sub {
-    std::vector<features_t>* got;
-    void on(const lcm::ReceiveBuffer*, const std::string&, const features_t* m) { got->push_back(*m); }
-  } sub{&got};
-  lcm.subscribe(tc.channels.features(), &Sub::on, &sub);
+  runtime::Health h("test");
+  runtime::MessageClock clock;
+  runtime::InboxConfig ic;
+  ic.order.confirm_first = false;
+  runtime::Inbox<features_t> features(lcm, tc.auth, tc.channels.features(), h, clock, [&](const features_t& m) { got.push_back(m); }, ic);
   nodes::TrackerNode node(lcm, tc);
   stereo_image_t m{};
   for (int k = 0; k < 2; ++k) {  // a stream's first pair only confirms it: the second is measured
