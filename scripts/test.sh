@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sets up a Debian 12 machine and runs vgrip's tests: installs the packages, then configures, builds
 # (ccache, 2 jobs) and runs ctest for each preset named (default: release, asan, fuzz: the libFuzzer
-# targets built with clang and run VGRIP_FUZZ_SECONDS each, and tsan: the threaded tracker and camera nodes' tests
+# targets built with clang and run VGRIP_FUZZ_SECONDS each, and tsan: the threaded tracker node's tests
 # under ThreadSanitizer). `unit` builds the release preset and runs the ctest label `unit` alone (quick:
 # one process each, no run of the simulated cell); ctest -L scenario|multiprocess|package picks the others.
 set -euo pipefail
