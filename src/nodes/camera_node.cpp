@@ -14,8 +14,13 @@
 
 namespace vgrip::nodes {
 
-// One source read on a thread of its own into a short queue (the newest 8 frames: a pairing that falls
-// behind drops the oldest, counted as unpaired).
+namespace {
+// Frames a source may have waiting for their partner, and pairs waiting for their arm status: a pairing
+// that falls further behind drops the oldest (counted).
+constexpr std::size_t kMaxQueued = 8;
+}  // namespace
+
+// One source read on a thread of its own into a short queue (the newest kMaxQueued frames).
 struct CameraNode::Grabber {
   std::unique_ptr<FrameSource> src;
   std::string name;
@@ -46,7 +51,7 @@ struct CameraNode::Grabber {
         return;
       }
       frames.push_back(std::move(*f));
-      if (frames.size() > 8) frames.pop_front(), ++overflow;
+      if (frames.size() > kMaxQueued) frames.pop_front(), ++overflow;
       ++count;
       last_frame_steady_us = runtime::steady_now_us();
     }
@@ -185,7 +190,7 @@ void CameraNode::poll() {
     std::optional<Transform> X_RF = cfg_.eye_to_hand ? std::optional<Transform>(Transform::Identity()) : X_RF_at(p.a.exposure_us);
     if (!X_RF) {
       const bool ahead = statuses_.empty() || statuses_.back().utime < p.a.exposure_us;
-      if (ahead && now - p.paired_steady_us < cfg_.status_wait_us && pending_.size() <= 8) break;  // its status may come yet
+      if (ahead && now - p.paired_steady_us < cfg_.status_wait_us && pending_.size() <= kMaxQueued) break;  // its status may come yet
       health_.event("no_arm_status", "pair of exposure " + std::to_string(p.a.exposure_us) + " us: " +
                                          (statuses_.empty() ? std::string("no arm status received")
                                                             : "the arm status (" + std::to_string(statuses_.front().utime) + " to " +

@@ -157,7 +157,7 @@ void Experiment::make_object() {
   for (int i = 0; i < 3; ++i) {
     TagPlacement t;
     t.id = i;
-    t.texture = apriltag_36h11_texture(i, 10);
+    t.texture = apriltag_texture(TagFamily::Tag36h11, i, 10);
     t.size = tag_size_;
     t.X_WT = X_WO_ * make_transform(Vec3(1, -1, -1).asDiagonal().toDenseMatrix(), feat_[i]);  // x right, y down, z into the part
     part_.tags.push_back(t);

@@ -15,11 +15,6 @@
 
 namespace vgrip {
 
-std::shared_ptr<const GrayImage> apriltag_36h11_texture(int id, int px_per_bit) {
-  return apriltag_texture(TagFamily::Tag36h11, id, px_per_bit);
-}
-
-double apriltag_36h11_black_fraction() { return 8.0 / 10.0; }
 
 std::shared_ptr<const GrayImage> chessboard_texture(int cols, int rows, int px_per_square) {
   if (cols < 2 || rows < 2 || px_per_square < 1) throw std::invalid_argument("chessboard texture: >= 2 x 2 corners, >= 1 px per square");

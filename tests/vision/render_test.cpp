@@ -5,6 +5,7 @@
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/vision/render.hpp"
+#include "vgrip/vision/tag_detector.hpp"
 
 using namespace vgrip;
 
@@ -21,10 +22,10 @@ PinholeCamera chapter_camera(bool distortion) {
 
 // A tag whose black square has side `size`, at X_CT (tag frame: x right, y down on the printed face, z into it).
 TexturedQuad tag_quad(int id, double size, const Transform& X_CT, std::array<Vec3, 4>* black_corners) {
-  const double h = 0.5 * size / apriltag_36h11_black_fraction();  // the texture includes the white border
+  const double h = 0.5 * size / tag_border_fraction(TagFamily::Tag36h11);  // the texture includes the white border
   const double b = 0.5 * size;
   TexturedQuad q;
-  q.texture = apriltag_36h11_texture(id, 10);
+  q.texture = apriltag_texture(TagFamily::Tag36h11, id, 10);
   const Vec3 c[4] = {Vec3(-h, -h, 0), Vec3(h, -h, 0), Vec3(h, h, 0), Vec3(-h, h, 0)};
   const Vec3 k[4] = {Vec3(-b, -b, 0), Vec3(b, -b, 0), Vec3(b, b, 0), Vec3(-b, b, 0)};
   for (int i = 0; i < 4; ++i) {

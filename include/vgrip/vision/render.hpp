@@ -28,11 +28,6 @@ struct TexturedQuad {
   int repeat_x = 1, repeat_y = 1;
 };
 
-/// Texture of AprilTag 36h11 number `id`, with its white quiet border: (10 bits) x px_per_bit pixels
-/// square. The black square (8 bits of the 10) is what "tag size" means.
-std::shared_ptr<const GrayImage> apriltag_36h11_texture(int id, int px_per_bit = 8);
-/// Fraction of the texture's width that the tag's black square spans (8/10 for 36h11).
-double apriltag_36h11_black_fraction();
 
 /// Texture of a chessboard of cols x rows inner corners with a white margin of one square all round:
 /// (cols + 3) x (rows + 3) squares of px_per_square pixels; the square diagonally before corner 0 is dark.
