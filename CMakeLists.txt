@@ -65,7 +65,7 @@ vgrip_add_module(geometry
   SOURCES src/geometry/transform.cpp src/geometry/rotation.cpp src/geometry/se3.cpp src/geometry/kuka.cpp
   PUBLIC_DEPS Eigen3::Eigen)
 vgrip_add_module(camera
-  SOURCES src/camera/camera.cpp src/camera/camera_io.cpp src/camera/image.cpp
+  SOURCES src/camera/camera.cpp src/camera/camera_io.cpp src/camera/image.cpp src/camera/clock.cpp
   PUBLIC_DEPS vgrip::geometry
   PRIVATE_DEPS opencv_core yaml-cpp)
 vgrip_add_module(stereo

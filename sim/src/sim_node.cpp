@@ -8,6 +8,7 @@
 #include <thread>
 #include <spdlog/spdlog.h>
 
+#include "vgrip/camera/clock.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/runtime/inbox.hpp"
@@ -168,8 +169,7 @@ std::int64_t SimNode::utime() const {
   // get the same clock: the wall-clock instant of the simulated moment they show (a camera driver's stamp
   // at capture), the simulation's start on the wall clock plus its time.
   if (rsi_) {
-    if (steps_ == 0)
-      return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+    if (steps_ == 0) return realtime_now_us();
     return wall_start_utime_ + static_cast<std::int64_t>(std::llround(world_.time() * 1e6));
   }
   return static_cast<std::int64_t>(std::llround(world_.time() * 1e6));
@@ -219,8 +219,7 @@ void SimNode::step() {
   if (steps_ == 0) {
     wall_start_ = std::chrono::steady_clock::now() -
                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(world_.time()));
-    wall_start_utime_ = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count() -
-                        static_cast<std::int64_t>(std::llround(world_.time() * 1e6));
+    wall_start_utime_ = realtime_now_us() - static_cast<std::int64_t>(std::llround(world_.time() * 1e6));
   }
   // Watchdog: a TRACK target that stops coming means the planner lost the part or died. Stopped over the
   // belt, the jaws would stand in the way of the parts it brings: the interlock stops the belt too.

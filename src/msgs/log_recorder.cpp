@@ -1,7 +1,8 @@
 #include "vgrip/msgs/log_recorder.hpp"
 
-#include <chrono>
 #include <stdexcept>
+
+#include "vgrip/camera/clock.hpp"
 
 namespace vgrip::msgs {
 
@@ -9,11 +10,7 @@ LogRecorder::LogRecorder(lcm::LCM& lcm, const std::string& path, const std::vect
                          std::function<std::int64_t()> clock)
     : lcm_(lcm), log_(std::make_unique<lcm::LogFile>(path, "w")), clock_(std::move(clock)) {
   if (!log_->good()) throw std::runtime_error("cannot write the LCM log " + path);
-  if (!clock_)
-    clock_ = [] {
-      return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
-          .count();
-    };
+  if (!clock_) clock_ = realtime_now_us;
   for (const std::string& p : patterns) subs_.push_back(lcm_subscribe(lcm_.getUnderlyingLCM(), p.c_str(), &LogRecorder::on_c_message, this));
 }
 

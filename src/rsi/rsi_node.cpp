@@ -13,6 +13,7 @@
 #include <spdlog/spdlog.h>
 #include <stdexcept>
 
+#include "vgrip/camera/clock.hpp"
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/rsi/udp_address.hpp"
 #include "vgrip/runtime/inbox.hpp"
@@ -81,9 +82,8 @@ RsiNode::~RsiNode() {
 }
 
 std::int64_t RsiNode::now_utime() const {
-  // The arm's clock: microseconds of the wall clock (what LCM utimes are), so a restarted node's status
-  // stays newer than its predecessor's.
-  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  // The cell's clock (what LCM utimes are), so a restarted node's status stays newer than its predecessor's.
+  return realtime_now_us();
 }
 
 void RsiNode::on_command(const arm_command_t& m) {

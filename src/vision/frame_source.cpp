@@ -15,9 +15,9 @@ namespace vgrip {
 
 namespace {
 
-std::int64_t clock_us(clockid_t c) {
+std::int64_t monotonic_now_us() {
   timespec ts{};
-  ::clock_gettime(c, &ts);
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
 }
 
@@ -29,8 +29,6 @@ bool all_digits(const std::string& s) {
 }
 
 }  // namespace
-
-std::int64_t realtime_now_us() { return clock_us(CLOCK_REALTIME); }
 
 struct FrameSource::Impl {
   std::string spec;
@@ -101,7 +99,7 @@ std::optional<SourceFrame> FrameSource::next() {
     // V4L2's buffer timestamp (OpenCV's POS_MSEC on that backend) is on CLOCK_MONOTONIC: moved to the
     // real-time clock by how long ago it was, where that is plausible (under a second).
     const double ts_ms = m.cap.get(cv::CAP_PROP_POS_MSEC);
-    const std::int64_t age = clock_us(CLOCK_MONOTONIC) - static_cast<std::int64_t>(std::llround(ts_ms * 1e3));
+    const std::int64_t age = monotonic_now_us() - static_cast<std::int64_t>(std::llround(ts_ms * 1e3));
     if (ts_ms > 0 && age >= 0 && age < 1000000) {
       f.exposure_us = now - age;
       f.driver_time = true;

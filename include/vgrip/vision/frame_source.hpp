@@ -13,12 +13,10 @@
 #include <optional>
 #include <string>
 
+#include "vgrip/camera/clock.hpp"
 #include "vgrip/camera/image.hpp"
 
 namespace vgrip {
-
-/// CLOCK_REALTIME, microseconds.
-std::int64_t realtime_now_us();
 
 enum class SourceKind { Device, Gstreamer, Recording };
 
