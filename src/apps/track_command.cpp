@@ -186,9 +186,6 @@ int run_model(const TrackArgs& a, ImageSequence& seq, std::optional<SequenceFram
     if (!f2) throw std::runtime_error("images " + a.images2 + ": no frame to track");
     rig.c2 = camera_for(a.camera2, f2->image);
     rig.X_C1C2 = X_C1C2_for(a);
-  } else {
-    rig.c2 = rig.c1;  // the tags' pose estimator wants a rig: camera 2 sees nothing, its baseline is never used
-    rig.X_C1C2 = make_transform(Mat3::Identity(), Vec3(1, 0, 0));
   }
   ModelTrackerConfig cfg;
   cfg.visp_settings = a.tracker_config;
@@ -210,7 +207,7 @@ int run_model(const TrackArgs& a, ImageSequence& seq, std::optional<SequenceFram
     if (seq2) det2 = std::make_unique<TagDetector>(dc);
     BoxPartModel part;
     part.tags = layout->tags;
-    tag_pose = std::make_unique<TagPoseEstimator>(rig, part);
+    tag_pose = seq2 ? std::make_unique<TagPoseEstimator>(rig, part) : std::make_unique<TagPoseEstimator>(rig.c1, part);
   }
   o.csv << "frame,status,tx,ty,tz,tux,tuy,tuz\n";
   bool started = false;

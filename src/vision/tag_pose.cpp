@@ -44,9 +44,25 @@ std::optional<Transform> first_pose(const StereoRig& rig, const TagPoseConfig& c
 TagPoseEstimator::TagPoseEstimator(const StereoRig& rig, const BoxPartModel& model, const TagPoseConfig& cfg)
     : rig_(rig), tri_(rig), model_(model), cfg_(cfg) {}
 
+namespace {
+// One camera as a rig whose second camera never sees anything: the triangulator wants a baseline, which
+// no estimate of one camera uses.
+StereoRig mono_rig(const PinholeCamera& camera) {
+  StereoRig r;
+  r.c1 = r.c2 = camera;
+  r.X_C1C2 = make_transform(Mat3::Identity(), Vec3(1, 0, 0));
+  return r;
+}
+}  // namespace
+
+TagPoseEstimator::TagPoseEstimator(const PinholeCamera& camera, const BoxPartModel& model, const TagPoseConfig& cfg)
+    : TagPoseEstimator(mono_rig(camera), model, cfg) {
+  mono_ = true;
+}
 
 TagPoseResult TagPoseEstimator::estimate(const std::vector<TagDetection>& c1, const std::vector<TagDetection>& c2,
                                          EpipolarMonitor* monitor, const std::optional<Transform>& prior) const {
+  if (mono_ && !c2.empty()) throw std::invalid_argument("a one-camera tag pose estimator given camera 2's detections");
   TagPoseResult out;
   std::map<int, const TagPlacement*> tags;
   for (const TagPlacement& t : model_.tags) tags[t.id] = &t;

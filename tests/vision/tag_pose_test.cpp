@@ -70,6 +70,14 @@ TEST_CASE("tag pose with the part in one camera only falls back to PnP, and no t
   // One small tag seen nearly head-on: its tilt is weakly determined (about a degree), but it must not
   // flip to the mirrored solution of the planar ambiguity, which would be tens of degrees off.
   CHECK(rotation_distance(mono.X_C1W.linear(), X_C1W_true.linear()) < 2.0 * kDeg);
+  // A one-camera estimator: camera 1 alone, the same pose; camera 2's detections refused.
+  const TagPoseEstimator one(rc.c1, part);
+  const TagPoseResult alone = one.estimate(det.detect(a), {});
+  REQUIRE(alone.has_pose);
+  CHECK(alone.mono);
+  CHECK((alone.X_C1W.translation() - mono.X_C1W.translation()).norm() < 1e-9);
+  CHECK(rotation_distance(alone.X_C1W.linear(), mono.X_C1W.linear()) < 1e-9);
+  CHECK_THROWS_AS(one.estimate(det.detect(a), det.detect(b)), std::invalid_argument);
   const TagPoseResult none = est.estimate({}, {});
   CHECK_FALSE(none.has_pose);
   CHECK_THAT(none.message, Catch::Contains("no tag"));

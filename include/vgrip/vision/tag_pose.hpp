@@ -47,6 +47,8 @@ struct TagPoseResult {
 class TagPoseEstimator {
  public:
   TagPoseEstimator(const StereoRig& rig, const BoxPartModel& model, const TagPoseConfig& cfg = {});
+  /// One camera: estimate() takes camera 2's detections empty (it throws std::invalid_argument otherwise).
+  TagPoseEstimator(const PinholeCamera& camera, const BoxPartModel& model, const TagPoseConfig& cfg = {});
   /// Detections of camera 1 and camera 2 (tags not on the model are ignored). The monitor, if given,
   /// receives the epipolar error of every corner match. `prior` (the pose expected now, from the last
   /// ones) settles the planar-tag ambiguity when only one camera sees the part: of PnP's best solution
@@ -59,6 +61,7 @@ class TagPoseEstimator {
   StereoTriangulator tri_;  // also holds the rig's fundamental matrix for the epipolar check
   BoxPartModel model_;
   TagPoseConfig cfg_;
+  bool mono_ = false;
 };
 
 }  // namespace vgrip
