@@ -72,6 +72,8 @@ set_tests_properties("runtime: three processes over UDP multicast in a private n
   TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 add_executable(camera_peer nodes/camera_peer.cpp)
 target_link_libraries(camera_peer PRIVATE vgrip::msgs vgrip::vision CLI11::CLI11)
+add_executable(log_frames nodes/log_frames.cpp)
+target_link_libraries(log_frames PRIVATE vgrip::msgs vgrip::vision vgrip::calib CLI11::CLI11 opencv_core opencv_imgcodecs)
 add_executable(render_sequence vision/render_sequence.cpp)
 target_link_libraries(render_sequence PRIVATE vgrip::sim vgrip::calib CLI11::CLI11 opencv_core opencv_imgcodecs)
 add_executable(rsi_peer rsi/rsi_peer.cpp)
@@ -286,9 +288,9 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> keychange)
   set_tests_properties("demo: the three processes change the cell key while they grip three parts, and refuse nothing for it"
     PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
-  add_test(NAME "nodes: vgrip camera plays a stereo recording into vgrip tracker as processes over UDP multicast, and says when a source ends or fails"
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/nodes/camera_cell.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:render_sequence> $<TARGET_FILE:camera_peer>)
-  set_tests_properties("nodes: vgrip camera plays a stereo recording into vgrip tracker as processes over UDP multicast, and says when a source ends or fails"
+  add_test(NAME "nodes: vgrip camera plays a recorded run's stereo pairs into vgrip tracker with the run's arm as processes over UDP multicast, and says when a source ends or fails"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/nodes/camera_cell.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:log_frames> $<TARGET_FILE:camera_peer>)
+  set_tests_properties("nodes: vgrip camera plays a recorded run's stereo pairs into vgrip tracker with the run's arm as processes over UDP multicast, and says when a source ends or fails"
     PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
   add_test(NAME "demo: the three processes through vgrip relay losing 20 % of the commands grip a part printed with Standard41h12 tags"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> relay)
