@@ -89,6 +89,7 @@ std::string length_mismatch(const stereo_image_t& m) {
 
 std::string length_mismatch(const arm_status_t&) { return ""; }
 std::string length_mismatch(const arm_command_t&) { return ""; }
+std::string length_mismatch(const conveyor_t&) { return ""; }
 std::string length_mismatch(const features_t& m) { return mismatch("num_features", m.num_features, m.features.size()); }
 std::string length_mismatch(const grip_status_t&) { return ""; }
 

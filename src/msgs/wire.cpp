@@ -227,6 +227,14 @@ Reject check_wire<step_ack_t>(const void* buf, int len, const WireLimits& lim) {
 }
 
 template <>
+Reject check_wire<conveyor_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(conveyor_t::getHash());
+  w.skip(3 * kI64 + 4 * kD);
+  return w.finish();
+}
+
+template <>
 Reject check_wire<sim_truth_t>(const void* buf, int len, const WireLimits& lim) {
   Walker w(buf, len, lim);
   w.fingerprint(sim_truth_t::getHash());
@@ -263,6 +271,14 @@ std::string validate(const arm_status_t& m, Reject* why) {
   if (!rigid(m.X_RF)) return bad(why, finite(m.X_RF, 16) ? Reject::Invalid : Reject::NotFinite, "X_RF is not rigid");
   if (m.mode < arm_command_t::MODE_HOLD || m.mode > arm_command_t::MODE_TRACK)
     return bad(why, Reject::Invalid, "unknown mode " + std::to_string(m.mode));
+  return "";
+}
+
+std::string validate(const conveyor_t& m, Reject* why) {
+  if (!std::isfinite(m.counts_per_m) || !finite(m.direction_R, 3)) return bad(why, Reject::NotFinite, "counts_per_m or direction_R is not finite");
+  if (!(m.counts_per_m > 0)) return bad(why, Reject::Invalid, "counts_per_m must be positive");
+  const double n = std::sqrt(m.direction_R[0] * m.direction_R[0] + m.direction_R[1] * m.direction_R[1] + m.direction_R[2] * m.direction_R[2]);
+  if (std::abs(n - 1) > 1e-6) return bad(why, Reject::Invalid, "direction_R is not a unit vector");
   return "";
 }
 

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 
 #include "vgrip/geometry/rotation.hpp"
@@ -49,6 +50,7 @@ TEST_CASE("every message type round-trips and survives truncation, trailing byte
   round_trip(health());
   round_trip(sim_truth());
   round_trip(step_ack());
+  round_trip(conveyor());
 }
 
 TEST_CASE("hostile lengths are refused before anything is allocated", "[msgs]") {
@@ -150,6 +152,29 @@ TEST_CASE("decoded values are validated: NaN, non-rigid transforms, inconsistent
   grip_status_t g = grip_status();
   g.phase = 42;
   rejected(g, Reject::Invalid);
+  // The encoder: a scale of zero or below, a direction that is not a unit vector, NaN.
+  for (double cpm : {0.0, -20000.0}) {
+    conveyor_t e = conveyor();
+    e.counts_per_m = cpm;
+    rejected(e, Reject::Invalid);
+  }
+  conveyor_t e = conveyor();
+  e.direction_R[1] = 0.99;
+  rejected(e, Reject::Invalid);
+  e = conveyor();
+  e.direction_R[0] = NAN;
+  rejected(e, Reject::NotFinite);
+  e = conveyor();
+  e.counts_per_m = INFINITY;
+  rejected(e, Reject::NotFinite);
+  e = conveyor();
+  e.position_counts = std::numeric_limits<std::int64_t>::max();  // any count is a count: the stream judges it
+  e.direction_R[1] = std::sqrt(0.5), e.direction_R[2] = std::sqrt(0.5);
+  conveyor_t out;
+  std::vector<uint8_t> b(static_cast<std::size_t>(e.getEncodedSize()));
+  e.encode(b.data(), 0, static_cast<int>(b.size()));
+  CHECK(decode(b.data(), static_cast<int>(b.size()), out, lim) == Reject::None);
+  CHECK(out.position_counts == std::numeric_limits<std::int64_t>::max());
 }
 
 TEST_CASE("encode refuses messages whose length fields disagree with their vectors", "[msgs]") {

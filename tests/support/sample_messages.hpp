@@ -144,6 +144,16 @@ inline sim_truth_t sim_truth() {
   return t;
 }
 
+inline conveyor_t conveyor() {
+  conveyor_t c{};
+  c.utime = 31;
+  c.seq = 9;
+  c.position_counts = 123456;
+  c.counts_per_m = 20000;
+  c.direction_R[1] = 1;
+  return c;
+}
+
 inline step_ack_t step_ack() {
   step_ack_t a{};
   a.utime = 29;
