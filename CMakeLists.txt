@@ -79,7 +79,7 @@ vgrip_add_module(grip
   SOURCES src/grip/grip.cpp
   PUBLIC_DEPS vgrip::geometry vgrip::pose)
 vgrip_add_module(track
-  SOURCES src/track/point_filter.cpp src/track/pose_filter.cpp
+  SOURCES src/track/point_filter.cpp src/track/pose_filter.cpp src/track/belt_track.cpp
   PUBLIC_DEPS vgrip::geometry)
 vgrip_add_module(robot
   SOURCES src/robot/arm_model.cpp src/robot/trajectory.cpp src/robot/arm_command.cpp src/robot/envelope.cpp
