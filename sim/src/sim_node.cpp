@@ -108,7 +108,8 @@ SimNode::SimNode(lcm::LCM& lcm, const SimNodeConfig& cfg)
       model_(cfg.world.geometry, cfg.world.limits),
       ctl_(model_, cfg.world.X_FG, cfg.world.dt, cfg.envelope),
       cams_(cfg.rig),
-      rng_(cfg.seed) {
+      rng_(cfg.seed),
+      encoder_rng_(cfg.seed ^ 0x5eedu) {
   ctl_.reset(world_.joint_positions());  // hold where the arm starts, not at the model's home
   if (cfg.placement != Placement::Belt)
     for (int i = 0; i < cfg.parts; ++i) place_in_station(i);
@@ -269,6 +270,7 @@ void SimNode::step() {
     return steps_ % n == 0;
   };
   if (cfg_.retire_parts && cfg_.placement == Placement::Belt && every(1.0)) retire_settled_parts();
+  if (every(cfg_.status_hz)) publish_conveyor();  // before the status, so a planner has the belt's sample when the arm's comes
   if (!rsi_ && every(cfg_.status_hz)) publish_status();
   if (every(cfg_.camera_hz)) {
     // Over RSI the arm moves on the wall clock: a simulation that falls behind it (a loaded machine) drops
@@ -323,6 +325,20 @@ void SimNode::publish_status() {
   m.mode = msgs::to_lcm_mode(ctl_.status().mode);
   m.command_seq = last_command_seq_;
   msgs::publish(lcm_, cfg_.auth, cfg_.channels.arm_status(), m);
+}
+
+void SimNode::publish_conveyor() {
+  if (!cfg_.encoder.enabled || cfg_.placement != Placement::Belt || !cfg_.world.with_belt) return;
+  conveyor_t m{};
+  m.utime = utime();
+  m.seq = conveyor_seq_++;
+  const double reading = world_.belt_travel() * cfg_.encoder.counts_per_m +
+                         std::normal_distribution<double>(0.0, cfg_.encoder.noise_counts)(encoder_rng_);
+  m.position_counts = cfg_.encoder.start_counts + static_cast<std::int64_t>(std::floor(reading));
+  m.counts_per_m = cfg_.encoder.counts_per_m;
+  const Vec3 d = cfg_.world.belt.direction.normalized();
+  for (int i = 0; i < 3; ++i) m.direction_R[i] = d[i];
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.conveyor(), m);
 }
 
 void SimNode::retire_settled_parts() {

@@ -87,6 +87,7 @@ struct World::Impl {
   int clear_between = -1;  // the part between the fingers, clear of both, at the end of the last step
   double opening = 0;  // m, set to the maximum in the constructor
   BeltState belt;
+  double belt_travel = 0;  // m, the belt's surface since the start
   btTransform link6_to_flange;
   double t = 0;
 
@@ -328,6 +329,7 @@ void World::step() {
   btAlignedObjectArray<btVector3> wl;
   impl_->arm->updateCollisionObjectWorldTransforms(wq, wl);
   impl_->t += impl_->cfg.dt;
+  impl_->belt_travel += impl_->belt.speed * impl_->cfg.dt;
 }
 
 double World::time() const { return impl_->t; }
@@ -408,6 +410,7 @@ void World::set_belt_speed(double mps) {
 }
 
 double World::belt_speed() const { return impl_->belt.speed; }
+double World::belt_travel() const { return impl_->belt_travel; }
 
 int World::nearest_part(const Vec3& p_R) const {
   int best = -1;

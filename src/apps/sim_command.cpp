@@ -137,6 +137,10 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   c->add_option("--hand-eye", a->hand_eye, "calib.yaml with the cameras' X_FC1 and X_FC2 (default: the chapter's rig from --baseline, --focus)");
   c->add_option("--part-spacing", s.part_spacing, "distance between parts, m")->check(CLI::Range(0.12, 2.0));
   c->add_option("--seed", s.seed, "scenario seed (part offsets, image noise)");
+  c->add_option("--encoder-counts-per-m", s.encoder.counts_per_m, "the belt encoder's scale (conveyor_t on VGRIP_CONVEYOR)")
+      ->check(CLI::PositiveNumber);
+  c->add_option("--encoder-start", s.encoder.start_counts, "the belt encoder's count at the start");
+  c->add_flag_function("--no-encoder", [a](std::int64_t) { a->cfg.encoder.enabled = false; }, "publish no belt encoder");
   add_tag_family_option(c, s.tag_family);
   c->add_option("--baseline", a->baseline, "stereo baseline, m")->check(CLI::Range(0.05, 0.6));
   c->add_option("--focus", a->focus, "distance the cameras converge at, m")->check(CLI::Range(0.2, 1.0));

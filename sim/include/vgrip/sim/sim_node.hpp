@@ -35,6 +35,16 @@ const char* to_string(Placement p);
 /// status; the simulator only sends datagrams and applies the corrections and the gripper's output).
 enum class ArmInterface { Lcm, Rsi };
 
+/// The conveyor's encoder as the simulator gives it (conveyor_t on VGRIP_CONVEYOR, at the arm status
+/// rate, belt scenarios only): the belt's travel in whole counts, with a reading noise before the count
+/// is taken.
+struct EncoderConfig {
+  bool enabled = true;
+  double counts_per_m = 20000;      ///< 50 um a count
+  double noise_counts = 0.3;        ///< sigma of the reading before it is floored to a count
+  std::int64_t start_counts = 0;    ///< the counter at the start (a plant's counter has run for years)
+};
+
 struct SimNodeConfig {
   WorldConfig world;
   BeltProfile belt_profile;  ///< the belt's speed through the run (empty: world.belt.speed throughout)
@@ -67,6 +77,7 @@ struct SimNodeConfig {
   /// simulation (World::retire_part, its tag textures freed), looked at once a second: an hour's run does not pile hundreds of
   /// boxes up to step, render and log.
   bool retire_parts = true;
+  EncoderConfig encoder;
   /// The cell's key: seals what the simulator publishes, and only commands sealed with it move the arm
   /// (default insecure: any well-formed command does).
   msgs::BusAuth auth;
@@ -129,6 +140,7 @@ class SimNode {
   void place_in_station(int i);  ///< part i in its rack slot or pallet nest, with its deviation
   int place_part(int index, const Transform& X_RW, bool fixtured = false);  ///< a part with the tags of part `index`
   void publish_status();
+  void publish_conveyor();
   void publish_images();
   struct Frame;
   Frame capture_frame();
@@ -146,6 +158,8 @@ class SimNode {
   runtime::MessageClock clock_;
   std::unique_ptr<runtime::Inbox<arm_command_t>> commands_;
   std::mt19937 rng_;
+  std::mt19937 encoder_rng_;  ///< its own stream, so that the encoder leaves the scenes' random draws as they were
+  std::int64_t conveyor_seq_ = 0;
   int spawned_ = 0;
   std::vector<GripperClose> closes_;
   std::int64_t steps_ = 0, status_seq_ = 0, image_seq_ = 0, health_seq_ = 0, last_command_seq_ = -1;

@@ -83,6 +83,8 @@ class World {
   int nearest_part(const Vec3& p_R) const;
   void set_belt_speed(double mps);
   double belt_speed() const;
+  /// How far the belt's surface has moved since the start, metres (what its encoder counts).
+  double belt_travel() const;
 
   /// Starts closing the jaws (nothing while they close or are closed). They close at jaw_speed until a
   /// finger reaches a part whose centre lies between them (within 3 cm of the TCP across the jaws and
