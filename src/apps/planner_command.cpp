@@ -26,7 +26,7 @@ struct PlannerArgs {
   std::string taught, out, hand_eye, X_FC1, tool = "1 0 0 0 0 1 0 0 0 0 1 0.2 0 0 0 1";
   std::string method = "15a";
   std::vector<double> place_deg{-60, -80, 100, 0, 70, 0}, place_rad;
-  bool no_predict = false;
+  bool no_predict = false, no_encoder = false;
   const CLI::Option* place_deg_option = nullptr;
   int frames = 10;
 };
@@ -92,6 +92,7 @@ int run_planner(const PlannerArgs& a) {
   nodes::PlannerNodeConfig cfg;
   cfg.method = nodes::grip_method_from_string(a.method);
   cfg.predict = !a.no_predict;
+  cfg.use_encoder = !a.no_encoder;
   cfg.channels.prefix = a.node.prefix;
   if (!a.place_rad.empty() && a.place_deg_option->count() > 0)
     throw std::invalid_argument("give --place-deg or --place-rad, not both");
@@ -137,6 +138,7 @@ void add_planner_command(CLI::App& app, int& exit_code) {
   run->add_option("--taught", a->taught, "taught cell YAML (vgrip planner teach, or a demo's taught_cell.yaml)")->required();
   run->add_option("--method", a->method, "15a (exterior orientation) or 15b (relative orientation)")->check(CLI::IsMember({"15a", "15b"}));
   run->add_flag("--no-predict", a->no_predict, "use each measurement as it is (horizon 0)");
+  run->add_flag("--no-encoder", a->no_encoder, "ignore the conveyor's encoder (VGRIP_CONVEYOR): predict from vision alone");
   a->place_deg_option = run->add_option("--place-deg", a->place_deg, "joints A1..A6 of the place position, degrees (\"A1 .. A6\")")
                              ->expected(1, 6)
                              ->delimiter(' ');

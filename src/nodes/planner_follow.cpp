@@ -32,10 +32,20 @@ double smoothstep(double x) {
 
 }  // namespace
 
+std::optional<Transform> PlannerNode::filtered_X_RW(double t) const {
+  if (using_belt_) {
+    const double tb = std::max(t, pose_on_belt_.last_time());
+    const std::optional<Transform> X_BW = pose_on_belt_.predict(tb);
+    const std::optional<double> s = belt_.travel(tb);
+    if (X_BW && s) return Eigen::Translation3d(*s * belt_.direction()) * *X_BW;
+  }
+  return pose_.predict(std::max(t, pose_.last_time()));
+}
+
 std::optional<Transform> PlannerNode::predicted_X_RW(double t) const {
   if (!have_meas_) return std::nullopt;
   if (!cfg_.predict) return meas_X_RW_;
-  return pose_.predict(std::max(t, pose_.last_time()));
+  return filtered_X_RW(t);
 }
 
 std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_RF_now) const {
@@ -52,14 +62,14 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
   // Each feature as filtered at its last measurement, carried on by the part's predicted rigid motion:
   // extrapolating every point on its own velocity would bend the part (a 0.3 mm/s velocity error over
   // a 1 s blind approach tilts a 40 mm tag by 0.4 deg).
-  const std::optional<Transform> X_RW_t = cfg_.predict ? pose_.predict(std::max(t, pose_.last_time())) : std::nullopt;
+  const std::optional<Transform> X_RW_t = cfg_.predict ? filtered_X_RW(t) : std::nullopt;
   for (std::size_t i = 0; i < cfg_.taught.point_ids.size(); ++i) {
     const int id = cfg_.taught.point_ids[i];
     std::optional<Vec3> p_R;
     if (cfg_.predict) {
       const PointFilter& f = points_.at(id);
       const double tf = f.last_time();
-      const std::optional<Transform> X_RW_tf = pose_.predict(std::max(tf, pose_.last_time()));
+      const std::optional<Transform> X_RW_tf = filtered_X_RW(tf);
       if (f.active(meas_t_) && X_RW_tf && X_RW_t) p_R = *X_RW_t * X_RW_tf->inverse() * *f.predict(tf);
     } else if (auto it = meas_p_R_.find(id); it != meas_p_R_.end()) {
       p_R = it->second;

@@ -100,7 +100,9 @@ PlannerNode::PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg)
       grip_(cfg.taught.grip()),
       X_WGb_(grip_.X_C1W.inverse() * grip_.X_C1G * grip_.X_GGb),
       arm_(cfg.geometry, cfg.limits),
-      pose_(cfg.pose_filter) {
+      pose_(cfg.pose_filter),
+      belt_(cfg.belt),
+      pose_on_belt_(cfg.pose_filter) {
   cfg.envelope.validate();
   if (cfg.method == GripMethod::Relative15b && cfg.taught.p_C1.size() < 3)
     throw std::invalid_argument("planner: (15b) needs at least 3 taught points, the taught cell has " +
@@ -113,9 +115,31 @@ PlannerNode::PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg)
                                                      [this](const features_t& m) { on_features(m); }, cfg.inbox);
   status_in_ = std::make_unique<runtime::Inbox<arm_status_t>>(lcm, cfg.auth, cfg.channels.arm_status(), health_, clock_,
                                                      [this](const arm_status_t& m) { on_status(m); }, cfg.inbox);
+  if (cfg.use_encoder)
+    conveyor_in_ = std::make_unique<runtime::Inbox<conveyor_t>>(lcm, cfg.auth, cfg.channels.conveyor(), health_, clock_,
+                                                       [this](const conveyor_t& m) { on_conveyor(m); }, cfg.inbox);
 }
 
 PlannerNode::~PlannerNode() = default;
+
+void PlannerNode::on_conveyor(const conveyor_t& m) {
+  const BeltReject r = belt_.add(seconds(m.utime), m.position_counts, m.counts_per_m,
+                                 Vec3(m.direction_R[0], m.direction_R[1], m.direction_R[2]));
+  if (r != BeltReject::None)
+    health_.event(to_string(r), "encoder sample seq " + std::to_string(m.seq) + " (" + std::to_string(m.position_counts) +
+                                    " counts) refused; the prediction goes on without the samples refused");
+}
+
+void PlannerNode::update_belt_use(double t) {
+  const bool use = cfg_.use_encoder && belt_.active(t) && pose_on_belt_epoch_ == belt_.epoch() &&
+                   pose_on_belt_.predict(std::max(t, pose_on_belt_.last_time()));
+  if (use == using_belt_) return;
+  using_belt_ = use;
+  // Falling back mid-track is said (the first time logged, every time counted); not having an encoder is not.
+  if (!use && have_meas_)
+    health_.event("encoder_lost", belt_.active(t) ? "the belt's encoder restarted its count: vision alone until the part is measured again"
+                                                  : "no usable encoder sample for " + std::to_string(std::lround(cfg_.belt.max_gap_s * 1e3)) + " ms: vision alone");
+}
 
 void PlannerNode::on_features(const features_t& m) {
   const auto t0 = Clock::now();
@@ -143,7 +167,19 @@ void PlannerNode::on_features(const features_t& m) {
   // The tracker's covariance is of the right perturbation X_C1W * exp(xi): the same xi perturbs X_RW.
   const Mat6 cov = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.cov_X_C1W);
   const bool has_cov = cov.diagonal().minCoeff() > 0;
-  const UpdateResult r = pose_.update(t, X_RW, has_cov ? &cov : nullptr);
+  UpdateResult r = pose_.update(t, X_RW, has_cov ? &cov : nullptr);
+  // The same measurement on the belt: the part moved back by the belt's travel at its exposure. A new
+  // belt epoch (the encoder's count restarted) starts the belt's predictor again.
+  if (cfg_.use_encoder)
+    if (const std::optional<double> s = belt_.travel(t)) {
+      if (pose_on_belt_epoch_ != belt_.epoch()) {
+        pose_on_belt_.reset();
+        pose_on_belt_epoch_ = belt_.epoch();
+      }
+      const Transform X_BW = Eigen::Translation3d(-*s * belt_.direction()) * X_RW;
+      const UpdateResult rb = pose_on_belt_.update(t, X_BW, has_cov ? &cov : nullptr);
+      if (using_belt_) r = rb;  // gated as the predictor in use judges it
+    }
   if (r != UpdateResult::Accepted && r != UpdateResult::Dropped) {
     good_in_row_ = 0;
     return;
@@ -255,6 +291,9 @@ void PlannerNode::start_part() {
 
 void PlannerNode::forget_part() {
   pose_.reset();
+  pose_on_belt_.reset();
+  pose_on_belt_epoch_ = 0;
+  using_belt_ = false;
   for (auto& [id, f] : points_) f.reset();
   meas_p_R_.clear();
   have_meas_ = false;
@@ -268,6 +307,7 @@ void PlannerNode::on_status(const arm_status_t& m) {
   // was re-synchronised): its clock began again, and so do the commands' seq.
   if (cmd_seq_ == 0 || m.utime < last_status_utime_) cmd_seq_ = std::max<std::int64_t>(1, m.utime);
   last_status_utime_ = m.utime;
+  update_belt_use(seconds(m.utime));
   resend_unacked(m);
   switch (state_) {
     case State::LookStart: look_start(m); break;

@@ -35,6 +35,10 @@ struct Script {
   bool jaws_miss = false;       ///< the jaws shut on nothing, wherever they close
   bool start_at_ga = false;     ///< the planner (re)starts with the arm at rest at the taught Ga, jaws open
   bool track_refused = false;   ///< the arm takes TRACK commands but does not move (a target it refuses)
+  bool encoder = false;         ///< the belt's encoder (conveyor_t) published before each arm status
+  double belt_step_at_grip = 1; ///< the belt's speed multiplied by this when the planner enters GRIP
+  enum class EncoderFault { None, Jump, Silent, Malformed } encoder_fault = EncoderFault::None;
+  double encoder_fault_s = -1;  ///< from then on: counts 1 m further on, no samples, or a scale of 0
 };
 
 struct Run {
@@ -46,6 +50,7 @@ struct Run {
   Transform X_RGa_true_at_close = Transform::Identity();
   bool held = false;
   std::int64_t refused = 0, holds = 0;
+  std::int64_t encoder_jumps = 0, encoder_lost = 0, rejected = 0;
 };
 
 /// The taught cell: Look above the belt, flange pointing down, camera 1 and the tool on the flange's z;
@@ -159,10 +164,10 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
     arm.X_RF = cell.arm.forward(ik.q);
   }
   const Transform X_RW0 = make_transform(rotation_from_euler_zyx({sc.part_yaw_rad, 0, 0}), Vec3(1.2, -0.05, 0.5));
-  double t = 0;
+  double t = 0, travel = 0, speed = sc.belt_mps;  // the belt (and the part on it, from appear_s) along y
   arm.part_now = [&] {
     Transform X = X_RW0;
-    X.translation().y() += sc.belt_mps * std::max(0.0, t - sc.appear_s);
+    X.translation().y() += travel;
     return X;
   };
   runtime::Health health("arm");
@@ -179,8 +184,12 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   std::int64_t next_frame_us = 0, status_seq = 0, features_seq = 0;
   run.states.push_back(planner.state());
   run.state_utimes.push_back(0);
+  std::int64_t conveyor_seq = 0;
   for (std::int64_t utime = 1000000; utime < 1000000 + std::llround(sc.duration_s * 1e6); utime += dt_us) {
+    const double t_prev = t;
     t = static_cast<double>(utime - 1000000) / 1e6;
+    if (planner.state() == State::Grip && speed == sc.belt_mps) speed = sc.belt_mps * sc.belt_step_at_grip;
+    if (t > sc.appear_s) travel += speed * (t - std::max(t_prev, sc.appear_s));
     if (utime >= next_frame_us) {  // a stereo pair's features, exposed now, with the flange pose now
       next_frame_us = utime + frame_us;
       features_t f{};
@@ -209,6 +218,18 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
       msgs::publish(lcm, pc.auth, pc.channels.features(), f);
       pump();
     }
+    const bool faulty = sc.encoder_fault_s >= 0 && t >= sc.encoder_fault_s;
+    if (sc.encoder && !(faulty && sc.encoder_fault == Script::EncoderFault::Silent)) {
+      conveyor_t e{};
+      e.utime = utime;
+      e.seq = conveyor_seq++;
+      e.counts_per_m = faulty && sc.encoder_fault == Script::EncoderFault::Malformed ? 0.0 : 20000.0;
+      e.position_counts = 7000000000000 + static_cast<std::int64_t>(std::floor(travel * 20000)) +
+                          (faulty && sc.encoder_fault == Script::EncoderFault::Jump ? 20000 : 0);
+      e.direction_R[1] = 1;
+      msgs::publish(lcm, pc.auth, pc.channels.conveyor(), e);
+      pump();
+    }
     arm.answering_utime = utime;
     msgs::publish(lcm, pc.auth, pc.channels.arm_status(), arm.status(utime, status_seq++));
     pump();
@@ -220,7 +241,10 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   run.grasps = planner.grasps();
   run.refused = planner.refused();
   run.holds = planner.watchdog_holds();
-  CHECK(planner.health().rejected_count() == 0);
+  run.encoder_jumps = planner.health().event_count("encoder_jump");
+  run.encoder_lost = planner.health().event_count("encoder_lost");
+  run.rejected = planner.health().rejected_count();
+  if (sc.encoder_fault != Script::EncoderFault::Malformed) CHECK(run.rejected == 0);
   CHECK(health.rejected_count() == 0);  // every command the arm got was authentic and in order
   return run;
 }
@@ -258,6 +282,50 @@ TEST_CASE("planner: one part through every state, Look to Look, at 100, 250 and 
       CHECK(r.refused == 0);
       CHECK(r.holds == 0);
     }
+  }
+}
+
+TEST_CASE("planner: with the conveyor's encoder a belt that speeds up or slows by 30 % as the blind approach starts is gripped, "
+          "without it the jaws close off the part",
+          "[nodes]") {
+  for (const auto method : {nodes::GripMethod::Exterior15a, nodes::GripMethod::Relative15b})
+    for (const double step : {1.3, 0.7}) {
+      Script sc;
+      sc.belt_mps = 0.3;
+      sc.belt_step_at_grip = step;
+      sc.encoder = true;
+      const Run with = run_cell(sc, method);
+      sc.encoder = false;
+      const Run without = run_cell(sc, method);
+      INFO("(" << nodes::to_string(method) << ") step x" << step << ": " << names(with.states));
+      REQUIRE(with.grasps.size() == 1);
+      const double err_with = (with.grasps[0].X_RG_target.translation() - with.X_RGa_true_at_close.translation()).norm();
+      INFO("with the encoder " << err_with * 1e3 << " mm from the part");
+      CHECK(with.held);
+      CHECK(err_with < 1e-3);
+      CHECK(with.encoder_lost == 0);
+      // Without: the first closing misses (the jaws back out, and the part may be tried again).
+      REQUIRE_FALSE(without.grasps.empty());
+      CHECK_FALSE(without.grasps[0].held);
+    }
+}
+
+TEST_CASE("planner: an encoder that jumps, falls silent or sends a zero scale mid-track is refused and said, and the part "
+          "is gripped on vision alone",
+          "[nodes]") {
+  for (const auto fault : {Script::EncoderFault::Jump, Script::EncoderFault::Silent, Script::EncoderFault::Malformed}) {
+    Script sc;
+    sc.encoder = true;
+    sc.encoder_fault = fault;
+    sc.encoder_fault_s = 0.9;  // in TRACK, with the encoder in use
+    const Run r = run_cell(sc);
+    INFO("fault " << static_cast<int>(fault) << ": " << names(r.states));
+    CHECK(names(r.states) == names(kCycle));
+    REQUIRE(r.grasps.size() == 1);
+    CHECK(r.held);
+    CHECK(r.encoder_lost >= 1);
+    if (fault == Script::EncoderFault::Jump) CHECK(r.encoder_jumps >= 1);
+    if (fault == Script::EncoderFault::Malformed) CHECK(r.rejected >= 1);
   }
 }
 

@@ -24,6 +24,7 @@
 #include "vgrip/nodes/taught_cell.hpp"
 #include "vgrip/robot/arm_command.hpp"
 #include "vgrip/robot/envelope.hpp"
+#include "vgrip/track/belt_track.hpp"
 #include "vgrip/track/pose_filter.hpp"
 
 namespace vgrip::nodes {
@@ -49,6 +50,13 @@ struct PlannerNodeConfig {
   /// is added; the horizon sent is this plus the age of the features (exposure to status).
   double lookahead_s = 0.0;
   PoseFilterConfig pose_filter = belt_pose_filter();    ///< (15a) and the feed-forward of both methods
+  /// The conveyor's encoder (conveyor_t), where the cell has one: the part's motion is then the belt's
+  /// measured motion plus a slowly varying residual from vision (its pose on the belt, in a second
+  /// PoseFilter), so a belt that speeds up, slows or stops during the blind approach is followed. Without
+  /// encoder messages, or while they are refused or silent, the vision-only predictor serves (said in the
+  /// log and in health). false: the encoder is ignored.
+  bool use_encoder = true;
+  BeltTrackConfig belt;
   PointFilterConfig point_filter = belt_point_filter();  ///< (15b): one per taught feature
   /// Predictors tuned for parts carried by a belt: steady motion, long memory (a speed change is still
   /// followed: after max_gated rejections in a row the filter takes the new motion).
@@ -163,6 +171,12 @@ class PlannerNode {
   };
   void on_features(const features_t& m);
   void on_status(const arm_status_t& m);
+  void on_conveyor(const conveyor_t& m);
+  /// The part's filtered pose in R at t (no earlier than the last measurement): carried by the belt's
+  /// encoder while it is in use, else the vision-only predictor's.
+  std::optional<Transform> filtered_X_RW(double t) const;
+  /// Whether the encoder serves the prediction now (checked on each arm status; its changes are said).
+  void update_belt_use(double t);
   // The state handlers, one per State.
   void look_start(const arm_status_t& m);
   void look_stopping(const arm_status_t& m);
@@ -210,10 +224,15 @@ class PlannerNode {
   runtime::MessageClock clock_;
   std::unique_ptr<runtime::Inbox<features_t>> features_in_;
   std::unique_ptr<runtime::Inbox<arm_status_t>> status_in_;
+  std::unique_ptr<runtime::Inbox<conveyor_t>> conveyor_in_;
 
   State state_ = State::LookStart;
   State from_ = State::LookStart;  ///< the state before state_
   PoseFilter pose_;
+  BeltTrack belt_;
+  PoseFilter pose_on_belt_;   ///< the part's pose in the belt's frame at its epoch's zero (R moved back by the travel)
+  int pose_on_belt_epoch_ = 0;  ///< the belt epoch pose_on_belt_ was started in (0: none)
+  bool using_belt_ = false;
   std::map<int, PointFilter> points_;
   // The newest measurement in R (used as it is when predict = false).
   bool have_meas_ = false;

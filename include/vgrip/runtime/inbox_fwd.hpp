@@ -6,6 +6,7 @@
 namespace vgrip {
 class arm_command_t;
 class arm_status_t;
+class conveyor_t;
 class features_t;
 class stereo_image_t;
 }  // namespace vgrip
