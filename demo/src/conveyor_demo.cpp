@@ -94,6 +94,7 @@ nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, cons
   pc.taught = taught;
   pc.method = cfg.method;
   pc.predict = cfg.predict;
+  pc.use_encoder = cfg.encoder;
   pc.geometry = sc.world.geometry;
   pc.limits = sc.world.limits;
   pc.channels = sc.channels;
@@ -111,6 +112,8 @@ SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
   c.world.belt.length = 3.0;
   c.world.belt.width = 0.5;
   c.world.belt.speed = cfg.belt_speed;
+  c.encoder.enabled = cfg.encoder;
+  c.encoder.start_counts = cfg.encoder_start_counts;
   c.rig = StereoRigConfig::chapter(cfg.baseline);
   c.parts = cfg.parts;
   c.spawn_period_s = cfg.spawn_period_s;
@@ -173,6 +176,8 @@ std::string ConveyorDemoReport::to_json() const {
   j["belt_speed_mps"] = config.belt_speed;
   j["method"] = nodes::to_string(config.method);
   j["predictor"] = config.predict;
+  j["encoder"] = config.encoder;
+  j["belt_step_at_grip"] = config.belt_step_at_grip;
   j["baseline_m"] = config.baseline;
   j["seed"] = config.seed;
   j["grasp_error_mm"] = stats_json(grasp_error_mm);
@@ -263,7 +268,8 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   p.SetDoublePrecision(17);
   p << YAML::Comment("vgrip planner run --config planner.yaml: the demo cell's planner") << YAML::BeginMap;
   p << YAML::Key << "taught" << YAML::Value << path("taught_cell.yaml") << YAML::Key << "method" << YAML::Value
-    << nodes::to_string(pc.method) << YAML::Key << "no-predict" << YAML::Value << !pc.predict;
+    << nodes::to_string(pc.method) << YAML::Key << "no-predict" << YAML::Value << !pc.predict << YAML::Key << "no-encoder"
+    << YAML::Value << !pc.use_encoder;
   p << YAML::Key << "place-rad" << YAML::Value;
   seq(p, pc.q_place.data(), 6);
   const double box[6] = {pc.envelope.tcp_min.x(), pc.envelope.tcp_min.y(), pc.envelope.tcp_min.z(),

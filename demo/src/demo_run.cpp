@@ -199,6 +199,8 @@ void ConveyorRun::check_config() {
   for (const auto& r : cfg_.restarts)
     if ((r.node != "tracker" && r.node != "planner") || !(r.t_s >= 0) || !(r.down_s >= 0))
       throw std::invalid_argument("restart '" + r.node + "': tracker or planner, at a time >= 0, down >= 0 s");
+  if (cfg_.belt_step_at_grip != 1.0 && (cfg_.node != DemoNode::All || !(cfg_.belt_step_at_grip >= 0)))
+    throw std::invalid_argument("--belt-step-at-grip: a factor >= 0, in a one-process run (it watches the planner's phase)");
 }
 
 void ConveyorRun::teach() {
@@ -335,6 +337,11 @@ void ConveyorRun::watch_following() {
       write_tracked_views(file("views_part" + std::to_string(tracked_) + ".png"), sc_, demo_part_size(), last_images_,
                           last_features_, planner()->predicted_X_RW(last_images_.utime * 1e-6 + 1.0 / sc_.camera_hz));
     }
+  }
+  // The directed worst case: the belt changes speed just as the blind approach starts.
+  if (cfg_.belt_step_at_grip != 1.0 && ph != last_phase_ && !sim_->belt_interlocked()) {
+    if (ph == Phase::Grip) sim_->world().set_belt_speed(cfg_.belt_speed * cfg_.belt_step_at_grip);
+    if (last_phase_ == Phase::Grip) sim_->world().set_belt_speed(cfg_.belt_speed);
   }
   if (ph != last_phase_) {
     char b[200];

@@ -17,7 +17,7 @@ struct DemoArgs {
   demo::ConveyorDemoConfig cfg;
   std::string method = "15a", node = "all", arm_interface = "lcm";
   double rsi_cycle_ms = 4;
-  bool no_predict = false, no_video = false;
+  bool no_predict = false, no_video = false, no_encoder = false;
   BusKeyArgs key;
   std::vector<std::string> faults, restarts;
 };
@@ -42,6 +42,7 @@ demo::ConveyorDemoConfig::Restart parse_restart(const std::string& s) {
 int run_demo(DemoArgs& a) {
   a.cfg.method = nodes::grip_method_from_string(a.method);
   a.cfg.predict = !a.no_predict;
+  a.cfg.encoder = !a.no_encoder;
   a.cfg.video = !a.no_video;
   a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };
   a.cfg.node = a.node == "sim" ? demo::DemoNode::Sim : demo::DemoNode::All;
@@ -117,6 +118,10 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   c->add_option("--channel-prefix", a->cfg.channel_prefix, "prefix of every channel");
   c->add_flag("--no-predict", a->no_predict, "planner uses each measurement as it is (prediction horizon 0)");
   c->add_flag("--no-video", a->no_video, "skip overview.mp4");
+  c->add_flag("--no-encoder", a->no_encoder, "the belt without its encoder: the planner predicts from vision alone");
+  c->add_option("--belt-step-at-grip", a->cfg.belt_step_at_grip,
+                "multiply the belt's speed by this as each blind approach starts (set back after): the worst case")
+      ->check(CLI::Range(0.0, 2.0));
   c->add_option("--node", a->node, "run all nodes (default), or only the simulator: the tracker and planner are then "
                                    "`vgrip tracker --config OUT/tracker.yaml` and `vgrip planner run --config OUT/planner.yaml` "
                                    "processes on the same --lcm-url")

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <lcm/lcm-cpp.hpp>
 #include <functional>
+#include <limits>
 #include <memory>
 
 #include "vgrip/msgs/convert.hpp"
@@ -76,6 +77,26 @@ TEST_CASE("lockstep demo: simulator, tracker and planner grip every part at 0.1 
     CHECK(r.rejected_messages == 0);
     for (const PartOutcome& o : r.outcomes) CHECK(o.blind_s < 1.5);  // the blind final approach stays short
   }
+}
+
+TEST_CASE("lockstep demo: a belt 30 % faster at each blind approach is gripped with the conveyor's encoder (its counter "
+          "near the top of int64) and missed without it",
+          "[demo][scenario]") {
+  ConveyorDemoConfig cfg;
+  cfg.belt_speed = 0.5;
+  cfg.parts = kParts;
+  cfg.seed = 43;
+  cfg.belt_step_at_grip = 1.3;
+  cfg.encoder_start_counts = std::numeric_limits<std::int64_t>::max() - 100000000;  // 5 km of belt before the top
+  const ConveyorDemoReport with = run_conveyor_demo(cfg);
+  INFO("with the encoder: " << with.to_json());
+  CHECK(with.grasped == kParts);
+  CHECK(with.grasp_error_mm.max < 4.0);  // the part slips on the belt as it speeds up: vision cannot see that blind
+  CHECK(with.rejected_messages == 0);
+  cfg.encoder = false;
+  const ConveyorDemoReport without = run_conveyor_demo(cfg);
+  INFO("without: " << without.to_json());
+  CHECK(without.grasped < kParts);
 }
 
 TEST_CASE("lockstep demo is deterministic: the same scenario gives the same grasps", "[demo][scenario]") {

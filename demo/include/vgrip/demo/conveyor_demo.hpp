@@ -48,6 +48,11 @@ struct ConveyorDemoConfig {
   unsigned seed = 1;
   nodes::GripMethod method = nodes::GripMethod::Exterior15a;
   bool predict = true;        ///< false: the planner uses each measurement as it is (horizon 0)
+  bool encoder = true;        ///< the belt's encoder published (conveyor_t) and used by the planner
+  std::int64_t encoder_start_counts = 0;  ///< the encoder's count at the start
+  /// The belt's speed multiplied by this when each blind approach (GRIP) starts, and set back when it
+  /// ends: the directed worst case for a predictor (1: no step). One-process runs only.
+  double belt_step_at_grip = 1.0;
   double baseline = 0.22;     ///< stereo baseline, m
   double spawn_period_s = 7;  ///< a part is fed every this many seconds
   TagFamily tag_family = TagFamily::Tag36h11;  ///< the AprilTags on the parts (simulator and tracker)
