@@ -16,7 +16,7 @@ void DemoBuses::join(const msgs::Channels& ch, unsigned seed, std::function<doub
     relays_.push_back(std::make_unique<msgs::Relay>(from, to, channels, faults_, seed++, now));
   };
   relay(sim(), tracker(), ch.stereo());
-  relay(sim(), planner_, ch.arm_status() + "|" + ch.sim_truth());
+  relay(sim(), planner_, ch.arm_status() + "|" + ch.conveyor() + "|" + ch.sim_truth());
   relay(tracker(), planner_, ch.features());
   relay(planner_, sim(), ch.arm_command());
 }

@@ -32,7 +32,7 @@ struct ConveyorDemoConfig {
   /// insecure BusAuth runs it unauthenticated).
   std::optional<msgs::BusAuth> auth;
   /// Faults between the nodes (node = All): simulator, tracker and planner each get a memq bus of their own,
-  /// joined by four relays on simulation time (images to the tracker, arm status and features to the
+  /// joined by four relays on simulation time (images to the tracker, arm status, encoder and features to the
   /// planner, commands to the arm); each channel takes the faults of the first pattern that matches it.
   /// With faults, --record writes what the planner's bus carries.
   std::vector<std::pair<std::string, msgs::FaultSpec>> faults;
