@@ -13,29 +13,33 @@ namespace vgrip::bench {
 namespace {
 int run_conveyor_bench(const ConveyorBenchOptions& opt) {
   std::vector<demo::ConveyorDemoReport> rows;
-  const std::size_t total = opt.speeds.size() * opt.methods.size() * opt.predictor.size();
+  const std::size_t total = opt.speeds.size() * opt.methods.size() * opt.predictor.size() * opt.encoder.size();
   for (double v : opt.speeds)
     for (const std::string& m : opt.methods)
-      for (const std::string& p : opt.predictor) {
-        demo::ConveyorDemoConfig cfg;
-        cfg.belt_speed = v;
-        cfg.parts = opt.parts;
-        cfg.seed = opt.seed;
-        cfg.method = nodes::grip_method_from_string(m);
-        cfg.predict = p == "on";
-        std::fprintf(stderr, "bench conveyor [%zu/%zu] %.2f m/s, %s, predictor %s, %d parts\n", rows.size() + 1, total, v,
-                     m.c_str(), p.c_str(), opt.parts);
-        rows.push_back(demo::run_conveyor_demo(cfg));
-        const demo::ConveyorDemoReport& r = rows.back();
-        std::fprintf(stderr, "  gripped %d/%d, p95 %.2f mm %.2f deg, %.2fx real time\n", r.grasped, r.parts,
-                     r.grasp_error_mm.p95, r.grasp_error_deg.p95, r.realtime_factor);
-      }
-  std::printf("%-6s %-6s %-5s %8s %9s %9s %9s %9s %9s %10s %10s %8s %6s\n", "m/s", "method", "pred", "success", "mm med",
-              "mm p95", "mm max", "deg p95", "deg max", "close mm", "lat med", "lat p95", "RTF");
+      for (const std::string& p : opt.predictor)
+        for (const std::string& e : opt.encoder) {
+          demo::ConveyorDemoConfig cfg;
+          cfg.belt_speed = v;
+          cfg.parts = opt.parts;
+          cfg.seed = opt.seed;
+          cfg.method = nodes::grip_method_from_string(m);
+          cfg.predict = p == "on";
+          cfg.encoder = e == "on";
+          cfg.belt_step_at_grip = opt.belt_step_at_grip;
+          std::fprintf(stderr, "bench conveyor [%zu/%zu] %.2f m/s, %s, predictor %s, encoder %s, belt x%.2f at grip, %d parts\n",
+                       rows.size() + 1, total, v, m.c_str(), p.c_str(), e.c_str(), opt.belt_step_at_grip, opt.parts);
+          rows.push_back(demo::run_conveyor_demo(cfg));
+          const demo::ConveyorDemoReport& r = rows.back();
+          std::fprintf(stderr, "  gripped %d/%d, p95 %.2f mm %.2f deg, %.2fx real time\n", r.grasped, r.parts,
+                       r.grasp_error_mm.p95, r.grasp_error_deg.p95, r.realtime_factor);
+        }
+  std::printf("%-6s %-6s %-5s %-5s %5s %8s %9s %9s %9s %9s %9s %10s %10s %8s %6s\n", "m/s", "method", "pred", "enc", "step",
+              "success", "mm med", "mm p95", "mm max", "deg p95", "deg max", "close mm", "lat med", "lat p95", "RTF");
   nlohmann::json j = nlohmann::json::array();
   for (const demo::ConveyorDemoReport& r : rows) {
-    std::printf("%-6.2f %-6s %-5s %7.0f%% %9.2f %9.2f %9.2f %9.2f %9.2f %10.1f %10.2f %8.2f %6.2f\n", r.config.belt_speed,
-                nodes::to_string(r.config.method), r.config.predict ? "on" : "off", 100 * r.success_rate,
+    std::printf("%-6.2f %-6s %-5s %-5s %5.2f %7.0f%% %9.2f %9.2f %9.2f %9.2f %9.2f %10.1f %10.2f %8.2f %6.2f\n", r.config.belt_speed,
+                nodes::to_string(r.config.method), r.config.predict ? "on" : "off", r.config.encoder ? "on" : "off",
+                r.config.belt_step_at_grip, 100 * r.success_rate,
                 r.grasp_error_mm.median, r.grasp_error_mm.p95, r.grasp_error_mm.max, r.grasp_error_deg.p95,
                 r.grasp_error_deg.max, r.close_error_mm.median, r.latency_ms.median, r.latency_ms.p95, r.realtime_factor);
     j.push_back(nlohmann::json::parse(r.to_json()));
@@ -55,6 +59,9 @@ void add_conveyor_bench(CLI::App& bench, int& exit_code) {
   c->add_option("--speeds", opt->speeds, "belt speeds, m/s")->delimiter(',');
   c->add_option("--methods", opt->methods, "15a and/or 15b")->delimiter(',')->check(CLI::IsMember({"15a", "15b"}));
   c->add_option("--predictor", opt->predictor, "on and/or off")->delimiter(',')->check(CLI::IsMember({"on", "off"}));
+  c->add_option("--encoder", opt->encoder, "on and/or off: the belt's encoder")->delimiter(',')->check(CLI::IsMember({"on", "off"}));
+  c->add_option("--belt-step-at-grip", opt->belt_step_at_grip, "the belt's speed times this as each blind approach starts")
+      ->check(CLI::Range(0.0, 2.0));
   c->add_option("--parts", opt->parts, "parts per run")->check(CLI::Range(1, 100));
   c->add_option("--seed", opt->seed, "scenario seed");
   c->add_option("--json", opt->json, "also write the rows (each run's report) to this file");

@@ -1,5 +1,6 @@
 // `vgrip bench conveyor`: the conveyor demo over belt speeds, both loop equations, with and without the
-// predictor (horizon 0), one table: success rate, grasp error, exposure-to-command compute, real-time factor.
+// predictor (horizon 0) and the belt's encoder, optionally with the belt's speed stepped at every blind
+// approach; one table: success rate, grasp error, exposure-to-command compute, real-time factor.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -12,6 +13,8 @@ struct ConveyorBenchOptions {
   std::vector<double> speeds{0.05, 0.1, 0.25, 0.5};
   std::vector<std::string> methods{"15a", "15b"};
   std::vector<std::string> predictor{"on", "off"};
+  std::vector<std::string> encoder{"on"};
+  double belt_step_at_grip = 1.0;
   int parts = 20;
   unsigned seed = 1;
   std::string json;  ///< also write the rows here
