@@ -26,6 +26,9 @@ int run_conveyor_bench(const ConveyorBenchOptions& opt) {
           cfg.predict = p == "on";
           cfg.encoder = e == "on";
           cfg.belt_step_at_grip = opt.belt_step_at_grip;
+          cfg.belt_profile = opt.belt_profile;
+          cfg.belt_events = opt.belt_events;
+          cfg.camera_hz = opt.camera_hz;
           std::fprintf(stderr, "bench conveyor [%zu/%zu] %.2f m/s, %s, predictor %s, encoder %s, belt x%.2f at grip, %d parts\n",
                        rows.size() + 1, total, v, m.c_str(), p.c_str(), e.c_str(), opt.belt_step_at_grip, opt.parts);
           rows.push_back(demo::run_conveyor_demo(cfg));
@@ -62,6 +65,10 @@ void add_conveyor_bench(CLI::App& bench, int& exit_code) {
   c->add_option("--encoder", opt->encoder, "on and/or off: the belt's encoder")->delimiter(',')->check(CLI::IsMember({"on", "off"}));
   c->add_option("--belt-step-at-grip", opt->belt_step_at_grip, "the belt's speed times this as each blind approach starts")
       ->check(CLI::Range(0.0, 2.0));
+  c->add_option("--belt-profile", opt->belt_profile, "the belt's speed through each run: T:V points (s, m/s)")->delimiter(' ');
+  c->add_option("--belt-events", opt->belt_events, "N random belt events a run (speed steps, stops), seeded by --seed")
+      ->check(CLI::Range(0, 1000));
+  c->add_option("--camera-hz", opt->camera_hz, "the stereo pair's rate")->check(CLI::Range(5.0, 120.0));
   c->add_option("--parts", opt->parts, "parts per run")->check(CLI::Range(1, 100));
   c->add_option("--seed", opt->seed, "scenario seed");
   c->add_option("--json", opt->json, "also write the rows (each run's report) to this file");

@@ -105,8 +105,14 @@ nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, cons
   return pc;
 }
 
+double demo_duration_s(const ConveyorDemoConfig& cfg) { return cfg.parts * cfg.spawn_period_s + 12.0; }
+
 SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
   SimNodeConfig c;
+  if (cfg.belt_events > 0 && !cfg.belt_profile.empty()) throw std::invalid_argument("--belt-events or --belt-profile, not both");
+  c.belt_profile = cfg.belt_events > 0 ? BeltProfile::random_events(cfg.belt_events, cfg.belt_speed, demo_duration_s(cfg), cfg.seed * 7u + 3u)
+                                       : BeltProfile::parse(cfg.belt_profile);
+  c.camera_hz = cfg.camera_hz;
   c.world.belt.centre = Vec3(1.1, 0.4, 0.45);
   c.world.belt.direction = Vec3(0, 1, 0);
   c.world.belt.length = 3.0;
@@ -178,6 +184,8 @@ std::string ConveyorDemoReport::to_json() const {
   j["predictor"] = config.predict;
   j["encoder"] = config.encoder;
   j["belt_step_at_grip"] = config.belt_step_at_grip;
+  j["belt_events"] = config.belt_events;
+  j["camera_hz"] = config.camera_hz;
   j["baseline_m"] = config.baseline;
   j["seed"] = config.seed;
   j["grasp_error_mm"] = stats_json(grasp_error_mm);

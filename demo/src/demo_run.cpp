@@ -213,6 +213,7 @@ void ConveyorRun::teach() {
 
 void ConveyorRun::set_up_buses_and_nodes() {
   sc_ = demo_cell(cfg_);
+  if (!sc_.belt_profile.empty()) say("belt profile: " + sc_.belt_profile.to_string());
   sc_.arm_interface = cfg_.arm_interface;
   sc_.rsi = cfg_.rsi;
   if (!cfg_.auth && cfg_.node == DemoNode::All) cfg_.auth = msgs::BusAuth({msgs::CellKey::random()});
@@ -258,7 +259,7 @@ void ConveyorRun::set_up_outputs() {
     rep_.files.pop_back();
     say("warning: no video writer for mp4 here; overview.mp4 is not written");
   }
-  t_end_ = cfg_.parts * cfg_.spawn_period_s + 12.0;
+  t_end_ = demo_duration_s(cfg_);
   belt_top_ = sc_.world.belt.centre.z();
   last_phase_ = phase();
 }
@@ -339,9 +340,9 @@ void ConveyorRun::watch_following() {
     }
   }
   // The directed worst case: the belt changes speed just as the blind approach starts.
-  if (cfg_.belt_step_at_grip != 1.0 && ph != last_phase_ && !sim_->belt_interlocked()) {
-    if (ph == Phase::Grip) sim_->world().set_belt_speed(cfg_.belt_speed * cfg_.belt_step_at_grip);
-    if (last_phase_ == Phase::Grip) sim_->world().set_belt_speed(cfg_.belt_speed);
+  if (cfg_.belt_step_at_grip != 1.0 && ph != last_phase_) {
+    if (ph == Phase::Grip) sim_->set_belt_factor(cfg_.belt_step_at_grip);
+    if (last_phase_ == Phase::Grip) sim_->set_belt_factor(1.0);
   }
   if (ph != last_phase_) {
     char b[200];

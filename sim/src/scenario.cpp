@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <random>
 #include <stdexcept>
 
 namespace vgrip::sim {
@@ -38,6 +40,45 @@ BeltProfile BeltProfile::parse(const std::vector<std::string>& items) {
     p.points.push_back(pt);
   }
   return p;
+}
+
+BeltProfile BeltProfile::random_events(int n, double nominal, double duration_s, unsigned seed) {
+  constexpr double kRamp = 0.2, kApart = 0.5;
+  if (n < 0) throw std::invalid_argument("belt events: a count >= 0");
+  if (n > 0 && !(duration_s - 2.0 > n * (kApart + 3.0 + kRamp))) throw std::invalid_argument("belt events: the run is too short for " + std::to_string(n));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> when(1.0, duration_s - 1.0), factor(0.7, 1.3), stop_s(0.5, 3.0), kind(0.0, 1.0);
+  std::vector<double> times(static_cast<std::size_t>(n));
+  for (double& t : times) t = when(rng);
+  std::sort(times.begin(), times.end());
+  BeltProfile p;
+  double speed = nominal, free_from = 0;  // the belt's speed after the last point; when the next change may start
+  const auto ramp_to = [&](double t, double v) {
+    p.points.push_back({t, speed});
+    p.points.push_back({t + kRamp, v});
+    speed = v;
+    free_from = t + kRamp + kApart;
+  };
+  for (double t : times) {
+    t = std::max(t, free_from);
+    if (kind(rng) < 1.0 / 3) {
+      ramp_to(t, 0.0);
+      ramp_to(t + kRamp + stop_s(rng), nominal);
+    } else {
+      ramp_to(t, nominal * factor(rng));
+    }
+  }
+  return p;
+}
+
+std::string BeltProfile::to_string() const {
+  std::string s;
+  char b[48];
+  for (const Point& q : points) {
+    std::snprintf(b, sizeof b, "%s%.3f:%.4f", s.empty() ? "" : " ", q.t_s, q.speed_mps);
+    s += b;
+  }
+  return s;
 }
 
 TruthLog::TruthLog(const std::string& path) : out_(path), path_(path) {

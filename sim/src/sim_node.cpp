@@ -240,8 +240,8 @@ void SimNode::step() {
   if (cfg_.placement == Placement::Belt && cfg_.spawn_period_s > 0 && spawned_ < cfg_.parts && !interlocked_ &&
       world_.time() + 1e-9 >= spawned_ * cfg_.spawn_period_s)
     spawn(spawned_, cfg_.spawn_along_m);
-  if (!cfg_.belt_profile.empty() && !interlocked_)
-    world_.set_belt_speed(cfg_.belt_profile.speed_at(world_.time(), cfg_.world.belt.speed));
+  if ((!cfg_.belt_profile.empty() || belt_factor_set_) && !interlocked_)
+    world_.set_belt_speed(cfg_.belt_profile.speed_at(world_.time(), cfg_.world.belt.speed) * belt_factor_);
   if (rsi_) {
     behind_.add(std::max(0.0, 1e6 * behind_wall_clock_s()));
     follow_rsi();

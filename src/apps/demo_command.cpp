@@ -119,6 +119,13 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   c->add_flag("--no-predict", a->no_predict, "planner uses each measurement as it is (prediction horizon 0)");
   c->add_flag("--no-video", a->no_video, "skip overview.mp4");
   c->add_flag("--no-encoder", a->no_encoder, "the belt without its encoder: the planner predicts from vision alone");
+  c->add_option("--belt-profile", a->cfg.belt_profile,
+                "the belt's speed through the run: T:V points (s, m/s), linear in between (as vgrip sim takes it)")
+      ->delimiter(' ');
+  c->add_option("--belt-events", a->cfg.belt_events,
+                "N random belt events (speed steps of up to +-30 %, stops of 0.5-3 s and restarts), seeded by --seed")
+      ->check(CLI::Range(0, 1000));
+  c->add_option("--camera-hz", a->cfg.camera_hz, "the stereo pair's rate")->check(CLI::Range(5.0, 120.0));
   c->add_option("--belt-step-at-grip", a->cfg.belt_step_at_grip,
                 "multiply the belt's speed by this as each blind approach starts (set back after): the worst case")
       ->check(CLI::Range(0.0, 2.0));

@@ -25,6 +25,38 @@ TEST_CASE("belt profile: parsed from T:V points, linear in between, refused when
   CHECK_THROWS_WITH(BeltProfile::parse({"2:0.1", "1:0.2"}), Catch::Contains("times must increase"));
 }
 
+TEST_CASE("belt events: seeded steps within +-30 % and stops that restart, ramped, apart, and parse() reads them back", "[sim]") {
+  const BeltProfile p = BeltProfile::random_events(12, 0.5, 200, 9);
+  REQUIRE(p.points.size() >= 24);  // two points a change, two changes a stop
+  CHECK(p.to_string() == BeltProfile::random_events(12, 0.5, 200, 9).to_string());
+  CHECK(p.to_string() != BeltProfile::random_events(12, 0.5, 200, 10).to_string());
+  int stops = 0, steps = 0;
+  for (std::size_t i = 1; i < p.points.size(); ++i) {
+    CHECK(p.points[i].t_s > p.points[i - 1].t_s);
+    const double v = p.points[i].speed_mps;
+    CHECK((v == 0.0 || v == 0.5 || (v >= 0.35 - 1e-12 && v <= 0.65 + 1e-12)));
+    if (i % 2 == 1) {  // the end of a ramp of 0.2 s
+      CHECK(p.points[i].t_s - p.points[i - 1].t_s == Approx(0.2));
+      stops += v == 0.0;
+      steps += v != 0.0 && v != 0.5;
+    } else {
+      CHECK(p.points[i].t_s - p.points[i - 1].t_s >= 0.5 - 1e-9);  // the next change no sooner than 0.5 s after
+    }
+  }
+  CHECK(stops + steps == 12);
+  CHECK(stops >= 1);
+  CHECK(p.points.front().t_s >= 1.0);
+  std::vector<std::string> items;
+  std::istringstream in(p.to_string());
+  for (std::string x; in >> x;) items.push_back(x);
+  const BeltProfile back = BeltProfile::parse(items);
+  REQUIRE(back.points.size() == p.points.size());
+  CHECK(back.speed_at(100, 0.5) == Approx(p.speed_at(100, 0.5)).margin(1e-3));
+  CHECK(BeltProfile::random_events(0, 0.5, 10, 1).empty());
+  CHECK_THROWS_AS(BeltProfile::random_events(5, 0.5, 10, 1), std::invalid_argument);
+  CHECK_THROWS_AS(BeltProfile::random_events(-1, 0.5, 100, 1), std::invalid_argument);
+}
+
 TEST_CASE("the simulator node runs the belt on its profile and a part rides at that speed", "[sim][scenario]") {
   lcm::LCM lcm("memq://");
   REQUIRE(lcm.good());

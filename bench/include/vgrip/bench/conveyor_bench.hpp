@@ -15,6 +15,9 @@ struct ConveyorBenchOptions {
   std::vector<std::string> predictor{"on", "off"};
   std::vector<std::string> encoder{"on"};
   double belt_step_at_grip = 1.0;
+  std::vector<std::string> belt_profile;
+  int belt_events = 0;
+  double camera_hz = 30;
   int parts = 20;
   unsigned seed = 1;
   std::string json;  ///< also write the rows here

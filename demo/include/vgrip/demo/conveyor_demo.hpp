@@ -53,6 +53,11 @@ struct ConveyorDemoConfig {
   /// The belt's speed multiplied by this when each blind approach (GRIP) starts, and set back when it
   /// ends: the directed worst case for a predictor (1: no step). One-process runs only.
   double belt_step_at_grip = 1.0;
+  /// The belt's speed through the run (sim::BeltProfile); with belt_events > 0, that many random events
+  /// (speed steps of up to +-30 %, stops and restarts; BeltProfile::random_events, seeded by seed) instead.
+  std::vector<std::string> belt_profile;
+  int belt_events = 0;
+  double camera_hz = 30;      ///< the stereo pair's rate
   double baseline = 0.22;     ///< stereo baseline, m
   double spawn_period_s = 7;  ///< a part is fed every this many seconds
   TagFamily tag_family = TagFamily::Tag36h11;  ///< the AprilTags on the parts (simulator and tracker)
@@ -117,6 +122,8 @@ const Vec3& demo_part_size();
 
 /// The demo cell: the simulated KR 60-3, the belt and the chapter's stereo rig.
 sim::SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg);
+/// How long a run lasts at most, simulated seconds: every part fed, and 12 s for the last.
+double demo_duration_s(const ConveyorDemoConfig& cfg);
 
 /// Teaches the grip in a cell of its own (a part at rest under the cameras at Look): the taught cell,
 /// and the part's true pose then (for judging grasps against the truth, not against the measurement).

@@ -22,6 +22,13 @@ struct BeltProfile {
   /// From "T:V T:V ..." (seconds, m/s): throws std::invalid_argument naming the bad point (not T:V, not
   /// finite, times not increasing, |V| > 2 m/s).
   static BeltProfile parse(const std::vector<std::string>& points);
+  /// n events at random times in [1 s, duration_s - 1 s] (seeded), each held until the next: two in three a
+  /// step to `nominal` times a factor in [0.7, 1.3], one in three a stop of 0.5 to 3 s and a restart to
+  /// `nominal`; each change a ramp of 0.2 s (a belt drive's acceleration). Events closer than 0.5 s are
+  /// moved apart. Throws std::invalid_argument for n < 0 or a run too short for them.
+  static BeltProfile random_events(int n, double nominal_mps, double duration_s, unsigned seed);
+  /// Every point's time as "T:V" items, as parse() takes them.
+  std::string to_string() const;
 };
 
 /// Ground truth at a row per body and sample: t_s, body (flange, part<i>), x_m, y_m, z_m, qw, qx, qy, qz,

@@ -132,6 +132,12 @@ class SimNode {
   /// Over RSI: how far the simulation's time was behind the wall clock at each step, us.
   const rsi::LatencyHistogram& behind_wall_clock() const { return behind_; }
   bool belt_interlocked() const { return interlocked_; }
+  /// From the next step the belt runs at its configured (or profiled) speed times f (the demo's belt
+  /// step at each grip); the interlock still stops it.
+  void set_belt_factor(double f) {
+    belt_factor_ = f;
+    belt_factor_set_ = true;
+  }
   const BoxPartModel& part_model(int id) const { return part_models_.at(static_cast<std::size_t>(id)); }
 
  private:
@@ -168,6 +174,8 @@ class SimNode {
   std::int64_t closing_features_utime_ = 0;  ///< the features that CLOSE came from
   bool interlocked_ = false;
   double belt_speed_before_stop_ = 0;
+  double belt_factor_ = 1;
+  bool belt_factor_set_ = false;
   int interlock_stops_ = 0;
   int retired_ = 0;
   std::unique_ptr<RsiController> rsi_;
