@@ -153,7 +153,7 @@ vgrip_add_module(rsi
   PUBLIC_DEPS vgrip::robot vgrip::runtime
   PRIVATE_DEPS spdlog::spdlog)
 vgrip_add_module(nodes
-  SOURCES src/nodes/tracker_node.cpp src/nodes/camera_node.cpp src/nodes/planner_node.cpp src/nodes/planner_follow.cpp src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp
+  SOURCES src/nodes/tracker_node.cpp src/nodes/camera_node.cpp src/nodes/planner_node.cpp src/nodes/planner_predict.cpp src/nodes/planner_follow.cpp src/nodes/taught_cell.cpp src/nodes/teach_recorder.cpp
   PUBLIC_DEPS vgrip::runtime vgrip::vision vgrip::grip vgrip::track vgrip::robot
   PRIVATE_DEPS spdlog::spdlog yaml-cpp)
 

@@ -32,22 +32,6 @@ double smoothstep(double x) {
 
 }  // namespace
 
-std::optional<Transform> PlannerNode::filtered_X_RW(double t) const {
-  if (using_belt_) {
-    const double tb = std::max(t, pose_on_belt_.last_time());
-    const std::optional<Transform> X_BW = pose_on_belt_.predict(tb);
-    const std::optional<double> s = belt_.travel(tb);
-    if (X_BW && s) return Eigen::Translation3d(*s * belt_.direction()) * *X_BW;
-  }
-  return pose_.predict(std::max(t, pose_.last_time()));
-}
-
-std::optional<Transform> PlannerNode::predicted_X_RW(double t) const {
-  if (!have_meas_) return std::nullopt;
-  if (!cfg_.predict) return meas_X_RW_;
-  return filtered_X_RW(t);
-}
-
 std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_RF_now) const {
   const Transform X_RC1p = X_RF_now * cfg_.taught.X_FC1, X_RGp = X_RF_now * cfg_.taught.X_FG;
   if (cfg_.method == GripMethod::Exterior15a) {

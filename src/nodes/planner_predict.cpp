@@ -1,0 +1,145 @@
+// The planner's predictor: each features_t puts the part into the robot base and feeds the vision-only
+// SE(3) filter and, for (15b), one point filter per taught feature; with the conveyor's encoder, the
+// part's pose on the belt too, carried by the belt's measured travel. Out: the part's pose in R at any
+// time (PlannerNode::predicted_X_RW), which the state machine and the loop equations use.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "vgrip/msgs/convert.hpp"
+#include "planner_time.hpp"
+#include "vgrip/nodes/planner_node.hpp"
+
+namespace vgrip::nodes {
+
+using namespace planner_time;
+
+PointFilterConfig PlannerNodeConfig::belt_point_filter() {
+  PointFilterConfig c;
+  c.process_sigma = 0.005;  // a belt runs steadily: little process noise, long memory
+  c.measurement_sigma = 0.3e-3;
+  return c;
+}
+
+PoseFilterConfig PlannerNodeConfig::belt_pose_filter() {
+  PoseFilterConfig c;
+  c.position = belt_point_filter();
+  c.rotation_sigma = 2e-3;
+  c.angular_process_sigma = 0.02;
+  c.initial_angular_velocity_sigma = 0.1;  // a belt carries parts without turning them, unless they show it
+  return c;
+}
+
+void PlannerNode::on_conveyor(const conveyor_t& m) {
+  const BeltReject r = belt_.add(seconds(m.utime), m.position_counts, m.counts_per_m,
+                                 Vec3(m.direction_R[0], m.direction_R[1], m.direction_R[2]));
+  if (r != BeltReject::None)
+    health_.event(to_string(r), "encoder sample seq " + std::to_string(m.seq) + " (" + std::to_string(m.position_counts) +
+                                    " counts) refused; the prediction goes on without the samples refused");
+}
+
+void PlannerNode::update_belt_use(double t) {
+  const bool use = cfg_.use_encoder && belt_.active(t) && pose_on_belt_epoch_ == belt_.epoch() &&
+                   pose_on_belt_.predict(std::max(t, pose_on_belt_.last_time()));
+  if (use == using_belt_) return;
+  using_belt_ = use;
+  // Falling back mid-track is said (the first time logged, every time counted); not having an encoder is not.
+  if (!use && have_meas_)
+    health_.event("encoder_lost", belt_.active(t) ? "the belt's encoder restarted its count: vision alone until the part is measured again"
+                                                  : "no usable encoder sample for " + std::to_string(std::lround(cfg_.belt.max_gap_s * 1e3)) + " ms: vision alone");
+}
+
+void PlannerNode::on_features(const features_t& m) {
+  const auto t0 = Clock::now();
+  const double t = seconds(m.utime);
+  // From GRIP on the approach is blind by design: the cameras come closer than their working range and
+  // the part leaves their view, and a biased last measurement would corrupt the velocity that carries the
+  // prediction to the grasp. The predictor keeps what TRACK taught it.
+  const bool listening = state_ == State::Search || state_ == State::Track || state_ == State::Hold;
+  const bool good = m.has_pose && m.status == features_t::STATUS_OK && m.quality >= cfg_.min_quality;
+  last_features_utime_ = m.utime;  // the tracker is alive, whatever it saw
+  // (In LIFT the planner streams nothing without arm status, and the arm's own TRACK watchdog stops it.)
+  const bool following = state_ == State::Track || state_ == State::Grip || state_ == State::Closing;
+  const std::int64_t status_gap_us = since_us(m.utime, last_status_utime_);
+  if (following && status_gap_us > us(cfg_.max_status_age_s)) {
+    return watchdog_hold("watchdog: no arm status for " + std::to_string(status_gap_us / 1000) +
+                         " ms: arm told to stop, held");
+  }
+  if (!listening) return;
+  if (!good) {
+    good_in_row_ = 0;
+    return;
+  }
+  const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FC1;
+  const Transform X_RW = X_RC1 * msgs::from_lcm(m.X_C1W, "X_C1W");
+  // The tracker's covariance is of the right perturbation X_C1W * exp(xi): the same xi perturbs X_RW.
+  const Mat6 cov = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.cov_X_C1W);
+  const bool has_cov = cov.diagonal().minCoeff() > 0;
+  UpdateResult r = pose_.update(t, X_RW, has_cov ? &cov : nullptr);
+  // The same measurement on the belt: the part moved back by the belt's travel at its exposure. A new
+  // belt epoch (the encoder's count restarted) starts the belt's predictor again.
+  if (cfg_.use_encoder)
+    if (const std::optional<double> s = belt_.travel(t)) {
+      if (pose_on_belt_epoch_ != belt_.epoch()) {
+        pose_on_belt_.reset();
+        pose_on_belt_epoch_ = belt_.epoch();
+      }
+      const Transform X_BW = Eigen::Translation3d(-*s * belt_.direction()) * X_RW;
+      const UpdateResult rb = pose_on_belt_.update(t, X_BW, has_cov ? &cov : nullptr);
+      if (using_belt_) r = rb;  // gated as the predictor in use judges it
+    }
+  if (r != UpdateResult::Accepted && r != UpdateResult::Dropped) {
+    good_in_row_ = 0;
+    return;
+  }
+  for (const feature_t& f : m.features) {
+    auto it = points_.find(f.id);
+    if (it == points_.end() || !f.seen_c1 || !f.seen_c2 || !(f.p_C1[2] > 0)) continue;
+    const Vec3 p_R = X_RC1 * Vec3(f.p_C1[0], f.p_C1[1], f.p_C1[2]);
+    const Mat3 c_C1 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(f.cov_C1);
+    const Mat3 c_R = X_RC1.linear() * c_C1 * X_RC1.linear().transpose();
+    it->second.update(t, p_R, c_C1.trace() > 0 ? &c_R : nullptr);
+    meas_p_R_[f.id] = p_R;
+  }
+  ++good_in_row_;
+  have_meas_ = true;
+  meas_t_ = t;
+  meas_utime_ = m.utime;
+  meas_X_RW_ = X_RW;
+  meas_seq_ = m.seq;
+  meas_compute_ms_ = m.processing_ms + ms_since(t0);
+  meas_latency_open_ = true;
+}
+
+bool PlannerNode::measurement_fresh(std::int64_t utime) const {
+  return have_meas_ && since_us(utime, meas_utime_) <= us(cfg_.max_feature_age_s);
+}
+
+void PlannerNode::forget_part() {
+  pose_.reset();
+  pose_on_belt_.reset();
+  pose_on_belt_epoch_ = 0;
+  using_belt_ = false;
+  for (auto& [id, f] : points_) f.reset();
+  meas_p_R_.clear();
+  have_meas_ = false;
+  good_in_row_ = 0;
+}
+
+std::optional<Transform> PlannerNode::filtered_X_RW(double t) const {
+  if (using_belt_) {
+    const double tb = std::max(t, pose_on_belt_.last_time());
+    const std::optional<Transform> X_BW = pose_on_belt_.predict(tb);
+    const std::optional<double> s = belt_.travel(tb);
+    if (X_BW && s) return Eigen::Translation3d(*s * belt_.direction()) * *X_BW;
+  }
+  return pose_.predict(std::max(t, pose_.last_time()));
+}
+
+std::optional<Transform> PlannerNode::predicted_X_RW(double t) const {
+  if (!have_meas_) return std::nullopt;
+  if (!cfg_.predict) return meas_X_RW_;
+  return filtered_X_RW(t);
+}
+
+}  // namespace vgrip::nodes
