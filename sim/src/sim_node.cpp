@@ -270,8 +270,10 @@ void SimNode::step() {
     return steps_ % n == 0;
   };
   if (cfg_.retire_parts && cfg_.placement == Placement::Belt && every(1.0)) retire_settled_parts();
-  if (every(cfg_.status_hz)) publish_conveyor();  // before the status, so a planner has the belt's sample when the arm's comes
-  if (!rsi_ && every(cfg_.status_hz)) publish_status();
+  if (every(cfg_.status_hz)) {
+    publish_conveyor();  // before the status, so a planner has the belt's sample when the arm's comes
+    if (!rsi_) publish_status();
+  }
   if (every(cfg_.camera_hz)) {
     // Over RSI the arm moves on the wall clock: a simulation that falls behind it (a loaded machine) drops
     // camera frames, as a camera driver under load does, until it has caught up, rather than let the

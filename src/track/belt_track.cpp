@@ -20,11 +20,6 @@ const char* to_string(BeltReject r) {
 
 BeltTrack::BeltTrack(const BeltTrackConfig& cfg) : cfg_(cfg) {}
 
-void BeltTrack::reset() {
-  samples_.clear();
-  refused_in_row_ = 0;
-}
-
 double BeltTrack::metres(std::int64_t counts) const {
   // The difference taken modulo 2^64 and read back as signed: exact wherever the true difference fits in
   // an int64 (always: each accepted step is bounded by the jump check), with no signed overflow near the

@@ -47,7 +47,6 @@ class BeltTrack {
   /// Incremented each time the track starts (its first sample, a restart after refusals).
   int epoch() const { return epoch_; }
   std::int64_t accepted() const { return accepted_; }
-  void reset();
 
  private:
   struct Sample {
