@@ -292,8 +292,19 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   cao << tc.part.cao();
   if (!cao) throw std::runtime_error("cannot write " + path("part.cao"));
   save_tag_layout(TagLayout{sc.tag_family, tc.part.tags}, path("part_tags.yaml"));
+  YAML::Emitter b;
+  b.SetDoublePrecision(17);
+  b << YAML::Comment("the belt's top surface in the robot base, m (vgrip view --cell draws it)") << YAML::BeginMap;
+  b << YAML::Key << "centre" << YAML::Value;
+  seq(b, sc.world.belt.centre.data(), 3);
+  const Vec3 forward = sc.world.belt.direction.normalized();
+  b << YAML::Key << "direction" << YAML::Value;
+  seq(b, forward.data(), 3);
+  b << YAML::Key << "length" << YAML::Value << sc.world.belt.length << YAML::Key << "width" << YAML::Value << sc.world.belt.width
+    << YAML::EndMap;
+  save("belt.yaml", b);
   return {"taught_cell.yaml", "camera1.yaml", "camera2.yaml", "hand_eye.yaml", "tracker.yaml", "planner.yaml", "part.cao",
-          "part_tags.yaml"};
+          "part_tags.yaml", "belt.yaml"};
 }
 
 }  // namespace vgrip::demo

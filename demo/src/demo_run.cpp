@@ -235,7 +235,9 @@ void ConveyorRun::set_up_buses_and_nodes() {
   killed_.assign(cfg_.restarts.size(), false);
   restarted_.assign(cfg_.restarts.size(), false);
   if (!cfg_.record.empty())
-    recorder_ = std::make_unique<msgs::LogRecorder>(*lcm_, cfg_.record, std::vector<std::string>{".*"});
+    // Stamped with the simulator's clock (message time), so the log plays at the cell's pace whatever the
+    // run's speed (lockstep runs faster than real time).
+    recorder_ = std::make_unique<msgs::LogRecorder>(*lcm_, cfg_.record, std::vector<std::string>{".*"}, [this] { return sim_->utime(); });
   if (cfg_.node == DemoNode::Sim && cfg_.lockstep) {
     gate_ = std::make_unique<runtime::LockstepGate>(*lcm_, sc_.auth, sc_.channels, runtime::cell_lockstep_peers(sc_.channels),
                                                     cfg_.lockstep_timeout_s);
