@@ -157,6 +157,27 @@ vgrip_add_module(nodes
   PUBLIC_DEPS vgrip::runtime vgrip::vision vgrip::grip vgrip::track vgrip::robot
   PRIVATE_DEPS spdlog::spdlog yaml-cpp)
 
+# The viewer (vgrip view): its page is compiled in (cmake/embed_text.cmake), three.js comes from Debian's
+# libjs-three at run time, the server is websocketpp over standalone asio (header-only Debian packages).
+find_package(Threads REQUIRED)
+find_path(WEBSOCKETPP_INCLUDE websocketpp/server.hpp)
+find_path(ASIO_INCLUDE asio.hpp)
+if(NOT WEBSOCKETPP_INCLUDE OR NOT ASIO_INCLUDE)
+  message(FATAL_ERROR "vgrip view needs libwebsocketpp-dev and libasio-dev (scripts/install-deps.sh installs them)")
+endif()
+set(VGRIP_VIEW_WEB ${PROJECT_SOURCE_DIR}/src/view/web/index.html ${PROJECT_SOURCE_DIR}/src/view/web/viewer.js)
+add_custom_command(OUTPUT ${VGRIP_GEN_DIR}/view_assets.cpp ${VGRIP_GEN_DIR}/view_assets.hpp
+  COMMAND ${CMAKE_COMMAND} -DOUT=${VGRIP_GEN_DIR}/view_assets.cpp -DOUT_HPP=${VGRIP_GEN_DIR}/view_assets.hpp
+    -DNAMES=index_html,viewer_js -DFILES=${PROJECT_SOURCE_DIR}/src/view/web/index.html,${PROJECT_SOURCE_DIR}/src/view/web/viewer.js
+    -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  DEPENDS ${VGRIP_VIEW_WEB} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+  COMMENT "the viewer's page, compiled in")
+vgrip_add_module(view
+  SOURCES src/view/cell_view.cpp src/view/scene.cpp src/view/log_player.cpp src/view/server.cpp ${VGRIP_GEN_DIR}/view_assets.cpp
+  PUBLIC_DEPS vgrip::msgs vgrip::runtime vgrip::robot vgrip::camera
+  PRIVATE_DEPS nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads)
+target_include_directories(vgrip_view SYSTEM PRIVATE ${WEBSOCKETPP_INCLUDE} ${ASIO_INCLUDE})
+
 add_subdirectory(sim)
 add_subdirectory(demo)
 
@@ -168,8 +189,8 @@ if(VGRIP_BUILD_APPS)
     src/apps/calibrate_camera_command.cpp src/apps/sim_command.cpp src/apps/demo_command.cpp src/apps/planner_command.cpp src/apps/yaml_config.cpp
     src/apps/tracker_command.cpp src/apps/node_runner.cpp src/apps/cell_files.cpp src/apps/verify_command.cpp
     src/apps/bus_key_args.cpp src/apps/envelope_args.cpp src/apps/relay_command.cpp src/apps/rsi_command.cpp src/apps/track_command.cpp
-    src/apps/camera_command.cpp)
-  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::verify vgrip::sim vgrip::demo vgrip::rsi vgrip_bench CLI11::CLI11
+    src/apps/camera_command.cpp src/apps/view_command.cpp)
+  target_link_libraries(vgrip PRIVATE vgrip::geometry vgrip::calib vgrip::verify vgrip::sim vgrip::demo vgrip::rsi vgrip::view vgrip_bench CLI11::CLI11
     nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
   install(TARGETS vgrip RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

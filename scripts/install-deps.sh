@@ -16,6 +16,8 @@ PACKAGES=(
   catch2 libbenchmark-dev visp-images-data
   # live camera sources through OpenCV's GStreamer backend (videotestsrc, appsink, videoconvert: vgrip camera's tests)
   gstreamer1.0-plugins-base
+  # the viewer (vgrip view): WebSocket server, three.js; Debian's chromium for its tests in a real browser
+  libwebsocketpp-dev libasio-dev libjs-three chromium
   # command authentication (HMAC-SHA256); fuzzing (clang with libFuzzer)
   libssl-dev clang libclang-rt-14-dev libomp-dev  # (libomp-dev: ViSP puts -fopenmp on every target; clang needs its omp.h)
 )

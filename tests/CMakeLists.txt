@@ -51,6 +51,8 @@ vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cp
   DEPS vgrip::vision vgrip::sim vgrip::nodes ${VISP_LIBRARIES})
 vgrip_add_test(verify SCENARIOS SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
 vgrip_add_test(msgs SOURCES msgs/wire_test.cpp msgs/auth_test.cpp msgs/relay_test.cpp DEPS vgrip::msgs)
+vgrip_add_test(view SCENARIOS SCENARIO_TIMEOUT 120 SOURCES view/view_test.cpp DEPS vgrip::view opencv_core opencv_calib3d nlohmann_json::nlohmann_json Threads::Threads)
+target_include_directories(test_view SYSTEM PRIVATE ${WEBSOCKETPP_INCLUDE} ${ASIO_INCLUDE})
 vgrip_add_test(runtime SOURCES runtime/inbox_test.cpp runtime/lockstep_test.cpp DEPS vgrip::runtime)
 vgrip_add_test(nodes SOURCES nodes/taught_cell_test.cpp nodes/teach_recorder_test.cpp nodes/tracker_node_test.cpp
     nodes/planner_node_test.cpp nodes/camera_node_test.cpp
@@ -72,6 +74,9 @@ set_tests_properties("runtime: three processes over UDP multicast in a private n
   TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
 add_executable(camera_peer nodes/camera_peer.cpp)
 target_link_libraries(camera_peer PRIVATE vgrip::msgs vgrip::vision CLI11::CLI11)
+add_executable(view_probe view/view_probe.cpp)
+target_link_libraries(view_probe PRIVATE vgrip::view CLI11::CLI11 nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs Threads::Threads)
+target_include_directories(view_probe SYSTEM PRIVATE ${WEBSOCKETPP_INCLUDE} ${ASIO_INCLUDE})
 add_executable(log_frames nodes/log_frames.cpp)
 target_link_libraries(log_frames PRIVATE vgrip::msgs vgrip::vision vgrip::calib CLI11::CLI11 opencv_core opencv_imgcodecs)
 add_executable(render_sequence vision/render_sequence.cpp)
@@ -296,6 +301,10 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/nodes/camera_cell.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:log_frames> $<TARGET_FILE:camera_peer>)
   set_tests_properties("nodes: vgrip camera plays a recorded run's stereo pairs into vgrip tracker with the run's arm as processes over UDP multicast, and says when a source ends or fails"
     PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
+  add_test(NAME "view: a recorded demo in headless chromium: the screenshot where the arm holds a part, 30 frames per second, the page reconnects to a restarted server"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/view/view_browser.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:view_probe>)
+  set_tests_properties("view: a recorded demo in headless chromium: the screenshot where the arm holds a part, 30 frames per second, the page reconnects to a restarted server"
+    PROPERTIES TIMEOUT 180 PASS_REGULAR_EXPRESSION "PASS" SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
   add_test(NAME "demo: the three processes through vgrip relay losing 20 % of the commands grip a part printed with Standard41h12 tags"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> relay)
   set_tests_properties("demo: the three processes through vgrip relay losing 20 % of the commands grip a part printed with Standard41h12 tags"
@@ -312,7 +321,7 @@ foreach(t ${vgrip_script_tests})
     set(label package)
   elseif(t MATCHES "processes|namespace|replayed through")
     set(label multiprocess)
-  elseif(t MATCHES "^demo:|^apps: (sim (runs|puts|holds|--insecure)|demo conveyor grips|verify|bench|calibrate (synth|plan)|keygen|--config: the command line|track on a rendered)")
+  elseif(t MATCHES "^demo:|^view: a recorded demo|^apps: (sim (runs|puts|holds|--insecure)|demo conveyor grips|verify|bench|calibrate (synth|plan)|keygen|--config: the command line|track on a rendered)")
     set(label scenario)
   else()
     set(label unit)

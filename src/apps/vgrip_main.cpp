@@ -11,6 +11,7 @@
 #include "frame_command.hpp"
 #include "planner_command.hpp"
 #include "relay_command.hpp"
+#include "view_command.hpp"
 #include "rsi_command.hpp"
 #include "sim_command.hpp"
 #include "tracker_command.hpp"
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
   vgrip::apps::add_verify_command(app, exit_code);
   vgrip::apps::add_keygen_command(app, exit_code);
   vgrip::apps::add_relay_command(app, exit_code);
+  vgrip::apps::add_view_command(app, exit_code);
   vgrip::apps::add_arm_command(app, exit_code);
   vgrip::bench::add_bench_command(app, exit_code);
   CLI11_PARSE(app, argc, argv);

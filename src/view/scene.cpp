@@ -1,0 +1,293 @@
+#include "vgrip/view/scene.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "vgrip/msgs/convert.hpp"
+#include "vgrip/msgs/wire.hpp"
+
+namespace vgrip::view {
+
+namespace {
+
+using nlohmann::json;
+
+json mat16(const Transform& X) {
+  json a = json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) a.push_back(X.matrix()(r, c));
+  return a;
+}
+json vec3(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+const char* phase_name(int p) {
+  switch (p) {
+    case grip_status_t::PHASE_SEARCH: return "SEARCH";
+    case grip_status_t::PHASE_TRACK: return "TRACK";
+    case grip_status_t::PHASE_GRIP: return "GRIP";
+    case grip_status_t::PHASE_LIFT: return "LIFT";
+    case grip_status_t::PHASE_PLACE: return "PLACE";
+    case grip_status_t::PHASE_HOLD: return "HOLD";
+    default: return "?";
+  }
+}
+
+struct Arm {
+  std::int64_t stamp;
+  std::int64_t utime;
+  Joints q;
+  double opening;
+  bool closed, holding;
+  int mode;
+};
+struct Tracked {
+  std::int64_t stamp;
+  std::int64_t utime;
+  bool has_pose;
+  int status;
+  Transform X_RW;
+  Eigen::Matrix3d cov_p_R;  ///< the position's covariance in R
+  double quality, processing_ms;
+  int features;
+};
+struct Grip {
+  std::int64_t stamp;
+  std::int64_t utime;
+  int phase;
+  Transform X_RW_pred, X_GpGb;
+  double pos_err_m, rot_err_rad, horizon_s;
+  std::string message;
+};
+struct Health {
+  std::int64_t stamp;
+  std::int64_t utime, received, rejected, late;
+  std::string last_error;
+  std::map<std::string, std::int64_t> reasons;
+};
+struct Belt {
+  std::int64_t stamp;
+  std::int64_t utime;
+  double travel_m;
+  Vec3 direction_R;
+};
+
+}  // namespace
+
+struct Scene::Impl {
+  CellView cell;
+  msgs::BusAuth auth;
+  msgs::Channels ch;
+  ArmModel model;
+  std::optional<Arm> arm;
+  std::optional<Tracked> tracked;
+  std::optional<Grip> grip;
+  std::optional<Belt> belt;
+  std::map<int, Transform> truth;
+  std::int64_t truth_utime = 0, truth_stamp = 0;
+  std::map<std::string, Health> health;
+  std::int64_t taken = 0;
+  std::map<std::string, std::int64_t> refused;
+
+  Impl(CellView c, msgs::BusAuth a, msgs::Channels h) : cell(std::move(c)), auth(std::move(a)), ch(std::move(h)), model(cell.arm) {}
+
+  template <class T>
+  bool open(const std::string& channel, const void* data, int size, T& out) {
+    int n = 0;
+    std::string why;
+    const msgs::Reject r = auth.open(channel, data, size, &n, &why);
+    if (r != msgs::Reject::None) {
+      ++refused[std::string(msgs::to_string(r)) + " on " + channel];
+      return false;
+    }
+    if (msgs::decode(data, n, out, {}, &why) != msgs::Reject::None) {
+      ++refused[why];
+      return false;
+    }
+    ++taken;
+    return true;
+  }
+
+  Transform X_RF() const { return model.forward(arm->q); }
+};
+
+Scene::Scene(CellView cell, msgs::BusAuth auth, msgs::Channels channels)
+    : d_(std::make_unique<Impl>(std::move(cell), std::move(auth), std::move(channels))) {}
+Scene::~Scene() = default;
+Scene::Scene(Scene&&) noexcept = default;
+Scene& Scene::operator=(Scene&&) noexcept = default;
+
+void Scene::clear() {
+  d_->arm.reset();
+  d_->tracked.reset();
+  d_->grip.reset();
+  d_->belt.reset();
+  d_->truth.clear();
+  d_->truth_utime = 0;
+  d_->health.clear();
+}
+
+bool Scene::take(const std::string& channel, const void* data, int size, std::int64_t stamp) {
+  Impl& d = *d_;
+  if (channel == d.ch.arm_status()) {
+    arm_status_t m;
+    if (!d.open(channel, data, size, m)) return false;
+    Joints q;
+    for (int i = 0; i < 6; ++i) q[i] = m.q[i];
+    d.arm = Arm{stamp, m.utime, q, m.gripper_opening_m, m.gripper_closed != 0, m.holding_part != 0, m.mode};
+    return true;
+  }
+  if (channel == d.ch.features()) {
+    features_t m;
+    if (!d.open(channel, data, size, m)) return false;
+    Tracked t{stamp, m.utime, m.has_pose != 0, m.status, Transform::Identity(), Eigen::Matrix3d::Zero(), m.quality, m.processing_ms,
+              m.num_features};
+    if (t.has_pose && !d.cell.cameras.empty()) {
+      const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * d.cell.cameras[0].X_FC;
+      t.X_RW = X_RC1 * msgs::from_lcm(m.X_C1W, "X_C1W");
+      // cov_X_C1W is of a right perturbation (v, w) of X_C1W, so the position moves by R_C1W * v: in R its
+      // covariance is R_RW * cov_v * R_RW^T.
+      Eigen::Matrix3d cov_v;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) cov_v(r, c) = m.cov_X_C1W[r * 6 + c];
+      const Eigen::Matrix3d R_RW = t.X_RW.linear();
+      t.cov_p_R = R_RW * cov_v * R_RW.transpose();
+    } else {
+      t.has_pose = false;
+    }
+    d.tracked = t;
+    return true;
+  }
+  if (channel == d.ch.grip_status()) {
+    grip_status_t m;
+    if (!d.open(channel, data, size, m)) return false;
+    d.grip = Grip{stamp, m.utime, m.phase, msgs::from_lcm(m.X_RW_pred, "X_RW_pred"), msgs::from_lcm(m.X_GpGb, "X_GpGb"), m.pos_err_m,
+                  m.rot_err_rad, m.horizon_s, m.message};
+    return true;
+  }
+  if (channel == d.ch.sim_truth()) {
+    sim_truth_t m;
+    if (!d.open(channel, data, size, m)) return false;
+    d.truth.clear();
+    for (int i = 0; i < m.num_parts; ++i) d.truth[m.part_ids[i]] = msgs::from_lcm(m.X_RW[i].data(), "X_RW");
+    d.truth_utime = m.utime;
+    d.truth_stamp = stamp;
+    return true;
+  }
+  if (channel == d.ch.conveyor()) {
+    conveyor_t m;
+    if (!d.open(channel, data, size, m)) return false;
+    d.belt = Belt{stamp, m.utime, static_cast<double>(m.position_counts) / m.counts_per_m,
+                  Vec3(m.direction_R[0], m.direction_R[1], m.direction_R[2])};
+    return true;
+  }
+  if (channel == d.ch.health()) {
+    health_t m;
+    if (!d.open(channel, data, size, m)) return false;
+    Health h{stamp, m.utime, m.received, m.rejected, m.late, m.last_error, {}};
+    for (int i = 0; i < m.num_reasons; ++i) h.reasons[m.reasons[i]] = m.reason_counts[i];
+    d.health[m.node] = std::move(h);
+    return true;
+  }
+  return false;
+}
+
+void Scene::forget_before(std::int64_t stamp) {
+  Impl& d = *d_;
+  if (d.arm && d.arm->stamp < stamp) d.arm.reset();
+  if (d.tracked && d.tracked->stamp < stamp) d.tracked.reset();
+  if (d.grip && d.grip->stamp < stamp) d.grip.reset();
+  if (d.belt && d.belt->stamp < stamp) d.belt.reset();
+  if (!d.truth.empty() && d.truth_stamp < stamp) d.truth.clear();
+  for (auto it = d.health.begin(); it != d.health.end();) it = it->second.stamp < stamp ? d.health.erase(it) : std::next(it);
+}
+
+bool Scene::holding() const { return d_->arm && d_->arm->holding; }
+
+bool Scene::has_arm() const { return d_->arm.has_value(); }
+
+std::vector<Vec3> Scene::arm_points() const {
+  if (!d_->arm) return {};
+  const std::array<Transform, 7> f = d_->model.link_frames(d_->arm->q);
+  std::vector<Vec3> p{Vec3::Zero()};
+  for (const Transform& X : f) p.push_back(X.translation());
+  p.push_back((f[6] * d_->cell.X_FG).translation());
+  return p;
+}
+
+std::optional<Transform> Scene::tracked_X_RW() const {
+  if (!d_->tracked || !d_->tracked->has_pose) return std::nullopt;
+  return d_->tracked->X_RW;
+}
+
+std::map<int, Transform> Scene::truth_parts() const { return d_->truth; }
+std::int64_t Scene::taken() const { return d_->taken; }
+const std::map<std::string, std::int64_t>& Scene::refused() const { return d_->refused; }
+std::int64_t Scene::newest_utime() const {
+  const Impl& d = *d_;
+  std::int64_t u = d.truth.empty() ? 0 : d.truth_utime;
+  if (d.arm) u = std::max(u, d.arm->utime);
+  if (d.tracked) u = std::max(u, d.tracked->utime);
+  if (d.grip) u = std::max(u, d.grip->utime);
+  if (d.belt) u = std::max(u, d.belt->utime);
+  for (const auto& [node, h] : d.health) u = std::max(u, h.utime);
+  return u;
+}
+
+std::string Scene::frame_json(double t_s) const {
+  const Impl& d = *d_;
+  json j = {{"type", "scene"}, {"t", t_s}, {"utime", newest_utime()}};
+  std::optional<Transform> X_RF;
+  if (d.arm) {
+    X_RF = d.X_RF();
+    json pts = json::array();
+    for (const Vec3& p : arm_points()) pts.push_back(vec3(p));
+    j["arm"] = {{"utime", d.arm->utime}, {"q", {d.arm->q[0], d.arm->q[1], d.arm->q[2], d.arm->q[3], d.arm->q[4], d.arm->q[5]}},
+                {"points", pts}, {"X_RF", mat16(*X_RF)}, {"X_RG", mat16(*X_RF * d.cell.X_FG)},
+                {"opening_m", d.arm->opening}, {"closed", d.arm->closed}, {"holding", d.arm->holding}, {"mode", d.arm->mode}};
+    json cams = json::array();
+    for (const CameraView& c : d.cell.cameras) cams.push_back(mat16(*X_RF * c.X_FC));
+    j["cameras"] = cams;
+  }
+  if (d.tracked) {
+    json t = {{"utime", d.tracked->utime}, {"has_pose", d.tracked->has_pose}, {"status", d.tracked->status},
+              {"quality", d.tracked->quality}, {"processing_ms", d.tracked->processing_ms}, {"features", d.tracked->features}};
+    if (d.tracked->has_pose) {
+      t["X_RW"] = mat16(d.tracked->X_RW);
+      // The 3-sigma ellipsoid of the position: principal axes as columns, scaled.
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(d.tracked->cov_p_R);
+      json axes = json::array();
+      for (int k = 0; k < 3; ++k) axes.push_back(vec3(es.eigenvectors().col(k) * 3.0 * std::sqrt(std::max(0.0, es.eigenvalues()[k]))));
+      t["sigma3_axes"] = axes;
+      // The error against the simulator's truth, where it has the part under the tracker (the nearest one).
+      double best = 1e9;
+      for (const auto& [id, X] : d.truth) best = std::min(best, (X.translation() - d.tracked->X_RW.translation()).norm());
+      if (best < 0.5) t["truth_error_mm"] = best * 1e3;
+    }
+    j["tracked"] = t;
+  }
+  if (d.grip) {
+    json g = {{"utime", d.grip->utime}, {"phase", phase_name(d.grip->phase)}, {"X_RW_pred", mat16(d.grip->X_RW_pred)},
+              {"pos_err_mm", d.grip->pos_err_m * 1e3}, {"rot_err_deg", d.grip->rot_err_rad * 180 / M_PI},
+              {"horizon_s", d.grip->horizon_s}, {"message", d.grip->message}};
+    if (X_RF) g["X_RGb"] = mat16(*X_RF * d.cell.X_FG * d.grip->X_GpGb);
+    if (d.cell.X_WGa) g["X_RGa"] = mat16(d.grip->X_RW_pred * *d.cell.X_WGa);
+    j["grip"] = g;
+  }
+  if (!d.truth.empty()) {
+    json parts = json::array();
+    for (const auto& [id, X] : d.truth) parts.push_back({{"id", id}, {"X_RW", mat16(X)}});
+    j["truth"] = {{"utime", d.truth_utime}, {"parts", parts}};
+  }
+  if (d.belt) j["belt"] = {{"utime", d.belt->utime}, {"travel_m", d.belt->travel_m}, {"direction_R", vec3(d.belt->direction_R)}};
+  json h = json::object();
+  for (const auto& [node, n] : d.health)
+    h[node] = {{"received", n.received}, {"rejected", n.rejected}, {"late", n.late}, {"last_error", n.last_error}, {"reasons", n.reasons}};
+  j["health"] = h;
+  json r = json::object();
+  for (const auto& [why, n] : d.refused) r[why] = n;
+  j["viewer"] = {{"taken", d.taken}, {"refused", r}};
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+}  // namespace vgrip::view
