@@ -6,20 +6,13 @@
 
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/msgs/wire.hpp"
+#include "page_json.hpp"
 
 namespace vgrip::view {
 
 namespace {
 
 using nlohmann::json;
-
-json mat16(const Transform& X) {
-  json a = json::array();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) a.push_back(X.matrix()(r, c));
-  return a;
-}
-json vec3(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 const char* phase_name(int p) {
   switch (p) {
