@@ -139,7 +139,7 @@ else()
 endif()
 
 vgrip_add_module(msgs
-  SOURCES src/msgs/wire.cpp src/msgs/convert.cpp src/msgs/log_recorder.cpp src/msgs/auth.cpp src/msgs/relay.cpp ${VGRIP_GEN_HEADERS}
+  SOURCES src/msgs/wire.cpp src/msgs/convert.cpp src/msgs/log_recorder.cpp src/msgs/auth.cpp src/msgs/relay.cpp src/msgs/cell.cpp ${VGRIP_GEN_HEADERS}
   PUBLIC_DEPS vgrip::geometry vgrip::camera vgrip::robot PkgConfig::LCM
   PRIVATE_DEPS OpenSSL::Crypto spdlog::spdlog)
 target_include_directories(vgrip_msgs SYSTEM PUBLIC $<BUILD_INTERFACE:${VGRIP_GEN_DIR}>)

@@ -102,7 +102,17 @@ nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, cons
   pc.envelope = sc.envelope;
   pc.q_place = taught.q_look;
   pc.q_place[0] -= 1.2;  // swing A1 away from the belt and drop the part beside the robot
+  pc.cell = demo_cell_description(sc);
   return pc;
+}
+
+msgs::CellDescription demo_cell_description(const SimNodeConfig& sc) {
+  msgs::CellDescription c;
+  c.arm = sc.world.geometry;
+  c.cameras = {{sc.rig.c1, sc.rig.X_FC1}, {sc.rig.c2, sc.rig.X_FC2}};
+  c.part_size = demo_part_size();
+  c.belt = msgs::CellBelt{sc.world.belt.centre, sc.world.belt.direction.normalized(), sc.world.belt.length, sc.world.belt.width};
+  return c;
 }
 
 double demo_duration_s(const ConveyorDemoConfig& cfg) { return cfg.parts * cfg.spawn_period_s + 12.0; }
@@ -286,6 +296,7 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   seq(p, box, 6);
   p << YAML::Key << "envelope-speed" << YAML::Value << pc.envelope.max_speed_mps;
   if (!cfg.channel_prefix.empty()) p << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
+  p << YAML::Key << "cell" << YAML::Value << fs::absolute(dir).string();
   p << YAML::EndMap;
   save("planner.yaml", p);
   std::ofstream cao(path("part.cao"));

@@ -98,6 +98,7 @@ class ConveyorRun {
     loop_start_ = Clock::now();
     while (sim_->time() < t_end_ && !done() && !(cfg_.should_stop && cfg_.should_stop())) {
       step();
+      if (cfg_.on_step) cfg_.on_step(sim_->time());
       restart_nodes();
       pace();
       watch_following();
@@ -238,6 +239,7 @@ void ConveyorRun::set_up_buses_and_nodes() {
     // Stamped with the simulator's clock (message time), so the log plays at the cell's pace whatever the
     // run's speed (lockstep runs faster than real time).
     recorder_ = std::make_unique<msgs::LogRecorder>(*lcm_, cfg_.record, std::vector<std::string>{".*"}, [this] { return sim_->utime(); });
+  if (cfg_.on_bus) cfg_.on_bus(*lcm_);
   if (cfg_.node == DemoNode::Sim && cfg_.lockstep) {
     gate_ = std::make_unique<runtime::LockstepGate>(*lcm_, sc_.auth, sc_.channels, runtime::cell_lockstep_peers(sc_.channels),
                                                     cfg_.lockstep_timeout_s);

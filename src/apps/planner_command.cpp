@@ -23,6 +23,7 @@ namespace {
 struct PlannerArgs {
   NodeArgs node;
   EnvelopeArgs envelope;
+  std::string cell;
   std::string taught, out, hand_eye, X_FC1, tool = "1 0 0 0 0 1 0 0 0 0 1 0.2 0 0 0 1";
   std::string method = "15a";
   std::vector<double> place_deg{-60, -80, 100, 0, 70, 0}, place_rad;
@@ -102,9 +103,10 @@ int run_planner(const PlannerArgs& a) {
   const std::string lim = cfg.limits.violation(cfg.q_place);
   if (!lim.empty()) throw std::invalid_argument("place position: " + lim);
   cfg.taught = nodes::load_taught_cell(a.taught);
+  if (!a.cell.empty()) cfg.cell = load_cell_files(a.cell, "planner");
   cfg.envelope = a.envelope.apply(cfg.envelope);
   const NodeRun r = a.node.run("planner", cfg.channels, cfg.channels.arm_status(),
-                               {cfg.channels.arm_command(), cfg.channels.grip_status(), cfg.channels.health()});
+                               {cfg.channels.arm_command(), cfg.channels.grip_status(), cfg.channels.health(), cfg.channels.cell()});
   cfg.auth = r.key.auth;
   return run_node(r, [&](lcm::LCM& lcm) {
     auto node = std::make_shared<nodes::PlannerNode>(lcm, cfg);
@@ -138,6 +140,7 @@ void add_planner_command(CLI::App& app, int& exit_code) {
   run->add_option("--taught", a->taught, "taught cell YAML (vgrip planner teach, or a demo's taught_cell.yaml)")->required();
   run->add_option("--method", a->method, "15a (exterior orientation) or 15b (relative orientation)")->check(CLI::IsMember({"15a", "15b"}));
   run->add_flag("--no-predict", a->no_predict, "use each measurement as it is (horizon 0)");
+  run->add_option("--cell", a->cell, "the cell's files (a demo's output folder): published as cell_t once a second for vgrip view");
   run->add_flag("--no-encoder", a->no_encoder, "ignore the conveyor's encoder (VGRIP_CONVEYOR): predict from vision alone");
   a->place_deg_option = run->add_option("--place-deg", a->place_deg, "joints A1..A6 of the place position, degrees (\"A1 .. A6\")")
                              ->expected(1, 6)

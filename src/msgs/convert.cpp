@@ -90,6 +90,18 @@ std::string length_mismatch(const stereo_image_t& m) {
 std::string length_mismatch(const arm_status_t&) { return ""; }
 std::string length_mismatch(const arm_command_t&) { return ""; }
 std::string length_mismatch(const conveyor_t&) { return ""; }
+std::string length_mismatch(const cell_t& m) {
+  for (const auto& [name, n] : {std::pair{"width", m.width.size()}, std::pair{"height", m.height.size()},
+                                std::pair{"intrinsics", m.intrinsics.size()}, std::pair{"X_FC", m.X_FC.size()}}) {
+    const std::string e = mismatch(name, m.num_cameras, n);
+    if (!e.empty()) return e;
+  }
+  for (const auto& k : m.intrinsics)
+    if (k.size() != 5) return "intrinsics: a row of " + std::to_string(k.size()) + " numbers, not 5";
+  for (const auto& X : m.X_FC)
+    if (X.size() != 16) return "X_FC: a row of " + std::to_string(X.size()) + " numbers, not 16";
+  return "";
+}
 std::string length_mismatch(const features_t& m) { return mismatch("num_features", m.num_features, m.features.size()); }
 std::string length_mismatch(const grip_status_t&) { return ""; }
 

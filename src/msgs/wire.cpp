@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "vgrip/geometry/transform.hpp"
+#include "vgrip/msgs/cell.hpp"
 
 namespace vgrip::msgs {
 
@@ -235,6 +236,17 @@ Reject check_wire<conveyor_t>(const void* buf, int len, const WireLimits& lim) {
 }
 
 template <>
+Reject check_wire<cell_t>(const void* buf, int len, const WireLimits& lim) {
+  Walker w(buf, len, lim);
+  w.fingerprint(cell_t::getHash());
+  w.skip(2 * kI64 + 6 * kD);
+  const int n = w.length(kMaxCellCameras);
+  w.skip(n * 2 * kI32 + n * (5 + 16) * kD);
+  w.skip(16 * kD + kI8 + 32 * kD + 3 * kD + kI8 + 8 * kD);
+  return w.finish();
+}
+
+template <>
 Reject check_wire<sim_truth_t>(const void* buf, int len, const WireLimits& lim) {
   Walker w(buf, len, lim);
   w.fingerprint(sim_truth_t::getHash());
@@ -333,6 +345,33 @@ std::string validate(const health_t& m, Reject* why) {
 
 std::string validate(const step_ack_t& m, Reject* why) {
   if (m.node.empty() || m.channel.empty()) return bad(why, Reject::Invalid, "no node or channel named");
+  return "";
+}
+
+std::string validate(const cell_t& m, Reject* why) {
+  if (!finite(m.arm_geometry_m, 6) || !finite(m.part_size_m, 3) || !finite(m.belt_centre_R, 3) || !finite(m.belt_direction_R, 3) ||
+      !std::isfinite(m.belt_length_m) || !std::isfinite(m.belt_width_m))
+    return bad(why, Reject::NotFinite, "a dimension is not finite");
+  for (int i = 0; i < 6; ++i)
+    if (m.arm_geometry_m[i] < 0 || m.arm_geometry_m[i] > 10) return bad(why, Reject::Invalid, "an arm dimension is outside 0..10 m");
+  if (!(m.arm_geometry_m[0] > 0 && m.arm_geometry_m[2] > 0 && m.arm_geometry_m[4] > 0))
+    return bad(why, Reject::Invalid, "the arm's d1, a2 and d4 must be positive");
+  for (int i = 0; i < 3; ++i)
+    if (!(m.part_size_m[i] > 0 && m.part_size_m[i] < 10)) return bad(why, Reject::Invalid, "the part's size must be in (0, 10) m");
+  if (m.num_cameras < 0 || m.num_cameras > kMaxCellCameras) return bad(why, Reject::Invalid, "num_cameras outside 0..8");
+  for (int i = 0; i < m.num_cameras; ++i) {
+    if (m.width[i] <= 0 || m.height[i] <= 0) return bad(why, Reject::Invalid, "a camera's size must be positive");
+    if (!finite(m.intrinsics[i].data(), 5)) return bad(why, Reject::NotFinite, "a camera's intrinsics are not finite");
+    if (!(m.intrinsics[i][0] > 0 && m.intrinsics[i][1] > 0)) return bad(why, Reject::Invalid, "a camera's focal length must be positive");
+    if (!rigid(m.X_FC[i].data())) return bad(why, Reject::Invalid, "X_FC is not rigid");
+  }
+  if (!rigid(m.X_FG)) return bad(why, Reject::Invalid, "X_FG is not rigid");
+  if (m.has_grip && (!rigid(m.X_WGb) || !rigid(m.X_WGa))) return bad(why, Reject::Invalid, "X_WGb or X_WGa is not rigid");
+  if (m.has_belt) {
+    const double* d = m.belt_direction_R;
+    if (std::abs(std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - 1) > 1e-6) return bad(why, Reject::Invalid, "belt_direction_R is not a unit vector");
+    if (!(m.belt_length_m > 0 && m.belt_width_m > 0)) return bad(why, Reject::Invalid, "the belt's size must be positive");
+  }
   return "";
 }
 

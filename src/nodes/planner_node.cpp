@@ -94,6 +94,13 @@ PlannerNode::PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg)
   if (cfg.taught.point_ids.size() != cfg.taught.p_C1.size())
     throw std::invalid_argument("planner: taught point ids and points differ in number");
   for (int id : cfg.taught.point_ids) points_.emplace(id, PointFilter(cfg.point_filter));
+  if (cfg.cell) {
+    cell_ = cfg.cell;
+    cell_->arm = cfg.geometry;
+    cell_->X_FG = cfg.taught.X_FG;
+    cell_->X_WGb = X_WGb_;
+    cell_->X_WGa = X_WGb_ * grip_.X_GbGa;
+  }
   // A tracker or arm driver that restarts is taken back once its stream has been older for a while.
   features_in_ = std::make_unique<runtime::Inbox<features_t>>(lcm, cfg.auth, cfg.channels.features(), health_, clock_,
                                                      [this](const features_t& m) { on_features(m); }, cfg.inbox);
@@ -214,6 +221,7 @@ void PlannerNode::on_status(const arm_status_t& m) {
   }
   if (last_health_utime_ == INT64_MIN || since_us(m.utime, last_health_utime_) >= cfg_.health_period_us) {
     msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
+    if (cell_) msgs::publish(lcm_, cfg_.auth, cfg_.channels.cell(), msgs::to_lcm(*cell_, m.utime, cell_seq_++));
     last_health_utime_ = m.utime;
   }
   if (last_grip_status_utime_ == INT64_MIN || since_us(m.utime, last_grip_status_utime_) >= cfg_.grip_status_period_us) {

@@ -20,7 +20,7 @@ function(vgrip_fuzzer name)
   set_tests_properties("fuzz: ${name}" PROPERTIES TIMEOUT ${limit} LABELS fuzz)
 endfunction()
 
-foreach(t image_t stereo_image_t arm_status_t arm_command_t features_t grip_status_t health_t sim_truth_t step_ack_t conveyor_t)
+foreach(t image_t stereo_image_t arm_status_t arm_command_t features_t grip_status_t health_t sim_truth_t step_ack_t conveyor_t cell_t)
   vgrip_fuzzer(${t} SOURCES fuzz_message.cpp DEPS vgrip::msgs DEFS VGRIP_FUZZ_TYPE=${t})
 endforeach()
 vgrip_fuzzer(dataset SOURCES fuzz_dataset.cpp DEPS vgrip::calib)

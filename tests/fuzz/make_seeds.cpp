@@ -118,6 +118,7 @@ int main(int argc, char** argv) {
         {{"bad_length", fuzz_key().seal("FUZZ", zero_len)}, {"oversized", fuzz_key().seal("FUZZ", huge_len)}});
   seeds(dir, check, std::vector<sim_truth_t>{samples::sim_truth()});
   seeds(dir, check, std::vector<conveyor_t>{samples::conveyor()});
+  seeds(dir, check, std::vector<cell_t>{samples::cell()});
   seeds(dir, check, std::vector<step_ack_t>{samples::step_ack()});
   return failures == 0 ? 0 : 1;
 }

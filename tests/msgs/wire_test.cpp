@@ -1,10 +1,12 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <random>
 
 #include "vgrip/geometry/rotation.hpp"
+#include "vgrip/msgs/cell.hpp"
 #include "vgrip/msgs/convert.hpp"
 #include "../support/sample_messages.hpp"
 
@@ -51,6 +53,7 @@ TEST_CASE("every message type round-trips and survives truncation, trailing byte
   round_trip(sim_truth());
   round_trip(step_ack());
   round_trip(conveyor());
+  round_trip(cell());
 }
 
 TEST_CASE("hostile lengths are refused before anything is allocated", "[msgs]") {
@@ -170,6 +173,39 @@ TEST_CASE("decoded values are validated: NaN, non-rigid transforms, inconsistent
   e = conveyor();
   e.position_counts = std::numeric_limits<std::int64_t>::max();  // any count is a count: the stream judges it
   e.direction_R[1] = std::sqrt(0.5), e.direction_R[2] = std::sqrt(0.5);
+  // The cell's description: sizes, focal lengths, frames, the belt's direction.
+  const auto bad_cell = [&](const std::function<void(cell_t&)>& f, Reject r) {
+    cell_t c = cell();
+    f(c);
+    rejected(c, r);
+  };
+  bad_cell([](cell_t& c) { c.arm_geometry_m[2] = 0; }, Reject::Invalid);
+  bad_cell([](cell_t& c) { c.arm_geometry_m[1] = NAN; }, Reject::NotFinite);
+  bad_cell([](cell_t& c) { c.part_size_m[0] = -0.1; }, Reject::Invalid);
+  bad_cell([](cell_t& c) { c.width[1] = 0; }, Reject::Invalid);
+  bad_cell([](cell_t& c) { c.intrinsics[0][1] = 0; }, Reject::Invalid);
+  bad_cell([](cell_t& c) { c.intrinsics[0][3] = INFINITY; }, Reject::NotFinite);
+  bad_cell([](cell_t& c) { c.X_FC[1][0] = 2; }, Reject::Invalid);
+  bad_cell([](cell_t& c) { c.X_WGa[5] = 0.5; }, Reject::Invalid);
+  bad_cell([](cell_t& c) { c.belt_direction_R[1] = 0.9; }, Reject::Invalid);
+  bad_cell([](cell_t& c) { c.belt_width_m = 0; }, Reject::Invalid);
+  {
+    cell_t c = cell();
+    c.has_belt = false;
+    c.belt_direction_R[1] = 0;  // no belt: its fields are not read
+    c.has_grip = false;
+    c.X_WGa[0] = 0;
+    std::vector<uint8_t> b(static_cast<std::size_t>(c.getEncodedSize()));
+    c.encode(b.data(), 0, static_cast<int>(b.size()));
+    cell_t out;
+    CHECK(decode(b.data(), static_cast<int>(b.size()), out, lim) == Reject::None);
+    const msgs::CellDescription d = msgs::from_lcm(out);
+    CHECK_FALSE(d.belt);
+    CHECK_FALSE(d.X_WGa);
+    CHECK(d.cameras.size() == 2);
+    CHECK(d.cameras[1].X_FC.translation().x() == 0.1);
+    CHECK(msgs::from_lcm(msgs::to_lcm(d, 1, 2)) == d);
+  }
   conveyor_t out;
   std::vector<uint8_t> b(static_cast<std::size_t>(e.getEncodedSize()));
   e.encode(b.data(), 0, static_cast<int>(b.size()));

@@ -484,3 +484,75 @@ TEST_CASE("planner: a part too fast for the TRACK limits is given up before anyt
   CHECK(r.grasps.empty());
   for (State s : r.states) CHECK(s != State::Grip);
 }
+
+TEST_CASE("planner: publishes the cell's description once a second, with its own arm, tool and the taught grip on the part",
+          "[nodes]") {
+  const Cell cell;
+  lcm::LCM lcm("memq://");
+  nodes::PlannerNodeConfig pc = cell.config(nodes::GripMethod::Exterior15a);
+  pc.auth = msgs::BusAuth({msgs::CellKey::random()});
+  msgs::CellDescription d;
+  PinholeCamera cam;
+  cam.width = 640, cam.height = 480, cam.intr = {600, 601, 0, 320, 240};
+  d.cameras = {{cam, cell.taught.X_FC1}};
+  d.part_size = Vec3(0.3, 0.2, 0.1);
+  d.belt = msgs::CellBelt{Vec3(1.2, 0, 0.45), Vec3::UnitY(), 3, 0.5};
+  d.arm.d1 = 99;  // the planner's own geometry wins
+  pc.cell = d;
+  nodes::PlannerNode planner(lcm, pc);
+  std::vector<msgs::CellDescription> got;
+  struct Sink {
+    const msgs::BusAuth* auth;
+    std::vector<msgs::CellDescription>* got;
+    void on(const lcm::ReceiveBuffer* rb, const std::string& ch) {
+      int n = 0;
+      std::string why;
+      REQUIRE(auth->open(ch, rb->data, static_cast<int>(rb->data_size), &n, &why) == msgs::Reject::None);
+      cell_t m;
+      REQUIRE(msgs::decode(rb->data, n, m, {}, &why) == msgs::Reject::None);
+      got->push_back(msgs::from_lcm(m));
+    }
+  } sink{&pc.auth, &got};
+  lcm.subscribe(pc.channels.cell(), &Sink::on, &sink);
+  for (int k = 0; k < 625; ++k) {  // 2.5 s at 250 Hz
+    arm_status_t s{};
+    s.utime = 1000000 + k * 4000;
+    s.seq = k;
+    for (int i = 0; i < 6; ++i) s.q[i] = cell.taught.q_look[i];
+    msgs::to_lcm(cell.taught.X_RF_look, s.X_RF);
+    s.gripper_opening_m = 0.1;
+    s.mode = arm_command_t::MODE_HOLD;
+    s.command_seq = -1;
+    msgs::publish(lcm, pc.auth, pc.channels.arm_status(), s);
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  }
+  REQUIRE(got.size() == 3);  // at 0, 1 and 2 s
+  const msgs::CellDescription& c = got.back();
+  CHECK(c.arm.d1 == pc.geometry.d1);
+  CHECK(c.cameras.size() == 1);
+  CHECK(c.cameras[0].cam.intr.fy == 601);
+  CHECK(c.part_size == d.part_size);
+  REQUIRE(c.belt);
+  CHECK(c.belt->width == 0.5);
+  CHECK(c.X_FG.matrix() == cell.taught.X_FG.matrix());
+  REQUIRE(c.X_WGb);
+  REQUIRE(c.X_WGa);
+  // The taught poses, back in R through the part at Look.
+  CHECK((cell.X_RW_look * *c.X_WGb).matrix().isApprox(cell.taught.X_RGb.matrix(), 1e-9));
+  CHECK((cell.X_RW_look * *c.X_WGa).matrix().isApprox(cell.taught.X_RGa.matrix(), 1e-9));
+  pc.cell.reset();
+  lcm::LCM quiet("memq://");
+  nodes::PlannerNode silent(quiet, pc);
+  got.clear();
+  quiet.subscribe(pc.channels.cell(), &Sink::on, &sink);
+  arm_status_t s{};
+  s.utime = 1000000;
+  for (int i = 0; i < 6; ++i) s.q[i] = cell.taught.q_look[i];
+  msgs::to_lcm(cell.taught.X_RF_look, s.X_RF);
+  s.command_seq = -1;
+  msgs::publish(quiet, pc.auth, pc.channels.arm_status(), s);
+  while (quiet.handleTimeout(0) > 0) {
+  }
+  CHECK(got.empty());
+}

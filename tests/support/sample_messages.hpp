@@ -154,6 +154,35 @@ inline conveyor_t conveyor() {
   return c;
 }
 
+inline cell_t cell() {
+  cell_t c{};
+  c.utime = 37;
+  c.seq = 4;
+  const double g[6] = {0.815, 0.35, 0.85, 0.145, 0.82, 0.17};
+  std::copy(g, g + 6, c.arm_geometry_m);
+  c.num_cameras = 2;
+  for (int i = 0; i < 2; ++i) {
+    c.width.push_back(640);
+    c.height.push_back(480);
+    c.intrinsics.push_back({600, 600, 0, 320, 240});
+    std::vector<double> X(16);
+    identity16(X.data());
+    X[3] = 0.1 * i;
+    c.X_FC.push_back(X);
+  }
+  identity16(c.X_FG);
+  c.has_grip = true;
+  identity16(c.X_WGb);
+  identity16(c.X_WGa);
+  c.part_size_m[0] = 0.2, c.part_size_m[1] = 0.15, c.part_size_m[2] = 0.1;
+  c.has_belt = true;
+  c.belt_centre_R[0] = 1.1;
+  c.belt_direction_R[1] = 1;
+  c.belt_length_m = 3;
+  c.belt_width_m = 0.5;
+  return c;
+}
+
 inline step_ack_t step_ack() {
   step_ack_t a{};
   a.utime = 29;

@@ -15,6 +15,7 @@ struct Channels {
   std::string grip_status() const { return prefix + "VGRIP_GRIP_STATUS"; }
   std::string health() const { return prefix + "VGRIP_HEALTH"; }
   std::string conveyor() const { return prefix + "VGRIP_CONVEYOR"; }
+  std::string cell() const { return prefix + "VGRIP_CELL"; }
   std::string sim_truth() const { return prefix + "VGRIP_SIM_TRUTH"; }
   std::string lockstep() const { return prefix + "VGRIP_LOCKSTEP"; }
 };

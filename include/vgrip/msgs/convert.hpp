@@ -41,6 +41,7 @@ std::string length_mismatch(const grip_status_t& m);
 std::string length_mismatch(const health_t& m);
 std::string length_mismatch(const sim_truth_t& m);
 std::string length_mismatch(const conveyor_t& m);
+std::string length_mismatch(const cell_t& m);
 inline std::string length_mismatch(const step_ack_t&) { return ""; }  // no arrays
 
 /// Encodes m after checking its lengths; throws std::invalid_argument naming the bad field.

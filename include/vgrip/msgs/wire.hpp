@@ -9,6 +9,7 @@
 #include "vgrip/msgs/reject.hpp"
 #include "vgrip/arm_command_t.hpp"
 #include "vgrip/arm_status_t.hpp"
+#include "vgrip/cell_t.hpp"
 #include "vgrip/conveyor_t.hpp"
 #include "vgrip/features_t.hpp"
 #include "vgrip/grip_status_t.hpp"
@@ -37,6 +38,9 @@ std::string validate(const step_ack_t& m, Reject* why);
 /// Only what one message can say: counts_per_m finite and > 0, direction_R a unit vector. Counts that
 /// run backwards or jump are a matter of the stream (track/belt_track.hpp).
 std::string validate(const conveyor_t& m, Reject* why);
+/// Arm dimensions and part size positive, 1..8 cameras of positive size and focal length, rigid frames, the
+/// belt's direction a unit vector and its size positive (where it has one).
+std::string validate(const cell_t& m, Reject* why);
 
 /// check_wire, then LCM's decoder, then validate. On failure *detail says what, and out is unspecified.
 template <class T>

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "vgrip/msgs/auth.hpp"
+#include "vgrip/msgs/cell.hpp"
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/runtime/health.hpp"
 #include "vgrip/runtime/inbox_fwd.hpp"
@@ -57,6 +58,10 @@ struct PlannerNodeConfig {
   /// log and in health). false: the encoder is ignored.
   bool use_encoder = true;
   BeltTrackConfig belt;
+  /// What a viewer needs of the cell and the bus carries nowhere else (cameras, part size, belt):
+  /// published as cell_t on VGRIP_CELL with every health message (once a second), the arm's dimensions
+  /// (geometry), the tool frame and the taught grip on the part filled in by the planner. nullopt: none sent.
+  std::optional<msgs::CellDescription> cell;
   PointFilterConfig point_filter = belt_point_filter();  ///< (15b): one per taught feature
   /// Predictors tuned for parts carried by a belt: steady motion, long memory (a speed change is still
   /// followed: after max_gated rejections in a row the filter takes the new motion).
@@ -252,7 +257,8 @@ class PlannerNode {
   std::optional<std::int64_t> turn_utime_;
   int settled_ = 0;
   Transform lift_target_ = Transform::Identity();  ///< LIFT's and RETREAT's fixed TCP target
-  std::int64_t cmd_seq_ = 0, grip_seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN,
+  std::optional<msgs::CellDescription> cell_;  ///< cfg.cell with the planner's own arm and grip
+  std::int64_t cmd_seq_ = 0, grip_seq_ = 0, health_seq_ = 0, cell_seq_ = 0, last_health_utime_ = INT64_MIN,
                last_grip_status_utime_ = INT64_MIN;
   std::int64_t sent_seq_ = -1;  // seq of the last one-shot command (PTP, STOP, HOLD)
   double last_horizon_ = 0;

@@ -43,6 +43,11 @@ struct ConveyorDemoConfig {
   };
   std::vector<Restart> restarts;
   std::function<bool()> should_stop;  ///< polled every step: true ends the run (with its report)
+  /// A watcher of the run (vgrip demo --view): on_bus is called once with the planner's bus when the nodes
+  /// are up (every message of the run passes it: a viewer subscribes there), on_step after every step with
+  /// the simulated time.
+  std::function<void(lcm::LCM&)> on_bus;
+  std::function<void(double sim_time_s)> on_step;
   double belt_speed = 0.25;   ///< m/s
   int parts = 5;
   unsigned seed = 1;
@@ -124,6 +129,9 @@ const Vec3& demo_part_size();
 sim::SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg);
 /// How long a run lasts at most, simulated seconds: every part fed, and 12 s for the last.
 double demo_duration_s(const ConveyorDemoConfig& cfg);
+/// The simulated cell as a viewer draws it (the planner publishes it as cell_t): its arm, both cameras at
+/// the rig's true frames, the part's size, the belt.
+msgs::CellDescription demo_cell_description(const sim::SimNodeConfig& sc);
 
 /// Teaches the grip in a cell of its own (a part at rest under the cameras at Look): the taught cell,
 /// and the part's true pose then (for judging grasps against the truth, not against the measurement).
