@@ -301,9 +301,9 @@ if(VGRIP_BUILD_APPS AND NOT CMAKE_CXX_FLAGS MATCHES "sanitize")
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/nodes/camera_cell.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:log_frames> $<TARGET_FILE:camera_peer>)
   set_tests_properties("nodes: vgrip camera plays a recorded run's stereo pairs into vgrip tracker with the run's arm as processes over UDP multicast, and says when a source ends or fails"
     PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
-  add_test(NAME "view: a recorded demo in headless chromium: the screenshot where the arm holds a part, 30 frames per second, the page reconnects to a restarted server"
+  add_test(NAME "view: a recorded demo in headless chromium: the screenshot where the arm holds a part, 30 frames per second, the page reconnects to a restarted server, and a live demo served"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/view/view_browser.sh $<TARGET_FILE:vgrip> $<TARGET_FILE:view_probe>)
-  set_tests_properties("view: a recorded demo in headless chromium: the screenshot where the arm holds a part, 30 frames per second, the page reconnects to a restarted server"
+  set_tests_properties("view: a recorded demo in headless chromium: the screenshot where the arm holds a part, 30 frames per second, the page reconnects to a restarted server, and a live demo served"
     PROPERTIES TIMEOUT 180 PASS_REGULAR_EXPRESSION "PASS" SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
   add_test(NAME "demo: the three processes through vgrip relay losing 20 % of the commands grip a part printed with Standard41h12 tags"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo/multiprocess_demo.sh $<TARGET_FILE:vgrip> relay)

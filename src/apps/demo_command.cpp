@@ -1,14 +1,16 @@
 #include "demo_command.hpp"
 #include "tag_family_option.hpp"
 
+#include <chrono>
 #include <cstdio>
-#include <stdexcept>
 #include <memory>
+#include <stdexcept>
 
 #include "bus_key_args.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
 #include "vgrip/demo/conveyor_demo.hpp"
+#include "vgrip/view/live.hpp"
 
 namespace vgrip::apps {
 
@@ -17,6 +19,7 @@ struct DemoArgs {
   demo::ConveyorDemoConfig cfg;
   std::string method = "15a", node = "all", arm_interface = "lcm";
   double rsi_cycle_ms = 4;
+  int view_port = -1;  ///< --view: off below 0
   bool no_predict = false, no_video = false, no_encoder = false;
   BusKeyArgs key;
   std::vector<std::string> faults, restarts;
@@ -72,7 +75,32 @@ int run_demo(DemoArgs& a) {
     throw std::invalid_argument("--node " + a.node + " talks to other processes: give --lcm-url (e.g. udpm://239.255.76.67:7667?ttl=0)");
   if (a.cfg.lockstep && a.cfg.node != demo::DemoNode::Sim)
     throw std::invalid_argument("--lockstep is for --node sim (all nodes in one process always run in lockstep)");
+  // --view: the run paced to the clock and served to a browser as it goes (vgrip view's scene on the planner's bus).
+  std::unique_ptr<view::ViewServer> server;
+  std::unique_ptr<view::Scene> scene;
+  std::unique_ptr<view::SceneCast> cast;
+  std::unique_ptr<view::BusTap> tap;
+  if (a.view_port >= 0) {
+    if (a.cfg.node != demo::DemoNode::All) throw std::invalid_argument("--view is for the one-process demo (vgrip view --lcm-url watches the others)");
+    if (!a.cfg.auth) a.cfg.auth = msgs::BusAuth({msgs::CellKey::random()});  // the run's key, shared with the viewer
+    a.cfg.realtime = true;
+    view::ServerConfig vc;
+    vc.port = a.view_port;
+    server = std::make_unique<view::ViewServer>(vc, nullptr);
+    scene = std::make_unique<view::Scene>(view::CellView{}, *a.cfg.auth, msgs::Channels{a.cfg.channel_prefix});
+    cast = std::make_unique<view::SceneCast>(*scene, *server);
+    std::fprintf(stderr, "demo: view at http://127.0.0.1:%d/ (the run keeps pace with the clock)\n", server->port());
+    a.cfg.on_bus = [&](lcm::LCM& bus) { tap = std::make_unique<view::BusTap>(bus, *scene, msgs::Channels{a.cfg.channel_prefix}); };
+    auto next = std::chrono::steady_clock::now();
+    a.cfg.on_step = [&, next](double t) mutable {
+      const auto now = std::chrono::steady_clock::now();
+      if (now < next) return;
+      next = std::max(now, next + std::chrono::microseconds(33333));
+      cast->frame(t);
+    };
+  }
   const demo::ConveyorDemoReport r = demo::run_conveyor_demo(a.cfg);
+  if (tap) tap->release();  // the run's bus is gone
   std::printf("gripped %d of %d parts (%.0f %%) at %.2f m/s, method %s%s\n", r.grasped, r.parts, 100 * r.success_rate,
               a.cfg.belt_speed, a.method.c_str(), a.cfg.predict ? "" : ", predictor off");
   std::printf("grasp error: median %.2f mm / %.2f deg, p95 %.2f mm / %.2f deg, max %.2f mm / %.2f deg\n",
@@ -145,6 +173,8 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   c->add_option("--fault", a->faults, "inject faults between simulator and nodes: CHANNEL_REGEX:drop=0.2,delay=0.01,jitter=0.01,"
                                        "spike=0.1,spike_prob=0.05,dup=0.1,reorder=0.1,outage=FROM-TO (repeatable)");
   c->add_option("--restart", a->restarts, "kill a node and start it anew: tracker@T[+DOWN] or planner@T[+DOWN], seconds (repeatable)");
+  c->add_option("--view", a->view_port, "serve the run to a browser at http://127.0.0.1:PORT/ while it runs, paced to the clock (0: any free port)")
+      ->check(CLI::Range(0, 65535));
   c->add_option("--record", a->cfg.record, "write every message of the run to this LCM log (lcm-logplayer, file:// URLs)");
   c->callback([a, &exit_code] {
     exit_code = report_errors("demo", [&] {

@@ -1,7 +1,6 @@
 #include "view_command.hpp"
 
 #include <poll.h>
-#include <yaml-cpp/yaml.h>
 
 #include <chrono>
 #include <cstdio>
@@ -12,12 +11,10 @@
 #include <thread>
 
 #include "bus_key_args.hpp"
+#include "cell_files.hpp"
 #include "report_errors.hpp"
 #include "stop_signal.hpp"
-#include "vgrip/calib/calib_file.hpp"
-#include "vgrip/camera/camera_io.hpp"
-#include "vgrip/camera/clock.hpp"
-#include "vgrip/nodes/taught_cell.hpp"
+#include "vgrip/view/live.hpp"
 #include "vgrip/view/log_player.hpp"
 #include "vgrip/view/server.hpp"
 
@@ -33,47 +30,6 @@ struct ViewArgs {
   double seconds = 0, speed = 1, rate_hz = 30;
   bool paused = false;
 };
-
-// The cell's files, each optional: what is missing is drawn without (and said once).
-view::CellView load_cell(const std::string& dir) {
-  view::CellView c;
-  if (dir.empty()) {
-    std::fprintf(stderr, "view: no --cell DIR: no cameras, taught grip or belt drawn, the part as a 0.2 x 0.15 x 0.1 m box\n");
-    return c;
-  }
-  const auto at = [&](const char* name) { return (fs::path(dir) / name).string(); };
-  const auto have = [&](const char* name) {
-    if (fs::exists(at(name))) return true;
-    std::fprintf(stderr, "view: %s not in %s: not drawn\n", name, dir.c_str());
-    return false;
-  };
-  if (have("camera1.yaml") && have("hand_eye.yaml")) {
-    c.cameras.push_back({load_camera(at("camera1.yaml")), load_calib_frame(at("hand_eye.yaml"), "X_FC1")});
-    if (fs::exists(at("camera2.yaml"))) c.cameras.push_back({load_camera(at("camera2.yaml")), load_calib_frame(at("hand_eye.yaml"), "X_FC2")});
-  }
-  if (have("taught_cell.yaml")) {
-    const nodes::TaughtCell t = nodes::load_taught_cell(at("taught_cell.yaml"));
-    c.X_FG = t.X_FG;
-    const Transform X_RW_look = t.X_RF_look * t.X_FC1 * t.X_C1W;
-    c.X_WGb = X_RW_look.inverse() * t.X_RGb;
-    c.X_WGa = X_RW_look.inverse() * t.X_RGa;
-  }
-  if (have("tracker.yaml")) {
-    const YAML::Node y = YAML::LoadFile(at("tracker.yaml"));
-    if (y["part-size"] && y["part-size"].size() == 3)
-      for (int i = 0; i < 3; ++i) c.part_size[i] = y["part-size"][i].as<double>();
-  }
-  if (have("belt.yaml")) {
-    const YAML::Node y = YAML::LoadFile(at("belt.yaml"));
-    view::BeltView b;
-    for (int i = 0; i < 3; ++i) b.centre[i] = y["centre"][i].as<double>(), b.direction[i] = y["direction"][i].as<double>();
-    b.direction.normalize();
-    b.length = y["length"].as<double>();
-    b.width = y["width"].as<double>();
-    c.belt = b;
-  }
-  return c;
-}
 
 std::pair<std::string, int> host_port(const std::string& s) {
   const auto colon = s.rfind(':');
@@ -100,17 +56,6 @@ struct Controls {
   }
 };
 
-struct LiveSink {
-  view::Scene* scene;
-  void on(const lcm::ReceiveBuffer* rb, const std::string& channel) {
-    try {
-      scene->take(channel, rb->data, static_cast<int>(rb->data_size), realtime_now_us());
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "view: a message on %s: %s\n", channel.c_str(), e.what());
-    }
-  }
-};
-
 int run_view(const ViewArgs& a) {
   if (a.lcm_url.empty() == a.log.empty()) throw std::invalid_argument("give --lcm-url URL (live) or --log FILE (a recording), one of them");
   const BusKey key = a.key.load("vgrip view");
@@ -119,7 +64,8 @@ int run_view(const ViewArgs& a) {
   if (host != "127.0.0.1" && host != "localhost" && host != "::1")
     std::fprintf(stderr, "view: warning: --bind %s: anyone who reaches this address sees the cell (read-only)\n", host.c_str());
   msgs::Channels ch{a.prefix};
-  const view::CellView cell = load_cell(a.cell);
+  if (a.cell.empty()) std::fprintf(stderr, "view: no --cell DIR: drawn with the defaults until the planner's cell_t comes\n");
+  const view::CellView cell = a.cell.empty() ? view::CellView{} : load_cell_files(a.cell, "view");
   view::Scene scene(cell, key.auth, ch);
   Controls controls;
   view::ServerConfig sc;
@@ -127,11 +73,11 @@ int run_view(const ViewArgs& a) {
   sc.port = port;
   sc.max_connections = a.max_connections;
   view::ViewServer server(sc, [&](const view::Control& c) { controls.push(c); });
-  server.set_cell(view::cell_json(cell));
+  view::SceneCast cast(scene, server);
 
   std::unique_ptr<view::LogPlayer> player;
   std::unique_ptr<lcm::LCM> lcm;
-  LiveSink sink{&scene};
+  std::unique_ptr<view::BusTap> tap;
   bool playing = !a.paused, live = !a.lcm_url.empty();
   double speed = a.speed, head = 0;
   if (!live) {
@@ -163,8 +109,7 @@ int run_view(const ViewArgs& a) {
   } else {
     lcm = std::make_unique<lcm::LCM>(a.lcm_url);
     if (!lcm->good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
-    for (const std::string& c : {ch.arm_status(), ch.features(), ch.grip_status(), ch.sim_truth(), ch.conveyor(), ch.health()})
-      lcm->subscribe(c, &LiveSink::on, &sink);
+    tap = std::make_unique<view::BusTap>(*lcm, scene, ch);
     server.set_info(nlohmann::json{{"live", a.lcm_url}}.dump());
   }
   std::fprintf(stderr, "view: open http://%s:%d/ (%s)\n", host.c_str(), server.port(), live ? "live" : "log");
@@ -172,6 +117,7 @@ int run_view(const ViewArgs& a) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
   const auto period = std::chrono::duration<double>(1.0 / a.rate_hz);
+  bool said_bus_cell = false;
   auto next = start, next_play = start, last = start;
   while (!stop_requested() && (a.seconds <= 0 || clock::now() - start < std::chrono::duration<double>(a.seconds))) {
     key.poll();
@@ -204,8 +150,12 @@ int run_view(const ViewArgs& a) {
                            .dump());
       next_play = now + std::chrono::milliseconds(500);
     }
-    const double t = live ? std::chrono::duration<double>(now - start).count() : head;
-    server.broadcast(scene.frame_json(t));
+    if (scene.cell_from_bus() && !said_bus_cell) {
+      std::fprintf(stderr, "view: the cell's description from the bus (cell_t on %s)%s\n", ch.cell().c_str(),
+                   a.cell.empty() ? "" : ", over --cell's while it comes");
+      said_bus_cell = true;
+    }
+    cast.frame(live ? std::chrono::duration<double>(now - start).count() : head);
     next += std::chrono::duration_cast<clock::duration>(period);
     if (next < now) next = now;
     // Live: take the bus until the next frame is due.
@@ -236,7 +186,8 @@ void add_view_command(CLI::App& app, int& exit_code) {
   CLI::App* c = app.add_subcommand("view", "The cell in 3D in a browser: live from the bus or from a recorded log");
   c->add_option("--lcm-url", a->lcm_url, "live: the cell's bus");
   c->add_option("--log", a->log, "a recorded run (vgrip demo --record, lcm-logger)");
-  c->add_option("--cell", a->cell, "the cell's files: camera1.yaml, camera2.yaml, hand_eye.yaml, taught_cell.yaml, tracker.yaml, belt.yaml");
+  c->add_option("--cell", a->cell, "the cell's files (camera1.yaml, camera2.yaml, hand_eye.yaml, taught_cell.yaml, tracker.yaml, belt.yaml), "
+                                   "drawn with until the planner's cell_t comes");
   c->add_option("--bind", a->bind, "HOST:PORT the page is served on (127.0.0.1 by default; elsewhere: a warning)");
   c->add_option("--channel-prefix", a->prefix, "the cell's channel prefix");
   c->add_option("--max-connections", a->max_connections, "pages at once")->check(CLI::Range(1, 64));

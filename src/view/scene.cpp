@@ -2,11 +2,14 @@
 
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
+#include <array>
+#include <limits>
 #include <optional>
 
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/msgs/wire.hpp"
 #include "page_json.hpp"
+#include "vgrip/msgs/cell.hpp"
 
 namespace vgrip::view {
 
@@ -58,6 +61,49 @@ struct Health {
   std::string last_error;
   std::map<std::string, std::int64_t> reasons;
 };
+struct Picture {
+  std::int64_t stamp, utime;
+  int width, height;
+  std::vector<std::uint8_t> gray;
+};
+
+constexpr std::int64_t kPictureBucketUs = 100000;  // at most 10 pictures a second per camera
+constexpr int kPictureWidth = 160;
+
+// The image shrunk by an integer factor to at most kPictureWidth wide (box filter), as gray.
+std::optional<Picture> picture(const image_t& m, std::int64_t stamp) {
+  const int ch = m.pixel_format == image_t::PIXEL_RGB8 ? 3 : 1;
+  const int f = std::max(1, (m.width + kPictureWidth - 1) / kPictureWidth);
+  Picture p{stamp, m.utime, m.width / f, m.height / f, {}};
+  if (p.width < 1 || p.height < 1) return std::nullopt;
+  p.gray.resize(static_cast<std::size_t>(p.width) * p.height);
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x) {
+      int sum = 0;
+      for (int dy = 0; dy < f; ++dy)
+        for (int dx = 0; dx < f; ++dx) {
+          const std::uint8_t* px = m.data.data() + static_cast<std::size_t>(y * f + dy) * m.stride + static_cast<std::size_t>(x * f + dx) * ch;
+          sum += ch == 3 ? (px[0] * 77 + px[1] * 150 + px[2] * 29) >> 8 : px[0];
+        }
+      p.gray[static_cast<std::size_t>(y) * p.width + x] = static_cast<std::uint8_t>(sum / (f * f));
+    }
+  return p;
+}
+
+std::string base64(const std::vector<std::uint8_t>& b) {
+  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((b.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < b.size(); i += 3) {
+    const std::uint32_t v = (static_cast<std::uint32_t>(b[i]) << 16) | (i + 1 < b.size() ? b[i + 1] << 8 : 0) | (i + 2 < b.size() ? b[i + 2] : 0);
+    out += k[(v >> 18) & 63];
+    out += k[(v >> 12) & 63];
+    out += i + 1 < b.size() ? k[(v >> 6) & 63] : '=';
+    out += i + 2 < b.size() ? k[v & 63] : '=';
+  }
+  return out;
+}
+
 struct Belt {
   std::int64_t stamp;
   std::int64_t utime;
@@ -68,7 +114,9 @@ struct Belt {
 }  // namespace
 
 struct Scene::Impl {
-  CellView cell;
+  CellView files;                   // from the cell's files (or the defaults)
+  std::optional<CellView> bus;      // the newest cell_t, which wins while the scene holds one
+  std::int64_t bus_stamp = 0, revision = 0;
   msgs::BusAuth auth;
   msgs::Channels ch;
   ArmModel model;
@@ -79,10 +127,25 @@ struct Scene::Impl {
   std::map<int, Transform> truth;
   std::int64_t truth_utime = 0, truth_stamp = 0;
   std::map<std::string, Health> health;
+  std::array<std::optional<Picture>, 2> pictures;
+  std::int64_t picture_bucket = std::numeric_limits<std::int64_t>::min(), picture_revision = 0;
+  void drop_pictures() {
+    if (!pictures[0] && !pictures[1]) return;
+    pictures = {};
+    picture_bucket = std::numeric_limits<std::int64_t>::min();
+    ++picture_revision;
+  }
   std::int64_t taken = 0;
   std::map<std::string, std::int64_t> refused;
 
-  Impl(CellView c, msgs::BusAuth a, msgs::Channels h) : cell(std::move(c)), auth(std::move(a)), ch(std::move(h)), model(cell.arm) {}
+  Impl(CellView c, msgs::BusAuth a, msgs::Channels h) : files(std::move(c)), auth(std::move(a)), ch(std::move(h)), model(files.arm) {}
+  const CellView& cell() const { return bus ? *bus : files; }
+  void set_bus(std::optional<CellView> c) {
+    if (c.has_value() == bus.has_value() && (!c || *c == *bus)) return;
+    bus = std::move(c);
+    model = ArmModel(cell().arm);
+    ++revision;
+  }
 
   template <class T>
   bool open(const std::string& channel, const void* data, int size, T& out) {
@@ -111,6 +174,8 @@ Scene::Scene(Scene&&) noexcept = default;
 Scene& Scene::operator=(Scene&&) noexcept = default;
 
 void Scene::clear() {
+  d_->set_bus(std::nullopt);
+  d_->drop_pictures();
   d_->arm.reset();
   d_->tracked.reset();
   d_->grip.reset();
@@ -135,8 +200,8 @@ bool Scene::take(const std::string& channel, const void* data, int size, std::in
     if (!d.open(channel, data, size, m)) return false;
     Tracked t{stamp, m.utime, m.has_pose != 0, m.status, Transform::Identity(), Eigen::Matrix3d::Zero(), m.quality, m.processing_ms,
               m.num_features};
-    if (t.has_pose && !d.cell.cameras.empty()) {
-      const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * d.cell.cameras[0].X_FC;
+    if (t.has_pose && !d.cell().cameras.empty()) {
+      const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * d.cell().cameras[0].X_FC;
       t.X_RW = X_RC1 * msgs::from_lcm(m.X_C1W, "X_C1W");
       // cov_X_C1W is of a right perturbation (v, w) of X_C1W, so the position moves by R_C1W * v: in R its
       // covariance is R_RW * cov_v * R_RW^T.
@@ -174,6 +239,24 @@ bool Scene::take(const std::string& channel, const void* data, int size, std::in
                   Vec3(m.direction_R[0], m.direction_R[1], m.direction_R[2])};
     return true;
   }
+  if (channel == d.ch.stereo()) {
+    // The first pair of every 0.1 s of stamps (a grid, so a seek and a play pick the same one), shrunk.
+    const std::int64_t bucket = stamp >= 0 ? stamp / kPictureBucketUs : -((-stamp + kPictureBucketUs - 1) / kPictureBucketUs);
+    if (bucket == d.picture_bucket) return false;
+    stereo_image_t m;
+    if (!d.open(channel, data, size, m)) return false;
+    d.picture_bucket = bucket;
+    d.pictures = {picture(m.c1, stamp), picture(m.c2, stamp)};
+    ++d.picture_revision;
+    return true;
+  }
+  if (channel == d.ch.cell()) {
+    cell_t m;
+    if (!d.open(channel, data, size, m)) return false;
+    d.set_bus(msgs::from_lcm(m));
+    d.bus_stamp = stamp;
+    return true;
+  }
   if (channel == d.ch.health()) {
     health_t m;
     if (!d.open(channel, data, size, m)) return false;
@@ -192,7 +275,27 @@ void Scene::forget_before(std::int64_t stamp) {
   if (d.grip && d.grip->stamp < stamp) d.grip.reset();
   if (d.belt && d.belt->stamp < stamp) d.belt.reset();
   if (!d.truth.empty() && d.truth_stamp < stamp) d.truth.clear();
+  if (d.bus && d.bus_stamp < stamp) d.set_bus(std::nullopt);
+  if ((d.pictures[0] && d.pictures[0]->stamp < stamp) || (d.pictures[1] && d.pictures[1]->stamp < stamp)) d.drop_pictures();
   for (auto it = d.health.begin(); it != d.health.end();) it = it->second.stamp < stamp ? d.health.erase(it) : std::next(it);
+}
+
+const CellView& Scene::cell() const { return d_->cell(); }
+bool Scene::cell_from_bus() const { return d_->bus.has_value(); }
+std::int64_t Scene::cell_revision() const { return d_->revision; }
+
+std::int64_t Scene::picture_revision() const { return d_->picture_revision; }
+
+std::vector<std::string> Scene::pictures_json() const {
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < d_->pictures.size(); ++i) {
+    const auto& p = d_->pictures[i];
+    if (!p) continue;
+    out.push_back(json{{"type", "image"}, {"camera", i}, {"utime", p->utime}, {"width", p->width}, {"height", p->height},
+                       {"gray_b64", base64(p->gray)}}
+                      .dump());
+  }
+  return out;
 }
 
 bool Scene::holding() const { return d_->arm && d_->arm->holding; }
@@ -204,7 +307,7 @@ std::vector<Vec3> Scene::arm_points() const {
   const std::array<Transform, 7> f = d_->model.link_frames(d_->arm->q);
   std::vector<Vec3> p{Vec3::Zero()};
   for (const Transform& X : f) p.push_back(X.translation());
-  p.push_back((f[6] * d_->cell.X_FG).translation());
+  p.push_back((f[6] * d_->cell().X_FG).translation());
   return p;
 }
 
@@ -236,10 +339,10 @@ std::string Scene::frame_json(double t_s) const {
     json pts = json::array();
     for (const Vec3& p : arm_points()) pts.push_back(vec3(p));
     j["arm"] = {{"utime", d.arm->utime}, {"q", {d.arm->q[0], d.arm->q[1], d.arm->q[2], d.arm->q[3], d.arm->q[4], d.arm->q[5]}},
-                {"points", pts}, {"X_RF", mat16(*X_RF)}, {"X_RG", mat16(*X_RF * d.cell.X_FG)},
+                {"points", pts}, {"X_RF", mat16(*X_RF)}, {"X_RG", mat16(*X_RF * d.cell().X_FG)},
                 {"opening_m", d.arm->opening}, {"closed", d.arm->closed}, {"holding", d.arm->holding}, {"mode", d.arm->mode}};
     json cams = json::array();
-    for (const CameraView& c : d.cell.cameras) cams.push_back(mat16(*X_RF * c.X_FC));
+    for (const CameraView& c : d.cell().cameras) cams.push_back(mat16(*X_RF * c.X_FC));
     j["cameras"] = cams;
   }
   if (d.tracked) {
@@ -263,8 +366,8 @@ std::string Scene::frame_json(double t_s) const {
     json g = {{"utime", d.grip->utime}, {"phase", phase_name(d.grip->phase)}, {"X_RW_pred", mat16(d.grip->X_RW_pred)},
               {"pos_err_mm", d.grip->pos_err_m * 1e3}, {"rot_err_deg", d.grip->rot_err_rad * 180 / M_PI},
               {"horizon_s", d.grip->horizon_s}, {"message", d.grip->message}};
-    if (X_RF) g["X_RGb"] = mat16(*X_RF * d.cell.X_FG * d.grip->X_GpGb);
-    if (d.cell.X_WGa) g["X_RGa"] = mat16(d.grip->X_RW_pred * *d.cell.X_WGa);
+    if (X_RF) g["X_RGb"] = mat16(*X_RF * d.cell().X_FG * d.grip->X_GpGb);
+    if (d.cell().X_WGa) g["X_RGa"] = mat16(d.grip->X_RW_pred * *d.cell().X_WGa);
     j["grip"] = g;
   }
   if (!d.truth.empty()) {

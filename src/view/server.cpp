@@ -64,6 +64,7 @@ struct ViewServer::Impl {
   std::thread io;
   std::set<Hdl, std::owner_less<Hdl>> pages;  // touched on the io thread only
   std::string cell, info = "{}";               // likewise
+  std::vector<std::string> pictures;           // likewise
   std::map<std::string, std::pair<std::string, std::string>> files;  // resource -> (content type, body)
   int port = 0;
   mutable std::mutex stats_mutex;
@@ -143,6 +144,7 @@ ViewServer::ViewServer(ServerConfig cfg, std::function<void(const Control&)> on_
     d.count(&ServerStats::accepted);
     d.count(&ServerStats::open);
     if (!d.cell.empty()) d.send(h, d.cell);
+    for (const std::string& p : d.pictures) d.send(h, p);
   });
   const auto gone = [&d](Hdl h) {
     if (d.pages.erase(h)) d.count(&ServerStats::open, -1);
@@ -208,6 +210,15 @@ void ViewServer::set_cell(std::string json) {
   asio::post(d.ws.get_io_service(), [&d, j = std::move(json)]() mutable {
     d.cell = std::move(j);
     for (const Hdl& h : d.pages) d.send(h, d.cell);
+  });
+}
+
+void ViewServer::set_pictures(std::vector<std::string> json) {
+  Impl& d = *d_;
+  asio::post(d.ws.get_io_service(), [&d, j = std::move(json)]() mutable {
+    d.pictures = std::move(j);
+    for (const Hdl& h : d.pages)
+      for (const std::string& p : d.pictures) d.send(h, p);
   });
 }
 

@@ -3,7 +3,9 @@
 # the page at a time where the arm holds a part is screenshot and checked by view_probe (not blank; the upper
 # arm, the forearm and the held part where the overview preset projects them, in their colours); the scene
 # frames per second counted while the log plays; the server killed and started again on its port, and the
-# page, still open, reconnects by itself. Exit 77 (ctest: skipped, never passed) where chromium is missing.
+# page, still open, reconnects by itself. The first viewer draws the cell from the planner's cell_t alone (no
+# --cell), the second from the cell's files as well. Then a live one-process demo with --view: its frames
+# and its cell_t. Exit 77 (ctest: skipped, never passed) where chromium is missing.
 # Usage: view_browser.sh VGRIP VIEW_PROBE
 set -euo pipefail
 vgrip=$1
@@ -37,7 +39,7 @@ chrome=("$browser" --headless --no-sandbox --use-angle=swiftshader --enable-unsa
 start_view() {
   local name=$1 port=$2
   shift 2
-  "$vgrip" view --log "$work/run.lcm" --cell "$work/out" --key-file "$work/cell.key" --bind "127.0.0.1:$port" "$@" \
+  "$vgrip" view --log "$work/run.lcm" --key-file "$work/cell.key" --bind "127.0.0.1:$port" "$@" \
     > "$work/$name.txt" 2>&1 &
   view_pid=$!
   pids+=("$view_pid")
@@ -55,6 +57,7 @@ http_get() {  # http_get PORT PATH
   exec 3<&-
 }
 
+# The first viewer knows the cell only from the planner's cell_t in the log; the second reads its files too.
 start_view view1 0 --paused
 port=$(sed -n 's|.*open http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$work/view1.txt")
 [ -n "$port" ] || fail "no port in the viewer's output"
@@ -66,7 +69,7 @@ echo "the arm holds a part from ${hold/,/ s to } s: the screenshot at $t s"
 
 timeout 60 "${chrome[@]}" --virtual-time-budget=8000 --screenshot="$work/shot.png" \
   "http://127.0.0.1:$port/?t=$t&view=overview" > "$work/chromium-shot.txt" 2>&1 || fail "chromium's screenshot"
-"$probe" --port "$port" --seek "$t" --shot "$work/shot.png" --width 940 --height 676 | tee "$work/probe-shot.txt"
+"$probe" --port "$port" --bus-cell --seek "$t" --shot "$work/shot.png" --width 940 --height 676 | tee "$work/probe-shot.txt"
 [ "${PIPESTATUS[0]}" -eq 0 ] || fail "the screenshot's checks"
 "$probe" --port "$port" --frames 3 | tee "$work/probe-frames.txt"
 [ "${PIPESTATUS[0]}" -eq 0 ] || fail "the frame rate"
@@ -79,7 +82,7 @@ kill -TERM "$view_pid"
 wait "$view_pid" || fail "the first viewer's exit"
 grep -q "view: stopped" "$work/view1.txt" || fail "the first viewer did not stop cleanly"
 sleep 1.5
-start_view view2 "$port" --seconds 6
+start_view view2 "$port" --seconds 6 --cell "$work/out"
 clk=$(getconf CLK_TCK)
 sleep 1
 c0=$(awk '{print $14 + $15}' "/proc/$view_pid/stat")
@@ -92,4 +95,22 @@ accepted=$(sed -n 's/.*pages accepted \([0-9]*\).*/\1/p' "$work/view2.txt")
 echo "the restarted viewer: $(grep 'view: stopped' "$work/view2.txt")"
 [ "${accepted:-0}" -ge 1 ] || fail "the open page did not reconnect to the restarted server"
 grep -q "refused 0 kinds" "$work/view2.txt" || fail "the viewer refused messages of the cell's own log"
-echo "PASS: screenshot checked, frames counted, the page reconnected"
+
+# The live demo served as it runs (vgrip demo conveyor --view): frames at 30 Hz with the simulated time
+# going on, and the cell from the planner's cell_t.
+"$vgrip" demo conveyor --parts 1 --speed 0.25 --seed 3 --no-video --out "$work/live" --view 0 > "$work/live.txt" 2>&1 &
+demo_pid=$!
+pids+=("$demo_pid")
+for _ in $(seq 300); do
+  grep -q "demo: view at http" "$work/live.txt" && break
+  kill -0 "$demo_pid" 2> /dev/null || fail "the live demo did not start"
+  sleep 0.1
+done
+live_port=$(sed -n 's|.*view at http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$work/live.txt")
+[ -n "$live_port" ] || fail "the live demo serves no view"
+sleep 1
+"$probe" --port "$live_port" --bus-cell --frames 2 --min-fps 25 | tee "$work/probe-live.txt"
+[ "${PIPESTATUS[0]}" -eq 0 ] || fail "the live demo's frames"
+wait "$demo_pid" || fail "the live demo did not grip its part"
+grep -q "gripped 1 of 1" "$work/live.txt" || fail "the live demo's report"
+echo "PASS: screenshot checked, frames counted, the page reconnected, the live demo served"

@@ -3,6 +3,7 @@
 //   --seek T --shot PNG [--width W --height H]: seeks to T, takes the scene there and checks the screenshot
 //   a browser took of the page at ?t=T&view=overview: the canvas is not blank, the arm's upper arm and
 //   forearm and the true part are where the overview preset projects them, in their colours.
+// --bus-cell: the cell's description (belt, both cameras, the taught grip) must come from the planner's cell_t.
 // Exit 0 when every check holds, else 1 with what failed.
 #define ASIO_STANDALONE
 #include <CLI/CLI.hpp>
@@ -108,10 +109,13 @@ int count_near(const cv::Mat& img, const Vec2& px, int r, const std::function<bo
 int main(int argc, char** argv) {
   CLI::App app("A test client of vgrip view");
   int port = 7070, width = 940, height = 676;
-  double frames_s = 0, seek = -1;
+  double frames_s = 0, seek = -1, min_fps = 28;
   std::string shot;
+  bool bus_cell = false;
   app.add_option("--port", port)->required();
+  app.add_flag("--bus-cell", bus_cell, "the viewer runs without --cell: the cell with its belt and both cameras must come from the planner's cell_t");
   app.add_option("--frames", frames_s, "count the scene frames of this many seconds while the log plays");
+  app.add_option("--min-fps", min_fps, "--frames: the least frame rate that passes");
   app.add_option("--seek", seek, "the time of the screenshot");
   app.add_option("--shot", shot, "the browser's screenshot of ?t=SEEK&view=overview");
   app.add_option("--width", width, "the 3D view's width in the screenshot");
@@ -121,6 +125,11 @@ int main(int argc, char** argv) {
     Conn conn(port);
     const json cell = conn.wait_for([](const json& j) { return j.is_object() && j.value("type", "") == "cell"; }, 5);
     check(cell.is_object(), "the cell comes first");
+    if (bus_cell) {
+      const json c = conn.wait_for([](const json& j) { return j.is_object() && j.value("type", "") == "cell" && j.contains("belt"); }, 5);
+      check(c.is_object() && c["cameras"].size() == 2 && c.contains("X_WGa"),
+            "the planner's cell_t gives the belt, both cameras and the taught grip");
+    }
     if (frames_s > 0) {
       conn.send({{"type", "control"}, {"op", "seek"}, {"value", 0.0}});
       conn.send({{"type", "control"}, {"op", "play"}});
@@ -144,7 +153,7 @@ int main(int argc, char** argv) {
       }
       const double fps = scenes / frames_s;
       std::printf("frames: %d scene frames in %.1f s: %.1f per second; log time %.2f .. %.2f s\n", scenes, frames_s, fps, t_first, t_last);
-      check(fps >= 28, "at least 28 scene frames per second (the viewer sends 30)");
+      check(fps >= min_fps, "at least " + std::to_string(min_fps).substr(0, 4) + " scene frames per second (the viewer sends 30)");
       check(t_last > t_first, "the log plays");
     }
     if (seek >= 0) {
@@ -155,6 +164,9 @@ int main(int argc, char** argv) {
       check(f.is_object() && f.contains("arm") && f.contains("truth"), "a scene at the seek time with the arm and the truth");
       if (!f.is_object() || !f.contains("arm") || !f.contains("truth")) return 1;
       check(f["arm"]["holding"].get<bool>(), "the arm holds a part then");
+      const json picture = conn.wait_for([](const json& j) { return j.is_object() && j.value("type", "") == "image"; }, 5);
+      check(picture.is_object() && picture["width"].get<int>() > 0 && !picture["gray_b64"].get<std::string>().empty(),
+            "a camera picture for the frusta");
       const cv::Mat img = cv::imread(shot, cv::IMREAD_COLOR);
       check(!img.empty(), "the screenshot reads");
       if (img.empty()) return 1;

@@ -20,6 +20,7 @@
 
 #include "support/sample_messages.hpp"
 #include "vgrip/geometry/rotation.hpp"
+#include "vgrip/msgs/cell.hpp"
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/view/log_player.hpp"
 #include "vgrip/view/server.hpp"
@@ -118,6 +119,105 @@ TEST_CASE("view: the tracked part is put in R through the exposure's flange and 
   for (const auto& a : j["tracked"]["sigma3_axes"]) CHECK_THAT(Vec3(a[0], a[1], a[2]).norm(), WithinAbs(3e-3, 1e-9));
 }
 
+TEST_CASE("view: the planner's cell_t replaces the files' description while the scene holds one, and is forgotten like any message",
+          "[view]") {
+  const msgs::BusAuth auth({msgs::CellKey::random()});
+  const view::CellView files = demo_like_cell();
+  view::Scene s(files, auth, kCh);
+  CHECK_FALSE(s.cell_from_bus());
+  const std::int64_t r0 = s.cell_revision();
+  view::CellView bus = files;
+  bus.arm.d1 = 1.0;                                      // a taller arm
+  bus.cameras[0].X_FC.translation() = Vec3(-0.1, 0.02, 0.07);  // camera 1 elsewhere
+  bus.belt = view::BeltView{Vec3(1.1, 0.4, 0.45), Vec3::UnitY(), 3, 0.5};
+  const auto c = sealed(auth, kCh.cell(), msgs::to_lcm(bus, 5, 1));
+  REQUIRE(s.take(kCh.cell(), c.data(), static_cast<int>(c.size()), 5000000));
+  CHECK(s.cell_from_bus());
+  CHECK(s.cell() == bus);
+  CHECK(s.cell_revision() == r0 + 1);
+  REQUIRE(s.take(kCh.cell(), c.data(), static_cast<int>(c.size()), 5500000));  // the same again: no change
+  CHECK(s.cell_revision() == r0 + 1);
+  // The arm and the tracked part are drawn with the bus's arm and camera 1.
+  const Joints q = ArmModel::home();
+  const auto a = sealed(auth, kCh.arm_status(), arm_at(q, 10, 1));
+  REQUIRE(s.take(kCh.arm_status(), a.data(), static_cast<int>(a.size()), 5600000));
+  CHECK((s.arm_points()[7] - ArmModel(bus.arm).forward(q).translation()).norm() < 1e-12);
+  features_t f = samples::features(4);
+  const Transform X_RF = ArmModel().forward(q);
+  msgs::to_lcm(X_RF, f.X_RF);
+  f.has_pose = true;
+  f.status = features_t::STATUS_OK;
+  const auto fb = sealed(auth, kCh.features(), f);
+  REQUIRE(s.take(kCh.features(), fb.data(), static_cast<int>(fb.size()), 5600000));
+  REQUIRE(s.tracked_X_RW());
+  CHECK((s.tracked_X_RW()->translation() - (X_RF * bus.cameras[0].X_FC * msgs::from_lcm(f.X_C1W, "")).translation()).norm() < 1e-12);
+  CHECK(nlohmann::json::parse(view::cell_json(s.cell())).contains("belt"));
+  s.forget_before(5400000);  // the cell_t taken at 5.5 s stays
+  CHECK(s.cell_from_bus());
+  s.forget_before(6000000);
+  CHECK_FALSE(s.cell_from_bus());
+  CHECK(s.cell() == files);
+  CHECK(s.cell_revision() == r0 + 2);
+  // A forged description is refused and changes nothing.
+  const auto forged = sealed(msgs::BusAuth({msgs::CellKey::random()}), kCh.cell(), msgs::to_lcm(bus, 5, 1));
+  CHECK_FALSE(s.take(kCh.cell(), forged.data(), static_cast<int>(forged.size()), 7000000));
+  CHECK(s.cell() == files);
+}
+
+TEST_CASE("view: the cameras' pictures: the first pair of each 0.1 s, shrunk by a box filter, at most 10 a second", "[view]") {
+  const msgs::BusAuth auth({msgs::CellKey::random()});
+  view::Scene s(demo_like_cell(), auth, kCh);
+  std::mt19937 rng(3);
+  const auto pair = [&](std::int64_t utime, int w, int h) {
+    stereo_image_t m = samples::stereo();
+    m.utime = utime;
+    for (image_t* im : {&m.c1, &m.c2}) {
+      im->width = w, im->height = h, im->stride = w, im->size = w * h;
+      im->data.resize(static_cast<std::size_t>(w) * h);
+      for (auto& b : im->data) b = static_cast<std::uint8_t>(rng());
+      im->utime = utime;
+    }
+    return m;
+  };
+  const stereo_image_t a = pair(100, 640, 480), b = pair(200, 640, 480), c = pair(300, 640, 480);
+  const auto ea = sealed(auth, kCh.stereo(), a), eb = sealed(auth, kCh.stereo(), b), ec = sealed(auth, kCh.stereo(), c);
+  const std::int64_t r0 = s.picture_revision();
+  REQUIRE(s.take(kCh.stereo(), ea.data(), static_cast<int>(ea.size()), 1000000));
+  CHECK_FALSE(s.take(kCh.stereo(), eb.data(), static_cast<int>(eb.size()), 1050000));  // the same 0.1 s
+  CHECK(s.picture_revision() == r0 + 1);
+  std::vector<std::string> p = s.pictures_json();
+  REQUIRE(p.size() == 2);
+  nlohmann::json j = nlohmann::json::parse(p[1]);
+  CHECK(j["camera"] == 1);
+  CHECK(j["width"] == 160);
+  CHECK(j["height"] == 120);
+  CHECK(j["utime"] == 100);
+  // Decode the base64 and compare one shrunk pixel with the 4x4 mean of camera 2's image.
+  const std::string b64 = j["gray_b64"];
+  std::vector<int> bytes;
+  const std::string k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  for (std::size_t i = 0; i + 3 < b64.size(); i += 4) {
+    std::uint32_t v = 0;
+    int pad = 0;
+    for (int q = 0; q < 4; ++q) {
+      const char ch = b64[i + q];
+      v = (v << 6) | (ch == '=' ? (++pad, 0u) : static_cast<std::uint32_t>(k.find(ch)));
+    }
+    for (int q = 0; q < 3 - pad; ++q) bytes.push_back((v >> (16 - 8 * q)) & 255);
+  }
+  REQUIRE(bytes.size() == 160u * 120u);
+  for (const auto& [x, y] : {std::pair{0, 0}, std::pair{17, 93}, std::pair{159, 119}}) {
+    int sum = 0;
+    for (int dy = 0; dy < 4; ++dy)
+      for (int dx = 0; dx < 4; ++dx) sum += a.c2.data[static_cast<std::size_t>(y * 4 + dy) * 640 + x * 4 + dx];
+    CHECK(bytes[static_cast<std::size_t>(y) * 160 + x] == sum / 16);
+  }
+  REQUIRE(s.take(kCh.stereo(), ec.data(), static_cast<int>(ec.size()), 1100000));  // the next 0.1 s
+  CHECK(nlohmann::json::parse(s.pictures_json()[0])["utime"] == 300);
+  s.forget_before(1200000);
+  CHECK(s.pictures_json().empty());
+}
+
 TEST_CASE("view: messages that are unsigned, forged, malformed or on other channels are refused and counted", "[view]") {
   const msgs::BusAuth auth({msgs::CellKey::random()}), other({msgs::CellKey::random()});
   view::Scene s(demo_like_cell(), auth, kCh);
@@ -138,11 +238,11 @@ TEST_CASE("view: messages that are unsigned, forged, malformed or on other chann
   nan.q[2] = std::nan("");
   const auto bad = sealed(auth, kCh.arm_status(), nan);
   CHECK_FALSE(s.take(kCh.arm_status(), bad.data(), static_cast<int>(bad.size()), 1));
-  CHECK_FALSE(s.take(kCh.stereo(), good.data(), static_cast<int>(good.size()), 1));  // not drawn
+  CHECK_FALSE(s.take(kCh.stereo(), good.data(), static_cast<int>(good.size()), 1));  // another type's bytes
   CHECK_FALSE(s.has_arm());
   std::int64_t refused = 0;
   for (const auto& [why, n] : s.refused()) refused += n;
-  CHECK(refused == 6);
+  CHECK(refused == 7);
   CHECK(s.taken() == 0);
   REQUIRE(s.take(kCh.arm_status(), good.data(), static_cast<int>(good.size()), 1));
   CHECK(s.has_arm());

@@ -1,38 +1,21 @@
-// What the viewer draws that the bus does not carry: the arm's geometry, the cameras and their hand-eye
-// frames, the gripper's tool frame, the taught before- and after-grip poses on the part, the part's size
-// and, where known, the belt. `vgrip view --cell DIR` fills it from a cell's files; the page gets it once
-// per connection (cell_json) and draws every scene frame with it.
+// The page's view of the cell's description (what the bus carries only in cell_t: the arm's geometry, the
+// cameras and their hand-eye frames, the tool frame, the taught grip on the part, the part's size, the belt):
+// its JSON, which every page gets when it connects and when it changes, and the fixed views of the page.
 #pragma once
 
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "vgrip/camera/camera.hpp"
 #include "vgrip/geometry/transform.hpp"
-#include "vgrip/robot/arm_model.hpp"
+#include "vgrip/msgs/cell.hpp"
 
 namespace vgrip::view {
 
-struct BeltView {
-  Vec3 centre = Vec3::Zero();     ///< centre of the top surface, robot base
-  Vec3 direction = Vec3::UnitY();  ///< forward, horizontal unit vector
-  double length = 4.0, width = 0.6;
-};
-
-struct CameraView {
-  PinholeCamera cam;
-  Transform X_FC = Transform::Identity();
-};
-
-struct CellView {
-  ArmGeometry arm;
-  std::vector<CameraView> cameras;             ///< camera 1 first
-  Transform X_FG = Transform::Identity();      ///< gripper TCP in the flange
-  std::optional<Transform> X_WGb, X_WGa;       ///< taught before- and after-grip, in the part frame
-  Vec3 part_size = Vec3(0.2, 0.15, 0.1);       ///< the part's box, m (W at its centre)
-  std::optional<BeltView> belt;
-};
+/// The cell's description (msgs/cell.hpp): from the bus's cell_t, or from a cell's files.
+using CellView = msgs::CellDescription;
+using CameraView = msgs::CellCamera;
+using BeltView = msgs::CellBelt;
 
 /// A camera of the page's 3D view (a three.js PerspectiveCamera looking from eye at at, up as given).
 struct ViewPreset {

@@ -1,5 +1,5 @@
 // The cell's state as the viewer shows it. Every message is opened (BusAuth), checked and decoded as a
-// node would; the newest of each kind is kept, with the time it was taken (the log's event time, or the
+// node would (the cell's description too, cell_t); the newest of each kind is kept, with the time it was taken (the log's event time, or the
 // viewer's clock live), and one frame of the scene is a JSON text for the page.
 #pragma once
 
@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "vgrip/msgs/auth.hpp"
 #include "vgrip/msgs/channels.hpp"
@@ -21,8 +22,8 @@ class Scene {
   Scene(Scene&&) noexcept;
   Scene& operator=(Scene&&) noexcept;
 
-  /// One message as it came off the bus or out of a log. Channels the viewer does not draw (the images,
-  /// the arm commands) are ignored; a message that does not open, check or decode is refused and counted
+  /// One message as it came off the bus or out of a log. Channels the viewer does not draw (the arm
+  /// commands) are ignored, and stereo pairs after the first of each 0.1 s are not even decoded; a message that does not open, check or decode is refused and counted
   /// by reason. `stamp_us`: when it was received (forget_before's clock). Returns true when it changed the scene.
   bool take(const std::string& channel, const void* data, int size, std::int64_t stamp_us);
   /// Forgets every message (a seek starts from here).
@@ -30,6 +31,17 @@ class Scene {
   /// Forgets what was taken before stamp_us (so a scene played to t equals one rebuilt from a window before t).
   void forget_before(std::int64_t stamp_us);
   bool holding() const;  ///< the arm status says the gripper holds a part
+  /// The cell it draws with: the newest cell_t while the scene holds one (it is forgotten like any message),
+  /// else the one it was made with (a cell's files).
+  const CellView& cell() const;
+  bool cell_from_bus() const;
+  /// Counts the changes of cell(): a page needs the cell again when it moves.
+  std::int64_t cell_revision() const;
+  /// The cameras' latest pictures: the first stereo pair of every 0.1 s (at most 10 a second), shrunk to
+  /// at most 160 pixels wide, gray; each {"type":"image","camera":i,...,"gray_b64":...}. The revision counts
+  /// their changes.
+  std::vector<std::string> pictures_json() const;
+  std::int64_t picture_revision() const;
 
   /// The frame: {"type":"scene","t":t_s, "arm":..., "tracked":..., ...}; t_s is the play head.
   std::string frame_json(double t_s) const;

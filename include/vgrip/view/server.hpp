@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace vgrip::view {
 
@@ -48,6 +49,8 @@ class ViewServer {
   int port() const;
   /// The cell description every page gets first (and again when it changes).
   void set_cell(std::string json);
+  /// The latest camera pictures: sent to every page now and to each page that connects later (after the cell).
+  void set_pictures(std::vector<std::string> json);
   /// Extra JSON served at /info.json (the log's duration and when the arm holds a part).
   void set_info(std::string json);
   /// One text frame to every page.

@@ -55,7 +55,7 @@
     m.scale.set(r, len, r);
   }
 
-  let cell = null;
+  let cell = null, seekSent = false;
   const frusta = [];
   let trackedBox = null, predBox = null, ellipsoid = null, gbAxes = null, gaAxes = null, belt = null;
   const truthBoxes = new Map();
@@ -77,6 +77,16 @@
       for (let i = 0; i < 4; ++i) pts.push(new THREE.Vector3(), k[i], k[i], k[(i + 1) % 4]);
       const g = new THREE.BufferGeometry().setFromPoints(pts);
       const f = new THREE.LineSegments(g, new THREE.LineBasicMaterial({ color: COL.frustum }));
+      // The latest picture (vgrip sends at most 10 a second, shrunk) on a small image plane 0.08 m out.
+      const zi = 0.08, q = [corner(0, 0), corner(cam.width, 0), corner(cam.width, cam.height), corner(0, cam.height)]
+        .map(v => v.multiplyScalar(zi / z));
+      const pg = new THREE.BufferGeometry();
+      pg.setAttribute('position', new THREE.Float32BufferAttribute([q[0], q[1], q[2], q[0], q[2], q[3]].flatMap(v => [v.x, v.y, v.z]), 3));
+      pg.setAttribute('uv', new THREE.Float32BufferAttribute([0, 0, 1, 0, 1, 1, 0, 0, 1, 1, 0, 1], 2));
+      const plane = new THREE.Mesh(pg, new THREE.MeshBasicMaterial({ color: 0xffffff, side: THREE.DoubleSide }));
+      plane.visible = false;
+      f.add(plane);
+      f.userData.plane = plane;
       f.visible = false;
       scene.add(f);
       frusta.push(f);
@@ -102,7 +112,8 @@
     for (const p of c.presets) { const o = document.createElement('option'); o.textContent = p.name; sel.appendChild(o); }
     sel.value = params.get('view') || 'overview';
     applyPreset(null);
-    if (params.has('t')) {
+    if (params.has('t') && !seekSent) {
+      seekSent = true;
       send({ type: 'control', op: 'pause' });
       send({ type: 'control', op: 'seek', value: Number(params.get('t')) });
     }
@@ -207,6 +218,24 @@
     }
   }
 
+  function onImage(m) {
+    const f = frusta[m.camera];
+    if (!f) return;
+    const raw = atob(m.gray_b64), px = new Uint8Array(raw.length);
+    for (let i = 0; i < raw.length; ++i) px[i] = raw.charCodeAt(i);
+    const plane = f.userData.plane, mat = plane.material;
+    if (mat.map && (mat.map.image.width !== m.width || mat.map.image.height !== m.height)) { mat.map.dispose(); mat.map = null; }
+    if (!mat.map) {
+      mat.map = new THREE.DataTexture(px, m.width, m.height, THREE.LuminanceFormat);
+      mat.needsUpdate = true;
+    } else {
+      mat.map.image.data.set(px);
+    }
+    mat.map.needsUpdate = true;
+    plane.visible = true;
+    stats.images = (stats.images || 0) + 1;
+  }
+
   function hud(f) {
     const g = f.grip, tr = f.tracked;
     document.getElementById('phase').textContent = g ? g.phase + (g.message ? ' · ' + g.message : '') : (f.arm ? 'no planner' : 'waiting for the cell');
@@ -244,6 +273,7 @@
       try { m = JSON.parse(ev.data); } catch (e) { return; }
       if (m.type === 'cell') onCell(m);
       else if (m.type === 'scene') onScene(m);
+      else if (m.type === 'image') onImage(m);
       else if (m.type === 'play') {
         duration = m.duration_s || 0;
         playing = m.playing;
