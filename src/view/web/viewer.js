@@ -247,9 +247,11 @@
     document.getElementById('info').innerHTML = lines.join('<br>');
     document.getElementById('time').textContent = f.t.toFixed(2) + ' s';
     if (duration > 0 && !dragging) document.getElementById('slider').value = String(Math.round(f.t / duration * 1000));
+    // Names and errors come off the bus: written as text, never as markup.
+    const esc = t => String(t).replace(/&/g, '&amp;').replace(/</g, '&lt;').replace(/>/g, '&gt;').replace(/"/g, '&quot;');
     const rows = Object.entries(f.health || {}).map(([n, h]) =>
-      '<tr><td>' + n + '</td><td>rx ' + h.received + '</td><td class="' + (h.rejected ? 'bad' : '') + '">rej ' + h.rejected +
-      '</td><td>late ' + h.late + '</td></tr>' + (h.last_error ? '<tr><td colspan="4" class="bad">' + h.last_error.replace(/</g, '&lt;') + '</td></tr>' : ''));
+      '<tr><td>' + esc(n) + '</td><td>rx ' + Number(h.received) + '</td><td class="' + (h.rejected ? 'bad' : '') + '">rej ' + Number(h.rejected) +
+      '</td><td>late ' + Number(h.late) + '</td></tr>' + (h.last_error ? '<tr><td colspan="4" class="bad">' + esc(h.last_error) + '</td></tr>' : ''));
     document.getElementById('health').innerHTML = rows.join('');
     plot('plot_target', series.target, '#ff8c00', false);
     plot('plot_latency', series.latency, '#9cf', false);
