@@ -8,16 +8,17 @@ namespace vgrip::view {
 
 BusTap::BusTap(lcm::LCM& lcm, Scene& scene, const msgs::Channels& ch) : lcm_(lcm), scene_(scene) {
   for (const std::string& c : {ch.arm_status(), ch.features(), ch.grip_status(), ch.sim_truth(), ch.conveyor(), ch.health(), ch.cell(), ch.stereo()})
-    subs_.push_back(lcm_.subscribe(c, &BusTap::on, this));
+    subs_.push_back(lcm_subscribe(lcm_.getUnderlyingLCM(), c.c_str(), &BusTap::on_c_message, this));
 }
 
 BusTap::~BusTap() {
-  for (lcm::Subscription* s : subs_) lcm_.unsubscribe(s);
+  for (lcm_subscription_t* s : subs_) lcm_unsubscribe(lcm_.getUnderlyingLCM(), s);
 }
 
-void BusTap::on(const lcm::ReceiveBuffer* rb, const std::string& channel) {
+void BusTap::on_c_message(const lcm_recv_buf_t* rbuf, const char* channel, void* self) {
+  auto* tap = static_cast<BusTap*>(self);
   try {
-    scene_.take(channel, rb->data, static_cast<int>(rb->data_size), realtime_now_us());
+    tap->scene_.take(channel, rbuf->data, static_cast<int>(rbuf->data_size), realtime_now_us());
   } catch (const std::exception& e) {
     spdlog::warn("view: a message on {}: {}", channel, e.what());
   }

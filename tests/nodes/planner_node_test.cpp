@@ -485,6 +485,28 @@ TEST_CASE("planner: a part too fast for the TRACK limits is given up before anyt
   for (State s : r.states) CHECK(s != State::Grip);
 }
 
+namespace {
+// Opens and decodes the cell_t a planner publishes (through LCM's C subscription: lcm-cpp 1.3's untyped
+// member-function one trips UBSan's vptr check).
+struct CellSink {
+  const msgs::BusAuth* auth;
+  std::vector<msgs::CellDescription>* got;
+  int* refused;
+  static void on(const lcm_recv_buf_t* rb, const char* ch, void* self) {
+    const auto* s = static_cast<CellSink*>(self);
+    int n = 0;
+    std::string why;
+    cell_t m;
+    if (s->auth->open(ch, rb->data, static_cast<int>(rb->data_size), &n, &why) != msgs::Reject::None ||
+        msgs::decode(rb->data, n, m, {}, &why) != msgs::Reject::None) {
+      ++*s->refused;
+      return;
+    }
+    s->got->push_back(msgs::from_lcm(m));
+  }
+};
+}  // namespace
+
 TEST_CASE("planner: publishes the cell's description once a second, with its own arm, tool and the taught grip on the part",
           "[nodes]") {
   const Cell cell;
@@ -501,19 +523,9 @@ TEST_CASE("planner: publishes the cell's description once a second, with its own
   pc.cell = d;
   nodes::PlannerNode planner(lcm, pc);
   std::vector<msgs::CellDescription> got;
-  struct Sink {
-    const msgs::BusAuth* auth;
-    std::vector<msgs::CellDescription>* got;
-    void on(const lcm::ReceiveBuffer* rb, const std::string& ch) {
-      int n = 0;
-      std::string why;
-      REQUIRE(auth->open(ch, rb->data, static_cast<int>(rb->data_size), &n, &why) == msgs::Reject::None);
-      cell_t m;
-      REQUIRE(msgs::decode(rb->data, n, m, {}, &why) == msgs::Reject::None);
-      got->push_back(msgs::from_lcm(m));
-    }
-  } sink{&pc.auth, &got};
-  lcm.subscribe(pc.channels.cell(), &Sink::on, &sink);
+  int refused = 0;
+  CellSink sink{&pc.auth, &got, &refused};
+  lcm_subscribe(lcm.getUnderlyingLCM(), pc.channels.cell().c_str(), &CellSink::on, &sink);
   for (int k = 0; k < 625; ++k) {  // 2.5 s at 250 Hz
     arm_status_t s{};
     s.utime = 1000000 + k * 4000;
@@ -527,6 +539,7 @@ TEST_CASE("planner: publishes the cell's description once a second, with its own
     while (lcm.handleTimeout(0) > 0) {
     }
   }
+  CHECK(refused == 0);
   REQUIRE(got.size() == 3);  // at 0, 1 and 2 s
   const msgs::CellDescription& c = got.back();
   CHECK(c.arm.d1 == pc.geometry.d1);
@@ -545,7 +558,7 @@ TEST_CASE("planner: publishes the cell's description once a second, with its own
   lcm::LCM quiet("memq://");
   nodes::PlannerNode silent(quiet, pc);
   got.clear();
-  quiet.subscribe(pc.channels.cell(), &Sink::on, &sink);
+  lcm_subscribe(quiet.getUnderlyingLCM(), pc.channels.cell().c_str(), &CellSink::on, &sink);
   arm_status_t s{};
   s.utime = 1000000;
   for (int i = 0; i < 6; ++i) s.q[i] = cell.taught.q_look[i];

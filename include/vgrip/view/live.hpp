@@ -3,6 +3,8 @@
 // `vgrip view --lcm-url` and `vgrip demo conveyor --view` run on these.
 #pragma once
 
+#include <lcm/lcm.h>
+
 #include <lcm/lcm-cpp.hpp>
 #include <string>
 #include <vector>
@@ -21,12 +23,13 @@ class BusTap {
   void release() { subs_.clear(); }
   BusTap(const BusTap&) = delete;
   BusTap& operator=(const BusTap&) = delete;
-  void on(const lcm::ReceiveBuffer* rb, const std::string& channel);
 
  private:
+  // LCM's C subscription (lcm-cpp 1.3's untyped member-function one trips UBSan's vptr check).
+  static void on_c_message(const lcm_recv_buf_t* rbuf, const char* channel, void* self);
   lcm::LCM& lcm_;
   Scene& scene_;
-  std::vector<lcm::Subscription*> subs_;
+  std::vector<lcm_subscription_t*> subs_;
 };
 
 /// Sends the scene to the server's pages: frame(t) sends the cell again when it changed (the planner's
