@@ -126,6 +126,9 @@ bool finite(const double* v, int n) {
   return true;
 }
 
+// A 3-vector of length 1 (to 1e-6): a direction.
+bool unit3(const double* v) { return std::abs(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) - 1) <= 1e-6; }
+
 // A row-major rigid transform: finite, last row 0 0 0 1, orthonormal rotation.
 bool rigid(const double* m) {
   if (!finite(m, 16)) return false;
@@ -289,8 +292,7 @@ std::string validate(const arm_status_t& m, Reject* why) {
 std::string validate(const conveyor_t& m, Reject* why) {
   if (!std::isfinite(m.counts_per_m) || !finite(m.direction_R, 3)) return bad(why, Reject::NotFinite, "counts_per_m or direction_R is not finite");
   if (!(m.counts_per_m > 0)) return bad(why, Reject::Invalid, "counts_per_m must be positive");
-  const double n = std::sqrt(m.direction_R[0] * m.direction_R[0] + m.direction_R[1] * m.direction_R[1] + m.direction_R[2] * m.direction_R[2]);
-  if (std::abs(n - 1) > 1e-6) return bad(why, Reject::Invalid, "direction_R is not a unit vector");
+  if (!unit3(m.direction_R)) return bad(why, Reject::Invalid, "direction_R is not a unit vector");
   return "";
 }
 
@@ -368,8 +370,7 @@ std::string validate(const cell_t& m, Reject* why) {
   if (!rigid(m.X_FG)) return bad(why, Reject::Invalid, "X_FG is not rigid");
   if (m.has_grip && (!rigid(m.X_WGb) || !rigid(m.X_WGa))) return bad(why, Reject::Invalid, "X_WGb or X_WGa is not rigid");
   if (m.has_belt) {
-    const double* d = m.belt_direction_R;
-    if (std::abs(std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - 1) > 1e-6) return bad(why, Reject::Invalid, "belt_direction_R is not a unit vector");
+    if (!unit3(m.belt_direction_R)) return bad(why, Reject::Invalid, "belt_direction_R is not a unit vector");
     if (!(m.belt_length_m > 0 && m.belt_width_m > 0)) return bad(why, Reject::Invalid, "the belt's size must be positive");
   }
   return "";
