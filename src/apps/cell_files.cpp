@@ -41,9 +41,9 @@ msgs::CellDescription load_cell_files(const std::string& dir, const std::string&
   if (have("taught_cell.yaml")) {
     const nodes::TaughtCell t = nodes::load_taught_cell(at("taught_cell.yaml"));
     c.X_FG = t.X_FG;
-    const Transform X_RW_look = t.X_RF_look * t.X_FC1 * t.X_C1W;
-    c.X_WGb = X_RW_look.inverse() * t.X_RGb;
-    c.X_WGa = X_RW_look.inverse() * t.X_RGa;
+    c.X_WGb = t.X_WGb();
+    c.X_WGa = t.X_WGa();
+    c.symmetry = t.symmetry;
   }
   if (have("tracker.yaml")) {
     const YAML::Node y = YAML::LoadFile(at("tracker.yaml"));

@@ -15,7 +15,7 @@ bool same(const std::optional<Transform>& a, const std::optional<Transform>& b) 
 bool CellDescription::operator==(const CellDescription& o) const {
   const auto geo = [](const ArmGeometry& g) { return std::make_tuple(g.d1, g.a1, g.a2, g.a3, g.d4, g.d6); };
   if (geo(arm) != geo(o.arm) || cameras.size() != o.cameras.size() || !same(X_FG, o.X_FG) || !same(X_WGb, o.X_WGb) ||
-      !same(X_WGa, o.X_WGa) || part_size != o.part_size || belt.has_value() != o.belt.has_value())
+      !same(X_WGa, o.X_WGa) || symmetry != o.symmetry || part_size != o.part_size || belt.has_value() != o.belt.has_value())
     return false;
   if (belt && (belt->centre != o.belt->centre || belt->direction != o.belt->direction || belt->length != o.belt->length ||
                belt->width != o.belt->width))
@@ -49,6 +49,7 @@ cell_t to_lcm(const CellDescription& c, std::int64_t utime, std::int64_t seq) {
   m.has_grip = c.X_WGb && c.X_WGa;
   to_lcm(m.has_grip ? *c.X_WGb : Transform::Identity(), m.X_WGb);
   to_lcm(m.has_grip ? *c.X_WGa : Transform::Identity(), m.X_WGa);
+  m.symmetry = static_cast<std::int8_t>(c.symmetry);
   for (int i = 0; i < 3; ++i) m.part_size_m[i] = c.part_size[i];
   m.has_belt = c.belt.has_value();
   const CellBelt b = c.belt.value_or(CellBelt{});
@@ -71,6 +72,7 @@ CellDescription from_lcm(const cell_t& m) {
   }
   c.X_FG = from_lcm(m.X_FG, "X_FG");
   if (m.has_grip) c.X_WGb = from_lcm(m.X_WGb, "X_WGb"), c.X_WGa = from_lcm(m.X_WGa, "X_WGa");
+  c.symmetry = m.symmetry;
   c.part_size = Vec3(m.part_size_m[0], m.part_size_m[1], m.part_size_m[2]);
   if (m.has_belt)
     c.belt = CellBelt{Vec3(m.belt_centre_R[0], m.belt_centre_R[1], m.belt_centre_R[2]),

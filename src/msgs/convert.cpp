@@ -103,7 +103,11 @@ std::string length_mismatch(const cell_t& m) {
   return "";
 }
 std::string length_mismatch(const features_t& m) { return mismatch("num_features", m.num_features, m.features.size()); }
-std::string length_mismatch(const grip_status_t&) { return ""; }
+std::string length_mismatch(const grip_status_t& m) {
+  for (const auto& p : m.path_p_R)
+    if (p.size() != 3) return "path_p_R: a row of " + std::to_string(p.size()) + " numbers, not 3";
+  return mismatch("num_path", m.num_path, m.path_p_R.size());
+}
 
 std::string length_mismatch(const health_t& m) {
   for (const auto& [what, claimed, actual] :

@@ -196,6 +196,8 @@ Reject check_wire<grip_status_t>(const void* buf, int len, const WireLimits& lim
   w.fingerprint(grip_status_t::getHash());
   w.skip(2 * kI64 + kI8 + (16 + 16 + 2) * kD + kI64 + kD);
   w.string();
+  const int n = w.length(kMaxGripPath);
+  w.skip(kD + n * 3 * kD);
   return w.finish();
 }
 
@@ -245,7 +247,7 @@ Reject check_wire<cell_t>(const void* buf, int len, const WireLimits& lim) {
   w.skip(2 * kI64 + 6 * kD);
   const int n = w.length(kMaxCellCameras);
   w.skip(n * 2 * kI32 + n * (5 + 16) * kD);
-  w.skip(16 * kD + kI8 + 32 * kD + 3 * kD + kI8 + 8 * kD);
+  w.skip(16 * kD + kI8 + 32 * kD + kI8 + 3 * kD + kI8 + 8 * kD);
   return w.finish();
 }
 
@@ -337,6 +339,11 @@ std::string validate(const grip_status_t& m, Reject* why) {
                      m.phase == grip_status_t::PHASE_PLACE || m.phase == grip_status_t::PHASE_HOLD;
   if (!known)
     return bad(why, Reject::Invalid, "unknown phase " + std::to_string(m.phase));
+  if (m.num_path < 0 || m.num_path > kMaxGripPath) return bad(why, Reject::Invalid, "num_path outside 0..64");
+  if (m.num_path > 0 && !(std::isfinite(m.path_dt_s) && m.path_dt_s > 0 && m.path_dt_s <= 10))
+    return bad(why, Reject::Invalid, "path_dt_s outside (0, 10] s");
+  for (const auto& p : m.path_p_R)
+    if (p.size() != 3 || !finite(p.data(), 3)) return bad(why, Reject::NotFinite, "the predicted path is not finite");
   return "";
 }
 
@@ -369,6 +376,7 @@ std::string validate(const cell_t& m, Reject* why) {
   }
   if (!rigid(m.X_FG)) return bad(why, Reject::Invalid, "X_FG is not rigid");
   if (m.has_grip && (!rigid(m.X_WGb) || !rigid(m.X_WGa))) return bad(why, Reject::Invalid, "X_WGb or X_WGa is not rigid");
+  if (m.symmetry < 1 || m.symmetry > 8) return bad(why, Reject::Invalid, "symmetry outside 1..8");
   if (m.has_belt) {
     if (!unit3(m.belt_direction_R)) return bad(why, Reject::Invalid, "belt_direction_R is not a unit vector");
     if (!(m.belt_length_m > 0 && m.belt_width_m > 0)) return bad(why, Reject::Invalid, "the belt's size must be positive");

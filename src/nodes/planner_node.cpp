@@ -82,7 +82,7 @@ PlannerNode::PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg)
     : lcm_(lcm),
       cfg_(cfg),
       grip_(cfg.taught.grip()),
-      X_WGb_(grip_.X_C1W.inverse() * grip_.X_C1G * grip_.X_GGb),
+      X_WGb_(cfg.taught.X_WGb()),
       arm_(cfg.geometry, cfg.limits),
       pose_(cfg.pose_filter),
       belt_(cfg.belt),
@@ -99,7 +99,8 @@ PlannerNode::PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg)
     cell_->arm = cfg.geometry;
     cell_->X_FG = cfg.taught.X_FG;
     cell_->X_WGb = X_WGb_;
-    cell_->X_WGa = X_WGb_ * grip_.X_GbGa;
+    cell_->X_WGa = cfg.taught.X_WGa();
+    cell_->symmetry = cfg.taught.symmetry;
   }
   // A tracker or arm driver that restarts is taken back once its stream has been older for a while.
   features_in_ = std::make_unique<runtime::Inbox<features_t>>(lcm, cfg.auth, cfg.channels.features(), health_, clock_,
@@ -404,6 +405,10 @@ void PlannerNode::hold(const arm_status_t& m) {
   }
 }
 
+// The predicted path in grip status: the next second, every 0.1 s.
+constexpr double kPathDt = 0.1;
+constexpr int kPathPoints = 10;
+
 void PlannerNode::publish_status(const arm_status_t& m, double t) {
   grip_status_t g{};
   g.utime = m.utime;
@@ -419,6 +424,11 @@ void PlannerNode::publish_status(const arm_status_t& m, double t) {
   g.features_seq = meas_seq_;
   g.horizon_s = last_horizon_;
   g.message = message_;
+  if (phase() == Phase::Track || phase() == Phase::Grip) {
+    g.path_dt_s = kPathDt;
+    for (const Vec3& p : predicted_path(t, kPathDt, kPathPoints)) g.path_p_R.push_back({p.x(), p.y(), p.z()});
+  }
+  g.num_path = static_cast<std::int32_t>(g.path_p_R.size());
   msgs::publish(lcm_, cfg_.auth, cfg_.channels.grip_status(), g);
 }
 

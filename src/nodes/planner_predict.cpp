@@ -142,4 +142,28 @@ std::optional<Transform> PlannerNode::predicted_X_RW(double t) const {
   return filtered_X_RW(t);
 }
 
+std::vector<Vec3> PlannerNode::predicted_path(double t, double dt, int n) const {
+  std::vector<Vec3> out;
+  if (!have_meas_ || !cfg_.predict) return out;
+  // The belt's travel is known only 0.1 s past its newest sample: further on, at its speed over the last
+  // half second (the encoder's last 20 ms, quantised, would put a second ahead millimetres off).
+  const double t0 = std::max(t, pose_on_belt_.last_time());
+  const std::optional<double> s0 = using_belt_ ? belt_.travel(t0) : std::nullopt;
+  double v = belt_.speed();
+  if (const std::optional<Vec3> d = s0 ? belt_.displacement(t0 - 0.5, t0) : std::nullopt) v = d->dot(belt_.direction()) / 0.5;
+  for (int k = 1; k <= n; ++k) {
+    const double tk = t + k * dt;
+    std::optional<Transform> X;
+    if (s0) {
+      if (const std::optional<Transform> X_BW = pose_on_belt_.predict(std::max(tk, t0)))
+        X = Eigen::Translation3d((*s0 + v * (std::max(tk, t0) - t0)) * belt_.direction()) * *X_BW;
+    } else {
+      X = pose_.predict(std::max(tk, pose_.last_time()));
+    }
+    if (!X) break;
+    out.push_back(X->translation());
+  }
+  return out;
+}
+
 }  // namespace vgrip::nodes

@@ -155,6 +155,27 @@ TEST_CASE("decoded values are validated: NaN, non-rigid transforms, inconsistent
   grip_status_t g = grip_status();
   g.phase = 42;
   rejected(g, Reject::Invalid);
+  // The predicted path: a finite step for the points it has, finite points, at most 64 of them.
+  g = grip_status();
+  g.path_dt_s = 0;
+  rejected(g, Reject::Invalid);
+  g = grip_status();
+  g.path_p_R[1][2] = NAN;
+  rejected(g, Reject::NotFinite);
+  g = grip_status();
+  g.path_p_R.assign(65, {1.0, 0.0, 0.2});
+  g.num_path = 65;
+  rejected(g, Reject::Oversized);
+  g = grip_status();
+  g.path_p_R.clear();
+  g.num_path = 0;
+  g.path_dt_s = NAN;  // no path: its step is not read
+  {
+    std::vector<uint8_t> b(static_cast<std::size_t>(g.getEncodedSize()));
+    g.encode(b.data(), 0, static_cast<int>(b.size()));
+    grip_status_t out;
+    CHECK(decode(b.data(), static_cast<int>(b.size()), out, lim) == Reject::None);
+  }
   // The encoder: a scale of zero or below, a direction that is not a unit vector, NaN.
   for (double cpm : {0.0, -20000.0}) {
     conveyor_t e = conveyor();
@@ -189,6 +210,8 @@ TEST_CASE("decoded values are validated: NaN, non-rigid transforms, inconsistent
   bad_cell([](cell_t& c) { c.X_WGa[5] = 0.5; }, Reject::Invalid);
   bad_cell([](cell_t& c) { c.belt_direction_R[1] = 0.9; }, Reject::Invalid);
   bad_cell([](cell_t& c) { c.belt_width_m = 0; }, Reject::Invalid);
+  bad_cell([](cell_t& c) { c.symmetry = 0; }, Reject::Invalid);
+  bad_cell([](cell_t& c) { c.symmetry = 9; }, Reject::Invalid);
   {
     cell_t c = cell();
     c.has_belt = false;

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <lcm/lcm-cpp.hpp>
 #include <vector>
 
@@ -51,6 +52,8 @@ struct Run {
   bool held = false;
   std::int64_t refused = 0, holds = 0;
   std::int64_t encoder_jumps = 0, encoder_lost = 0, rejected = 0;
+  std::optional<grip_status_t> last_track_status;  ///< the planner's last grip status in TRACK
+  int paths_outside_following = 0;                 ///< grip statuses with a path outside TRACK and GRIP
 };
 
 /// The taught cell: Look above the belt, flange pointing down, camera 1 and the tool on the flange's z;
@@ -176,6 +179,10 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   strict.order = runtime::OrderConfig::strict();
   runtime::Inbox<arm_command_t> commands(lcm, pc.auth, pc.channels.arm_command(), health, clock,
                                          [&](const arm_command_t& m) { arm.on_command(m); }, strict);
+  runtime::Inbox<grip_status_t> statuses(lcm, pc.auth, pc.channels.grip_status(), health, clock, [&](const grip_status_t& m) {
+    if (m.phase == grip_status_t::PHASE_TRACK) run.last_track_status = m;
+    else if (m.phase != grip_status_t::PHASE_GRIP && m.num_path > 0) ++run.paths_outside_following;
+  });
   const auto pump = [&] {
     while (lcm.handleTimeout(0) > 0) {
     }
@@ -506,6 +513,32 @@ struct CellSink {
   }
 };
 }  // namespace
+
+TEST_CASE("planner: its grip status carries the predicted path of the next second, where the belt takes the part, with and "
+          "without the encoder",
+          "[nodes]") {
+  for (const bool encoder : {false, true}) {
+    Script sc;
+    sc.encoder = encoder;
+    sc.belt_mps = 0.25;
+    sc.part_yaw_rad = 0;
+    const Run r = run_cell(sc);
+    REQUIRE(r.last_track_status);
+    const grip_status_t& g = *r.last_track_status;
+    REQUIRE(g.num_path == 10);
+    CHECK(g.path_dt_s == 0.1);
+    // The part: at (1.2, -0.05, 0.5) until appear_s, then along y at the belt's speed.
+    const double t = static_cast<double>(g.utime - 1000000) / 1e6;
+    double worst = 0;
+    for (int k = 0; k < g.num_path; ++k) {
+      const Vec3 truth(1.2, -0.05 + sc.belt_mps * (t + (k + 1) * g.path_dt_s - sc.appear_s), 0.5);
+      worst = std::max(worst, (Vec3(g.path_p_R[k][0], g.path_p_R[k][1], g.path_p_R[k][2]) - truth).norm());
+    }
+    INFO("encoder " << encoder << ": the path a second ahead is off by at most " << worst * 1e3 << " mm");
+    CHECK(worst < 1e-3);
+    CHECK(r.paths_outside_following == 0);
+  }
+}
 
 TEST_CASE("planner: publishes the cell's description once a second, with its own arm, tool and the taught grip on the part",
           "[nodes]") {

@@ -104,6 +104,9 @@ inline grip_status_t grip_status() {
   identity16(g.X_RW_pred);
   identity16(g.X_GpGb);
   g.message = "tracking";
+  g.path_dt_s = 0.1;
+  g.path_p_R = {{1.0, 0.1, 0.2}, {1.0, 0.15, 0.2}};
+  g.num_path = 2;
   return g;
 }
 
@@ -174,6 +177,7 @@ inline cell_t cell() {
   c.has_grip = true;
   identity16(c.X_WGb);
   identity16(c.X_WGa);
+  c.symmetry = 2;
   c.part_size_m[0] = 0.2, c.part_size_m[1] = 0.15, c.part_size_m[2] = 0.1;
   c.has_belt = true;
   c.belt_centre_R[0] = 1.1;

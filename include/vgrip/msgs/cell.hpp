@@ -32,6 +32,7 @@ struct CellDescription {
   std::vector<CellCamera> cameras;          ///< camera 1 first
   Transform X_FG = Transform::Identity();   ///< gripper TCP in the flange
   std::optional<Transform> X_WGb, X_WGa;    ///< taught before- and after-grip, in the part frame
+  int symmetry = 1;                         ///< the grip is the same turned by 1/symmetry of a turn about the part's z
   Vec3 part_size = Vec3(0.2, 0.15, 0.1);    ///< the part's box, m (W at its centre)
   std::optional<CellBelt> belt;
   bool operator==(const CellDescription& o) const;

@@ -20,6 +20,9 @@
 
 namespace vgrip::msgs {
 
+/// At most this many points of the predicted path in a grip_status_t.
+constexpr int kMaxGripPath = 64;
+
 /// Structural check of an encoded message (fingerprint included) of type T.
 template <class T>
 Reject check_wire(const void* buf, int len, const WireLimits& lim);

@@ -155,6 +155,10 @@ class PlannerNode {
   const std::vector<double>& latency_ms() const { return latency_ms_; }
   /// The predictor's pose of the part in R at t (seconds of message time), if it tracks one.
   std::optional<Transform> predicted_X_RW(double t) const;
+  /// The part's origin predicted at t + k * dt, k = 1..n (grip_status_t's path): with the encoder, the belt
+  /// carried on at its speed over the last half second plus the residual from vision; else the predictor alone. Empty
+  /// without a measurement or with the predictor off; shorter where the predictor stops answering.
+  std::vector<Vec3> predicted_path(double t, double dt, int n) const;
   /// Commands refused before sending (out of reach, joint limits) and watchdog holds.
   int refused() const { return refused_; }
   int watchdog_holds() const { return watchdog_holds_; }

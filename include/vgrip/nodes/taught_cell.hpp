@@ -23,6 +23,11 @@ struct TaughtCell {
 
   /// The loop equations' view of it.
   TaughtGrip grip() const;
+  /// The part at Look as camera 1 saw it, in the robot base: X_RF_look * X_FC1 * X_C1W.
+  Transform X_RW_look() const { return X_RF_look * X_FC1 * X_C1W; }
+  /// The taught grips in the part's frame (the part as seen at Look): what the loop equations move with it.
+  Transform X_WGb() const { return X_RW_look().inverse() * X_RGb; }
+  Transform X_WGa() const { return X_RW_look().inverse() * X_RGa; }
 };
 
 /// Writes `path` (YAML, metres and radians; the poses also as KUKA X,Y,Z,A,B,C comments). Throws on I/O error.
