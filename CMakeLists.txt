@@ -173,7 +173,7 @@ add_custom_command(OUTPUT ${VGRIP_GEN_DIR}/view_assets.cpp ${VGRIP_GEN_DIR}/view
   DEPENDS ${VGRIP_VIEW_WEB} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
   COMMENT "the viewer's page, compiled in")
 vgrip_add_module(view
-  SOURCES src/view/cell_view.cpp src/view/scene.cpp src/view/log_player.cpp src/view/server.cpp src/view/live.cpp ${VGRIP_GEN_DIR}/view_assets.cpp
+  SOURCES src/view/cell_view.cpp src/view/scene.cpp src/view/log_player.cpp src/view/plot_history.cpp src/view/server.cpp src/view/live.cpp ${VGRIP_GEN_DIR}/view_assets.cpp
   PUBLIC_DEPS vgrip::msgs vgrip::runtime vgrip::robot vgrip::camera
   PRIVATE_DEPS nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads)
 target_include_directories(vgrip_view SYSTEM PRIVATE ${WEBSOCKETPP_INCLUDE} ${ASIO_INCLUDE})

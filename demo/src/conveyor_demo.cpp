@@ -205,6 +205,8 @@ std::string ConveyorDemoReport::to_json() const {
   j["predictor_error_mm"] = stats_json(predictor_error_mm);
   j["close_error_mm"] = stats_json(close_error_mm);
   j["close_error_mm"]["what"] = "TCP to the true grip pose at every closing of the jaws, gripped or missed";
+  j["teach_bias_mm"] = teach_bias_mm;
+  j["teach_bias_deg"] = teach_bias_deg;
   j["realtime_factor"] = realtime_factor;
   j["sim_time_s"] = sim_time_s;
   j["wall_s"] = wall_s;

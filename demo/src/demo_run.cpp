@@ -208,6 +208,8 @@ void ConveyorRun::teach() {
   say("teaching the grip on a part at rest under Look ...");
   teaching_ = teach_demo_grip(cfg_);
   X_WGa_true_ = teaching_.X_RW_true.inverse() * teaching_.cell.X_RGa;
+  rep_.teach_bias_mm = position_error_mm(teaching_.cell.X_WGa(), X_WGa_true_);
+  rep_.teach_bias_deg = rotation_error_deg(teaching_.cell.X_WGa(), X_WGa_true_);
   if (write_)
     for (const std::string& f : write_node_configs(cfg_.out, cfg_, teaching_.cell)) rep_.files.push_back(f);
 }

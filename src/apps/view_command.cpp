@@ -3,6 +3,7 @@
 #include <poll.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <lcm/lcm-cpp.hpp>
@@ -16,6 +17,7 @@
 #include "stop_signal.hpp"
 #include "vgrip/view/live.hpp"
 #include "vgrip/view/log_player.hpp"
+#include "vgrip/view/plot_history.hpp"
 #include "vgrip/view/server.hpp"
 
 namespace vgrip::apps {
@@ -76,36 +78,55 @@ int run_view(const ViewArgs& a) {
   view::SceneCast cast(scene, server);
 
   std::unique_ptr<view::LogPlayer> player;
+  view::PlotHistory plots;
   std::unique_ptr<lcm::LCM> lcm;
   std::unique_ptr<view::BusTap> tap;
   bool playing = !a.paused, live = !a.lcm_url.empty();
   double speed = a.speed, head = 0;
   if (!live) {
-    // One pass over the log: its index, and when the arm holds a part (for the page and the tests).
+    // One pass over the log: its index, when the arm holds a part, and every closing of the jaws scored
+    // against the truth (for the page and the tests).
     view::Scene scratch(cell, key.auth, ch);
     std::vector<std::pair<double, double>> holding;
     bool held = false;
     std::int64_t t0 = -1;
+    double sampled_bucket = -1;
     player = std::make_unique<view::LogPlayer>(
         a.log, [](double f) { std::fprintf(stderr, "view: indexing the log: %3.0f %%\n", 100 * f); },
-        [&](const std::string& c) { return c == ch.arm_status(); },
+        [&](const std::string& c) {
+          return c == ch.arm_status() || c == ch.sim_truth() || c == ch.cell() || c == ch.features() || c == ch.grip_status() ||
+                 c == ch.arm_command();
+        },
         [&](const view::LogEvent& ev) {
           if (t0 < 0) t0 = ev.timestamp_us;
-          if (!scratch.take(ev.channel, ev.data.data(), static_cast<int>(ev.data.size()), ev.timestamp_us)) return;
           const double t = 1e-6 * static_cast<double>(ev.timestamp_us - t0);
+          // The plots' sample of each 0.1 s: the scene as its last event left it.
+          if (std::floor(t / 0.1) != sampled_bucket) {
+            if (sampled_bucket >= 0) plots.add((sampled_bucket + 0.5) * 0.1, scratch.plot_sample());
+            sampled_bucket = std::floor(t / 0.1);
+          }
+          if (!scratch.take(ev.channel, ev.data.data(), static_cast<int>(ev.data.size()), ev.timestamp_us)) return;
           if (scratch.holding() && !held) holding.push_back({t, t});
           if (scratch.holding()) holding.back().second = t;
           held = scratch.holding();
         });
-    nlohmann::json h = nlohmann::json::array();
+    if (sampled_bucket >= 0) plots.add((sampled_bucket + 0.5) * 0.1, scratch.plot_sample());
+    nlohmann::json h = nlohmann::json::array(), g = nlohmann::json::array();
     for (const auto& [b, e] : holding) h.push_back({b, e});
+    for (const view::GraspScore& s : scratch.grasps()) {
+      nlohmann::json e = {{"t", 1e-6 * static_cast<double>(s.stamp - t0)}, {"part", s.part}, {"held", s.held}};
+      if (s.error_mm >= 0) e["error_mm"] = s.error_mm, e["error_deg"] = s.error_deg;
+      g.push_back(e);
+    }
+    scene.set_grasp_history(scratch.grasps());
     server.set_info(nlohmann::json{{"log", a.log}, {"duration_s", player->duration_s()}, {"events", player->events()},
-                                   {"truncated", player->truncated()}, {"holding", h}}
+                                   {"truncated", player->truncated()}, {"holding", h}, {"grasps", g}}
                         .dump());
-    std::fprintf(stderr, "view: %s: %.1f s, %lld events%s, the arm holds a part %zu times\n", a.log.c_str(), player->duration_s(),
-                 static_cast<long long>(player->events()), player->truncated() ? " (cut short: played to its last whole event)" : "",
-                 holding.size());
+    std::fprintf(stderr, "view: %s: %.1f s, %lld events%s, the arm holds a part %zu times, the jaws closed %zu times\n", a.log.c_str(),
+                 player->duration_s(), static_cast<long long>(player->events()),
+                 player->truncated() ? " (cut short: played to its last whole event)" : "", holding.size(), scratch.grasps().size());
     player->seek(0, scene);
+    server.set_history(plots.json(0), false);
   } else {
     lcm = std::make_unique<lcm::LCM>(a.lcm_url);
     if (!lcm->good()) throw std::runtime_error("cannot open LCM at '" + a.lcm_url + "'");
@@ -132,6 +153,7 @@ int run_view(const ViewArgs& a) {
         case view::Control::Op::Seek:
           head = std::min(c.value, player->duration_s());
           player->seek(head, scene);
+          server.set_history(plots.json(head), true);
           break;
       }
     }
@@ -145,6 +167,7 @@ int run_view(const ViewArgs& a) {
     }
     last = now;
     if (changed || now >= next_play) {
+      if (!live) server.set_history(plots.json(head), false);  // for a page that connects later
       server.broadcast(nlohmann::json{{"type", "play"}, {"live", live}, {"playing", live || playing}, {"speed", speed},
                                       {"duration_s", live ? 0.0 : player->duration_s()}}
                            .dump());

@@ -7,7 +7,7 @@
 namespace vgrip::view {
 
 BusTap::BusTap(lcm::LCM& lcm, Scene& scene, const msgs::Channels& ch) : lcm_(lcm), scene_(scene) {
-  for (const std::string& c : {ch.arm_status(), ch.features(), ch.grip_status(), ch.sim_truth(), ch.conveyor(), ch.health(), ch.cell(), ch.stereo()})
+  for (const std::string& c : {ch.arm_status(), ch.arm_command(), ch.features(), ch.grip_status(), ch.sim_truth(), ch.conveyor(), ch.health(), ch.cell(), ch.stereo()})
     subs_.push_back(lcm_subscribe(lcm_.getUnderlyingLCM(), c.c_str(), &BusTap::on_c_message, this));
 }
 

@@ -3,8 +3,12 @@
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 #include <array>
+#include <cmath>
+#include <deque>
 #include <limits>
 #include <optional>
+
+#include "vgrip/geometry/rotation.hpp"
 
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/msgs/wire.hpp"
@@ -54,6 +58,8 @@ struct Grip {
   Transform X_RW_pred, X_GpGb;
   double pos_err_m, rot_err_rad, horizon_s;
   std::string message;
+  std::vector<Vec3> path;
+  double path_dt_s;
 };
 struct Health {
   std::int64_t stamp;
@@ -110,6 +116,49 @@ struct Belt {
   double travel_m;
   Vec3 direction_R;
 };
+struct Command {
+  std::int64_t stamp;
+  std::int64_t utime, features_utime, features_seq;
+  int mode;
+};
+// The first command computed from a measurement: its exposure-to-command time on the bus's clock.
+struct Latency {
+  std::int64_t stamp;
+  std::int64_t features_seq;
+  double ms;
+};
+struct TruthFrame {
+  std::int64_t stamp;
+  std::int64_t utime;
+  std::map<int, Transform> parts;
+};
+
+constexpr std::int64_t kTruthHistoryUs = 500000;  // the truths kept behind the newest (the cameras' rate: 15 at 30 Hz)
+constexpr std::int64_t kTruthCarryUs = 100000;    // a truth carried on this far at most
+constexpr std::int64_t kClosingWaitUs = 500000;   // a closing waits this long (arm time) for the truth after it
+constexpr std::size_t kMaxGrasps = 1000;
+constexpr std::size_t kGraspsPerFrame = 100;
+
+// a + s (b - a) on SE(3) (s > 1 carries the motion from a to b on).
+Transform blend(const Transform& a, const Transform& b, double s) {
+  Transform X = Transform::Identity();
+  X.linear() = a.linear() * rotation_exp(s * rotation_log(a.linear().transpose() * b.linear()));
+  X.translation() = a.translation() + s * (b.translation() - a.translation());
+  return X;
+}
+
+// The twin of the taught grip nearest the TCP: X_RW * Rz(2 pi k / symmetry) * X_WGa.
+void score(GraspScore& g, const Transform& X_RG, const Transform& X_RW, const Transform& X_WGa, int symmetry) {
+  g.error_deg = 1e9;
+  for (int k = 0; k < std::max(1, symmetry); ++k) {
+    const Transform X = X_RW * make_transform(rotation_exp(Vec3(0, 0, 2 * M_PI * k / std::max(1, symmetry))), Vec3::Zero()) * X_WGa;
+    const double deg = rotation_distance(X_RG.linear(), X.linear()) * 180 / M_PI;
+    if (deg < g.error_deg) {
+      g.error_deg = deg;
+      g.error_mm = (X_RG.translation() - X.translation()).norm() * 1e3;
+    }
+  }
+}
 
 }  // namespace
 
@@ -126,6 +175,14 @@ struct Scene::Impl {
   std::optional<Belt> belt;
   std::map<int, Transform> truth;
   std::int64_t truth_utime = 0, truth_stamp = 0;
+  std::deque<TruthFrame> truth_hist;  // oldest first: the last kTruthHistoryUs of truth
+  std::optional<Command> command;
+  std::optional<Latency> latency;
+  std::vector<GraspScore> grasps;
+  std::optional<std::vector<GraspScore>> history;
+  std::optional<GraspScore> closing;  // the jaws shut, waiting for the truth after the closing
+  bool shut = false;                  // the jaws stayed shut since the last closing scored
+  std::int64_t newest_stamp = std::numeric_limits<std::int64_t>::min();
   std::map<std::string, Health> health;
   std::array<std::optional<Picture>, 2> pictures;
   std::int64_t picture_bucket = std::numeric_limits<std::int64_t>::min(), picture_revision = 0;
@@ -165,6 +222,45 @@ struct Scene::Impl {
   }
 
   Transform X_RF() const { return model.forward(arm->q); }
+
+  /// The true pose of part `id` at utime u: between the truths around it, or carried on from the last two
+  /// before it (at most kTruthCarryUs; `before_only` always so).
+  std::optional<Transform> truth_at(int id, std::int64_t u, bool before_only = false) const {
+    const TruthFrame *b1 = nullptr, *b2 = nullptr, *a = nullptr;
+    for (const TruthFrame& f : truth_hist) {
+      if (!f.parts.count(id)) continue;
+      if (f.utime <= u) b2 = b1, b1 = &f;
+      else if (!a) a = &f;
+    }
+    if (b1 && b1->utime == u) return b1->parts.at(id);
+    if (b1 && a && !before_only) return blend(b1->parts.at(id), a->parts.at(id), double(u - b1->utime) / double(a->utime - b1->utime));
+    if (b1 && b2 && u - b1->utime <= kTruthCarryUs)
+      return blend(b2->parts.at(id), b1->parts.at(id), double(u - b2->utime) / double(b1->utime - b2->utime));
+    return std::nullopt;
+  }
+  /// The true part nearest p in the newest truth at or before u (else the oldest kept); -1 without truth.
+  int nearest_part(const Vec3& p, std::int64_t u) const {
+    const TruthFrame* f = nullptr;
+    for (const TruthFrame& t : truth_hist)
+      if (!f || t.utime <= u) f = &t;
+    int id = -1;
+    double best = 1e18;
+    if (f)
+      for (const auto& [i, X] : f->parts)
+        if ((X.translation() - p).norm() < best) best = (X.translation() - p).norm(), id = i;
+    return id;
+  }
+  void finish_closing(bool with_truth) {
+    GraspScore g = *closing;
+    closing.reset();
+    const Transform X_RG = closing_X_RF * cell().X_FG;
+    g.part = nearest_part(X_RG.translation(), g.utime);
+    if (with_truth && g.part >= 0 && cell().X_WGa)
+      if (const std::optional<Transform> X_RW = truth_at(g.part, g.utime, true)) score(g, X_RG, *X_RW, *cell().X_WGa, cell().symmetry);
+    if (grasps.size() >= kMaxGrasps) grasps.erase(grasps.begin());
+    grasps.push_back(g);
+  }
+  Transform closing_X_RF = Transform::Identity();  ///< the flange the arm reported at the closing
 };
 
 Scene::Scene(CellView cell, msgs::BusAuth auth, msgs::Channels channels)
@@ -175,6 +271,13 @@ Scene& Scene::operator=(Scene&&) noexcept = default;
 
 void Scene::clear() {
   d_->set_bus(std::nullopt);
+  d_->truth_hist.clear();
+  d_->command.reset();
+  d_->latency.reset();
+  d_->grasps.clear();
+  d_->closing.reset();
+  d_->shut = false;
+  d_->newest_stamp = std::numeric_limits<std::int64_t>::min();
   d_->drop_pictures();
   d_->arm.reset();
   d_->tracked.reset();
@@ -186,13 +289,43 @@ void Scene::clear() {
 }
 
 bool Scene::take(const std::string& channel, const void* data, int size, std::int64_t stamp) {
+  const bool changed = take_one(channel, data, size, stamp);
+  if (changed) d_->newest_stamp = std::max(d_->newest_stamp, stamp);
+  return changed;
+}
+
+bool Scene::take_one(const std::string& channel, const void* data, int size, std::int64_t stamp) {
   Impl& d = *d_;
   if (channel == d.ch.arm_status()) {
     arm_status_t m;
     if (!d.open(channel, data, size, m)) return false;
     Joints q;
     for (int i = 0; i < 6; ++i) q[i] = m.q[i];
-    d.arm = Arm{stamp, m.utime, q, m.gripper_opening_m, m.gripper_closed != 0, m.holding_part != 0, m.mode};
+    const bool closed = m.gripper_closed != 0, holding = m.holding_part != 0;
+    // A closing of the jaws: scored once the truth after it is in (or given up on after kClosingWaitUs).
+    if (d.closing && m.utime - d.closing->utime > kClosingWaitUs) d.finish_closing(false);
+    if (d.arm && !d.arm->closed && closed) {
+      if (d.closing) d.finish_closing(false);
+      d.closing = GraspScore{stamp, m.utime};
+      d.closing_X_RF = msgs::from_lcm(m.X_RF, "X_RF");
+      d.shut = true;
+    }
+    if (!closed) d.shut = false;
+    if (d.shut && holding) {
+      if (d.closing) d.closing->held = true;
+      else if (!d.grasps.empty()) d.grasps.back().held = true;
+    }
+    d.arm = Arm{stamp, m.utime, q, m.gripper_opening_m, closed, holding, m.mode};
+    return true;
+  }
+  if (channel == d.ch.arm_command()) {
+    arm_command_t m;
+    if (!d.open(channel, data, size, m)) return false;
+    // Commands go on from one measurement until the next (and all through the blind approach): the first
+    // of each measurement is its exposure-to-command time.
+    if (m.features_seq >= 0 && m.features_utime > 0 && (!d.command || m.features_seq != d.command->features_seq))
+      d.latency = Latency{stamp, m.features_seq, 1e-3 * static_cast<double>(m.utime - m.features_utime)};
+    d.command = Command{stamp, m.utime, m.features_utime, m.features_seq, m.mode};
     return true;
   }
   if (channel == d.ch.features()) {
@@ -220,7 +353,8 @@ bool Scene::take(const std::string& channel, const void* data, int size, std::in
     grip_status_t m;
     if (!d.open(channel, data, size, m)) return false;
     d.grip = Grip{stamp, m.utime, m.phase, msgs::from_lcm(m.X_RW_pred, "X_RW_pred"), msgs::from_lcm(m.X_GpGb, "X_GpGb"), m.pos_err_m,
-                  m.rot_err_rad, m.horizon_s, m.message};
+                  m.rot_err_rad, m.horizon_s, m.message, {}, m.path_dt_s};
+    for (const auto& p : m.path_p_R) d.grip->path.emplace_back(p[0], p[1], p[2]);
     return true;
   }
   if (channel == d.ch.sim_truth()) {
@@ -230,6 +364,11 @@ bool Scene::take(const std::string& channel, const void* data, int size, std::in
     for (int i = 0; i < m.num_parts; ++i) d.truth[m.part_ids[i]] = msgs::from_lcm(m.X_RW[i].data(), "X_RW");
     d.truth_utime = m.utime;
     d.truth_stamp = stamp;
+    if (!d.truth_hist.empty() && m.utime < d.truth_hist.back().utime) d.truth_hist.clear();  // time went back: a new run
+    if (!d.truth_hist.empty() && m.utime == d.truth_hist.back().utime) d.truth_hist.pop_back();  // the same again
+    d.truth_hist.push_back({stamp, m.utime, d.truth});
+    while (d.truth_hist.front().utime < m.utime - kTruthHistoryUs) d.truth_hist.pop_front();
+    if (d.closing && m.utime >= d.closing->utime) d.finish_closing(true);
     return true;
   }
   if (channel == d.ch.conveyor()) {
@@ -275,10 +414,16 @@ void Scene::forget_before(std::int64_t stamp) {
   if (d.grip && d.grip->stamp < stamp) d.grip.reset();
   if (d.belt && d.belt->stamp < stamp) d.belt.reset();
   if (!d.truth.empty() && d.truth_stamp < stamp) d.truth.clear();
+  while (!d.truth_hist.empty() && d.truth_hist.front().stamp < stamp) d.truth_hist.pop_front();
+  if (d.command && d.command->stamp < stamp) d.command.reset();
+  if (d.latency && d.latency->stamp < stamp) d.latency.reset();
   if (d.bus && d.bus_stamp < stamp) d.set_bus(std::nullopt);
   if ((d.pictures[0] && d.pictures[0]->stamp < stamp) || (d.pictures[1] && d.pictures[1]->stamp < stamp)) d.drop_pictures();
   for (auto it = d.health.begin(); it != d.health.end();) it = it->second.stamp < stamp ? d.health.erase(it) : std::next(it);
 }
+
+const std::vector<GraspScore>& Scene::grasps() const { return d_->grasps; }
+void Scene::set_grasp_history(std::vector<GraspScore> history) { d_->history = std::move(history); }
 
 const CellView& Scene::cell() const { return d_->cell(); }
 bool Scene::cell_from_bus() const { return d_->bus.has_value(); }
@@ -326,12 +471,36 @@ std::int64_t Scene::newest_utime() const {
   if (d.tracked) u = std::max(u, d.tracked->utime);
   if (d.grip) u = std::max(u, d.grip->utime);
   if (d.belt) u = std::max(u, d.belt->utime);
+  if (d.command) u = std::max(u, d.command->utime);
   for (const auto& [node, h] : d.health) u = std::max(u, h.utime);
   return u;
 }
 
+PlotSample Scene::plot_sample() const {
+  const Impl& d = *d_;
+  PlotSample p;
+  // Against the simulator's truth at the message's own time, where it has a part there (the nearest).
+  const auto truth_error_mm = [&](const Transform& X, std::int64_t utime) -> std::optional<double> {
+    const int id = d.nearest_part(X.translation(), utime);
+    if (id < 0) return std::nullopt;
+    const std::optional<Transform> T = d.truth_at(id, utime);
+    if (!T || (T->translation() - X.translation()).norm() >= 0.5) return std::nullopt;
+    return (T->translation() - X.translation()).norm() * 1e3;
+  };
+  if (d.tracked && d.tracked->has_pose) p.tracked_mm = truth_error_mm(d.tracked->X_RW, d.tracked->utime);
+  if (d.grip) {
+    p.target_mm = d.grip->pos_err_m * 1e3;
+    // The predictor while it follows a part (as the demo's report has it).
+    if (d.grip->phase == grip_status_t::PHASE_TRACK || d.grip->phase == grip_status_t::PHASE_GRIP)
+      p.predicted_mm = truth_error_mm(d.grip->X_RW_pred, d.grip->utime);
+  }
+  if (d.latency) p.latency_ms = d.latency->ms, p.latency_features_seq = d.latency->features_seq;
+  return p;
+}
+
 std::string Scene::frame_json(double t_s) const {
   const Impl& d = *d_;
+  const PlotSample sample = plot_sample();
   json j = {{"type", "scene"}, {"t", t_s}, {"utime", newest_utime()}};
   std::optional<Transform> X_RF;
   if (d.arm) {
@@ -355,10 +524,7 @@ std::string Scene::frame_json(double t_s) const {
       json axes = json::array();
       for (int k = 0; k < 3; ++k) axes.push_back(vec3(es.eigenvectors().col(k) * 3.0 * std::sqrt(std::max(0.0, es.eigenvalues()[k]))));
       t["sigma3_axes"] = axes;
-      // The error against the simulator's truth, where it has the part under the tracker (the nearest one).
-      double best = 1e9;
-      for (const auto& [id, X] : d.truth) best = std::min(best, (X.translation() - d.tracked->X_RW.translation()).norm());
-      if (best < 0.5) t["truth_error_mm"] = best * 1e3;
+      if (sample.tracked_mm) t["truth_error_mm"] = *sample.tracked_mm;
     }
     j["tracked"] = t;
   }
@@ -368,12 +534,41 @@ std::string Scene::frame_json(double t_s) const {
               {"horizon_s", d.grip->horizon_s}, {"message", d.grip->message}};
     if (X_RF) g["X_RGb"] = mat16(*X_RF * d.cell().X_FG * d.grip->X_GpGb);
     if (d.cell().X_WGa) g["X_RGa"] = mat16(d.grip->X_RW_pred * *d.cell().X_WGa);
+    json path = json::array();
+    for (const Vec3& p : d.grip->path) path.push_back(vec3(p));
+    g["path"] = path;
+    g["path_dt_s"] = d.grip->path_dt_s;
+    if (sample.predicted_mm) g["truth_error_mm"] = *sample.predicted_mm;
     j["grip"] = g;
   }
   if (!d.truth.empty()) {
     json parts = json::array();
     for (const auto& [id, X] : d.truth) parts.push_back({{"id", id}, {"X_RW", mat16(X)}});
     j["truth"] = {{"utime", d.truth_utime}, {"parts", parts}};
+  }
+  if (d.command) {
+    json c = {{"utime", d.command->utime}, {"mode", d.command->mode}, {"features_seq", d.command->features_seq}};
+    if (d.command->features_utime > 0) c["features_age_ms"] = 1e-3 * static_cast<double>(d.command->utime - d.command->features_utime);
+    if (sample.latency_ms) c["latency_ms"] = *sample.latency_ms, c["latency_features_seq"] = sample.latency_features_seq;
+    j["command"] = c;
+  }
+  {
+    // The grasps scored: the log's (up to the newest message taken) or this scene's own, the last 100.
+    std::vector<const GraspScore*> shown;
+    if (d.history) {
+      for (const GraspScore& g : *d.history)
+        if (g.stamp <= d.newest_stamp) shown.push_back(&g);
+    } else {
+      for (const GraspScore& g : d.grasps) shown.push_back(&g);
+    }
+    json gs = json::array();
+    for (std::size_t i = shown.size() > kGraspsPerFrame ? shown.size() - kGraspsPerFrame : 0; i < shown.size(); ++i) {
+      const GraspScore& g = *shown[i];
+      json e = {{"n", i + 1}, {"utime", g.utime}, {"part", g.part}, {"held", g.held}};
+      if (g.error_mm >= 0) e["mm"] = g.error_mm, e["deg"] = g.error_deg;
+      gs.push_back(e);
+    }
+    j["grasps"] = gs;
   }
   if (d.belt) j["belt"] = {{"utime", d.belt->utime}, {"travel_m", d.belt->travel_m}, {"direction_R", vec3(d.belt->direction_R)}};
   json h = json::object();

@@ -65,6 +65,7 @@ struct ViewServer::Impl {
   std::set<Hdl, std::owner_less<Hdl>> pages;  // touched on the io thread only
   std::string cell, info = "{}";               // likewise
   std::vector<std::string> pictures;           // likewise
+  std::string history;                         // likewise (a log's plots before the play head)
   std::map<std::string, std::pair<std::string, std::string>> files;  // resource -> (content type, body)
   int port = 0;
   mutable std::mutex stats_mutex;
@@ -145,6 +146,7 @@ ViewServer::ViewServer(ServerConfig cfg, std::function<void(const Control&)> on_
     d.count(&ServerStats::open);
     if (!d.cell.empty()) d.send(h, d.cell);
     for (const std::string& p : d.pictures) d.send(h, p);
+    if (!d.history.empty()) d.send(h, d.history);
   });
   const auto gone = [&d](Hdl h) {
     if (d.pages.erase(h)) d.count(&ServerStats::open, -1);
@@ -219,6 +221,15 @@ void ViewServer::set_pictures(std::vector<std::string> json) {
     d.pictures = std::move(j);
     for (const Hdl& h : d.pages)
       for (const std::string& p : d.pictures) d.send(h, p);
+  });
+}
+
+void ViewServer::set_history(std::string json, bool send_now) {
+  Impl& d = *d_;
+  asio::post(d.ws.get_io_service(), [&d, j = std::move(json), send_now]() mutable {
+    d.history = std::move(j);
+    if (send_now)
+      for (const Hdl& h : d.pages) d.send(h, d.history);
   });
 }
 

@@ -69,8 +69,15 @@ echo "the arm holds a part from ${hold/,/ s to } s: the screenshot at $t s"
 
 timeout 60 "${chrome[@]}" --virtual-time-budget=8000 --screenshot="$work/shot.png" \
   "http://127.0.0.1:$port/?t=$t&view=overview" > "$work/chromium-shot.txt" 2>&1 || fail "chromium's screenshot"
-"$probe" --port "$port" --bus-cell --seek "$t" --shot "$work/shot.png" --width 940 --height 676 | tee "$work/probe-shot.txt"
+"$probe" --port "$port" --bus-cell --seek "$t" --shot "$work/shot.png" --width 940 --height 676 --report "$work/out/report.json" \
+  | tee "$work/probe-shot.txt"
 [ "${PIPESTATUS[0]}" -eq 0 ] || fail "the screenshot's checks"
+# Half a second before the closing the planner follows the part blind (GRIP): its predicted path is drawn.
+tp=$(awk -F, '{printf "%.3f", $1 - 0.5}' <<< "$hold")
+timeout 60 "${chrome[@]}" --virtual-time-budget=8000 --screenshot="$work/shot-path.png" \
+  "http://127.0.0.1:$port/?t=$tp&view=overview" > "$work/chromium-path.txt" 2>&1 || fail "chromium's screenshot of the path"
+"$probe" --port "$port" --seek "$tp" --shot "$work/shot-path.png" --expect path | tee "$work/probe-path.txt"
+[ "${PIPESTATUS[0]}" -eq 0 ] || fail "the predicted path's checks"
 "$probe" --port "$port" --frames 3 | tee "$work/probe-frames.txt"
 [ "${PIPESTATUS[0]}" -eq 0 ] || fail "the frame rate"
 

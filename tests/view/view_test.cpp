@@ -23,6 +23,7 @@
 #include "vgrip/msgs/cell.hpp"
 #include "vgrip/msgs/convert.hpp"
 #include "vgrip/view/log_player.hpp"
+#include "vgrip/view/plot_history.hpp"
 #include "vgrip/view/server.hpp"
 
 using namespace vgrip;
@@ -162,6 +163,172 @@ TEST_CASE("view: the planner's cell_t replaces the files' description while the 
   const auto forged = sealed(msgs::BusAuth({msgs::CellKey::random()}), kCh.cell(), msgs::to_lcm(bus, 5, 1));
   CHECK_FALSE(s.take(kCh.cell(), forged.data(), static_cast<int>(forged.size()), 7000000));
   CHECK(s.cell() == files);
+}
+
+TEST_CASE("view: closings of the jaws are scored against the taught grip on the true part, and the tracker, the predictor and the "
+          "commands against the truth at their own times",
+          "[view]") {
+  const msgs::BusAuth auth({msgs::CellKey::random()});
+  view::CellView cell = demo_like_cell();
+  const Transform X_WGa = make_transform(rotation_exp(Vec3(0, 0, 0.1)), Vec3(0.01, 0.0, 0.03));
+  cell.X_WGb = X_WGa;
+  cell.X_WGa = X_WGa;
+  cell.symmetry = 2;
+  const Joints q = (Joints() << 0.2, -1.0, 1.3, 0.1, -0.6, 0.4).finished();
+  const Transform X_RG = ArmModel().forward(q) * cell.X_FG;
+  // The part, turned by half a turn (the grip's twin), slides at 0.5 m/s; at the closing (1.004 s, between
+  // two truths) the TCP is 0.4, -0.3, 0.2 mm and 0.3 deg off the twin's after-grip.
+  const Transform offset = make_transform(rotation_exp(Vec3(0.3, -0.2, 0.1).normalized() * (0.3 * M_PI / 180)), Vec3(0.4e-3, -0.3e-3, 0.2e-3));
+  const std::int64_t u_close = 1004000;
+  const Vec3 v(0, 0.5, 0);
+  const Transform X_RW_close = X_RG * offset.inverse() * X_WGa.inverse() * make_transform(rotation_exp(Vec3(0, 0, M_PI)), Vec3::Zero()).inverse();
+  const auto X_RW_at = [&](std::int64_t u) { return Eigen::Translation3d(v * 1e-6 * static_cast<double>(u - u_close)) * X_RW_close; };
+  const auto truth_at = [&](std::int64_t u) {
+    sim_truth_t t = samples::sim_truth();
+    t.utime = u;
+    t.part_ids = {3, 7};
+    t.X_RW.assign(2, std::vector<double>(16));
+    msgs::to_lcm(make_transform(Mat3::Identity(), Vec3(2.0, -1.0, 0.4)), t.X_RW[0].data());  // another part, far off
+    msgs::to_lcm(X_RW_at(u), t.X_RW[1].data());
+    t.num_parts = 2;
+    return sealed(auth, kCh.sim_truth(), t);
+  };
+  view::Scene s(cell, auth, kCh);
+  // Arm samples every 4 ms, truths every 33.333 ms; each truth arrives 20 ms after its exposure (the render).
+  std::int64_t next_truth = 0;
+  for (std::int64_t u = 0; u <= 1300000; u += 4000) {
+    while (next_truth + 20000 <= u) {
+      const auto t = truth_at(next_truth);
+      REQUIRE(s.take(kCh.sim_truth(), t.data(), static_cast<int>(t.size()), next_truth + 20000));
+      next_truth += 33333;
+    }
+    arm_status_t m = arm_at(q, u, u / 4000, u >= u_close + 8000);
+    m.gripper_closed = u >= u_close;
+    const auto b = sealed(auth, kCh.arm_status(), m);
+    REQUIRE(s.take(kCh.arm_status(), b.data(), static_cast<int>(b.size()), u));
+    if (u == 1200000) {
+      // The tracker's pose of an exposure on a truth (0.7 mm off), the predictor's of now (1.5 mm off), a
+      // command 41 ms after its exposure.
+      const std::int64_t u_f = 33333 * 35;
+      features_t f = samples::features(4);
+      f.utime = u_f;
+      const Transform X_RF = ArmModel().forward(q);
+      msgs::to_lcm(X_RF, f.X_RF);
+      msgs::to_lcm((X_RF * cell.cameras[0].X_FC).inverse() * Eigen::Translation3d(0, 0, 0.7e-3) * X_RW_at(u_f), f.X_C1W);
+      const auto fb = sealed(auth, kCh.features(), f);
+      REQUIRE(s.take(kCh.features(), fb.data(), static_cast<int>(fb.size()), u));
+      grip_status_t g = samples::grip_status();
+      g.utime = u;
+      g.phase = grip_status_t::PHASE_GRIP;
+      msgs::to_lcm(Eigen::Translation3d(1.5e-3, 0, 0) * X_RW_at(u), g.X_RW_pred);
+      g.path_p_R = {{1.0, 0.1, 0.2}, {1.0, 0.15, 0.2}, {1.0, 0.2, 0.2}};
+      g.num_path = 3;
+      const auto gb = sealed(auth, kCh.grip_status(), g);
+      REQUIRE(s.take(kCh.grip_status(), gb.data(), static_cast<int>(gb.size()), u));
+      // The first command of a measurement gives its latency; the next ones from it (older by then) do not.
+      for (int k = 0; k < 3; ++k) {
+        arm_command_t c = samples::arm_command();
+        c.utime = u + 4000 * k;
+        c.seq = k;
+        c.features_seq = 90;
+        c.features_utime = u - 41000;
+        const auto cb = sealed(auth, kCh.arm_command(), c);
+        REQUIRE(s.take(kCh.arm_command(), cb.data(), static_cast<int>(cb.size()), u));
+      }
+    }
+  }
+  REQUIRE(s.grasps().size() == 1);
+  const view::GraspScore& g = s.grasps()[0];
+  CHECK(g.part == 7);
+  CHECK(g.held);
+  CHECK(g.utime == u_close);
+  CHECK_THAT(g.error_mm, WithinAbs(offset.translation().norm() * 1e3, 1e-6));
+  CHECK_THAT(g.error_deg, WithinAbs(0.3, 1e-6));
+  const nlohmann::json j = nlohmann::json::parse(s.frame_json(1.3));
+  REQUIRE(j["grasps"].size() == 1);
+  CHECK(j["grasps"][0]["part"] == 7);
+  CHECK_THAT(j["grasps"][0]["mm"].get<double>(), WithinAbs(g.error_mm, 1e-9));
+  CHECK_THAT(j["tracked"]["truth_error_mm"].get<double>(), WithinAbs(0.7, 1e-6));
+  CHECK_THAT(j["grip"]["truth_error_mm"].get<double>(), WithinAbs(1.5, 1e-6));
+  CHECK(j["grip"]["path"].size() == 3);
+  CHECK_THAT(j["grip"]["path"][2][1].get<double>(), WithinAbs(0.2, 1e-12));
+  CHECK_THAT(j["command"]["latency_ms"].get<double>(), WithinAbs(41.0, 1e-9));
+  CHECK(j["command"]["latency_features_seq"] == 90);
+  CHECK_THAT(j["command"]["features_age_ms"].get<double>(), WithinAbs(49.0, 1e-9));
+  // The scores stay while the messages are forgotten; a seek's clear() forgets them too.
+  s.forget_before(5000000);
+  CHECK(s.grasps().size() == 1);
+  CHECK_FALSE(nlohmann::json::parse(s.frame_json(5)).contains("command"));
+  s.clear();
+  CHECK(s.grasps().empty());
+
+  // Without the truth a closing is counted, its error unknown (once 0.5 s of arm time have passed).
+  view::Scene blind(cell, auth, kCh);
+  for (std::int64_t u = 0; u <= 1600000; u += 4000) {
+    arm_status_t m = arm_at(q, u, u / 4000);
+    m.gripper_closed = u >= u_close;
+    const auto b = sealed(auth, kCh.arm_status(), m);
+    REQUIRE(blind.take(kCh.arm_status(), b.data(), static_cast<int>(b.size()), u));
+  }
+  REQUIRE(blind.grasps().size() == 1);
+  CHECK(blind.grasps()[0].part == -1);
+  CHECK(blind.grasps()[0].error_mm < 0);
+  CHECK_FALSE(blind.grasps()[0].held);
+  CHECK_FALSE(nlohmann::json::parse(blind.frame_json(2))["grasps"][0].contains("mm"));
+
+  // A log's grasps, scored once: shown up to the newest message taken, however the play head got there.
+  view::Scene played(cell, auth, kCh);
+  std::vector<view::GraspScore> history(2);
+  history[0].stamp = 1000000, history[0].error_mm = 0.2;
+  history[1].stamp = 3000000, history[1].error_mm = 0.3;
+  played.set_grasp_history(history);
+  const auto at = [&](std::int64_t stamp) {
+    const auto b = sealed(auth, kCh.arm_status(), arm_at(q, stamp, stamp));
+    REQUIRE(played.take(kCh.arm_status(), b.data(), static_cast<int>(b.size()), stamp));
+    return nlohmann::json::parse(played.frame_json(0))["grasps"].size();
+  };
+  CHECK(at(2000000) == 1);
+  CHECK(at(3500000) == 2);
+  played.clear();
+  CHECK(at(2500000) == 1);  // seeked back
+}
+
+TEST_CASE("view: a log's plot history keeps the last sample of each 0.1 s, a latency once per measurement, and gives the "
+          "window before the play head",
+          "[view]") {
+  view::PlotHistory h;
+  view::PlotSample a;
+  a.tracked_mm = 0.3;
+  a.target_mm = 5;
+  a.latency_ms = 12;
+  a.latency_features_seq = 7;
+  h.add(0.02, a);
+  a.tracked_mm = 0.4;  // the same bucket: the last wins
+  h.add(0.07, a);
+  view::PlotSample b;  // nothing known, then the predictor only (the same measurement's latency again: not kept)
+  h.add(0.15, b);
+  b.predicted_mm = 1.5;
+  b.latency_ms = 15;
+  b.latency_features_seq = 7;
+  h.add(40.05, b);
+  CHECK(h.buckets() == 401);
+  h.add(0.5, a);  // older than what is kept: ignored
+  CHECK(h.buckets() == 401);
+  const nlohmann::json all = nlohmann::json::parse(h.json(40.05, 60));
+  CHECK(all["type"] == "history");
+  REQUIRE(all["tracked"].size() == 1);
+  CHECK_THAT(all["tracked"][0][0].get<double>(), WithinAbs(0.1, 1e-12));  // at the bucket's end
+  CHECK_THAT(all["tracked"][0][1].get<double>(), WithinAbs(0.4, 1e-6));
+  CHECK(all["target"].size() == 1);
+  CHECK(all["latency"].size() == 1);
+  REQUIRE(all["predicted"].size() == 1);
+  CHECK_THAT(all["predicted"][0][0].get<double>(), WithinAbs(40.1, 1e-9));
+  const nlohmann::json late = nlohmann::json::parse(h.json(40.05, 30));  // the last 30 s only
+  CHECK(late["tracked"].empty());
+  CHECK(late["predicted"].size() == 1);
+  const nlohmann::json early = nlohmann::json::parse(h.json(0.05, 30));  // nothing after the play head
+  CHECK(early["tracked"].size() == 1);
+  CHECK(early["predicted"].empty());
 }
 
 TEST_CASE("view: the cameras' pictures: the first pair of each 0.1 s, shrunk by a box filter, at most 10 a second", "[view]") {

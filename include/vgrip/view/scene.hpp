@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,27 @@
 
 namespace vgrip::view {
 
+/// One closing of the jaws, scored where the simulator's truth is on the bus: the TCP then against the
+/// taught after-grip on the true part nearest it (the nearest of its symmetric twins, cell_t's symmetry).
+/// The truth comes at the cameras' rate: the part's pose at the closing is carried on from the last two
+/// truths before it (the belt's motion over at most 0.1 s). The taught grip is in the frame of the part
+/// as vision saw it at Look, so the error includes the tracker's bias at teaching.
+struct GraspScore {
+  std::int64_t stamp = 0, utime = 0;  ///< when the jaws were seen shut: received, and the arm's sample time
+  int part = -1;                      ///< the true part scored against; -1: no truth (error unknown)
+  bool held = false;                  ///< the arm reported holding a part while the jaws stayed shut
+  double error_mm = -1, error_deg = -1;  ///< -1: not known (no truth or no taught grip)
+};
+
+/// The numbers the page plots, as the scene says them now (absent: not known now).
+struct PlotSample {
+  std::optional<double> tracked_mm;    ///< the tracked part against the truth at its exposure
+  std::optional<double> predicted_mm;  ///< the predictor's part now against the truth now, while it follows one
+  std::optional<double> target_mm;     ///< the TCP to the planner's target
+  std::optional<double> latency_ms;    ///< exposure to the first command computed from the newest measurement
+  std::int64_t latency_features_seq = -1;
+};
+
 class Scene {
  public:
   Scene(CellView cell, msgs::BusAuth auth, msgs::Channels channels = {});
@@ -22,14 +44,20 @@ class Scene {
   Scene(Scene&&) noexcept;
   Scene& operator=(Scene&&) noexcept;
 
-  /// One message as it came off the bus or out of a log. Channels the viewer does not draw (the arm
-  /// commands) are ignored, and stereo pairs after the first of each 0.1 s are not even decoded; a message that does not open, check or decode is refused and counted
+  /// One message as it came off the bus or out of a log. Channels the viewer does not draw are ignored,
+  /// and stereo pairs after the first of each 0.1 s are not even decoded; a message that does not open, check or decode is refused and counted
   /// by reason. `stamp_us`: when it was received (forget_before's clock). Returns true when it changed the scene.
   bool take(const std::string& channel, const void* data, int size, std::int64_t stamp_us);
-  /// Forgets every message (a seek starts from here).
+  /// Forgets every message (a seek starts from here), and the grasps it scored itself.
   void clear();
-  /// Forgets what was taken before stamp_us (so a scene played to t equals one rebuilt from a window before t).
+  /// Forgets what was taken before stamp_us (so a scene played to t equals one rebuilt from a window before t);
+  /// the grasps scored stay.
   void forget_before(std::int64_t stamp_us);
+  /// Every closing of the jaws this scene saw, oldest first (at most the last 1000).
+  const std::vector<GraspScore>& grasps() const;
+  /// A log's grasps, scored once over the whole log: the frame then shows those stamped up to the newest
+  /// message taken, whatever the play head's path (a seek back and forth shows the same).
+  void set_grasp_history(std::vector<GraspScore> history);
   bool holding() const;  ///< the arm status says the gripper holds a part
   /// The cell it draws with: the newest cell_t while the scene holds one (it is forgotten like any message),
   /// else the one it was made with (a cell's files).
@@ -43,6 +71,7 @@ class Scene {
   std::vector<std::string> pictures_json() const;
   std::int64_t picture_revision() const;
 
+  PlotSample plot_sample() const;
   /// The frame: {"type":"scene","t":t_s, "arm":..., "tracked":..., ...}; t_s is the play head.
   std::string frame_json(double t_s) const;
 
@@ -60,6 +89,7 @@ class Scene {
   std::int64_t newest_utime() const;  ///< the newest utime of what the scene holds, 0 when empty
 
  private:
+  bool take_one(const std::string& channel, const void* data, int size, std::int64_t stamp_us);
   struct Impl;
   std::unique_ptr<Impl> d_;
 };

@@ -51,6 +51,9 @@ class ViewServer {
   void set_cell(std::string json);
   /// The latest camera pictures: sent to every page now and to each page that connects later (after the cell).
   void set_pictures(std::vector<std::string> json);
+  /// A log's plot history before the play head (PlotHistory::json): every page that connects gets it after
+  /// the cell; `send_now` sends it to the open pages as well (after a seek).
+  void set_history(std::string json, bool send_now);
   /// Extra JSON served at /info.json (the log's duration and when the arm holds a part).
   void set_info(std::string json);
   /// One text frame to every page.

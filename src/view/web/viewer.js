@@ -1,7 +1,7 @@
 // vgrip view: the cell in 3D from the viewer's WebSocket (cell once, then scene frames). Read-only: the page
 // sends only play, pause, speed and seek. Colours are fixed (the screenshot tests look for them):
 // arm orange, true parts steel blue, tracked part green edges (drawn over everything) with its 3-sigma
-// ellipsoid, predicted part cyan edges, belt grey.
+// ellipsoid, predicted part cyan edges and its path over the next second cyan dots, belt grey.
 'use strict';
 (function () {
   const params = new URLSearchParams(location.search);
@@ -58,6 +58,20 @@
   let cell = null, seekSent = false;
   const frusta = [];
   let trackedBox = null, predBox = null, ellipsoid = null, gbAxes = null, gaAxes = null, belt = null;
+  // The predicted path: the part's origin over the next second as the planner's predictor says (cyan).
+  const pathLine = new THREE.Line(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: COL.pred }));
+  pathLine.geometry.setAttribute('position', new THREE.Float32BufferAttribute(new Float32Array(3 * 65), 3));
+  pathLine.visible = false;
+  scene.add(pathLine);
+  // ... with a dot where it will be every step (every 0.1 s), drawn over everything like the tracked part.
+  const pathDots = [];
+  for (let i = 0; i < 64; ++i) {
+    const m = new THREE.Mesh(new THREE.SphereGeometry(0.012, 10, 8), new THREE.MeshBasicMaterial({ color: COL.pred, depthTest: false }));
+    m.visible = false;
+    m.renderOrder = 2;
+    scene.add(m);
+    pathDots.push(m);
+  }
   const truthBoxes = new Map();
   function boxGeometry() { const s = cell ? cell.part_size : [0.2, 0.15, 0.1]; return new THREE.BoxGeometry(s[0], s[1], s[2]); }
   function edges(geom, colour, onTop) {
@@ -142,22 +156,29 @@
   }
   document.getElementById('preset').addEventListener('change', () => applyPreset(last && last.arm ? last.arm.X_RF : null));
 
-  // Plots: a few series kept in the page, bounded.
-  const series = { target: [], latency: [], pred: [] };
+  // Plots: a few series kept in the page, bounded (the grasps come whole with every frame).
+  const series = { target: [], command: [], pred: [], tracked: [] };
+  let lastCommand = -1;
   function push(s, t, v) { s.push([t, v]); if (s.length > 2000) s.shift(); }
-  function plot(id, s, colour, points) {
+  // Each of `lines` is [points [[x, y]...], colour]; `dots` draws points instead of a line.
+  function plot(id, lines, dots) {
     const c = document.getElementById(id), g = c.getContext('2d');
     g.clearRect(0, 0, c.width, c.height);
-    if (!s.length) return;
-    const t0 = s[0][0], t1 = Math.max(s[s.length - 1][0], t0 + 1e-3);
-    const ymax = Math.max(1e-3, ...s.map(p => p[1])) * 1.1;
-    g.fillStyle = g.strokeStyle = colour;
-    g.beginPath();
-    s.forEach((p, i) => {
-      const x = 4 + (p[0] - t0) / (t1 - t0) * (c.width - 8), y = c.height - 4 - p[1] / ymax * (c.height - 16);
-      if (points) g.fillRect(x - 2, y - 2, 4, 4); else if (i) g.lineTo(x, y); else g.moveTo(x, y);
-    });
-    if (!points) g.stroke();
+    const all = [].concat(...lines.map(l => l[0]));
+    if (!all.length) return;
+    const x0 = Math.min(...all.map(p => p[0])), x1 = Math.max(...all.map(p => p[0]), x0 + 1e-3);
+    const ymax = Math.max(1e-3, ...all.map(p => p[1])) * 1.1;
+    const X = x => dots ? 8 + (x - x0) / Math.max(1, x1 - x0) * (c.width - 16) : 4 + (x - x0) / (x1 - x0) * (c.width - 8);
+    for (const [s, colour] of lines) {
+      g.fillStyle = g.strokeStyle = colour;
+      g.beginPath();
+      s.forEach((p, i) => {
+        const x = X(p[0]), y = c.height - 4 - p[1] / ymax * (c.height - 16);
+        // A gap of over half a second in a series (nothing known then) is left open, not bridged.
+        if (dots) g.fillRect(x - 3, y - 3, 6, 6); else if (i && p[0] - s[i - 1][0] <= 0.5) g.lineTo(x, y); else g.moveTo(x, y);
+      });
+      if (!dots) g.stroke();
+    }
     g.fillStyle = '#aab';
     g.fillText('max ' + (ymax / 1.1).toFixed(2), 6, 11);
   }
@@ -191,16 +212,32 @@
         const m = new THREE.Matrix4().makeBasis(ax[0], ax[1], ax[2]);
         m.setPosition(new THREE.Vector3().setFromMatrixPosition(mat(tr.X_RW)));
         ellipsoid.matrix.copy(m);
-        if (tr.truth_error_mm !== undefined) push(series.pred, f.t, tr.truth_error_mm);
-        push(series.latency, f.t, tr.processing_ms);
+        if (tr.truth_error_mm !== undefined) push(series.tracked, f.t, tr.truth_error_mm);
       }
       const g = f.grip;
       if (g) push(series.target, f.t, g.pos_err_mm);
-      predBox.visible = gbAxes.visible = gaAxes.visible = false;
+      if (g && g.truth_error_mm !== undefined) push(series.pred, f.t, g.truth_error_mm);
+      const cmd = f.command;
+      if (cmd && cmd.latency_ms !== undefined && cmd.latency_features_seq !== lastCommand) push(series.command, f.t, cmd.latency_ms);
+      if (cmd && cmd.latency_ms !== undefined) lastCommand = cmd.latency_features_seq;
+      predBox.visible = gbAxes.visible = gaAxes.visible = pathLine.visible = false;
+      for (const m of pathDots) m.visible = false;
       if (g && g.phase !== 'SEARCH') {
         place(predBox, g.X_RW_pred);
         if (g.X_RGb) place(gbAxes, g.X_RGb);
         if (g.X_RGa) place(gaAxes, g.X_RGa);
+      }
+      if (g && g.path && g.path.length) {
+        const a = pathLine.geometry.attributes.position, o = new THREE.Vector3().setFromMatrixPosition(mat(g.X_RW_pred));
+        a.setXYZ(0, o.x, o.y, o.z);
+        g.path.forEach((p, i) => {
+          a.setXYZ(i + 1, p[0], p[1], p[2]);
+          if (i < pathDots.length) { pathDots[i].position.set(p[0], p[1], p[2]); pathDots[i].visible = true; }
+        });
+        a.needsUpdate = true;
+        pathLine.geometry.setDrawRange(0, g.path.length + 1);
+        pathLine.geometry.computeBoundingSphere();
+        pathLine.visible = true;
       }
       const seen = new Set();
       for (const p of (f.truth ? f.truth.parts : [])) {
@@ -216,6 +253,16 @@
       stats.ready = true;
       document.title = 'vgrip view ready t=' + f.t.toFixed(3);
     }
+  }
+
+  // A log's plots of the half minute before the play head (after a seek, or on opening mid-log): they
+  // replace what the page had, and the frames go on from there.
+  function onHistory(m) {
+    series.tracked = m.tracked.slice();
+    series.pred = m.predicted.slice();
+    series.target = m.target.slice();
+    series.command = m.latency.slice();
+    lastT = m.t;
   }
 
   function onImage(m) {
@@ -240,10 +287,12 @@
     const g = f.grip, tr = f.tracked;
     document.getElementById('phase').textContent = g ? g.phase + (g.message ? ' · ' + g.message : '') : (f.arm ? 'no planner' : 'waiting for the cell');
     const lines = [];
-    if (tr) lines.push(tr.has_pose ? 'tracked: quality ' + tr.quality.toFixed(2) + ', ' + tr.features + ' features' +
+    if (tr) lines.push(tr.has_pose ? 'tracked: quality ' + tr.quality.toFixed(2) + ', ' + tr.features + ' features, ' + tr.processing_ms.toFixed(1) + ' ms' +
       (tr.truth_error_mm !== undefined ? ', ' + tr.truth_error_mm.toFixed(2) + ' mm from truth' : '') : 'tracker: no pose');
     if (g) lines.push('TCP to target ' + g.pos_err_mm.toFixed(1) + ' mm, ' + g.rot_err_deg.toFixed(2) + ' deg');
     if (f.arm) lines.push('gripper ' + (f.arm.holding ? 'holding a part' : f.arm.closed ? 'closed' : 'open ' + (f.arm.opening_m * 1e3).toFixed(0) + ' mm'));
+    // The arm's own state: HOLD or STOP after a watchdog or a refusal (the planner's message says which).
+    if (f.arm) lines.push('arm: ' + (['HOLD', 'STOP', 'PTP', 'LIN', 'TRACK'][f.arm.mode] || '?'));
     document.getElementById('info').innerHTML = lines.join('<br>');
     document.getElementById('time').textContent = f.t.toFixed(2) + ' s';
     if (duration > 0 && !dragging) document.getElementById('slider').value = String(Math.round(f.t / duration * 1000));
@@ -253,9 +302,15 @@
       '<tr><td>' + esc(n) + '</td><td>rx ' + Number(h.received) + '</td><td class="' + (h.rejected ? 'bad' : '') + '">rej ' + Number(h.rejected) +
       '</td><td>late ' + Number(h.late) + '</td></tr>' + (h.last_error ? '<tr><td colspan="4" class="bad">' + esc(h.last_error) + '</td></tr>' : ''));
     document.getElementById('health').innerHTML = rows.join('');
-    plot('plot_target', series.target, '#ff8c00', false);
-    plot('plot_latency', series.latency, '#9cf', false);
-    plot('plot_pred', series.pred, '#0c4', false);
+    const grasps = f.grasps || [];
+    plot('plot_grasp', [[grasps.filter(e => e.mm !== undefined && e.held).map(e => [e.n, e.mm]), '#3c78d8'],
+                        [grasps.filter(e => e.mm !== undefined && !e.held).map(e => [e.n, e.mm]), '#f55']], true);
+    const scored = grasps.filter(e => e.mm !== undefined);
+    document.getElementById('grasp_last').textContent = scored.length ? 'last ' + scored[scored.length - 1].mm.toFixed(2) + ' mm, ' +
+      scored[scored.length - 1].deg.toFixed(2) + ' deg; ' + grasps.filter(e => e.held).length + ' of ' + grasps.length + ' held' : '';
+    plot('plot_command', [[series.command, '#9cf']], false);
+    plot('plot_pred', [[series.tracked, '#0c4'], [series.pred, '#00d0ff']], false);
+    plot('plot_target', [[series.target, '#ff8c00']], false);
   }
 
   // Transport: reconnects every second while the server is away.
@@ -276,6 +331,7 @@
       if (m.type === 'cell') onCell(m);
       else if (m.type === 'scene') onScene(m);
       else if (m.type === 'image') onImage(m);
+      else if (m.type === 'history') onHistory(m);
       else if (m.type === 'play') {
         duration = m.duration_s || 0;
         playing = m.playing;

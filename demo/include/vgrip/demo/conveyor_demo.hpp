@@ -96,6 +96,10 @@ struct ConveyorDemoReport {
   double success_rate = 0;
   Stats grasp_error_mm, grasp_error_deg, latency_ms, predictor_error_mm;
   Stats close_error_mm;  ///< at every closing of the jaws, gripped or not (how far off the misses were)
+  /// The taught after-grip in the part's frame as vision saw the part at Look, against the same on the part's
+  /// true pose then: the tracker's error at teaching. Grasps are scored against the truth's; a viewer (which
+  /// has only the cell's taught grip) scores them against vision's, so its scores differ by at most this.
+  double teach_bias_mm = 0, teach_bias_deg = 0;
   double sim_time_s = 0, wall_s = 0, realtime_factor = 0;
   int refused = 0, watchdog_holds = 0, resent_commands = 0;
   int belt_interlock_stops = 0;  ///< the belt stopped with the arm stopped on its watchdog over it (SimNodeConfig::belt_interlock_m)
