@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <optional>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -24,6 +26,8 @@
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/pose_file.hpp"
 #include "vgrip/vision/tag_pose.hpp"
+#include "vgrip/vision/tag_roi.hpp"
+#include "vgrip/geometry/se3.hpp"
 
 namespace vgrip::bench {
 
@@ -216,9 +220,13 @@ void run_tracker_bench(const TrackerBenchOptions& opt) {
   const TagPoseEstimator est(rig, tc.part, tc.pose);
   ModelTracker mt(rig, tc.part.size);
   RawDetector raw(opt.quad_decimate);
-  Stat det, pose, mbt, total, raw2;
-  int poses = 0, tracked = 0, raw_tags = 0;
-  for (int pass = 0; pass < 2; ++pass)  // the first pass warms caches and allocations; the second is timed
+  Stat det, pose, mbt, total, raw2, roi_det, roi_total;
+  int poses = 0, tracked = 0, raw_tags = 0, roi_frames = 0, roi_misses = 0, roi_poses = 0;
+  double roi_area = 0;
+  const Transform X_C2C1 = rig.X_C1C2.inverse();
+  const int align = 4 * static_cast<int>(std::ceil(opt.quad_decimate));
+  for (int pass = 0; pass < 2; ++pass) {  // the first pass warms caches and allocations; the second is timed
+    std::vector<Transform> past;  // the last two poses of the region tracker (the cameras stand still here)
     for (int k = 0; k < opt.frames; ++k) {
       auto& [a, b] = frames[static_cast<std::size_t>(k)];
       const auto t0 = Clock::now();
@@ -238,7 +246,42 @@ void run_tracker_bench(const TrackerBenchOptions& opt) {
       const auto t3 = Clock::now();
       raw_tags += raw.detect(a) + raw.detect(b);
       const double t_raw = ms_since(t3);
+      // As the tracker node does it: the tags searched in the regions predicted from the last two poses,
+      // the whole images where there is no prediction or the regions give no pose.
+      const auto t4 = Clock::now();
+      std::optional<PixelRect> r1, r2;
+      if (past.size() == 2) {
+        const Transform pred = interpolate_screw(past[0], past[1], 2.0);
+        r1 = predicted_tag_roi(rig.c1, tc.part, pred, past[1], tc.roi, align);
+        r2 = predicted_tag_roi(rig.c2, tc.part, X_C2C1 * pred, X_C2C1 * past[1], tc.roi, align);
+      }
+      const bool in_regions = r1 && r2;
+      auto g1 = in_regions ? d1.detect(a, *r1) : d1.detect(a);
+      auto g2 = in_regions ? d2.detect(b, *r2) : d2.detect(b);
+      const double t_roi_det = ms_since(t4);
+      TagPoseResult rr = est.estimate(g1, g2);
+      bool missed = false;
+      if (in_regions && !rr.has_pose) {
+        missed = true;
+        g1 = d1.detect(a);
+        g2 = d2.detect(b);
+        rr = est.estimate(g1, g2);
+      }
+      const double t_roi = ms_since(t4);
+      if (rr.has_pose) {
+        past.push_back(rr.X_C1W);
+        if (past.size() > 2) past.erase(past.begin());
+      }
       if (pass == 0) continue;
+      if (in_regions) {
+        ++roi_frames;
+        roi_misses += missed;
+        roi_area += (static_cast<double>(r1->width()) * r1->height() + static_cast<double>(r2->width()) * r2->height()) /
+                    (rig.c1.width * rig.c1.height + rig.c2.width * rig.c2.height);
+      }
+      roi_poses += rr.has_pose;
+      roi_det.ms.push_back(t_roi_det);
+      roi_total.ms.push_back(t_roi);
       det.ms.push_back(t_det);
       pose.ms.push_back(t_pose);
       mbt.ms.push_back(t_mbt);
@@ -247,6 +290,7 @@ void run_tracker_bench(const TrackerBenchOptions& opt) {
       poses += r.has_pose;
       tracked += m.has_value();
     }
+  }
   std::printf("tracker, per stereo frame (640x480, one core, quad decimate %.0f), %d frames\n", opt.quad_decimate, opt.frames);
   std::printf("%-52s %10s %10s\n", "stage", "median ms", "p95 ms");
   const auto row = [](const char* what, const Stat& s) { std::printf("%-52s %10.2f %10.2f\n", what, s.median(), s.p95()); };
@@ -255,10 +299,16 @@ void run_tracker_bench(const TrackerBenchOptions& opt) {
   row("tag tracker total", total);
   row("model-based tracking, both cameras (vpMbGenericTracker)", mbt);
   row("raw apriltag_detector_detect, both images (peer)", raw2);
+  row("tag detection in the predicted regions, both images", roi_det);
+  row("tag tracker total, predicted regions (the node's default)", roi_total);
   std::printf("tag tracker / two raw detections: %.2fx (goal <= 1.3x); model-based tracking: %.2f ms per camera "
               "(goal <= 3 ms); poses %d/%d, model tracked %d/%d, raw tags %d\n",
               total.median() / std::max(1e-9, raw2.median()), 0.5 * mbt.median(), poses, opt.frames, tracked, opt.frames,
               raw_tags / 2);
+  std::printf("predicted regions: tag tracker / two raw detections: median %.2fx, p95 %.2fx (issue 22: exposure to command "
+              "p95 <= 0.4x); %d of %d frames in regions (%.0f %% of the pixels), %d missed and searched whole; poses %d/%d\n",
+              roi_total.median() / std::max(1e-9, raw2.median()), roi_total.p95() / std::max(1e-9, raw2.p95()), roi_frames, opt.frames,
+              100 * roi_area / std::max(1, roi_frames), roi_misses, roi_poses, opt.frames);
   if (opt.real) run_real_rows(opt.real_repeats);
 }
 

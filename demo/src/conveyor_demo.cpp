@@ -192,6 +192,7 @@ std::string ConveyorDemoReport::to_json() const {
   j["belt_speed_mps"] = config.belt_speed;
   j["method"] = nodes::to_string(config.method);
   j["predictor"] = config.predict;
+  j["tracker_roi"] = config.roi;
   j["encoder"] = config.encoder;
   j["belt_step_at_grip"] = config.belt_step_at_grip;
   j["belt_events"] = config.belt_events;
@@ -280,7 +281,8 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   t << YAML::Key << "part-size" << YAML::Value;
   seq(t, demo_part_size().data(), 3);
   t << YAML::Key << "tag-fill" << YAML::Value << sc.tag_fill << YAML::Key << "first-tag-id" << YAML::Value
-    << tc.part.tags.front().id << YAML::Key << "tag-family" << YAML::Value << to_string(sc.tag_family) << YAML::Key << "quad-decimate" << YAML::Value << tc.detector.quad_decimate;
+    << tc.part.tags.front().id << YAML::Key << "tag-family" << YAML::Value << to_string(sc.tag_family) << YAML::Key << "quad-decimate" << YAML::Value << tc.detector.quad_decimate
+    << YAML::Key << "no-roi" << YAML::Value << !cfg.roi;
   if (!cfg.channel_prefix.empty()) t << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
   t << YAML::EndMap;
   save("tracker.yaml", t);

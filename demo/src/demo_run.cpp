@@ -229,8 +229,9 @@ void ConveyorRun::set_up_buses_and_nodes() {
   sim_ = std::make_unique<SimNode>(buses_->sim(), sc_);
   buses_->join(sc_.channels, cfg_.seed * 7919u, [this] { return sim_->time(); });
   // In one process all three nodes; with node = Sim the tracker and planner are other processes.
-  live_ = std::make_unique<DemoNodes>(buses_->tracker(), *lcm_, demo_tracker_config(sc_),
-                                      demo_planner_config(cfg_, teaching_.cell, sc_));
+  nodes::TrackerNodeConfig tc = demo_tracker_config(sc_);
+  tc.roi.enabled = cfg_.roi;
+  live_ = std::make_unique<DemoNodes>(buses_->tracker(), *lcm_, tc, demo_planner_config(cfg_, teaching_.cell, sc_));
   if (cfg_.node == DemoNode::All) {
     live_->start("tracker");
     live_->start("planner");

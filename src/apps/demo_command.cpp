@@ -20,7 +20,7 @@ struct DemoArgs {
   std::string method = "15a", node = "all", arm_interface = "lcm";
   double rsi_cycle_ms = 4;
   int view_port = -1;  ///< --view: off below 0
-  bool no_predict = false, no_video = false, no_encoder = false;
+  bool no_predict = false, no_video = false, no_encoder = false, no_roi = false;
   BusKeyArgs key;
   std::vector<std::string> faults, restarts;
 };
@@ -45,6 +45,7 @@ demo::ConveyorDemoConfig::Restart parse_restart(const std::string& s) {
 int run_demo(DemoArgs& a) {
   a.cfg.method = nodes::grip_method_from_string(a.method);
   a.cfg.predict = !a.no_predict;
+  a.cfg.roi = !a.no_roi;
   a.cfg.encoder = !a.no_encoder;
   a.cfg.video = !a.no_video;
   a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };
@@ -145,6 +146,7 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   c->add_option("--lcm-url", a->cfg.lcm_url, "LCM URL the nodes talk over (default memq://: one process, lockstep)");
   c->add_option("--channel-prefix", a->cfg.channel_prefix, "prefix of every channel");
   c->add_flag("--no-predict", a->no_predict, "planner uses each measurement as it is (prediction horizon 0)");
+  c->add_flag("--no-roi", a->no_roi, "the tracker searches the whole images every frame, not the regions predicted from its last poses");
   c->add_flag("--no-video", a->no_video, "skip overview.mp4");
   c->add_flag("--no-encoder", a->no_encoder, "the belt without its encoder: the planner predicts from vision alone");
   c->add_option("--belt-profile", a->cfg.belt_profile,

@@ -22,7 +22,7 @@ struct TrackerArgs {
   int first_tag_id = 0;
   TagFamily tag_family = TagFamily::Tag36h11;
   float quad_decimate = 3.0f;
-  bool no_model = false, klt = false;
+  bool no_model = false, klt = false, no_roi = false;
   double images_timeout_s = 0.25;
 };
 
@@ -36,6 +36,7 @@ int run_tracker(const TrackerArgs& a) {
     cfg.rig.X_C1C2 = cfg.X_FC1.inverse() * load_calib_frame(a.hand_eye, "X_FC2");
   }
   cfg.model_tracking = !a.no_model;
+  cfg.roi.enabled = !a.no_roi;
   cfg.model.klt = a.klt;
   if (a.first_tag_id + 5 >= tag_family_size(a.tag_family))
     throw std::invalid_argument("--first-tag-id " + std::to_string(a.first_tag_id) + ": " + to_string(a.tag_family) + " has ids 0 to " +
@@ -59,7 +60,8 @@ int run_tracker(const TrackerArgs& a) {
     return [node] {
       const nodes::TrackerNode& n = *node;
       return std::to_string(n.health().received_count()) + " stereo pairs, " + std::to_string(n.published()) +
-             " features published (" + std::to_string(n.model_poses()) + " poses by edge tracking), " +
+             " features published (" + std::to_string(n.model_poses()) + " poses by edge tracking; " + std::to_string(n.roi_frames()) +
+             " pairs searched in the predicted regions, " + std::to_string(n.roi_misses()) + " of them again whole), " +
              std::to_string(n.health().rejected_count()) + " rejected";
     };
   });
@@ -83,6 +85,8 @@ void add_tracker_command(CLI::App& app, int& exit_code) {
   c->add_option("--images-timeout", a->images_timeout_s,
                 "no stereo pair for this long (s): publish STATUS_LOST once instead of leaving the last features standing; 0: never")
       ->check(CLI::Range(0.0, 60.0));
+  c->add_flag("--no-roi", a->no_roi, "search the whole images every frame (default: the regions predicted from the last two poses, "
+                                     "the whole images to (re)acquire)");
   c->add_flag("--no-model-tracking", a->no_model, "publish tag poses only (no edge tracking where the tags fail)");
   c->add_flag("--model-klt", a->klt, "the model-based tracker also follows KLT points on textured faces (slow parts only)");
   c->callback([a, &exit_code] { exit_code = report_errors("tracker", [&] { return run_tracker(*a); }); });

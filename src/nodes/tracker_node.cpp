@@ -1,6 +1,8 @@
 #include "vgrip/nodes/tracker_node.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <tuple>
 #include <future>
 #include <spdlog/spdlog.h>
 #include <stdexcept>
@@ -63,19 +65,46 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   last_image_seq_ = m.seq;
   std::copy_n(m.X_RF, 16, last_X_RF_);
   silence_said_ = false;
-  // The two images are independent until matching: camera 2's tags are found on a second thread.
   const GrayImage i1 = msgs::from_lcm(m.c1), i2 = msgs::from_lcm(m.c2);
-  std::vector<TagDetection> d2;
-  std::future<void> second;
-  if (cfg_.parallel_cameras) second = std::async(std::launch::async, [&] { d2 = det2_.detect(i2); });
-  const std::vector<TagDetection> d1 = det1_.detect(i1);
-  if (cfg_.parallel_cameras)
-    second.get();
-  else
-    d2 = det2_.detect(i2);
   const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.X_FC1;
   const std::optional<Transform> predicted = predicted_X_C1W(m.utime, X_RC1);
+  // The two images are independent until matching: camera 2's tags are found on a second thread.
+  const auto detect = [&](const std::optional<PixelRect>& r1, const std::optional<PixelRect>& r2) {
+    const auto one = [](TagDetector& d, const GrayImage& i, const std::optional<PixelRect>& r) { return r ? d.detect(i, *r) : d.detect(i); };
+    std::vector<TagDetection> d2;
+    std::future<void> second;
+    if (cfg_.parallel_cameras) second = std::async(std::launch::async, [&] { d2 = one(det2_, i2, r2); });
+    std::vector<TagDetection> d1 = one(det1_, i1, r1);
+    if (cfg_.parallel_cameras)
+      second.get();
+    else
+      d2 = one(det2_, i2, r2);
+    return std::make_pair(std::move(d1), std::move(d2));
+  };
+  // Where the tags will be: around the predicted pose, grown by the motion since the last measured one.
+  std::optional<PixelRect> roi1, roi2;
+  if (cfg_.roi.enabled && predicted) {
+    const Transform X_C1W_last = X_RC1.inverse() * past_.back().X_RW;
+    const Transform X_C2C1 = cfg_.rig.X_C1C2.inverse();
+    // On the whole image's grid of the detector's threshold tiles (4 decimated pixels): a tag inside the
+    // region is found with the same corners as in the whole image.
+    const int align = 4 * static_cast<int>(std::ceil(cfg_.detector.quad_decimate));
+    roi1 = predicted_tag_roi(cfg_.rig.c1, cfg_.part, *predicted, X_C1W_last, cfg_.roi, align);
+    roi2 = predicted_tag_roi(cfg_.rig.c2, cfg_.part, X_C2C1 * *predicted, X_C2C1 * X_C1W_last, cfg_.roi, align);
+  }
+  const bool in_regions = roi1 && roi2;
+  auto [d1, d2] = in_regions ? detect(roi1, roi2) : detect(std::nullopt, std::nullopt);
   TagPoseResult r = estimator_.estimate(d1, d2, &monitor_, predicted);
+  bool reacquired = false;
+  if (in_regions) {
+    ++roi_frames_;
+    if (!r.has_pose) {  // not where it was predicted: the whole images, now
+      ++roi_misses_;
+      std::tie(d1, d2) = detect(std::nullopt, std::nullopt);
+      r = estimator_.estimate(d1, d2, &monitor_, predicted);
+      reacquired = r.has_pose;  // the tags, away from their prediction (not the edges, which follow it)
+    }
+  }
   bool from_model = false;
   double model_quality = 0;
   if (r.has_pose) {
@@ -85,7 +114,8 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   }
   if (r.has_pose) {
     past_.push_back({m.utime, X_RC1 * r.X_C1W});
-    if (past_.size() > 2) past_.erase(past_.begin());
+    // Found away from its prediction: the step from the last pose is no velocity to predict with.
+    if (past_.size() > 2 || reacquired) past_.erase(past_.begin(), past_.end() - 1 - (reacquired ? 0 : 1));
   }
   if (!from_model && model_ && model_->tracking()) model_->stop();  // the tags are back (or the part is gone)
   features_t f = features_message(m, r, from_model, model_quality);

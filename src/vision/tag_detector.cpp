@@ -140,6 +140,7 @@ struct TagDetector::Impl {
   const FamilyEntry* family = nullptr;
   apriltag_family_t* tf = nullptr;
   apriltag_detector_t* td = nullptr;
+  std::vector<std::uint8_t> crop;  // a region's pixels, reused
   ~Impl() {
     if (td) apriltag_detector_destroy(td);
     if (tf) family->destroy(tf);
@@ -164,11 +165,24 @@ TagDetector::TagDetector(const TagDetectorConfig& cfg) : impl_(std::make_unique<
 
 TagDetector::~TagDetector() = default;
 
-std::vector<TagDetection> TagDetector::detect(const GrayImage& img) {
+std::vector<TagDetection> TagDetector::detect(const GrayImage& img) { return detect(img, PixelRect{0, 0, img.width, img.height}); }
+
+std::vector<TagDetection> TagDetector::detect(const GrayImage& img, const PixelRect& roi_in) {
   std::vector<TagDetection> out;
   if (img.width <= 0 || img.height <= 0 || img.pixels.size() != static_cast<std::size_t>(img.width) * img.height)
     return out;
-  image_u8_t im{img.width, img.height, img.width, const_cast<std::uint8_t*>(img.pixels.data())};
+  const PixelRect roi{std::max(0, roi_in.x0), std::max(0, roi_in.y0), std::min(img.width, roi_in.x1), std::min(img.height, roi_in.y1)};
+  if (roi.empty()) return out;
+  // The region as an image of its own (contiguous: libapriltag's decimation and filters take any stride,
+  // but a copy of a few hundred pixels square costs microseconds).
+  const bool whole = roi.x0 == 0 && roi.y0 == 0 && roi.x1 == img.width && roi.y1 == img.height;
+  if (!whole) {
+    impl_->crop.resize(static_cast<std::size_t>(roi.width()) * roi.height());
+    for (int y = 0; y < roi.height(); ++y)
+      std::copy_n(img.pixels.data() + static_cast<std::size_t>(roi.y0 + y) * img.width + roi.x0, roi.width(),
+                  impl_->crop.data() + static_cast<std::size_t>(y) * roi.width());
+  }
+  image_u8_t im{roi.width(), roi.height(), roi.width(), whole ? const_cast<std::uint8_t*>(img.pixels.data()) : impl_->crop.data()};
   zarray_t* found = apriltag_detector_detect(impl_->td, &im);
   for (int i = 0; i < zarray_size(found); ++i) {
     apriltag_detection_t* det = nullptr;
@@ -182,17 +196,18 @@ std::vector<TagDetection> TagDetector::detect(const GrayImage& img) {
     static const int kOrder[4] = {3, 2, 1, 0};
     for (int k = 0; k < 4; ++k) {
       const double* q = det->p[kOrder[k]];
-      d.corners[static_cast<std::size_t>(k)] = Vec2(q[0] - 0.5, q[1] - 0.5);
+      d.corners[static_cast<std::size_t>(k)] = Vec2(q[0] - 0.5 + roi.x0, q[1] - 0.5 + roi.y0);
     }
     double side = INFINITY;
     bool inside = true;
     for (int k = 0; k < 4; ++k) {
       side = std::min(side, (d.corners[k] - d.corners[(k + 1) % 4]).norm());
       const Vec2& c = d.corners[k];
-      inside = inside && c.x() >= cfg_.border_margin_px && c.y() >= cfg_.border_margin_px &&
-               c.x() <= img.width - 1 - cfg_.border_margin_px && c.y() <= img.height - 1 - cfg_.border_margin_px;
+      inside = inside && c.x() >= roi.x0 + cfg_.border_margin_px && c.y() >= roi.y0 + cfg_.border_margin_px &&
+               c.x() <= roi.x1 - 1 - cfg_.border_margin_px && c.y() <= roi.y1 - 1 - cfg_.border_margin_px;
     }
-    // The detector extrapolates the corners of a tag cut by the image edge: such detections are wrong.
+    // The detector extrapolates the corners of a tag cut by the image's (or the region's) edge: such
+    // detections are wrong.
     if (side < cfg_.min_side_px || !inside) continue;
     out.push_back(d);
   }

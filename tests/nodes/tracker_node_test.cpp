@@ -93,6 +93,54 @@ TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and c
   CHECK(tracker.health().rejected_count() == 3);
 }
 
+TEST_CASE("tracker node: tags searched only in the region predicted from the last two poses give the whole image's poses, and a "
+          "part that jumps out of it is found in the same frame",
+          "[nodes]") {
+  Cell c;
+  lcm::LCM whole_lcm("memq://");
+  nodes::TrackerNodeConfig cfg = c.config();
+  cfg.detector.quad_decimate = 3;
+  cfg.model_tracking = false;
+  nodes::TrackerNode roi(c.lcm, cfg);
+  cfg.roi.enabled = false;
+  nodes::TrackerNode whole(whole_lcm, cfg);
+  runtime::Health h("test");
+  runtime::MessageClock clock;
+  std::vector<features_t> a_out, b_out;
+  runtime::Inbox<features_t> a_in(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_FEATURES", h, clock,
+                                  [&](const features_t& f) { a_out.push_back(f); }, listener());
+  runtime::Inbox<features_t> b_in(whole_lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_FEATURES", h, clock,
+                                  [&](const features_t& f) { b_out.push_back(f); }, listener());
+  // The part rides along R's y at 0.12 m/s (4 mm a frame at 30 Hz) through the view; at frame 14 it jumps
+  // 45 mm back.
+  for (int k = 0; k < 18; ++k) {
+    const double y = k < 14 ? 0.004 * k - 0.02 : 0.004 * k - 0.02 - 0.045;
+    const auto [a, b] = c.cams.render(c.X_RF, {{&c.part, Eigen::Translation3d(0, y, 0) * c.X_RW}}, nullptr, c.rng);
+    const stereo_image_t m = c.message(a, b, k);
+    msgs::publish(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", m);
+    msgs::publish(whole_lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", m);
+    c.pump();
+    while (whole_lcm.handleTimeout(0) > 0) {
+    }
+  }
+  REQUIRE(a_out.size() == b_out.size());
+  REQUIRE(a_out.size() >= 16);
+  for (std::size_t i = 0; i < a_out.size(); ++i) {
+    INFO("frame " << a_out[i].images_seq);
+    REQUIRE(a_out[i].has_pose);
+    REQUIRE(b_out[i].has_pose);
+    const Transform A = msgs::from_lcm(a_out[i].X_C1W, ""), B = msgs::from_lcm(b_out[i].X_C1W, "");
+    CHECK((A.translation() - B.translation()).norm() < 1e-5);
+    CHECK(a_out[i].num_features == b_out[i].num_features);
+  }
+  // Two poses before a prediction; then regions every frame; the jump once missed and found at once, then
+  // one frame whole (the step across the jump is no velocity), and regions again.
+  INFO("frames in regions " << roi.roi_frames() << ", missed " << roi.roi_misses());
+  CHECK(roi.roi_frames() == static_cast<std::int64_t>(a_out.size()) - 3);
+  CHECK(roi.roi_misses() == 1);
+  CHECK(whole.roi_frames() == 0);
+}
+
 TEST_CASE("tracker node: random textures, half-covered tags and tags of another part give no features", "[nodes]") {
   Cell c;
   nodes::TrackerNodeConfig cfg = c.config();

@@ -1,9 +1,11 @@
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <random>
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/vision/part_model.hpp"
 #include "vgrip/vision/tag_detector.hpp"
+#include "vgrip/vision/tag_roi.hpp"
 
 using namespace vgrip;
 
@@ -46,4 +48,69 @@ TEST_CASE("detected tag corners come in the part model's order at vgrip's pixel 
   broken.width = 640;
   broken.height = 480;
   CHECK(det.detect(broken).empty());
+}
+
+TEST_CASE("tags in a predicted region: the whole image's corners (to a thousandth of a pixel) at a fraction of its pixels, none cut by the region's edge, "
+          "and the region grows with the part's motion",
+          "[vision]") {
+  PinholeCamera cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.intr = {600, 600, 0.0, 320, 240};
+  const CameraRenderer r(cam);
+  const BoxPartModel part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);
+  TagDetectorConfig dc;
+  dc.quad_decimate = 3;  // the tracker node's
+  TagDetector det(dc);
+  std::mt19937 rng(3);
+  const Transform X_CW = make_transform(rotation_from_euler_zyx({0.3, 0.1, M_PI + 0.15}), Vec3(0.03, -0.02, 0.45));
+  const GrayImage img = r.render(part.quads(X_CW), 150, 0.5, rng);
+  const std::vector<TagDetection> whole = det.detect(img);
+  const std::optional<PixelRect> roi = predicted_tag_roi(cam, part, X_CW, X_CW, TagRoiConfig{}, 12);
+  REQUIRE(roi);
+  CHECK(roi->x0 % 12 == 0);
+  CHECK(roi->y0 % 12 == 0);
+  const double fraction = static_cast<double>(roi->width()) * roi->height() / (640.0 * 480.0);
+  INFO("the region: " << roi->width() << " x " << roi->height() << " px, " << 100 * fraction << " % of the image");
+  CHECK(fraction < 0.3);
+  // Every corner of the tags facing the camera is inside it, at least min_margin_px from its edge.
+  for (const TagPlacement& t : part.tags) {
+    const Transform X_CT = X_CW * t.X_WT;
+    if (X_CT.linear().col(2).dot(X_CT.translation()) <= 0) continue;
+    for (const Vec3& p : t.corners_W()) {
+      const Vec2 u = *cam.project(X_CW * p);
+      CHECK(u.x() >= roi->x0 + 24 - 12);  // the alignment may take up to 12 px of the margin on the low side
+      CHECK(u.y() >= roi->y0 + 24 - 12);
+      CHECK(u.x() <= roi->x1 - 1 - 24 + 1);
+      CHECK(u.y() <= roi->y1 - 1 - 24 + 1);
+    }
+  }
+  const std::vector<TagDetection> in = det.detect(img, *roi);
+  REQUIRE(!in.empty());
+  for (const TagDetection& a : in) {
+    const auto b = std::find_if(whole.begin(), whole.end(), [&](const TagDetection& w) { return w.id == a.id; });
+    REQUIRE(b != whole.end());
+    for (int k = 0; k < 4; ++k) CHECK((a.corners[k] - b->corners[k]).norm() < 1e-3);  // libapriltag's floats
+  }
+  const auto top = std::find_if(whole.begin(), whole.end(), [&](const TagDetection& w) { return w.id == part.tags[4].id; });
+  REQUIRE(top != whole.end());
+  CHECK(std::count_if(in.begin(), in.end(), [&](const TagDetection& t) { return t.id == top->id; }) == 1);
+  // A region that cuts the top tag: not reported (the detector would extrapolate its cut-off corners).
+  double cx = 0;
+  for (const Vec2& c : top->corners) cx += c.x() / 4;
+  const std::vector<TagDetection> cut = det.detect(img, PixelRect{roi->x0, roi->y0, static_cast<int>(cx), roi->y1});
+  CHECK(std::none_of(cut.begin(), cut.end(), [&](const TagDetection& t) { return t.id == top->id; }));
+  // The part was 20 mm away at its last measurement (about 27 px at 0.45 m): the margin grows by
+  // motion_factor (0.4) of that on every side, some 21 px wider in all, less up to 12 px of alignment.
+  const Transform X_CW_last = Eigen::Translation3d(0.02, 0, 0) * X_CW;
+  const std::optional<PixelRect> moving = predicted_tag_roi(cam, part, X_CW, X_CW_last, TagRoiConfig{}, 12);
+  REQUIRE(moving);
+  CHECK(moving->width() >= roi->width() + 12);
+  CHECK(moving->width() <= roi->width() + 2 * 12 + 12);
+  // Behind the camera, or a region larger than max_area_fraction of the image: none (the whole image is searched).
+  CHECK_FALSE(predicted_tag_roi(cam, part, Eigen::Translation3d(0, 0, -1.0) * X_CW, X_CW, TagRoiConfig{}, 12));
+  TagRoiConfig small;
+  small.max_area_fraction = 0.5 * fraction;
+  CHECK_FALSE(predicted_tag_roi(cam, part, X_CW, X_CW, small, 12));
+  CHECK(det.detect(img, PixelRect{700, 0, 800, 100}).empty());  // outside the image
 }

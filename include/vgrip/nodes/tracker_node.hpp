@@ -15,6 +15,7 @@
 #include "vgrip/runtime/order.hpp"
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/tag_pose.hpp"
+#include "vgrip/vision/tag_roi.hpp"
 
 namespace vgrip::nodes {
 
@@ -29,6 +30,10 @@ struct TrackerNodeConfig {
     d.quad_decimate = 3.0f;
     return d;
   }();
+  /// Tags searched in the region predicted from the last two poses (about a fifth of the image at the
+  /// demo's working distance), the whole image only to (re)acquire: without a prediction, or when the
+  /// regions give no pose (then the whole images are searched again at once, in the same frame).
+  TagRoiConfig roi;
   TagPoseConfig pose;
   EpipolarMonitorConfig epipolar;
   msgs::Channels channels;
@@ -56,6 +61,10 @@ class TrackerNode {
   const EpipolarMonitor& epipolar() const { return monitor_; }
   std::int64_t published() const { return seq_; }
   std::int64_t model_poses() const { return model_poses_; }  ///< poses published from the model-based tracker
+  /// Frames whose tags were searched in the predicted regions only, and those whose regions gave no pose
+  /// (searched again whole); the rest were searched whole from the start.
+  std::int64_t roi_frames() const { return roi_frames_; }
+  std::int64_t roi_misses() const { return roi_misses_; }
   std::int64_t lost_for_silence() const { return silence_lost_; }  ///< STATUS_LOST published for want of images
   /// Between messages, from the node's loop (live, not in lockstep): the images' silence watch.
   void idle(std::int64_t steady_us);
@@ -84,7 +93,7 @@ class TrackerNode {
   };
   std::vector<PastPose> past_;                         ///< the last two poses published, in the robot base
   Eigen::Matrix<double, 6, 6> last_tag_cov_ = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
-  std::int64_t seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN, model_poses_ = 0;
+  std::int64_t seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN, model_poses_ = 0, roi_frames_ = 0, roi_misses_ = 0;
   std::int64_t last_image_steady_us_ = INT64_MIN, last_image_utime_ = 0, last_image_seq_ = -1, silence_lost_ = 0;
   double last_X_RF_[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   bool silence_said_ = false;

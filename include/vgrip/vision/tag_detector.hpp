@@ -58,6 +58,14 @@ struct TagDetectorConfig {
   double border_margin_px = 4; ///< a tag with a corner this close to the image edge is cut off: dropped
 };
 
+/// A rectangle of pixels, [x0, x1) x [y0, y1).
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
 class TagDetector {
  public:
   /// std::invalid_argument on a bad configuration.
@@ -67,6 +75,10 @@ class TagDetector {
   TagDetector& operator=(const TagDetector&) = delete;
   /// Tags found in an 8-bit image, by increasing id; an empty or inconsistent image gives none.
   std::vector<TagDetection> detect(const GrayImage& img);
+  /// Tags found within `roi` of the image (clipped to it), corners in the whole image's pixels. A tag
+  /// with a corner within border_margin_px of the region's edge is dropped as cut off, like one at the
+  /// image's edge. Cheaper than the whole image by about the ratio of the areas.
+  std::vector<TagDetection> detect(const GrayImage& img, const PixelRect& roi);
   const TagDetectorConfig& config() const { return cfg_; }
 
  private:

@@ -53,6 +53,7 @@ struct ConveyorDemoConfig {
   unsigned seed = 1;
   nodes::GripMethod method = nodes::GripMethod::Exterior15a;
   bool predict = true;        ///< false: the planner uses each measurement as it is (horizon 0)
+  bool roi = true;            ///< the tracker searches the tags in the regions predicted from its last poses (false: whole images)
   bool encoder = true;        ///< the belt's encoder published (conveyor_t) and used by the planner
   std::int64_t encoder_start_counts = 0;  ///< the encoder's count at the start
   /// The belt's speed multiplied by this when each blind approach (GRIP) starts, and set back when it
