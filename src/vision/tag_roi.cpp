@@ -21,7 +21,10 @@ std::optional<PixelRect> predicted_tag_roi(const PinholeCamera& cam, const BoxPa
       motion = std::max(motion, (*u - *v).norm());
     }
   }
-  if (facing == 0) return std::nullopt;
+  // A corner far off the image (a point just in front of the lens, a lens model far outside its field):
+  // no region worth the name.
+  const double far = 10.0 * (cam.width + cam.height);
+  if (facing == 0 || !(std::abs(x0) < far && std::abs(y0) < far && std::abs(x1) < far && std::abs(y1) < far)) return std::nullopt;
   const double m = cfg.min_margin_px + cfg.motion_factor * motion;
   const int a = std::max(1, align);
   PixelRect r;

@@ -109,6 +109,13 @@ TEST_CASE("tags in a predicted region: the whole image's corners (to a thousandt
   CHECK(moving->width() <= roi->width() + 2 * 12 + 12);
   // Behind the camera, or a region larger than max_area_fraction of the image: none (the whole image is searched).
   CHECK_FALSE(predicted_tag_roi(cam, part, Eigen::Translation3d(0, 0, -1.0) * X_CW, X_CW, TagRoiConfig{}, 12));
+  // A part whose nearest tag corner is a micrometre in front of the lens (all in front): that corner's pixel is
+  // tens of millions out: no region (the far check keeps such pixels from ever being cast to int).
+  double zmin = INFINITY;
+  for (const TagPlacement& t : part.tags)
+    for (const Vec3& p : t.corners_W()) zmin = std::min(zmin, (X_CW * p).z());
+  const Transform X_CW_grazing = Eigen::Translation3d(0.0, 0.0, -zmin + 1e-6) * X_CW;
+  CHECK_FALSE(predicted_tag_roi(cam, part, X_CW_grazing, X_CW_grazing, TagRoiConfig{}, 12));
   TagRoiConfig small;
   small.max_area_fraction = 0.5 * fraction;
   CHECK_FALSE(predicted_tag_roi(cam, part, X_CW, X_CW, small, 12));
