@@ -29,6 +29,7 @@ int run_conveyor_bench(const ConveyorBenchOptions& opt) {
           cfg.belt_profile = opt.belt_profile;
           cfg.belt_events = opt.belt_events;
           cfg.camera_hz = opt.camera_hz;
+          cfg.progress = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };  // a line a part
           std::fprintf(stderr, "bench conveyor [%zu/%zu] %.2f m/s, %s, predictor %s, encoder %s, belt x%.2f at grip, %d parts\n",
                        rows.size() + 1, total, v, m.c_str(), p.c_str(), e.c_str(), opt.belt_step_at_grip, opt.parts);
           rows.push_back(demo::run_conveyor_demo(cfg));
