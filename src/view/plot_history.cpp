@@ -17,13 +17,11 @@ void PlotHistory::add(double t_s, const PlotSample& s) {
   if (!(t_s >= 0) || !std::isfinite(t_s)) return;
   const std::size_t b = static_cast<std::size_t>(t_s / dt_);
   if (b + 1 < v_.size()) return;  // older than what is kept
-  const bool filling = b >= v_.size();
   v_.resize(std::max(v_.size(), b + 1), {kNone, kNone, kNone, kNone});
   std::array<float, 4>& e = v_[b];
   const auto put = [](float& slot, const std::optional<double>& x) {
     if (x) slot = static_cast<float>(*x);
   };
-  if (filling) e = {kNone, kNone, kNone, e[3]};
   put(e[0], s.tracked_mm);
   put(e[1], s.predicted_mm);
   put(e[2], s.target_mm);
