@@ -52,9 +52,9 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
     std::optional<Vec3> p_R;
     if (cfg_.predict) {
       const PointFilter& f = points_.at(id);
-      const double tf = f.last_time();
-      const std::optional<Transform> X_RW_tf = filtered_X_RW(tf);
-      if (f.active(meas_t_) && X_RW_tf && X_RW_t) p_R = *X_RW_t * X_RW_tf->inverse() * *f.predict(tf);
+      const auto X_RW_tf = point_X_RW_.find(id);
+      if (f.active(meas_t_) && X_RW_tf != point_X_RW_.end() && X_RW_t)
+        p_R = *X_RW_t * X_RW_tf->second.inverse() * *f.predict(f.last_time());
     } else if (auto it = meas_p_R_.find(id); it != meas_p_R_.end()) {
       p_R = it->second;
     }
@@ -133,7 +133,9 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   } else if (const std::string out = cfg_.envelope.tcp_violation(X->translation()); !out.empty()) {
     refusal = "target refused: outside the envelope: " + out;
   } else if (v > cfg_.max_track_fraction * cfg_.track.v || w > cfg_.max_track_fraction * cfg_.track.w) {
-    refusal = "target refused: the part moves at " + std::to_string(v).substr(0, 4) + " m/s, beyond " +
+    const bool turning = !(v > cfg_.max_track_fraction * cfg_.track.v);  // the message names the limit passed
+    refusal = "target refused: the part " + std::string(turning ? "turns" : "moves") + " at " +
+              std::to_string(turning ? w : v).substr(0, 4) + (turning ? " rad/s" : " m/s") + ", beyond " +
               std::to_string(static_cast<int>(std::lround(cfg_.max_track_fraction * 100))) + " % of the TRACK limit";
   }
   if (!refusal.empty()) {  // give the part up, stop, back to Look

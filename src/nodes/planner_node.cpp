@@ -291,13 +291,14 @@ void PlannerNode::search(const arm_status_t& m) {
 void PlannerNode::track(const arm_status_t& m) {
   const std::optional<Follow> f = follow(m);
   if (!f) return;
-  const bool aligned = std::abs(phi_goal_ - phi_) < kAlignedRad;
+  // smoothstep's peak speed is 1.5 times its mean: the motion takes 1.5 d / v_peak.
+  const double grip_T = std::max(cfg_.min_grip_s, 1.5 * grip_.X_GbGa.translation().norm() / cfg_.grip_speed_mps);
+  // The rest of the turn about the part's axis may go into the approach, if it is taken up early in it.
+  const bool aligned = std::abs(phi_goal_ - phi_) <= std::max(kAlignedRad, cfg_.align_rad_s * cfg_.turn_in_grip_fraction * grip_T);
   settled_ = aligned && f->pos_err_m < cfg_.at_gb_m && f->rot_err_rad < cfg_.at_gb_rad ? settled_ + 1 : 0;
   send_follow(*f, arm_command_t::GRIPPER_KEEP, m);
   if (settled_ >= cfg_.settle_samples && since_us(m.utime, track_start_utime_) >= us(cfg_.min_track_s)) {
-    // smoothstep's peak speed is 1.5 times its mean: the motion takes 1.5 d / v_peak.
-    const double d = grip_.X_GbGa.translation().norm();
-    grip_T_ = std::max(cfg_.min_grip_s, 1.5 * d / cfg_.grip_speed_mps);
+    grip_T_ = grip_T;
     grip_start_utime_ = m.utime;
     enter(State::Grip, "gripping");
   }
@@ -306,7 +307,7 @@ void PlannerNode::track(const arm_status_t& m) {
 void PlannerNode::grip(const arm_status_t& m) {
   const std::optional<Follow> f = follow(m);
   if (!f) return;
-  const bool close = f->grip_t_s >= grip_T_ &&
+  const bool close = f->grip_t_s >= grip_T_ && std::abs(phi_goal_ - phi_) < kAlignedRad &&
                      (f->pos_err_m < cfg_.close_tolerance_m || f->grip_t_s >= grip_T_ + cfg_.close_timeout_s);
   send_follow(*f, close ? arm_command_t::GRIPPER_CLOSE : arm_command_t::GRIPPER_KEEP, m);
   if (!close) return;

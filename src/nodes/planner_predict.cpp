@@ -92,6 +92,7 @@ void PlannerNode::on_features(const features_t& m) {
     good_in_row_ = 0;
     return;
   }
+  const std::optional<Transform> X_RW_filtered = filtered_X_RW(t);
   for (const feature_t& f : m.features) {
     auto it = points_.find(f.id);
     if (it == points_.end() || !f.seen_c1 || !f.seen_c2 || !(f.p_C1[2] > 0)) continue;
@@ -99,6 +100,7 @@ void PlannerNode::on_features(const features_t& m) {
     const Mat3 c_C1 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(f.cov_C1);
     const Mat3 c_R = X_RC1.linear() * c_C1 * X_RC1.linear().transpose();
     it->second.update(t, p_R, c_C1.trace() > 0 ? &c_R : nullptr);
+    if (X_RW_filtered) point_X_RW_[f.id] = *X_RW_filtered;
     meas_p_R_[f.id] = p_R;
   }
   ++good_in_row_;
@@ -121,6 +123,7 @@ void PlannerNode::forget_part() {
   pose_on_belt_epoch_ = 0;
   using_belt_ = false;
   for (auto& [id, f] : points_) f.reset();
+  point_X_RW_.clear();
   meas_p_R_.clear();
   have_meas_ = false;
   good_in_row_ = 0;

@@ -40,6 +40,8 @@ struct Script {
   double belt_step_at_grip = 1; ///< the belt's speed multiplied by this when the planner enters GRIP
   enum class EncoderFault { None, Jump, Silent, Malformed } encoder_fault = EncoderFault::None;
   double encoder_fault_s = -1;  ///< from then on: counts 1 m further on, no samples, or a scale of 0
+  bool point0_every_other = false;    ///< feature 0 in every second measurement only (a corner lost now and then)
+  double turn_in_grip_fraction = -1;  ///< >= 0: the planner's turn_in_grip_fraction
 };
 
 struct Run {
@@ -156,6 +158,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   Cell cell;
   lcm::LCM lcm("memq://");
   nodes::PlannerNodeConfig pc = cell.config(method);
+  if (sc.turn_in_grip_fraction >= 0) pc.turn_in_grip_fraction = sc.turn_in_grip_fraction;
   nodes::PlannerNode planner(lcm, pc);
   Run run;
   ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look, arm_command_t::MODE_HOLD, -1, false, false, {}, &run, 0, sc.jaws_miss};
@@ -213,6 +216,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
       msgs::to_lcm(visible ? X_C1W : Transform::Identity(), f.X_C1W);
       if (visible) {
         for (int i = 0; i < 4; ++i) {
+          if (i == 0 && sc.point0_every_other && f.seq % 2) continue;
           feature_t p{};
           p.id = i;
           p.seen_c1 = p.seen_c2 = true;
@@ -334,6 +338,70 @@ TEST_CASE("planner: an encoder that jumps, falls silent or sends a zero scale mi
     if (fault == Script::EncoderFault::Jump) CHECK(r.encoder_jumps >= 1);
     if (fault == Script::EncoderFault::Malformed) CHECK(r.rejected >= 1);
   }
+}
+
+TEST_CASE("planner: (15b) a feature the newest measurement missed is carried on from its own time: the target runs smoothly "
+          "with the belt and the jaws close on the part",
+          "[nodes]") {
+  for (const bool encoder : {false, true}) {
+    Script sc;
+    sc.belt_mps = 0.5;
+    sc.point0_every_other = true;
+    sc.encoder = encoder;
+    const Run r = run_cell(sc, nodes::GripMethod::Relative15b);
+    INFO((encoder ? "with" : "without") << " the encoder: " << names(r.states));
+    CHECK(names(r.states) == names(kCycle));
+    REQUIRE(r.grasps.size() == 1);
+    CHECK(r.held);
+    CHECK((r.grasps[0].X_RG_target.translation() - r.X_RGa_true_at_close.translation()).norm() < 1e-3);
+    // Settled TRACK (its last 0.3 s, the turn taken up): each target is the last one moved on by the belt.
+    // Carried from the newest measurement's time instead, feature 0 would lag by a frame (17 mm) every
+    // second frame and pull the relative orientation's Gb to and fro by millimetres.
+    const std::int64_t grip_utime = r.state_utimes[4];
+    double worst = 0;
+    int n = 0;
+    for (std::size_t k = 1; k < r.track.size(); ++k) {
+      if (r.track[k].first >= grip_utime || r.track[k - 1].first < grip_utime - 300000) continue;
+      const Vec3 p0 = msgs::from_lcm(r.track[k - 1].second.X_RG, "X_RG").translation();
+      const Vec3 p1 = msgs::from_lcm(r.track[k].second.X_RG, "X_RG").translation();
+      const double dt = static_cast<double>(r.track[k].first - r.track[k - 1].first) / 1e6;
+      worst = std::max(worst, (p1 - p0 - Vec3(0, sc.belt_mps * dt, 0)).norm());
+      ++n;
+    }
+    INFO(n << " settled TRACK targets, worst step off the belt's " << worst * 1e3 << " mm");
+    CHECK(n > 50);
+    CHECK(worst < 0.2e-3);
+  }
+}
+
+TEST_CASE("planner: a large turn about the part's axis goes on into the blind approach, and the jaws close only once it is "
+          "taken up",
+          "[nodes]") {
+  // A part turned 1.4 rad on the belt: 0.93 s of turning at 1.5 rad/s, longer than TRACK's 0.8 s.
+  Script sc;
+  sc.part_yaw_rad = 1.4;
+  const Run early = run_cell(sc);
+  sc.turn_in_grip_fraction = 0;
+  const Run first = run_cell(sc);
+  for (const Run* r : {&early, &first}) {
+    INFO(names(r->states));
+    CHECK(names(r->states) == names(kCycle));
+    REQUIRE(r->grasps.size() == 1);
+    CHECK(r->held);
+    const Vec3 x_G = r->grasps[0].X_RG_target.linear().col(0);
+    CHECK(std::abs(std::atan2(x_G.y(), x_G.x())) == Approx(1.4).margin(0.01));
+  }
+  const double track_early = static_cast<double>(early.state_utimes[4] - early.state_utimes[3]) / 1e6;
+  const double track_first = static_cast<double>(first.state_utimes[4] - first.state_utimes[3]) / 1e6;
+  INFO("TRACK " << track_early << " s with the turn's end in the approach, " << track_first << " s turning first");
+  CHECK(track_early < 0.85);
+  CHECK(track_first > 0.93);
+  // The first GRIP command still turns (the rest of the turn, at the same rate).
+  for (const auto& [utime, c] : early.track)
+    if (utime >= early.state_utimes[4]) {
+      CHECK(Vec3(c.target_twist[3], c.target_twist[4], c.target_twist[5]).norm() == Approx(1.5).epsilon(0.02));
+      break;
+    }
 }
 
 TEST_CASE("planner: the turn fed forward in the twist is the turn commanded from sample to sample, at any status rate",

@@ -86,6 +86,10 @@ struct PlannerNodeConfig {
   // Motion.
   LinLimits track{1.5, 6.0, 2.5, 10.0}; ///< TRACK speed limits sent to the arm
   double align_rad_s = 1.5;             ///< rate at which the grip's turn about the part's axis is taken up
+  /// GRIP may start with some of that turn left, as much as align_rad_s takes up in this fraction of the
+  /// approach (the jaws still well above the part; the cameras, blind from GRIP on, need not keep it in
+  /// view): a fast belt leaves no time to turn first. 0: the turn is done in TRACK.
+  double turn_in_grip_fraction = 0.5;
   double grip_speed_mps = 0.5;          ///< peak speed of the Gb -> Ga motion relative to the part
   double min_grip_s = 0.3;              ///< the Gb -> Ga motion takes at least this long
   double at_gb_m = 0.003, at_gb_rad = 0.01;  ///< within this of Gb for settle_samples samples: GRIP may start
@@ -243,6 +247,9 @@ class PlannerNode {
   int pose_on_belt_epoch_ = 0;  ///< the belt epoch pose_on_belt_ was started in (0: none)
   bool using_belt_ = false;
   std::map<int, PointFilter> points_;
+  /// (15b) The part's filtered pose when each point was last updated: a point the newest measurement
+  /// missed is carried on from there (the pose filter predicts forward only, not back to the point's time).
+  std::map<int, Transform> point_X_RW_;
   // The newest measurement in R (used as it is when predict = false).
   bool have_meas_ = false;
   double meas_t_ = 0;                 ///< its exposure, s (the predictors' time)
