@@ -36,14 +36,20 @@ using namespace vgrip::sim;  // the demo drives the simulated cell
 
 namespace {
 using Clock = std::chrono::steady_clock;
-constexpr double kLookY = -0.55;        // m, where the cameras wait over the belt
+constexpr double kLookY = -0.55;        // m, where the cameras wait over the belt (it runs along +y)
 constexpr double kLookHeight = 0.45;    // m, camera 1 above the part's top face at Look
 constexpr double kGbBelowLook = 0.05;   // m, Gb: the Look TCP this much lower (the cameras still see the part)
+
+/// A cell for a belt faster than 0.5 m/s is laid out upstream (belt, feed and Look) by 0.5 s of the extra
+/// speed. The jaws close about 2 s after a part is first seen, by then 2 m downstream at 1 m/s: from the
+/// slow belts' Look, where the arm is stretched out to the end of its reach.
+double upstream_m(double belt_speed) { return 0.5 * std::max(0.0, belt_speed - 0.5); }
+double look_y(const SimNodeConfig& c) { return kLookY - upstream_m(c.world.belt.speed); }
 
 /// The part pose the cell is taught on: at rest on the belt under Look.
 Transform teach_part_pose(const SimNodeConfig& c) {
   Transform X = Transform::Identity();
-  X.translation() = Vec3(c.world.belt.centre.x(), kLookY, c.world.belt.centre.z() + 0.5 * demo_part_size().z());
+  X.translation() = Vec3(c.world.belt.centre.x(), look_y(c), c.world.belt.centre.z() + 0.5 * demo_part_size().z());
   return X;
 }
 
@@ -123,7 +129,7 @@ SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
   c.belt_profile = cfg.belt_events > 0 ? BeltProfile::random_events(cfg.belt_events, cfg.belt_speed, demo_duration_s(cfg), cfg.seed * 7u + 3u)
                                        : BeltProfile::parse(cfg.belt_profile);
   c.camera_hz = cfg.camera_hz;
-  c.world.belt.centre = Vec3(1.1, 0.4, 0.45);
+  c.world.belt.centre = Vec3(1.1, 0.4 - upstream_m(cfg.belt_speed), 0.45);
   c.world.belt.direction = Vec3(0, 1, 0);
   c.world.belt.length = 3.0;
   c.world.belt.width = 0.5;
@@ -154,12 +160,13 @@ SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
 
 DemoTeaching teach_demo_grip(const ConveyorDemoConfig& cfg) {
   SimNodeConfig sc = demo_cell(cfg);
+  const Transform X_RW_teach = teach_part_pose(sc);  // where the run's Look is (it depends on the belt's speed)
   sc.world.belt.speed = 0;
   sc.parts = 0;
   sc.spawn_period_s = 0;
   lcm::LCM lcm("memq://");
   SimNode sim(lcm, sc);
-  sim.add_part(teach_part_pose(sc));
+  sim.add_part(X_RW_teach);
   nodes::TrackerNode tracker(lcm, demo_tracker_config(sc));
   nodes::TeachRecorder rec(lcm, sc.auth, sc.channels, sc.rig.X_FC1, sc.world.X_FG, 15);
   const auto run_until = [&](double t_max, const std::function<bool()>& done) {

@@ -99,6 +99,25 @@ TEST_CASE("lockstep demo: a belt 30 % faster at each blind approach is gripped w
   CHECK(without.grasped < kParts);
 }
 
+TEST_CASE("lockstep demo: a 1 m/s belt, cameras at 60 Hz and the cell laid out upstream: every part gripped, both loop "
+          "equations",
+          "[demo][scenario]") {
+  for (const nodes::GripMethod m : {nodes::GripMethod::Exterior15a, nodes::GripMethod::Relative15b}) {
+    ConveyorDemoConfig cfg;
+    cfg.belt_speed = 1.0;
+    cfg.camera_hz = 60;
+    cfg.parts = kParts;
+    cfg.seed = 31;
+    cfg.method = m;
+    const ConveyorDemoReport r = run_conveyor_demo(cfg);
+    INFO("method " << nodes::to_string(m) << ": " << r.to_json());
+    CHECK(r.grasped == kParts);
+    CHECK(r.grasp_error_mm.max < 2.0);
+    CHECK(r.grasp_error_deg.max < 1.0);
+    CHECK(r.refused == 0);
+  }
+}
+
 TEST_CASE("lockstep demo is deterministic: the same scenario gives the same grasps", "[demo][scenario]") {
   ConveyorDemoConfig cfg;
   cfg.belt_speed = 0.25;
