@@ -8,7 +8,13 @@
 #include <iostream>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
+#include <poll.h>
+#include <stdexcept>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
 #include <thread>
+#include <unistd.h>
 
 #include "vgrip/msgs/convert.hpp"
 
@@ -144,6 +150,114 @@ Row udpm_round(const std::string& url, const msgs::BusAuth& auth, const T& msg, 
   return row;
 }
 
+// udpm between two processes: stereo pairs at a camera's rate for a while, each sent back as it came by
+// an echo in a child process (forked before this process has any LCM instance or thread). A pair not
+// back within 0.5 s is lost.
+struct StreamRow {
+  std::size_t bytes = 0;
+  int sent = 0;
+  std::vector<double> us;  ///< the round trips of the pairs that came back
+};
+
+[[noreturn]] void echo_process(const std::string& url, int ready_fd) {
+  prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlives the bench
+  lcm::LCM e(url);
+  if (!e.good()) _exit(2);
+  struct E {
+    static void on(const lcm_recv_buf_t* rb, const char*, void* self) {
+      static_cast<lcm::LCM*>(self)->publish("BENCH_PAIR_BACK", rb->data, rb->data_size);
+    }
+  };
+  lcm_subscribe(e.getUnderlyingLCM(), "BENCH_PAIR", &E::on, &e);
+  const char c = 1;
+  if (write(ready_fd, &c, 1) != 1) _exit(2);
+  close(ready_fd);
+  for (;;) e.handleTimeout(100);
+}
+
+StreamRow stream_pairs(const std::string& url, const msgs::BusAuth& auth, double hz, double seconds, bool progress) {
+  int ready[2];
+  if (pipe(ready) != 0) throw std::runtime_error("bench lcm: pipe failed");
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("bench lcm: fork failed");
+  if (pid == 0) {
+    close(ready[0]);
+    echo_process(url, ready[1]);
+  }
+  close(ready[1]);
+  struct Child {  // stopped and reaped however this returns
+    pid_t pid;
+    ~Child() {
+      kill(pid, SIGTERM);
+      waitpid(pid, nullptr, 0);
+    }
+  } child{pid};
+  pollfd pf{ready[0], POLLIN, 0};
+  char c = 0;
+  const bool up = poll(&pf, 1, 5000) == 1 && read(ready[0], &c, 1) == 1;
+  close(ready[0]);
+  if (!up) throw std::runtime_error("bench lcm: the echo process did not start on " + url);
+  lcm::LCM lcm(url);
+  if (!lcm.good()) throw std::runtime_error("bench lcm: cannot open " + url);
+  stereo_image_t pair = stereo_sample();
+  const int n = static_cast<int>(std::lround(hz * seconds));
+  std::vector<Clock::time_point> t_sent(static_cast<std::size_t>(n));
+  std::vector<double> back_us(static_cast<std::size_t>(n), -1.0);
+  bool warm = false;
+  struct H {
+    const msgs::BusAuth* auth;
+    std::vector<Clock::time_point>* t_sent;
+    std::vector<double>* back_us;
+    bool* warm;
+    static void on(const lcm_recv_buf_t* rb, const char*, void* self) {
+      H* h = static_cast<H*>(self);
+      stereo_image_t m;
+      if (!open_and_decode(*h->auth, "BENCH_PAIR", rb, m)) return;
+      if (m.seq < 0) {
+        *h->warm = true;
+      } else if (m.seq < static_cast<std::int64_t>(h->back_us->size()) && (*h->back_us)[m.seq] < 0) {
+        (*h->back_us)[m.seq] = std::chrono::duration<double, std::micro>(Clock::now() - (*h->t_sent)[m.seq]).count();
+      }
+    }
+  } h{&auth, &t_sent, &back_us, &warm};
+  lcm_subscribe(lcm.getUnderlyingLCM(), "BENCH_PAIR_BACK", &H::on, &h);
+  const auto handle_until = [&](Clock::time_point until) {
+    for (auto now = Clock::now(); now < until; now = Clock::now()) {
+      const int ms = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(until - now).count());
+      if (lcm.handleTimeout(ms) <= 0 && ms == 0) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+  };
+  // One pair there and back before the clock starts: both ends have joined the group.
+  for (int k = 0; k < 40 && !warm; ++k) {
+    pair.seq = -1;
+    msgs::publish(lcm, auth, "BENCH_PAIR", pair);
+    handle_until(Clock::now() + std::chrono::milliseconds(50));
+  }
+  if (!warm) throw std::runtime_error("bench lcm: no pair came back from the echo process in 2 s over " + url);
+  const auto start = Clock::now();
+  const auto period = std::chrono::duration<double>(1.0 / hz);
+  int said = 0;
+  for (int k = 0; k < n; ++k) {
+    handle_until(start + std::chrono::duration_cast<Clock::duration>(k * period));
+    pair.seq = k;
+    t_sent[static_cast<std::size_t>(k)] = Clock::now();
+    msgs::publish(lcm, auth, "BENCH_PAIR", pair);
+    const int s_now = static_cast<int>(k / hz);
+    if (progress && s_now >= said + 10) {
+      said = s_now;
+      const auto back = std::count_if(back_us.begin(), back_us.begin() + k, [](double x) { return x >= 0; });
+      std::fprintf(stderr, "bench lcm: %d of %.0f s, %d pairs sent, %ld back\n", s_now, seconds, k, static_cast<long>(back));
+    }
+  }
+  handle_until(Clock::now() + std::chrono::milliseconds(500));
+  StreamRow row;
+  row.bytes = auth.seal("BENCH_PAIR", msgs::encode(pair)).size();
+  row.sent = n;
+  for (double us : back_us)
+    if (us >= 0 && us <= 500000) row.us.push_back(us);
+  return row;
+}
+
 arm_status_t status_sample() {
   arm_status_t m{};
   for (int i = 0; i < 16; i += 5) m.X_RF[i] = 1.0;
@@ -208,7 +322,26 @@ void print_crypto(const std::vector<CryptoRow>& rows) {
 
 }  // namespace
 
+void run_lcm_stream(const LcmBenchOptions& opt) {
+  if (opt.url.rfind("udpm", 0) != 0) throw std::invalid_argument("--stream-s needs a udpm:// URL (two processes)");
+  const msgs::BusAuth sealed({msgs::CellKey::random()});
+  if (opt.progress)
+    std::fprintf(stderr, "bench lcm: signed stereo pairs at %.0f Hz for %.0f s over %s, an echo process sending each back\n",
+                 opt.stream_hz, opt.stream_s, opt.url.c_str());
+  const StreamRow r = stream_pairs(opt.url, sealed, opt.stream_hz, opt.stream_s, opt.progress);
+  const int lost = r.sent - static_cast<int>(r.us.size());
+  std::cout << "stereo pairs (2 x 640x480 mono8, signed) at " << opt.stream_hz << " Hz for " << opt.stream_s << " s over "
+            << opt.url << ", between two processes\n"
+            << std::left << std::setw(10) << "bytes" << std::right << std::setw(8) << "sent" << std::setw(8) << "back"
+            << std::setw(7) << "lost" << std::setw(12) << "p50 us" << std::setw(12) << "p99 us" << std::setw(12) << "max us"
+            << std::setw(14) << "MB/s one way" << "\n"
+            << std::left << std::setw(10) << r.bytes << std::right << std::setw(8) << r.sent << std::setw(8) << r.us.size()
+            << std::setw(7) << lost << std::fixed << std::setprecision(1) << std::setw(12) << pct(r.us, 0.5) << std::setw(12)
+            << pct(r.us, 0.99) << std::setw(12) << pct(r.us, 1.0) << std::setw(14) << opt.stream_hz * r.bytes / 1e6 << "\n";
+}
+
 void run_lcm_bench(const LcmBenchOptions& opt) {
+  if (opt.stream_s > 0) return run_lcm_stream(opt);
   const bool memq = opt.url.rfind("memq", 0) == 0;
   const features_t f = features_sample(50);
   const stereo_image_t s = stereo_sample();
@@ -250,9 +383,18 @@ void add_lcm_bench(CLI::App& bench, int& exit_code) {
   c->add_option("--lcm-url,--url", opt->url, "memq:// (default) or a udpm URL; run udpm inside a private network namespace "
                                    "(scripts/bench-lcm.sh does)");
   c->add_option("--count", opt->count, "round trips of features_t (a tenth as many images)")->check(CLI::PositiveNumber);
+  c->add_option("--stream-s", opt->stream_s, "instead: signed stereo pairs at --stream-hz for this long over the udpm URL, "
+                                             "each sent back by a second process; round trips and pairs lost")
+      ->check(CLI::Range(0.0, 3600.0));
+  c->add_option("--stream-hz", opt->stream_hz, "the pairs' rate with --stream-s")->check(CLI::Range(1.0, 240.0));
   c->callback([opt, &exit_code] {
-    run_lcm_bench(*opt);
-    exit_code = 0;
+    try {
+      run_lcm_bench(*opt);
+      exit_code = 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench lcm: %s\n", e.what());
+      exit_code = 1;
+    }
   });
 }
 

@@ -245,6 +245,10 @@ if(VGRIP_BUILD_APPS)
     COMMAND ${CMAKE_COMMAND} -DVGRIP=$<TARGET_FILE:vgrip> -P ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_json_check.cmake)
   set_tests_properties("apps: bench math --json" PROPERTIES TIMEOUT 300)
   # Every phase answered (a datagram count and a p50 in each row), the loaded ones with one spinner.
+  add_test(NAME "apps: bench lcm streams signed stereo pairs at 60 Hz between two processes over UDP multicast in a private namespace"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_lcm_stream.sh $<TARGET_FILE:vgrip>)
+  set_tests_properties("apps: bench lcm streams signed stereo pairs at 60 Hz between two processes over UDP multicast in a private namespace"
+    PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION "PASS" RUN_SERIAL TRUE)
   add_test(NAME "apps: bench rsi runs its four phases and the driver's per-mode times"
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_rsi_check.sh $<TARGET_FILE:vgrip>)
   set_tests_properties("apps: bench rsi runs its four phases and the driver's per-mode times" PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE

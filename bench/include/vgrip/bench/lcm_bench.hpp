@@ -1,5 +1,6 @@
 // `vgrip bench lcm`: latency (median, 99th percentile) and throughput of features_t and a 2 x 640x480
-// stereo_image_t, over memq in one process or round trip over UDP multicast.
+// stereo_image_t, over memq in one process or round trip over UDP multicast; and a camera's stream of
+// stereo pairs between two processes over UDP multicast (round trips, pairs lost).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -10,6 +11,8 @@ namespace vgrip::bench {
 struct LcmBenchOptions {
   std::string url = "memq://";
   int count = 2000;
+  /// > 0: only the stream of stereo pairs between two processes over the udpm url, this long, at stream_hz.
+  double stream_s = 0, stream_hz = 60;
   bool progress = true;
 };
 
