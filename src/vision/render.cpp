@@ -7,9 +7,6 @@
 #include <stdexcept>
 #include <visp3/core/vpCameraParameters.h>
 #include <visp3/core/vpImage.h>
-#include <visp3/core/vpMatrix.h>
-#include <visp3/core/vpPoint.h>
-#include <visp3/robot/vpImageSimulator.h>
 
 #include "vgrip/vision/tag_detector.hpp"
 
@@ -123,12 +120,14 @@ struct CameraRenderer::Impl {
   mutable double noise_scaled_sigma = -1;
   mutable std::vector<std::uint16_t> top, bottom;  // each pixel's 2x2 source neighbourhood (render's scratch)
   mutable vpImage<unsigned char> ideal;  // reused between frames (render is not reentrant per renderer)
-  mutable vpMatrix zbuffer;               // depth of what is painted in `ideal`
+  mutable std::vector<float> wbuf;        // 1 / depth of what is painted in `ideal` (0: nothing)
 
   /// The quads to draw, far to near (background planes first), culled; `bounds` gets the canvas box
   /// (u0, u1, v0, v1) of the parts' quads.
   std::vector<std::pair<double, const TexturedQuad*>> draw_order(const std::vector<TexturedQuad>& quads, double bounds[4]) const;
-  /// A part's face through vpImageSimulator, into `ideal` through the z-buffer.
+  /// A part's face into `ideal` through the z-buffer: each pixel whose centre the quad covers and where
+  /// nothing nearer is painted gets the texture's bilinear value where its ray meets the quad (as
+  /// vpImageSimulator paints it, at a fraction of its cost).
   void draw_face(const TexturedQuad& q, const vpCameraParameters& K0) const;
   /// The ideal canvas warped through the lens (bilinear) with the frame's noise.
   GrayImage warp(std::uint8_t background, double noise_sigma, std::mt19937& rng) const;
@@ -205,7 +204,7 @@ std::vector<std::pair<double, const TexturedQuad*>> CameraRenderer::Impl::draw_o
     }
     const Vec3 n = (q.corners_C[1] - q.corners_C[0]).cross(q.corners_C[3] - q.corners_C[0]);
     if (n.dot(c) <= 0 || in_front == 0 || (in_front < 4 && !q.background)) continue;
-    // Off-canvas quads cost vpImageSimulator a full set-up each: skip them on their projected bounds.
+    // Off-canvas quads: skipped on their projected bounds.
     double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
     for (const Vec3& p : q.corners_C) {
       const double u = m.cam.intr.fx * p.x() / p.z() + m.cam.intr.cx + m.ox, v = m.cam.intr.fy * p.y() / p.z() + m.cam.intr.cy + m.oy;
@@ -220,30 +219,55 @@ std::vector<std::pair<double, const TexturedQuad*>> CameraRenderer::Impl::draw_o
   return order;
 }
 
-void CameraRenderer::Impl::draw_face(const TexturedQuad& quad, const vpCameraParameters& K0) const {
+void CameraRenderer::Impl::draw_face(const TexturedQuad& q, const vpCameraParameters& K0) const {
   const Impl& m = *this;
-  const TexturedQuad* q = &quad;
-  const GrayImage& t = *q->texture;
-  vpImage<unsigned char> tex(static_cast<unsigned>(t.height), static_cast<unsigned>(t.width));
-  std::copy(t.pixels.begin(), t.pixels.end(), tex.bitmap);
-  // vpImageSimulator pins the quad's corners to the centres of the corner texels and paints only
-  // inside them: move them half a texel inwards so the texture's content lands where it belongs (a
-  // tag's black square). A uniform texture (a face's paint) has no content to place: it keeps the
-  // quad's own corners, or a 4x4 paint would cover only 3/4 of its face.
-  auto at = [&](double a, double b) {
-    return (1 - a) * (1 - b) * q->corners_C[0] + a * (1 - b) * q->corners_C[1] + a * b * q->corners_C[2] +
-           (1 - a) * b * q->corners_C[3];
-  };
-  const bool uniform = std::all_of(t.pixels.begin(), t.pixels.end(), [&](std::uint8_t p) { return p == t.pixels.front(); });
-  const double ea = uniform ? 0.0 : 0.5 / t.width, eb = uniform ? 0.0 : 0.5 / t.height;
-  const Vec3 inset[4] = {at(ea, eb), at(1 - ea, eb), at(1 - ea, 1 - eb), at(ea, 1 - eb)};
-  std::vector<vpPoint> X;
-  for (const Vec3& p : inset) X.emplace_back(p.x(), p.y(), p.z());
-  vpImageSimulator sim(vpImageSimulator::GRAY_SCALED);
-  sim.setInterpolationType(vpImageSimulator::BILINEAR_INTERPOLATION);
-  sim.init(tex, X);
-  sim.setCameraPosition(vpHomogeneousMatrix());
-  sim.getImage(ideal, K0, m.zbuffer);
+  const GrayImage& t = *q.texture;
+  // P(a, b) = c0 + a (c1 - c0) + b (c3 - c0), a, b in [0, 1]; a ray (x, y, 1) meets it at depth 1 / w with
+  // (a w, b w, w) = M^-1 (x, y, 1), which is affine in the pixel column along a row.
+  const Vec3 c0 = q.corners_C[0];
+  Mat3 M;
+  M.col(0) = q.corners_C[1] - c0;
+  M.col(1) = q.corners_C[3] - c0;
+  M.col(2) = c0;
+  if (std::abs(M.determinant()) < 1e-15) return;  // seen edge-on
+  const Mat3 Minv = M.inverse();
+  double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
+  for (const Vec3& p : q.corners_C) {
+    const double u = K0.get_px() * p.x() / p.z() + K0.get_u0(), v = K0.get_py() * p.y() / p.z() + K0.get_v0();
+    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+  }
+  const int x0 = std::max(0, static_cast<int>(std::floor(u0))), x1 = std::min(m.iw - 1, static_cast<int>(std::ceil(u1)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(v0))), y1 = std::min(m.ih - 1, static_cast<int>(std::ceil(v1)));
+  const Vec3 step = Minv.col(0) / K0.get_px();
+  const int tw = t.width, th = t.height;
+  const double sa = tw, sb = th;
+  const std::uint8_t* __restrict tex = t.pixels.data();
+  for (int y = y0; y <= y1; ++y) {
+    const Vec3 abw0 = Minv * Vec3(-K0.get_u0() / K0.get_px(), (y - K0.get_v0()) / K0.get_py(), 1.0);
+    double lo = x0, hi = x1;
+    clip_linear(abw0.z(), step.z(), lo, hi);
+    clip_linear(abw0.x(), step.x(), lo, hi);
+    clip_linear(abw0.z() - abw0.x(), step.z() - step.x(), lo, hi);
+    clip_linear(abw0.y(), step.y(), lo, hi);
+    clip_linear(abw0.z() - abw0.y(), step.z() - step.y(), lo, hi);
+    if (!(lo <= hi)) continue;
+    const int xs = static_cast<int>(std::ceil(lo)), xe = static_cast<int>(std::floor(hi));
+    unsigned char* __restrict row = ideal[y];
+    float* __restrict depth = m.wbuf.data() + static_cast<std::size_t>(y) * m.iw;
+    for (int x = xs; x <= xe; ++x) {
+      const Vec3 abw = abw0 + x * step;
+      const float w = static_cast<float>(abw.z());
+      if (!(w > depth[x])) continue;  // something nearer is already there
+      depth[x] = w;
+      // Texel centres at half-integers, bilinear between them, the edge texels held out to the quad's edge.
+      const double fa = std::clamp(abw.x() / abw.z() * sa - 0.5, 0.0, sa - 1.0), fb = std::clamp(abw.y() / abw.z() * sb - 0.5, 0.0, sb - 1.0);
+      const int ia = std::min(static_cast<int>(fa), tw - 2), ib = std::min(static_cast<int>(fb), th - 2);
+      const int ka = static_cast<int>((fa - ia) * 256 + 0.5), kb = static_cast<int>((fb - ib) * 256 + 0.5);
+      const std::uint8_t* p = tex + static_cast<std::size_t>(ib) * tw + ia;
+      const int top = (p[0] << 8) + ka * (p[1] - p[0]), bottom = (p[tw] << 8) + ka * (p[tw + 1] - p[tw]);
+      row[x] = static_cast<std::uint8_t>((((top << 8) + kb * (bottom - top)) + (1 << 15)) >> 16);
+    }
+  }
 }
 
 GrayImage CameraRenderer::Impl::warp(std::uint8_t background, double noise_sigma, std::mt19937& rng) const {
@@ -302,18 +326,17 @@ GrayImage CameraRenderer::render(const std::vector<TexturedQuad>& quads, std::ui
   if (ideal.getHeight() != static_cast<unsigned>(m.ih) || ideal.getWidth() != static_cast<unsigned>(m.iw))
     ideal.resize(static_cast<unsigned>(m.ih), static_cast<unsigned>(m.iw));
   std::fill(ideal.bitmap, ideal.bitmap + ideal.getSize(), background);
-  // Faces meet at edges, where a painter's order by centroid fails: vpImageSimulator's z-buffer decides.
-  if (m.zbuffer.getRows() != static_cast<unsigned>(m.ih) || m.zbuffer.getCols() != static_cast<unsigned>(m.iw))
-    m.zbuffer.resize(static_cast<unsigned>(m.ih), static_cast<unsigned>(m.iw), false);
+  // Faces meet at edges, where a painter's order by centroid fails: a z-buffer decides.
+  m.wbuf.resize(static_cast<std::size_t>(m.ih) * m.iw);
   const vpCameraParameters K0(m.cam.intr.fx, m.cam.intr.fy, m.cam.intr.cx + m.ox, m.cam.intr.cy + m.oy);
   double bounds[4];
   const auto order = m.draw_order(quads, bounds);
   const double zu0 = bounds[0], zu1 = bounds[1], zv0 = bounds[2], zv1 = bounds[3];
-  // The z-buffer matters only where vpImageSimulator draws (the parts, not the belt): reset it there.
+  // The z-buffer matters only where the parts are drawn (not the belt): reset it there.
   if (zu0 <= zu1) {
     const int c0 = std::max(0, static_cast<int>(std::floor(zu0)) - 2), c1 = std::min(m.iw - 1, static_cast<int>(std::ceil(zu1)) + 2);
     const int r0 = std::max(0, static_cast<int>(std::floor(zv0)) - 2), r1 = std::min(m.ih - 1, static_cast<int>(std::ceil(zv1)) + 2);
-    for (int r = r0; r <= r1; ++r) std::fill(m.zbuffer[r] + c0, m.zbuffer[r] + c1 + 1, 1e9);
+    for (int r = r0; r <= r1; ++r) std::fill(m.wbuf.begin() + static_cast<std::ptrdiff_t>(r) * m.iw + c0, m.wbuf.begin() + static_cast<std::ptrdiff_t>(r) * m.iw + c1 + 1, 0.0f);
   }
   for (const auto& [depth, q] : order) {
     if (q->background) {

@@ -207,8 +207,10 @@ TEST_CASE("model tracker with KLT: on a textured box, its tags hidden, the KLT p
       INFO("klt " << klt << ", frame " << k << ": " << mt.last_error());
       REQUIRE(t);
       INFO("error " << err_mm(t->X_C1W, s.truth(x)) << " mm " << err_deg(t->X_C1W, s.truth(x)) << " deg");
-      CHECK(err_mm(t->X_C1W, s.truth(x)) < (klt ? 0.5 : 1.0));
-      CHECK(err_deg(t->X_C1W, s.truth(x)) < 1.0);
+      // Edges alone: the faces carry one print and meet without a seam, so mostly the silhouette's edges
+      // hold the pose (measured up to 1.1 mm / 1.3 deg); with the KLT points within 0.1 mm / 0.6 deg.
+      CHECK(err_mm(t->X_C1W, s.truth(x)) < (klt ? 0.5 : 1.5));
+      CHECK(err_deg(t->X_C1W, s.truth(x)) < (klt ? 1.0 : 1.5));
       mean_mm[klt] += err_mm(t->X_C1W, s.truth(x)) / 5;
     }
   }

@@ -1,7 +1,10 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <visp3/core/vpImage.h>
+#include <visp3/core/vpCameraParameters.h>
+#include <visp3/core/vpPoint.h>
 #include <visp3/detection/vpDetectorAprilTag.h>
+#include <visp3/robot/vpImageSimulator.h>
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/vision/render.hpp"
@@ -78,6 +81,76 @@ TEST_CASE("a rendered AprilTag's corners are detected where the camera model pro
     CHECK(worst <= 0.5);
     CHECK(std::abs(mean_dx / n) < 0.1);
     CHECK(std::abs(mean_dy / n) < 0.1);
+  }
+}
+
+TEST_CASE("a tag is painted as ViSP's vpImageSimulator paints it: bilinear texture on the pixel centres the quad covers",
+          "[vision]") {
+  // No distortion and no noise: the renderer's image is its ideal canvas, which the oracle paints with
+  // vpImageSimulator, the quad's corners pinned to the corner texels' centres (half a texel inside).
+  const PinholeCamera cam = chapter_camera(false);
+  const CameraRenderer r(cam);
+  std::mt19937 rng(4);
+  for (int trial = 0; trial < 3; ++trial) {
+    const Transform X_CT = make_transform(rotation_from_euler_zyx({0.4 * trial + 0.1, 0.35 - 0.2 * trial, 0.25}),
+                                          Vec3(0.004 * trial, -0.003, 0.38 + 0.03 * trial));
+    std::array<Vec3, 4> k;
+    const TexturedQuad q = tag_quad(trial + 2, 0.04, X_CT, &k);
+    // Each drawn twice, on a background of 100 and of 200: a pixel the same in both is painted.
+    const GrayImage mine = r.render({q}, 100, 0.0, rng), mine2 = r.render({q}, 200, 0.0, rng);
+    const GrayImage& t = *q.texture;
+    vpImage<unsigned char> tex(static_cast<unsigned>(t.height), static_cast<unsigned>(t.width));
+    std::copy(t.pixels.begin(), t.pixels.end(), tex.bitmap);
+    const auto at = [&](double a, double b) {
+      return (1 - a) * (1 - b) * q.corners_C[0] + a * (1 - b) * q.corners_C[1] + a * b * q.corners_C[2] + (1 - a) * b * q.corners_C[3];
+    };
+    const double ea = 0.5 / t.width, eb = 0.5 / t.height;
+    std::vector<vpPoint> X;
+    const std::array<Vec3, 4> inset = {at(ea, eb), at(1 - ea, eb), at(1 - ea, 1 - eb), at(ea, 1 - eb)};
+    for (const Vec3& p : inset) X.emplace_back(p.x(), p.y(), p.z());
+    vpImageSimulator sim(vpImageSimulator::GRAY_SCALED);
+    sim.setInterpolationType(vpImageSimulator::BILINEAR_INTERPOLATION);
+    sim.init(tex, X);
+    sim.setCameraPosition(vpHomogeneousMatrix());
+    vpImage<unsigned char> I(static_cast<unsigned>(cam.height), static_cast<unsigned>(cam.width), 100);
+    vpImage<unsigned char> I2(static_cast<unsigned>(cam.height), static_cast<unsigned>(cam.width), 200);
+    const vpCameraParameters K(cam.intr.fx, cam.intr.fy, cam.intr.cx, cam.intr.cy);
+    sim.getImage(I, K);
+    sim.getImage(I2, K);
+    // Where a pixel's ray meets the quad's plane, in texels from the nearest edge.
+    Mat3 M;
+    M.col(0) = q.corners_C[1] - q.corners_C[0];
+    M.col(1) = q.corners_C[3] - q.corners_C[0];
+    M.col(2) = q.corners_C[0];
+    const Mat3 Minv = M.inverse();
+    const auto texels_from_edge = [&](int u, int v) {
+      const Vec3 abw = Minv * Vec3((u - cam.intr.cx) / cam.intr.fx, (v - cam.intr.cy) / cam.intr.fy, 1.0);
+      const double a = abw.x() / abw.z(), b = abw.y() / abw.z();
+      return std::min(std::min(a, 1 - a) * t.width, std::min(b, 1 - b) * t.height);
+    };
+    int both = 0, off = 0, rim = 0;
+    double sum = 0, deepest = 0;
+    for (int v = 0; v < cam.height; ++v)
+      for (int u = 0; u < cam.width; ++u) {
+        const int a = mine.at(u, v), b = I[v][u];
+        if (b == I2[v][u]) {  // ViSP painted it
+          ++both;
+          sum += std::abs(a - b);
+          off += std::abs(a - b) > 8;
+        } else if (a == mine2.at(u, v)) {  // the renderer alone: the half texel outside the corner texels' centres
+          ++rim;
+          deepest = std::max(deepest, texels_from_edge(u, v));
+        }
+      }
+    INFO("trial " << trial << ": " << both << " pixels painted by ViSP, mean difference " << sum / both << ", " << off
+                  << " by more than 8 grey levels; " << rim << " painted by the renderer alone, the deepest " << deepest << " texels inside the edge");
+    CHECK(both > 20000);
+    CHECK(sum / both < 0.5);
+    CHECK(off < 0.005 * both);  // along the outline, a pixel either way
+    // ViSP's own outline is a pixel ragged (its two triangles' inside test), so a few of these lie just
+    // inside the corner texels' centres: none deeper than a texel.
+    CHECK(rim > 0);
+    CHECK(deepest < 1.0);
   }
 }
 
