@@ -32,13 +32,23 @@ double smoothstep(double x) {
 
 }  // namespace
 
-std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_RF_now) const {
+std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_RF_now, bool* from_pose) const {
   const Transform X_RC1p = X_RF_now * cfg_.taught.X_FC1, X_RGp = X_RF_now * cfg_.taught.X_FG;
-  if (cfg_.method == GripMethod::Exterior15a) {
+  if (from_pose) *from_pose = false;
+  const auto exterior = [&]() -> std::optional<Transform> {
     const std::optional<Transform> X_RW = predicted_X_RW(t);
     if (!X_RW) return std::nullopt;
     return grip_exterior(grip_, X_RC1p.inverse() * *X_RW, X_RGp).X_RGb;  // eq. (15a)
-  }
+  };
+  if (cfg_.method == GripMethod::Exterior15a) return exterior();
+  // A part entering the views shows both cameras three taught features only some frames after its pose:
+  // the arm follows the pose meanwhile (a fast part would run out of the narrow views while it waits), and
+  // settles on (15b) alone. The approach never runs on it.
+  const auto acquiring = [&]() -> std::optional<Transform> {
+    if (!from_pose || !(state_ == State::Search || state_ == State::Track)) return std::nullopt;
+    *from_pose = true;
+    return exterior();
+  };
   TaughtGrip g = grip_;
   g.p_C1.clear();
   std::vector<Vec3> p_C1p;
@@ -62,9 +72,9 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
     g.p_C1.push_back(cfg_.taught.p_C1[i]);
     p_C1p.push_back(X_C1pR * *p_R);
   }
-  if (p_C1p.size() < 3) return std::nullopt;
+  if (p_C1p.size() < 3) return acquiring();
   const RelativeGrip rg = grip_relative(g, p_C1p, X_RGp);  // eq. (15b)
-  if (!rg.ok()) return std::nullopt;
+  if (!rg.ok()) return acquiring();
   return rg.targets.X_RGb;
 }
 
@@ -96,7 +106,9 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   const double lookahead_s = cfg_.predict ? cfg_.lookahead_s : 0.0;
   const double t_act = t + lookahead_s;
   const auto target = [&](double tt, double phi, double ss) -> std::optional<Transform> {
-    const std::optional<Transform> Gb = before_grip(tt, X_RF);
+    bool from_pose = false;
+    const std::optional<Transform> Gb = before_grip(tt, X_RF, &from_pose);
+    f.from_pose = f.from_pose || from_pose;
     if (!Gb) return std::nullopt;
     const Transform turn = X_WGb_.inverse() * make_transform(rotation_exp(Vec3(0, 0, phi)), Vec3::Zero()) * X_WGb_;
     return *Gb * turn * partial(grip_.X_GbGa, ss);

@@ -276,7 +276,8 @@ void PlannerNode::search(const arm_status_t& m) {
   start_part();
   // Initial turn: the taught Gb turned about the part's z to match the current gripper.
   const Transform X_RF = msgs::from_lcm(m.X_RF, "X_RF");
-  const std::optional<Transform> Gb = before_grip(seconds(m.utime), X_RF);
+  bool from_pose = false;
+  const std::optional<Transform> Gb = before_grip(seconds(m.utime), X_RF, &from_pose);
   if (!Gb) return;
   const Vec3 axis_Gb = X_WGb_.linear().transpose() * Vec3::UnitZ();
   const Mat3 R_GbGp = Gb->linear().transpose() * (X_RF * cfg_.taught.X_FG).linear();
@@ -295,7 +296,7 @@ void PlannerNode::track(const arm_status_t& m) {
   const double grip_T = std::max(cfg_.min_grip_s, 1.5 * grip_.X_GbGa.translation().norm() / cfg_.grip_speed_mps);
   // The rest of the turn about the part's axis may go into the approach, if it is taken up early in it.
   const bool aligned = std::abs(phi_goal_ - phi_) <= std::max(kAlignedRad, cfg_.align_rad_s * cfg_.turn_in_grip_fraction * grip_T);
-  settled_ = aligned && f->pos_err_m < cfg_.at_gb_m && f->rot_err_rad < cfg_.at_gb_rad ? settled_ + 1 : 0;
+  settled_ = aligned && !f->from_pose && f->pos_err_m < cfg_.at_gb_m && f->rot_err_rad < cfg_.at_gb_rad ? settled_ + 1 : 0;
   send_follow(*f, arm_command_t::GRIPPER_KEEP, m);
   if (settled_ >= cfg_.settle_samples && since_us(m.utime, track_start_utime_) >= us(cfg_.min_track_s)) {
     grip_T_ = grip_T;

@@ -41,6 +41,7 @@ struct Script {
   enum class EncoderFault { None, Jump, Silent, Malformed } encoder_fault = EncoderFault::None;
   double encoder_fault_s = -1;  ///< from then on: counts 1 m further on, no samples, or a scale of 0
   bool point0_every_other = false;    ///< feature 0 in every second measurement only (a corner lost now and then)
+  double two_features_until_s = -1;   ///< features 2 and 3 outside camera 2's view until then (a part entering it)
   double turn_in_grip_fraction = -1;  ///< >= 0: the planner's turn_in_grip_fraction
 };
 
@@ -219,7 +220,8 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
           if (i == 0 && sc.point0_every_other && f.seq % 2) continue;
           feature_t p{};
           p.id = i;
-          p.seen_c1 = p.seen_c2 = true;
+          p.seen_c1 = true;
+          p.seen_c2 = !(i >= 2 && t < sc.two_features_until_s);
           const Vec3 p_C1 = X_C1W * kPoints_W[i];
           for (int k = 0; k < 3; ++k) p.p_C1[k] = p_C1[k];
           f.features.push_back(p);
@@ -372,6 +374,30 @@ TEST_CASE("planner: (15b) a feature the newest measurement missed is carried on 
     CHECK(n > 50);
     CHECK(worst < 0.2e-3);
   }
+}
+
+TEST_CASE("planner: (15b) a part whose pose comes before three features in both views is followed on its pose at once, "
+          "and gripped on (15b) once they come",
+          "[nodes]") {
+  Script sc;
+  sc.belt_mps = 0.3;
+  sc.two_features_until_s = 0.9;  // 0.6 s after the part appears; TRACK lasts at least 0.8 s
+  const Run r = run_cell(sc, nodes::GripMethod::Relative15b);
+  INFO(names(r.states));
+  CHECK(names(r.states) == names(kCycle));
+  REQUIRE(r.grasps.size() == 1);
+  CHECK(r.held);
+  CHECK((r.grasps[0].X_RG_target.translation() - r.X_RGa_true_at_close.translation()).norm() < 1e-3);
+  const double t_track = static_cast<double>(r.state_utimes[3] - 1000000) / 1e6;
+  const double t_grip = static_cast<double>(r.state_utimes[4] - 1000000) / 1e6;
+  INFO("TRACK at " << t_track << " s, GRIP at " << t_grip << " s");
+  CHECK(t_track < 0.45);  // two measurements after the part appears at 0.3 s, not after the features at 0.9 s
+  CHECK(t_grip >= 0.9);   // settled on (15b) only
+  // Followed on its pose meanwhile: the commands of the first half second move with the belt.
+  int moving = 0;
+  for (const auto& [utime, c] : r.track)
+    if (utime < r.state_utimes[3] + 500000) moving += std::abs(c.target_twist[1] - sc.belt_mps) < 0.01;
+  CHECK(moving > 50);
 }
 
 TEST_CASE("planner: a large turn about the part's axis goes on into the blind approach, and the jaws close only once it is "

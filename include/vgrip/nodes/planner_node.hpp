@@ -180,6 +180,7 @@ class PlannerNode {
     double pos_err_m = 0, rot_err_rad = 0;
     double grip_t_s = 0;      ///< time into the Gb -> Ga motion (0 in TRACK)
     std::int64_t age_us = 0;  ///< of the newest features
+    bool from_pose = false;   ///< (15b) Gb from the part's pose: too few features yet (TRACK does not settle on it)
     std::chrono::steady_clock::time_point t0;  ///< when the sample's computing began (latency, wall clock)
   };
   void on_features(const features_t& m);
@@ -212,8 +213,9 @@ class PlannerNode {
   bool ptp_done(const arm_status_t& m, const Joints& target) const;
   bool at_rest(const arm_status_t& m) const;
   /// The method's Gb in R for the part predicted at t (the grip turned by the current alignment), and
-  /// whether it could be computed.
-  std::optional<Transform> before_grip(double t, const Transform& X_RF_now) const;
+  /// whether it could be computed. (15b) In SEARCH and TRACK, with fewer than three taught features
+  /// seen by both cameras, the part's pose gives it (as eq. 15a does) and *from_pose says so.
+  std::optional<Transform> before_grip(double t, const Transform& X_RF_now, bool* from_pose = nullptr) const;
   bool measurement_fresh(std::int64_t utime) const;
   /// The TRACK command of this sample; on a watchdog or a refusal it makes the transition itself and
   /// returns nothing.
