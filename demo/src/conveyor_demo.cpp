@@ -40,10 +40,11 @@ constexpr double kLookY = -0.55;        // m, where the cameras wait over the be
 constexpr double kLookHeight = 0.45;    // m, camera 1 above the part's top face at Look
 constexpr double kGbBelowLook = 0.05;   // m, Gb: the Look TCP this much lower (the cameras still see the part)
 
-/// A cell for a belt faster than 0.5 m/s is laid out upstream (belt, feed and Look) by 1 s of the extra
+/// A cell for a belt faster than 0.5 m/s is laid out upstream (belt, feed and Look) by 0.75 s of the extra
 /// speed. The jaws close 2-2.5 s after a part is first seen, by then 2-2.5 m downstream at 1 m/s: from
-/// the slow belts' Look that is where the arm is stretched out to the end of its reach, and lags.
-double upstream_m(double belt_speed) { return 1.0 * std::max(0.0, belt_speed - 0.5); }
+/// the slow belts' Look that is where the arm is stretched out to the end of its reach, and lags. Further
+/// upstream (1 s) the arm, turned further from the belt, catches fewer parts entering the view.
+double upstream_m(double belt_speed) { return 0.75 * std::max(0.0, belt_speed - 0.5); }
 double look_y(const SimNodeConfig& c) { return kLookY - upstream_m(c.world.belt.speed); }
 
 /// The part pose the cell is taught on: at rest on the belt under Look.
