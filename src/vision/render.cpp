@@ -41,6 +41,20 @@ void clip_linear(double g0, double gs, double& lo, double& hi) {
   else if (g0 < 0) hi = lo - 1;
 }
 
+// The columns [xs, xe] of a row, within [x0, x1], whose pixel centres the quad covers: along the row
+// (a w, b w, w) = abw0 + x step, and inside means w > 0, 0 <= a w <= w, 0 <= b w <= w. false: none.
+bool quad_row(const Vec3& abw0, const Vec3& step, int x0, int x1, int& xs, int& xe) {
+  double lo = x0, hi = x1;
+  clip_linear(abw0.z(), step.z(), lo, hi);
+  clip_linear(abw0.x(), step.x(), lo, hi);
+  clip_linear(abw0.z() - abw0.x(), step.z() - step.x(), lo, hi);
+  clip_linear(abw0.y(), step.y(), lo, hi);
+  clip_linear(abw0.z() - abw0.y(), step.z() - step.y(), lo, hi);
+  if (!(lo <= hi)) return false;  // (before converting: an empty row's bounds may be far outside int)
+  xs = static_cast<int>(std::ceil(lo)), xe = static_cast<int>(std::floor(hi));
+  return xs <= xe;
+}
+
 // Paints a planar quad through the homography from ideal pixels to texture coordinates (nearest texel).
 // Each row is clipped to the quad exactly (the four edge conditions are linear in x along a row), and
 // the texture coordinates are exact every kSpan pixels and linear in between (16.16 fixed point): over
@@ -74,16 +88,8 @@ void fill_plane(vpImage<unsigned char>& I, const vpCameraParameters& K, const Te
   const std::uint8_t* __restrict tex = t.pixels.data();
   for (int y = y0; y <= y1; ++y) {
     const Vec3 abw0 = Minv * Vec3(-K.get_u0() / K.get_px(), (y - K.get_v0()) / K.get_py(), 1.0);  // at x = 0
-    // Inside: w > 0, 0 <= a w <= w, 0 <= b w <= w.
-    double lo = x0, hi = x1;
-    clip_linear(abw0.z(), step.z(), lo, hi);
-    clip_linear(abw0.x(), step.x(), lo, hi);
-    clip_linear(abw0.z() - abw0.x(), step.z() - step.x(), lo, hi);
-    clip_linear(abw0.y(), step.y(), lo, hi);
-    clip_linear(abw0.z() - abw0.y(), step.z() - step.y(), lo, hi);
-    if (!(lo <= hi)) continue;  // (before converting: an empty row's bounds may be far outside int)
-    const int xs = static_cast<int>(std::ceil(lo)), xe = static_cast<int>(std::floor(hi));
-    if (xe < xs) continue;
+    int xs = 0, xe = 0;
+    if (!quad_row(abw0, step, x0, x1, xs, xe)) continue;
     // Texel coordinates at x in 1/65536 texel, inside the quad (so all between two of them are too); the
     // power-of-two texture repeats by masking.
     const auto texel = [&](int x) {
@@ -244,14 +250,8 @@ void CameraRenderer::Impl::draw_face(const TexturedQuad& q, const vpCameraParame
   const std::uint8_t* __restrict tex = t.pixels.data();
   for (int y = y0; y <= y1; ++y) {
     const Vec3 abw0 = Minv * Vec3(-K0.get_u0() / K0.get_px(), (y - K0.get_v0()) / K0.get_py(), 1.0);
-    double lo = x0, hi = x1;
-    clip_linear(abw0.z(), step.z(), lo, hi);
-    clip_linear(abw0.x(), step.x(), lo, hi);
-    clip_linear(abw0.z() - abw0.x(), step.z() - step.x(), lo, hi);
-    clip_linear(abw0.y(), step.y(), lo, hi);
-    clip_linear(abw0.z() - abw0.y(), step.z() - step.y(), lo, hi);
-    if (!(lo <= hi)) continue;
-    const int xs = static_cast<int>(std::ceil(lo)), xe = static_cast<int>(std::floor(hi));
+    int xs = 0, xe = 0;
+    if (!quad_row(abw0, step, x0, x1, xs, xe)) continue;
     unsigned char* __restrict row = ideal[y];
     float* __restrict depth = m.wbuf.data() + static_cast<std::size_t>(y) * m.iw;
     for (int x = xs; x <= xe; ++x) {
