@@ -134,7 +134,8 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   demo->require_subcommand(1);
   auto a = std::make_shared<DemoArgs>();
   CLI::App* c = demo->add_subcommand("conveyor", "Grip parts off a moving conveyor: simulator, tracker and planner over LCM");
-  c->add_option("--speed", a->cfg.belt_speed, "belt speed, m/s")->check(CLI::Range(0.0, 1.2));
+  c->add_option("--speed", a->cfg.belt_speed, "belt speed, m/s (above 0.5 the cell is laid out upstream; at 1 m/s use --camera-hz 60)")
+      ->check(CLI::Range(0.0, 1.2));
   c->add_option("--parts", a->cfg.parts, "parts fed onto the belt")->check(CLI::Range(1, 2000));
   c->add_option("--seed", a->cfg.seed, "scenario seed (part offsets and yaw, image noise)");
   add_tag_family_option(c, a->cfg.tag_family);

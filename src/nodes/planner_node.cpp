@@ -276,7 +276,7 @@ void PlannerNode::search(const arm_status_t& m) {
   start_part();
   // Initial turn: the taught Gb turned about the part's z to match the current gripper.
   const Transform X_RF = msgs::from_lcm(m.X_RF, "X_RF");
-  bool from_pose = false;
+  bool from_pose = false;  // (15b) the part's pose will do until both cameras see its features
   const std::optional<Transform> Gb = before_grip(seconds(m.utime), X_RF, &from_pose);
   if (!Gb) return;
   const Vec3 axis_Gb = X_WGb_.linear().transpose() * Vec3::UnitZ();
