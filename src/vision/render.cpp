@@ -41,19 +41,50 @@ void clip_linear(double g0, double gs, double& lo, double& hi) {
   else if (g0 < 0) hi = lo - 1;
 }
 
-// The columns [xs, xe] of a row, within [x0, x1], whose pixel centres the quad covers: along the row
-// (a w, b w, w) = abw0 + x step, and inside means w > 0, 0 <= a w <= w, 0 <= b w <= w. false: none.
-bool quad_row(const Vec3& abw0, const Vec3& step, int x0, int x1, int& xs, int& xe) {
-  double lo = x0, hi = x1;
-  clip_linear(abw0.z(), step.z(), lo, hi);
-  clip_linear(abw0.x(), step.x(), lo, hi);
-  clip_linear(abw0.z() - abw0.x(), step.z() - step.x(), lo, hi);
-  clip_linear(abw0.y(), step.y(), lo, hi);
-  clip_linear(abw0.z() - abw0.y(), step.z() - step.y(), lo, hi);
-  if (!(lo <= hi)) return false;  // (before converting: an empty row's bounds may be far outside int)
-  xs = static_cast<int>(std::ceil(lo)), xe = static_cast<int>(std::floor(hi));
-  return xs <= xe;
-}
+// A quad's parallelogram P(a, b) = c0 + a (c1 - c0) + b (c3 - c0), a, b in [0, 1], seen through K: the
+// ray of pixel (x, y) meets its plane where (a w, b w, w) = M^-1 (x, y, 1) in normalised coordinates,
+// w = 1 / depth, affine in x along a row. Rows and columns to visit: the projected corners' bounds, or
+// the whole image for a plane reaching behind the camera (each row is clipped at the camera plane).
+struct QuadRows {
+  Mat3 Minv;
+  Vec3 step;  // (a w, b w, w) per pixel along a row
+  int x0 = 0, x1 = -1, y0 = 0, y1 = -1;
+  const vpCameraParameters* K = nullptr;
+
+  QuadRows(const TexturedQuad& q, const vpCameraParameters& k, int width, int height) : K(&k) {
+    const Vec3 c0 = q.corners_C[0];
+    Mat3 M;
+    M.col(0) = q.corners_C[1] - c0;
+    M.col(1) = q.corners_C[3] - c0;
+    M.col(2) = c0;
+    Minv = M.inverse();
+    step = Minv.col(0) / K->get_px();
+    x0 = 0, x1 = width - 1, y0 = 0, y1 = height - 1;
+    if (std::all_of(q.corners_C.begin(), q.corners_C.end(), [](const Vec3& p) { return p.z() > 1e-6; })) {
+      double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
+      for (const Vec3& p : q.corners_C) {
+        const double u = K->get_px() * p.x() / p.z() + K->get_u0(), v = K->get_py() * p.y() / p.z() + K->get_v0();
+        u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+      }
+      x0 = std::max(x0, static_cast<int>(std::floor(u0))), x1 = std::min(x1, static_cast<int>(std::ceil(u1)));
+      y0 = std::max(y0, static_cast<int>(std::floor(v0))), y1 = std::min(y1, static_cast<int>(std::ceil(v1)));
+    }
+  }
+  /// Row y: (a w, b w, w) at x = 0 and the columns [xs, xe] whose pixel centres the quad covers (inside:
+  /// w > 0, 0 <= a w <= w, 0 <= b w <= w); false: none.
+  bool row(int y, Vec3& abw0, int& xs, int& xe) const {
+    abw0 = Minv * Vec3(-K->get_u0() / K->get_px(), (y - K->get_v0()) / K->get_py(), 1.0);
+    double lo = x0, hi = x1;
+    clip_linear(abw0.z(), step.z(), lo, hi);
+    clip_linear(abw0.x(), step.x(), lo, hi);
+    clip_linear(abw0.z() - abw0.x(), step.z() - step.x(), lo, hi);
+    clip_linear(abw0.y(), step.y(), lo, hi);
+    clip_linear(abw0.z() - abw0.y(), step.z() - step.y(), lo, hi);
+    if (!(lo <= hi)) return false;  // (before converting: an empty row's bounds may be far outside int)
+    xs = static_cast<int>(std::ceil(lo)), xe = static_cast<int>(std::floor(hi));
+    return xs <= xe;
+  }
+};
 
 // Paints a planar quad through the homography from ideal pixels to texture coordinates (nearest texel).
 // Each row is clipped to the quad exactly (the four edge conditions are linear in x along a row), and
@@ -62,34 +93,15 @@ bool quad_row(const Vec3& abw0, const Vec3& step, int x0, int x1, int& xs, int& 
 void fill_plane(vpImage<unsigned char>& I, const vpCameraParameters& K, const TexturedQuad& q) {
   constexpr int kSpan = 32;
   const GrayImage& t = *q.texture;
-  // Plane point P(a, b) = c0 + a (c1 - c0) + b (c3 - c0), a, b in [0, 1] (a parallelogram).
-  const Vec3 c0 = q.corners_C[0], ea = q.corners_C[1] - c0, eb = q.corners_C[3] - c0;
-  Mat3 M;  // ray direction (x, y, 1) ~ M (a, b, 1)
-  M.col(0) = ea;
-  M.col(1) = eb;
-  M.col(2) = c0;
-  const Mat3 Minv = M.inverse();
-  // Rows and columns to visit: the projected corners' bounds, or the whole image for a plane that reaches
-  // behind the camera (each row is clipped at the camera plane below).
-  int x0 = 0, x1 = static_cast<int>(I.getWidth()) - 1, y0 = 0, y1 = static_cast<int>(I.getHeight()) - 1;
-  if (std::all_of(q.corners_C.begin(), q.corners_C.end(), [](const Vec3& p) { return p.z() > 1e-6; })) {
-    double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
-    for (const Vec3& p : q.corners_C) {
-      const double u = K.get_px() * p.x() / p.z() + K.get_u0(), v = K.get_py() * p.y() / p.z() + K.get_v0();
-      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
-    }
-    x0 = std::max(x0, static_cast<int>(std::floor(u0))), x1 = std::min(x1, static_cast<int>(std::ceil(u1)));
-    y0 = std::max(y0, static_cast<int>(std::floor(v0))), y1 = std::min(y1, static_cast<int>(std::ceil(v1)));
-  }
-  if (x1 < x0) return;
-  const Vec3 step = Minv.col(0) / K.get_px();  // (a, b, w) is affine in x along a row
+  const QuadRows rows(q, K, static_cast<int>(I.getWidth()), static_cast<int>(I.getHeight()));
+  const Vec3& step = rows.step;
   const int tw = t.width, th = t.height, mx = tw - 1, my = th - 1;
   const double sa = static_cast<double>(tw) * q.repeat_x, sb = static_cast<double>(th) * q.repeat_y;  // texels across
   const std::uint8_t* __restrict tex = t.pixels.data();
-  for (int y = y0; y <= y1; ++y) {
-    const Vec3 abw0 = Minv * Vec3(-K.get_u0() / K.get_px(), (y - K.get_v0()) / K.get_py(), 1.0);  // at x = 0
+  for (int y = rows.y0; y <= rows.y1; ++y) {
+    Vec3 abw0;
     int xs = 0, xe = 0;
-    if (!quad_row(abw0, step, x0, x1, xs, xe)) continue;
+    if (!rows.row(y, abw0, xs, xe)) continue;
     // Texel coordinates at x in 1/65536 texel, inside the quad (so all between two of them are too); the
     // power-of-two texture repeats by masking.
     const auto texel = [&](int x) {
@@ -228,30 +240,16 @@ std::vector<std::pair<double, const TexturedQuad*>> CameraRenderer::Impl::draw_o
 void CameraRenderer::Impl::draw_face(const TexturedQuad& q, const vpCameraParameters& K0) const {
   const Impl& m = *this;
   const GrayImage& t = *q.texture;
-  // P(a, b) = c0 + a (c1 - c0) + b (c3 - c0), a, b in [0, 1]; a ray (x, y, 1) meets it at depth 1 / w with
-  // (a w, b w, w) = M^-1 (x, y, 1), which is affine in the pixel column along a row.
-  const Vec3 c0 = q.corners_C[0];
-  Mat3 M;
-  M.col(0) = q.corners_C[1] - c0;
-  M.col(1) = q.corners_C[3] - c0;
-  M.col(2) = c0;
-  if (std::abs(M.determinant()) < 1e-15) return;  // seen edge-on
-  const Mat3 Minv = M.inverse();
-  double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
-  for (const Vec3& p : q.corners_C) {
-    const double u = K0.get_px() * p.x() / p.z() + K0.get_u0(), v = K0.get_py() * p.y() / p.z() + K0.get_v0();
-    u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
-  }
-  const int x0 = std::max(0, static_cast<int>(std::floor(u0))), x1 = std::min(m.iw - 1, static_cast<int>(std::ceil(u1)));
-  const int y0 = std::max(0, static_cast<int>(std::floor(v0))), y1 = std::min(m.ih - 1, static_cast<int>(std::ceil(v1)));
-  const Vec3 step = Minv.col(0) / K0.get_px();
+  // draw_order keeps only front faces wholly in front of the camera: M is regular, w > 0 on the quad.
+  const QuadRows rows(q, K0, m.iw, m.ih);
+  const Vec3& step = rows.step;
   const int tw = t.width, th = t.height;
   const double sa = tw, sb = th;
   const std::uint8_t* __restrict tex = t.pixels.data();
-  for (int y = y0; y <= y1; ++y) {
-    const Vec3 abw0 = Minv * Vec3(-K0.get_u0() / K0.get_px(), (y - K0.get_v0()) / K0.get_py(), 1.0);
+  for (int y = rows.y0; y <= rows.y1; ++y) {
+    Vec3 abw0;
     int xs = 0, xe = 0;
-    if (!quad_row(abw0, step, x0, x1, xs, xe)) continue;
+    if (!rows.row(y, abw0, xs, xe)) continue;
     unsigned char* __restrict row = ideal[y];
     float* __restrict depth = m.wbuf.data() + static_cast<std::size_t>(y) * m.iw;
     for (int x = xs; x <= xe; ++x) {
