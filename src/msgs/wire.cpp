@@ -186,7 +186,7 @@ Reject check_wire<features_t>(const void* buf, int len, const WireLimits& lim) {
   w.skip(3 * kI64);
   const int n = w.length(lim.max_features);
   for (int i = 0; i < n && w.ok(); ++i) walk_feature(w);
-  w.skip(kI8 + (16 + 36 + 16 + 2) * kD + kI8);
+  w.skip(kI8 + (16 + 36 + 16 + 2) * kD + kI8 + 2 * kI32);
   return w.finish();
 }
 
@@ -328,6 +328,8 @@ std::string validate(const features_t& m, Reject* why) {
   if (!std::isfinite(m.quality) || m.quality < 0 || m.quality > 1) return bad(why, Reject::Invalid, "quality outside [0, 1]");
   if (m.status < features_t::STATUS_OK || m.status > features_t::STATUS_NO_OBJECT)
     return bad(why, Reject::Invalid, "unknown status " + std::to_string(m.status));
+  if (m.track_id < 0 || m.num_tracks < 0 || (m.track_id > 0 && (m.num_tracks < 1 || !m.has_pose)))
+    return bad(why, Reject::Invalid, "track " + std::to_string(m.track_id) + " of " + std::to_string(m.num_tracks) + " (a track has a pose)");
   return "";
 }
 

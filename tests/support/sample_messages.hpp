@@ -93,6 +93,8 @@ inline features_t features(int n) {
   identity16(f.X_RF);
   f.quality = 0.9;
   f.status = features_t::STATUS_OK;
+  f.track_id = 2;
+  f.num_tracks = 1;
   return f;
 }
 
