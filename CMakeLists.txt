@@ -89,7 +89,7 @@ vgrip_add_module(robot
 find_package(VISP REQUIRED visp_core visp_robot visp_detection visp_mbt visp_klt)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 vgrip_add_module(vision
-  SOURCES src/vision/render.cpp src/vision/part_model.cpp src/vision/tag_detector.cpp src/vision/tag_roi.cpp src/vision/tag_pose.cpp
+  SOURCES src/vision/render.cpp src/vision/part_model.cpp src/vision/tag_detector.cpp src/vision/tag_roi.cpp src/vision/tag_pose.cpp src/vision/tag_instances.cpp
     src/vision/model_tracker.cpp src/vision/pose_file.cpp src/vision/image_sequence.cpp src/vision/tag_layout.cpp src/vision/frame_source.cpp
   PUBLIC_DEPS vgrip::camera vgrip::stereo vgrip::pose
   PRIVATE_DEPS ${VISP_LIBRARIES} PkgConfig::APRILTAG opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio yaml-cpp)

@@ -46,7 +46,7 @@ vgrip_add_test(rsi SOURCES rsi/rsi_xml_test.cpp rsi/correction_test.cpp rsi/rsi_
 target_compile_definitions(test_rsi PRIVATE VGRIP_RSI_DATA="${CMAKE_CURRENT_SOURCE_DIR}/rsi/data")
 # The vision tests render their images with the simulated cameras (sim's StereoCamera).
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp
-    vision/tag_pose_test.cpp vision/model_tracker_test.cpp vision/visp_camera_xml_test.cpp vision/visp_data_test.cpp
+    vision/tag_pose_test.cpp vision/tag_instances_test.cpp vision/model_tracker_test.cpp vision/visp_camera_xml_test.cpp vision/visp_data_test.cpp
     vision/visp_cube_test.cpp vision/tag_layout_test.cpp
   DEPS vgrip::vision vgrip::sim vgrip::nodes ${VISP_LIBRARIES})
 vgrip_add_test(verify SCENARIOS SOURCES verify/experiment_test.cpp DEPS vgrip::verify)
