@@ -1,5 +1,6 @@
 #include "vgrip/nodes/tracker_node.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <tuple>
@@ -50,7 +51,7 @@ void TrackerNode::idle(std::int64_t steady_us) {
   msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), f);
   ++silence_lost_;
   silence_said_ = true;
-  past_.clear();  // the next pose starts a new track: no prediction across the silence
+  tracks_.clear();  // the next pose starts a new track: no prediction across the silence
   if (model_) model_->stop();
   spdlog::warn("tracker: no stereo pair for {} ms: STATUS_LOST published", (steady_us - last_image_steady_us_) / 1000);
 }
@@ -67,7 +68,12 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   silence_said_ = false;
   const GrayImage i1 = msgs::from_lcm(m.c1), i2 = msgs::from_lcm(m.c2);
   const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.X_FC1;
-  const std::optional<Transform> predicted = predicted_X_C1W(m.utime, X_RC1);
+  // Tracks silent longer than the edges may bridge are over.
+  tracks_.erase(std::remove_if(tracks_.begin(), tracks_.end(),
+                               [&](const Track& t) { return m.utime - t.past.back().utime > cfg_.model_max_gap_us; }),
+                tracks_.end());
+  std::vector<std::optional<Transform>> pred(tracks_.size());
+  for (std::size_t i = 0; i < tracks_.size(); ++i) pred[i] = predicted_X_C1W(tracks_[i], m.utime, X_RC1);
   // The two images are independent until matching: camera 2's tags are found on a second thread.
   const auto detect = [&](const std::optional<PixelRect>& r1, const std::optional<PixelRect>& r2) {
     const auto one = [](TagDetector& d, const GrayImage& i, const std::optional<PixelRect>& r) { return r ? d.detect(i, *r) : d.detect(i); };
@@ -81,60 +87,166 @@ void TrackerNode::on_images(const stereo_image_t& m) {
       d2 = one(det2_, i2, r2);
     return std::make_pair(std::move(d1), std::move(d2));
   };
-  // Where the tags will be: around the predicted pose, grown by the motion since the last measured one.
+  // Where the tags will be: around each track's predicted pose, grown by its motion since its last pose;
+  // one region per camera holding them all. The whole images when a track has no prediction, and every
+  // rescan_us for parts coming into view.
   std::optional<PixelRect> roi1, roi2;
-  if (cfg_.roi.enabled && predicted) {
-    const Transform X_C1W_last = X_RC1.inverse() * past_.back().X_RW;
-    const Transform X_C2C1 = cfg_.rig.X_C1C2.inverse();
-    // On the whole image's grid of the detector's threshold tiles (4 decimated pixels): a tag inside the
-    // region is found with the same corners as in the whole image.
-    const int align = 4 * static_cast<int>(std::ceil(cfg_.detector.quad_decimate));
-    roi1 = predicted_tag_roi(cfg_.rig.c1, cfg_.part, *predicted, X_C1W_last, cfg_.roi, align);
-    roi2 = predicted_tag_roi(cfg_.rig.c2, cfg_.part, X_C2C1 * *predicted, X_C2C1 * X_C1W_last, cfg_.roi, align);
+  const bool rescan_due = cfg_.rescan_us > 0 && (last_whole_utime_ == INT64_MIN || m.utime - last_whole_utime_ >= cfg_.rescan_us);
+  bool regions = cfg_.roi.enabled && !rescan_due &&
+                 std::any_of(tracks_.begin(), tracks_.end(), [](const Track& t) { return t.seen; });
+  const Transform X_C2C1 = cfg_.rig.X_C1C2.inverse();
+  // On the whole image's grid of the detector's threshold tiles (4 decimated pixels): a tag inside the
+  // region is found with the same corners as in the whole image.
+  const int align = 4 * static_cast<int>(std::ceil(cfg_.detector.quad_decimate));
+  const auto join = [](std::optional<PixelRect>& u, const PixelRect& r) {
+    if (!u) u = r;
+    else u = PixelRect{std::min(u->x0, r.x0), std::min(u->y0, r.y0), std::max(u->x1, r.x1), std::max(u->y1, r.y1)};
+  };
+  for (std::size_t i = 0; regions && i < tracks_.size(); ++i) {
+    if (!tracks_[i].seen) continue;
+    if (!pred[i]) {
+      regions = false;
+      break;
+    }
+    const Transform X_C1W_last = X_RC1.inverse() * tracks_[i].past.back().X_RW;
+    const auto r1 = predicted_tag_roi(cfg_.rig.c1, cfg_.part, *pred[i], X_C1W_last, cfg_.roi, align);
+    const auto r2 = predicted_tag_roi(cfg_.rig.c2, cfg_.part, X_C2C1 * *pred[i], X_C2C1 * X_C1W_last, cfg_.roi, align);
+    if (!r1 || !r2) regions = false;
+    else join(roi1, *r1), join(roi2, *r2);
   }
-  const bool in_regions = roi1 && roi2;
-  auto [d1, d2] = in_regions ? detect(roi1, roi2) : detect(std::nullopt, std::nullopt);
-  TagPoseResult r = estimator_.estimate(d1, d2, &monitor_, predicted);
-  bool reacquired = false;
-  if (in_regions) {
+  const auto small = [&](const std::optional<PixelRect>& r, const PinholeCamera& c) {
+    return r && static_cast<double>(r->width()) * r->height() <= cfg_.roi.max_area_fraction * c.width * c.height;
+  };
+  regions = regions && small(roi1, cfg_.rig.c1) && small(roi2, cfg_.rig.c2);
+  auto [d1, d2] = regions ? detect(roi1, roi2) : detect(std::nullopt, std::nullopt);
+  if (!regions) last_whole_utime_ = m.utime;
+  std::vector<Found> found = find_instances(d1, d2, m.utime, X_RC1, pred);
+  const auto matched = [&](std::size_t i) {
+    return std::any_of(found.begin(), found.end(), [&](const Found& f) { return f.track == static_cast<int>(i); });
+  };
+  std::vector<bool> reacquired(tracks_.size(), false);
+  if (regions) {
     ++roi_frames_;
-    if (!r.has_pose) {  // not where it was predicted: the whole images, now
+    bool missed = false;
+    for (std::size_t i = 0; i < tracks_.size(); ++i) missed = missed || (tracks_[i].seen && !matched(i));
+    if (missed) {  // a part not where it was predicted: the whole images, now
       ++roi_misses_;
+      std::vector<bool> before(tracks_.size());
+      for (std::size_t i = 0; i < tracks_.size(); ++i) before[i] = matched(i);
       std::tie(d1, d2) = detect(std::nullopt, std::nullopt);
-      r = estimator_.estimate(d1, d2, &monitor_, predicted);
-      reacquired = r.has_pose;  // the tags, away from their prediction (not the edges, which follow it)
+      last_whole_utime_ = m.utime;
+      found = find_instances(d1, d2, m.utime, X_RC1, pred);
+      // Found away from its region (the tags, not the edges, which follow the prediction).
+      for (std::size_t i = 0; i < tracks_.size(); ++i) reacquired[i] = !before[i] && matched(i);
     }
   }
-  bool from_model = false;
-  double model_quality = 0;
-  if (r.has_pose) {
-    last_tag_cov_ = r.covariance;
-  } else if (model_ && predicted) {
-    from_model = pose_from_edges(i1, i2, *predicted, r, &model_quality);
+  // The oldest track without tags this pair: its edges, around its prediction.
+  bool edges_used = false;
+  if (model_ && !tracks_.empty() && pred[0] && !matched(0)) {
+    if (model_track_id_ != tracks_[0].id && model_->tracking()) model_->stop();
+    Found f;
+    f.track = 0;
+    if (pose_from_edges(i1, i2, *pred[0], tracks_[0].tag_cov, f.r, &f.model_quality)) {
+      f.from_model = edges_used = true;
+      model_track_id_ = tracks_[0].id;
+      found.push_back(std::move(f));
+    }
   }
-  if (r.has_pose) {
-    past_.push_back({m.utime, X_RC1 * r.X_C1W});
+  if (!edges_used && model_ && model_->tracking()) model_->stop();  // the tags are back (or the part is gone)
+  // The tracks moved on, and new ones for instances no track predicted.
+  for (Found& f : found) {
+    if (!f.r.has_pose) continue;
+    if (f.track < 0) {
+      Track t;
+      t.id = next_track_id_++;
+      tracks_.push_back(t);
+      reacquired.push_back(false);
+      f.track = static_cast<int>(tracks_.size()) - 1;
+    }
+    Track& t = tracks_[static_cast<std::size_t>(f.track)];
+    if (!f.from_model) t.tag_cov = f.r.covariance;
+    t.past.push_back({m.utime, X_RC1 * f.r.X_C1W});
     // Found away from its prediction: the step from the last pose is no velocity to predict with.
-    if (past_.size() > 2 || reacquired) past_.erase(past_.begin(), past_.end() - 1 - (reacquired ? 0 : 1));
+    const bool reset = reacquired[static_cast<std::size_t>(f.track)];
+    if (t.past.size() > 2 || reset) t.past.erase(t.past.begin(), t.past.end() - 1 - (reset ? 0 : 1));
   }
-  if (!from_model && model_ && model_->tracking()) model_->stop();  // the tags are back (or the part is gone)
-  features_t f = features_message(m, r, from_model, model_quality);
-  f.processing_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), f);
+  // One message per tracked instance, the oldest track first; none with a pose: one saying so.
+  std::vector<const Found*> out;
+  for (const Found& f : found)
+    if (f.r.has_pose) out.push_back(&f);
+  std::sort(out.begin(), out.end(), [](const Found* a, const Found* b) { return a->track < b->track; });
+  if (out.size() > 1) ++multi_frames_;
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const int n = static_cast<int>(out.size());
+  for (const Found* f : out) {
+    features_t msg = features_message(m, f->r, f->from_model, f->model_quality, tracks_[static_cast<std::size_t>(f->track)].id, n);
+    msg.processing_ms = ms;
+    msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), msg);
+  }
+  if (out.empty()) {
+    features_t msg = features_message(m, found.empty() ? TagPoseResult{} : found.front().r, false, 0, 0, 0);
+    msg.processing_ms = ms;
+    msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), msg);
+  }
+  // A track this pair did not show (nor its edges) is kept for a while, to be found again near its
+  // prediction, but no region is searched for it.
+  for (Track& t : tracks_) t.seen = false;
+  for (const Found& f : found)
+    if (f.r.has_pose && f.track >= 0) tracks_[static_cast<std::size_t>(f.track)].seen = true;
   if (last_health_utime_ == INT64_MIN || m.utime - last_health_utime_ >= 1000000) {
     msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
     last_health_utime_ = m.utime;
   }
 }
 
-std::optional<Transform> TrackerNode::predicted_X_C1W(std::int64_t utime, const Transform& X_RC1) const {
-  if (past_.size() != 2 || utime - past_[1].utime > cfg_.model_max_gap_us || past_[1].utime <= past_[0].utime) return std::nullopt;
-  const double s = static_cast<double>(utime - past_[0].utime) / static_cast<double>(past_[1].utime - past_[0].utime);
-  return X_RC1.inverse() * interpolate_screw(past_[0].X_RW, past_[1].X_RW, s);
+std::vector<TrackerNode::Found> TrackerNode::find_instances(const std::vector<TagDetection>& d1, const std::vector<TagDetection>& d2,
+                                                            std::int64_t utime, const Transform& X_RC1,
+                                                            const std::vector<std::optional<Transform>>& pred) {
+  // Where each track is expected in camera 1 now (its last pose where it has no velocity yet), and how
+  // far from there a pose may be and continue it.
+  std::vector<Vec3> at_C1(tracks_.size());
+  std::vector<double> gate(tracks_.size());
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    at_C1[i] = pred[i] ? Vec3(pred[i]->translation()) : Vec3(X_RC1.inverse() * tracks_[i].past.back().X_RW.translation());
+    gate[i] = cfg_.track_gate_m + (pred[i] ? 0.0 : cfg_.max_part_speed_mps * 1e-6 * static_cast<double>(utime - tracks_[i].past.back().utime));
+  }
+  std::vector<Found> found;
+  for (const TagInstance& inst : group_tag_instances(cfg_.rig, cfg_.part, d1, d2, cfg_.instances)) {
+    std::optional<Transform> prior;
+    double best = INFINITY;
+    for (std::size_t i = 0; i < tracks_.size(); ++i)
+      if (pred[i] && (at_C1[i] - inst.centre_C1).norm() < std::min(best, gate[i])) best = (at_C1[i] - inst.centre_C1).norm(), prior = pred[i];
+    Found f;
+    f.r = estimator_.estimate(inst.c1, inst.c2, &monitor_, prior);
+    found.push_back(std::move(f));
+  }
+  // Each track continued by the nearest pose within its gate, nearest pairs first.
+  struct Pair {
+    double d;
+    std::size_t track, found;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t k = 0; k < found.size(); ++k) {
+    if (!found[k].r.has_pose) continue;
+    const Vec3 p = found[k].r.X_C1W.translation();
+    for (std::size_t i = 0; i < tracks_.size(); ++i)
+      if ((p - at_C1[i]).norm() < gate[i]) pairs.push_back({(p - at_C1[i]).norm(), i, k});
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d < b.d; });
+  std::vector<bool> track_taken(tracks_.size(), false);
+  for (const Pair& q : pairs)
+    if (!track_taken[q.track] && found[q.found].track < 0) track_taken[q.track] = true, found[q.found].track = static_cast<int>(q.track);
+  return found;
 }
 
-bool TrackerNode::pose_from_edges(const GrayImage& i1, const GrayImage& i2, const Transform& X_C1W_pred, TagPoseResult& r,
-                                  double* quality) {
+std::optional<Transform> TrackerNode::predicted_X_C1W(const Track& t, std::int64_t utime, const Transform& X_RC1) const {
+  if (t.past.size() != 2 || utime - t.past[1].utime > cfg_.model_max_gap_us || t.past[1].utime <= t.past[0].utime) return std::nullopt;
+  const double s = static_cast<double>(utime - t.past[0].utime) / static_cast<double>(t.past[1].utime - t.past[0].utime);
+  return X_RC1.inverse() * interpolate_screw(t.past[0].X_RW, t.past[1].X_RW, s);
+}
+
+bool TrackerNode::pose_from_edges(const GrayImage& i1, const GrayImage& i2, const Transform& X_C1W_pred, const Eigen::Matrix<double, 6, 6>& tag_cov,
+                                  TagPoseResult& r, double* quality) {
   if (!model_->tracking()) model_->init(i1, i2, X_C1W_pred);
   const std::optional<ModelTrack> t = model_->track(i1, i2, X_C1W_pred);
   if (!t) return false;
@@ -147,13 +259,14 @@ bool TrackerNode::pose_from_edges(const GrayImage& i1, const GrayImage& i2, cons
   r.has_pose = true;
   r.X_C1W = t->X_C1W;
   // ViSP's own covariance under-reports: the last tag pose's, four times wider.
-  r.covariance = 4.0 * last_tag_cov_;
+  r.covariance = 4.0 * tag_cov;
   *quality = cfg_.model_quality * std::clamp(1.0 - t->projection_error_deg / cfg_.model.max_projection_error_deg, 0.0, 1.0);
   ++model_poses_;
   return true;
 }
 
-features_t TrackerNode::features_message(const stereo_image_t& m, const TagPoseResult& r, bool from_model, double model_quality) {
+features_t TrackerNode::features_message(const stereo_image_t& m, const TagPoseResult& r, bool from_model, double model_quality,
+                                         int track_id, int num_tracks) {
   features_t f{};
   f.utime = m.utime;  // the exposure, not now
   f.seq = seq_++;
@@ -179,6 +292,8 @@ features_t TrackerNode::features_message(const stereo_image_t& m, const TagPoseR
   for (int i = 0; i < 36; ++i) f.cov_X_C1W[i] = r.covariance(i / 6, i % 6);
   f.quality = from_model ? model_quality : r.has_pose ? std::clamp(1.0 - r.rms_px / cfg_.pose.max_rms_px, 0.0, 1.0) : 0.0;
   f.status = r.has_pose ? features_t::STATUS_OK : r.features.empty() ? features_t::STATUS_NO_OBJECT : features_t::STATUS_LOST;
+  f.track_id = track_id;
+  f.num_tracks = num_tracks;
   return f;
 }
 

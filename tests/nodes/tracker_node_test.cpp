@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <random>
+#include <set>
 
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/msgs/convert.hpp"
@@ -324,4 +325,68 @@ TEST_CASE("tracker accuracy over 300-600 mm for each chapter baseline, with and 
       CHECK(measured >= 2);
       if (baseline < 0.3) CHECK(measured == 5);
     }
+}
+
+TEST_CASE("tracker node: identical parts side by side on a belt get a track each, whose id stays with its part", "[nodes]") {
+  for (bool regions : {true, false}) {
+    Cell c;
+    // From 1 m the view is 30 x 22 cm, its long side along the belt: two parts 0.15 m apart in it at once.
+    c.rc = StereoRigConfig::chapter(0.22, 1.0);
+    const StereoCamera cams(c.rc);
+    Transform X_RC1 = Transform::Identity();
+    X_RC1.linear() = rotation_from_euler_zyx({0.5 * M_PI + 0.1, 0.0, M_PI});
+    X_RC1.translation() = Vec3(1.5, 0.0, 0.53 + 1.0);
+    c.X_RF = X_RC1 * c.rc.X_FC1.inverse();
+    nodes::TrackerNodeConfig cfg = c.config();
+    cfg.roi.enabled = regions;
+    cfg.rescan_us = 200000;  // parts coming into view beside the tracked ones found within 0.2 s
+    cfg.detector.quad_decimate = 2;
+    nodes::TrackerNode tracker(c.lcm, cfg);
+    runtime::Health h("test");
+    runtime::MessageClock clock;
+    std::vector<features_t> out;
+    runtime::Inbox<features_t> in(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_FEATURES", h, clock,
+                                  [&](const features_t& f) { out.push_back(f); }, listener());
+    // Four parts 0.15 m apart, each turned its own way, riding along R's y at 0.25 m/s (8.3 mm a frame).
+    std::vector<Transform> start;
+    for (int k = 0; k < 4; ++k)
+      start.push_back(make_transform(rotation_from_euler_zyx({0.9 * k - 1.2, 0, 0}), Vec3(1.5 + 0.01 * (k % 2), -0.30 + 0.15 * k, 0.5)));
+    const auto at = [&](int part, int frame) { return Eigen::Translation3d(0, 0.25 * frame / 30.0, 0) * start[static_cast<std::size_t>(part)]; };
+    for (int k = 0; k < 30; ++k) {
+      std::vector<SceneObject> objects;
+      for (int p = 0; p < 4; ++p) objects.push_back({&c.part, at(p, k)});
+      const auto [a, b] = cams.render(c.X_RF, objects, nullptr, c.rng);
+      msgs::publish(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", c.message(a, b, k));
+      c.pump();
+    }
+    INFO("regions " << regions << ": " << out.size() << " messages, " << tracker.multi_instance_frames() << " pairs with two parts, "
+                    << tracker.tracks_started() << " tracks");
+    std::map<int, int> part_of_track;
+    std::map<int, std::pair<int, int>> last_of_part;  // the frame it was last seen in, and its track then
+    int poses = 0;
+    for (const features_t& f : out) {
+      if (!f.has_pose) continue;
+      ++poses;
+      REQUIRE(f.track_id > 0);
+      CHECK(f.num_tracks >= 1);
+      const int frame = static_cast<int>(f.images_seq);
+      const Transform X_RW = X_RC1 * msgs::from_lcm(f.X_C1W, "X_C1W");
+      int best = 0;
+      for (int p = 1; p < 4; ++p)
+        if ((at(p, frame).translation() - X_RW.translation()).norm() < (at(best, frame).translation() - X_RW.translation()).norm()) best = p;
+      INFO("frame " << frame << " track " << f.track_id);
+      // One tag in one camera (a part coming into view) may take the tag's mirror pose, its centre 2 cm off.
+      const bool stereo = std::any_of(f.features.begin(), f.features.end(), [](const feature_t& x) { return x.seen_c1 && x.seen_c2; });
+      CHECK((at(best, frame).translation() - X_RW.translation()).norm() < (stereo ? 0.003 : 0.025));
+      // A track is one part all along; a part keeps its track through breaks the tracker bridges.
+      if (part_of_track.count(f.track_id)) CHECK(part_of_track[f.track_id] == best);
+      part_of_track[f.track_id] = best;
+      if (last_of_part.count(best) && last_of_part[best].second != f.track_id)
+        CHECK((frame - last_of_part[best].first) / 30.0 > 1e-6 * static_cast<double>(cfg.model_max_gap_us));
+      last_of_part[best] = {frame, f.track_id};
+    }
+    CHECK(poses >= 40);
+    CHECK(tracker.multi_instance_frames() >= 10);
+    if (regions) CHECK(tracker.roi_frames() >= 15);  // the rest searched whole
+  }
 }

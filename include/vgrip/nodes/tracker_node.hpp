@@ -1,7 +1,9 @@
-// The tracker as an LCM node: on each stereo_image_t, AprilTags in both images, the part's pose and
-// features by stereo, published as features_t stamped with the exposure time of the images (not the
-// processing time). Where the tags fail, the part's edges are tracked around the predicted pose.
-// Publishes nothing rather than a wrong pose; health once a second of message time.
+// The tracker as an LCM node: on each stereo_image_t, AprilTags in both images, grouped into part
+// instances (identical parts carry the same ids), each instance's pose and features by stereo, published
+// as one features_t per tracked instance stamped with the exposure time of the images (not the
+// processing time). Each instance is a track with its own predictor and id. Where the tags fail, the
+// oldest track's edges are followed around its predicted pose. Publishes nothing rather than a wrong
+// pose; health once a second of message time.
 #pragma once
 
 #include <lcm/lcm-cpp.hpp>
@@ -14,6 +16,7 @@
 #include "vgrip/runtime/inbox_fwd.hpp"
 #include "vgrip/runtime/order.hpp"
 #include "vgrip/vision/model_tracker.hpp"
+#include "vgrip/vision/tag_instances.hpp"
 #include "vgrip/vision/tag_pose.hpp"
 #include "vgrip/vision/tag_roi.hpp"
 
@@ -34,6 +37,15 @@ struct TrackerNodeConfig {
   /// demo's working distance), the whole image only to (re)acquire: without a prediction, or when the
   /// regions give no pose (then the whole images are searched again at once, in the same frame).
   TagRoiConfig roi;
+  /// While every track is followed in its region, the whole images are searched this often anyway, for
+  /// parts coming into view beside them (message time). 0: only to (re)acquire.
+  std::int64_t rescan_us = 1000000;
+  TagInstanceConfig instances;  ///< how tags are grouped into part instances
+  /// A pose this near a track's predicted position (in the robot base) continues the track; a track with
+  /// one pose yet (no velocity) reaches max_part_speed_mps times the time since it further. Else a new
+  /// track: parts side by side are twice this apart.
+  double track_gate_m = 0.04;
+  double max_part_speed_mps = 1.5;
   TagPoseConfig pose;
   EpipolarMonitorConfig epipolar;
   msgs::Channels channels;
@@ -61,6 +73,9 @@ class TrackerNode {
   const EpipolarMonitor& epipolar() const { return monitor_; }
   std::int64_t published() const { return seq_; }
   std::int64_t model_poses() const { return model_poses_; }  ///< poses published from the model-based tracker
+  /// Pairs in which more than one part instance had a pose, and tracks started (each a new id).
+  std::int64_t multi_instance_frames() const { return multi_frames_; }
+  std::int64_t tracks_started() const { return next_track_id_ - 1; }
   /// Frames whose tags were searched in the predicted regions only, and those whose regions gave no pose
   /// (searched again whole); the rest were searched whole from the start.
   std::int64_t roi_frames() const { return roi_frames_; }
@@ -70,14 +85,37 @@ class TrackerNode {
   void idle(std::int64_t steady_us);
 
  private:
+  struct PastPose {
+    std::int64_t utime;
+    Transform X_RW;
+  };
+  /// One part instance followed from pair to pair.
+  struct Track {
+    int id = 0;
+    std::vector<PastPose> past;  ///< its last two poses, in the robot base
+    Eigen::Matrix<double, 6, 6> tag_cov = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;  ///< of its last tag pose
+    bool seen = true;  ///< a pose in the last pair: its region is searched in the next
+  };
+  /// One instance of this pair: its tag pose (or none), and the track it continues (-1: none yet).
+  struct Found {
+    TagPoseResult r;
+    int track = -1;
+    bool from_model = false;
+    double model_quality = 0;
+  };
   void on_images(const stereo_image_t& m);
-  /// The pose expected at utime: constant velocity in the base from the last two, seen from X_RC1.
-  std::optional<Transform> predicted_X_C1W(std::int64_t utime, const Transform& X_RC1) const;
+  /// The pose of track t expected at utime: constant velocity in the base from its last two, seen from X_RC1.
+  std::optional<Transform> predicted_X_C1W(const Track& t, std::int64_t utime, const Transform& X_RC1) const;
+  /// Every instance's pose from these detections (prior: the nearest track's prediction), each matched to
+  /// the track whose prediction it is nearest (within the gate).
+  std::vector<Found> find_instances(const std::vector<TagDetection>& d1, const std::vector<TagDetection>& d2, std::int64_t utime,
+                                    const Transform& X_RC1, const std::vector<std::optional<Transform>>& pred);
   /// No tag pose: the part's edges searched around the prediction, kept only with the whole part in
   /// both views; true (and r filled, *quality set) when they gave the pose.
-  bool pose_from_edges(const GrayImage& i1, const GrayImage& i2, const Transform& X_C1W_pred, TagPoseResult& r,
-                       double* quality);
-  features_t features_message(const stereo_image_t& m, const TagPoseResult& r, bool from_model, double model_quality);
+  bool pose_from_edges(const GrayImage& i1, const GrayImage& i2, const Transform& X_C1W_pred, const Eigen::Matrix<double, 6, 6>& tag_cov,
+                       TagPoseResult& r, double* quality);
+  features_t features_message(const stereo_image_t& m, const TagPoseResult& r, bool from_model, double model_quality, int track_id,
+                              int num_tracks);
   lcm::LCM& lcm_;
   TrackerNodeConfig cfg_;
   runtime::Health health_{"tracker"};
@@ -87,12 +125,9 @@ class TrackerNode {
   EpipolarMonitor monitor_;
   std::unique_ptr<runtime::Inbox<stereo_image_t>> images_;
   std::unique_ptr<ModelTracker> model_;
-  struct PastPose {
-    std::int64_t utime;
-    Transform X_RW;
-  };
-  std::vector<PastPose> past_;                         ///< the last two poses published, in the robot base
-  Eigen::Matrix<double, 6, 6> last_tag_cov_ = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
+  std::vector<Track> tracks_;  ///< oldest first
+  int next_track_id_ = 1, model_track_id_ = 0;  ///< the next track's id; the track the edge tracker follows
+  std::int64_t last_whole_utime_ = INT64_MIN, multi_frames_ = 0;
   std::int64_t seq_ = 0, health_seq_ = 0, last_health_utime_ = INT64_MIN, model_poses_ = 0, roi_frames_ = 0, roi_misses_ = 0;
   std::int64_t last_image_steady_us_ = INT64_MIN, last_image_utime_ = 0, last_image_seq_ = -1, silence_lost_ = 0;
   double last_X_RF_[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
