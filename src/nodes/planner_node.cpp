@@ -272,6 +272,8 @@ void PlannerNode::look_moving(const arm_status_t& m) {
 }
 
 void PlannerNode::search(const arm_status_t& m) {
+  // The instance first seen left the view before it was taken up: the next one may be.
+  if (!measurement_fresh(m.utime) && track_ != 0) forget_part();
   if (!measurement_fresh(m.utime) || good_in_row_ < cfg_.acquire_samples) return;
   start_part();
   // Initial turn: the taught Gb turned about the part's z to match the current gripper.
@@ -335,6 +337,12 @@ void PlannerNode::closing(const arm_status_t& m) {
     grasps_.back().held = true;
     lift_target_ = f->X_RGp;
     lift_target_.translation().z() += cfg_.lift_m;
+    lift_utime_ = m.utime;
+    lift_z0_ = f->X_RGp.translation().z();
+    lift_velocity_ = Vec3::Zero();
+    const double t = seconds(m.utime), dt = cfg_.feed_forward_dt_s;
+    if (cfg_.lift_with_belt)
+      if (const auto a = filtered_X_RW(t), b = filtered_X_RW(t + dt); a && b) lift_velocity_ = (b->translation() - a->translation()) / dt;
     enter(State::Lift, "lifting");
   } else {
     // Stopped here, the jaws would stand in the way of a part the belt keeps bringing: back out along
@@ -349,9 +357,22 @@ bool PlannerNode::track_to_lift_target(const arm_status_t& m, std::int8_t grippe
   c.mode = ArmMode::Track;
   c.X_RG = lift_target_;
   c.lin = cfg_.track;
-  send(c, gripper);
   const Transform X_RG = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FG;
-  return (X_RG.translation() - lift_target_.translation()).norm() < cfg_.lift_reached_m;
+  // LIFT moves on with the belt until the jaws are above the parts on it, or as far as the arm reaches.
+  if (state_ == State::Lift && lift_velocity_.squaredNorm() > 0) {
+    ArmCommand moved = c;
+    moved.X_RG.translation() += lift_velocity_ * duration_s(since_us(m.utime, lift_utime_));
+    moved.target_twist.head<3>() = lift_velocity_;
+    lift_utime_ = m.utime;
+    if (X_RG.translation().z() < lift_z0_ + cfg_.lift_clear_m && cfg_.envelope.violation(moved, arm_, cfg_.taught.X_FG).empty()) {
+      lift_target_ = moved.X_RG;
+      c = moved;
+    } else {
+      lift_velocity_ = Vec3::Zero();  // straight up from here
+    }
+  }
+  send(c, gripper);
+  return (X_RG.translation() - c.X_RG.translation()).norm() < cfg_.lift_reached_m;
 }
 
 void PlannerNode::retreat(const arm_status_t& m) {

@@ -66,10 +66,67 @@ void PlannerNode::on_features(const features_t& m) {
                          " ms: arm told to stop, held");
   }
   if (!listening) return;
+  // Identical parts side by side: the tracker names each instance (track_id). In SEARCH the planner picks
+  // one (choose_instance) and then keeps to it: another's features are no measurement of this part. A pair
+  // with no instance at all (track 0) is none of any.
+  if (m.track_id != 0 && track_ == 0 && state_ == State::Search) return choose_instance(m, good, t0);
+  if (m.track_id != 0 && track_ != 0 && m.track_id != track_) {
+    // The tracker lost this part's track and began another where the part is predicted (a gap longer
+    // than it bridges, or the tracker restarted): the same part, under a new name.
+    const Transform X_RW = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FC1 * msgs::from_lcm(m.X_C1W, "X_C1W");
+    const std::optional<Transform> X = good && have_meas_ && since_us(m.utime, track_utime_) >= us(cfg_.rebind_after_s)
+                                           ? filtered_X_RW(t) : std::nullopt;
+    if (!X || (X->translation() - X_RW.translation()).norm() > cfg_.rebind_m) return;
+    health_.event("track_continued", "the tracker's track " + std::to_string(track_) + " continued as track " + std::to_string(m.track_id));
+    track_ = m.track_id;
+  }
   if (!good) {
     good_in_row_ = 0;
     return;
   }
+  measure(m, t0);
+}
+
+void PlannerNode::choose_instance(const features_t& m, bool good, Clock::time_point t0) {
+  // Instances not seen lately are gone (or were never good enough).
+  for (auto it = candidates_.begin(); it != candidates_.end();)
+    it = since_us(m.utime, it->second.back().utime) > us(cfg_.max_feature_age_s) ? candidates_.erase(it) : std::next(it);
+  if (!good) {
+    candidates_.erase(m.track_id);
+    return;
+  }
+  std::vector<features_t>& c = candidates_[m.track_id];
+  c.push_back(m);
+  if (c.size() > static_cast<std::size_t>(std::max(1, cfg_.acquire_samples))) c.erase(c.begin());
+  // The pair is in when every instance it shows has come (the tracker names how many).
+  int in_pair = 0;
+  for (const auto& [id, v] : candidates_) in_pair += !v.empty() && v.back().utime == m.utime;
+  if (in_pair < m.num_tracks) return;
+  // Of those seen well enough, the one nearest the taught part acquire_lead_s from now: a part coming into
+  // the view rather than one leaving it.
+  const Vec3 p_taught = cfg_.taught.X_RW_look().translation();
+  int best = 0;
+  double best_d = INFINITY;
+  for (const auto& [id, v] : candidates_) {
+    if (static_cast<int>(v.size()) < cfg_.acquire_samples || v.back().utime != m.utime) continue;
+    const auto p = [&](const features_t& f) {
+      return Vec3((msgs::from_lcm(f.X_RF, "X_RF") * cfg_.taught.X_FC1 * msgs::from_lcm(f.X_C1W, "X_C1W")).translation());
+    };
+    Vec3 ahead = p(v.back());
+    if (v.size() >= 2 && v.back().utime > v.front().utime)
+      ahead += (p(v.back()) - p(v.front())) * (cfg_.acquire_lead_s / duration_s(v.back().utime - v.front().utime));
+    if ((ahead - p_taught).norm() < best_d) best_d = (ahead - p_taught).norm(), best = id;
+  }
+  if (best == 0) return;
+  const std::vector<features_t> chosen = std::move(candidates_[best]);
+  candidates_.clear();
+  track_ = best;
+  for (const features_t& f : chosen) measure(f, f.utime == m.utime ? t0 : Clock::now());
+}
+
+void PlannerNode::measure(const features_t& m, Clock::time_point t0) {
+  const double t = seconds(m.utime);
+  if (m.track_id != 0) track_ = m.track_id, track_utime_ = m.utime;
   const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FC1;
   const Transform X_RW = X_RC1 * msgs::from_lcm(m.X_C1W, "X_C1W");
   // The tracker's covariance is of the right perturbation X_C1W * exp(xi): the same xi perturbs X_RW.
@@ -127,6 +184,8 @@ void PlannerNode::forget_part() {
   meas_p_R_.clear();
   have_meas_ = false;
   good_in_row_ = 0;
+  track_ = 0;
+  candidates_.clear();
 }
 
 std::optional<Transform> PlannerNode::filtered_X_RW(double t) const {

@@ -43,6 +43,11 @@ struct Script {
   bool point0_every_other = false;    ///< feature 0 in every second measurement only (a corner lost now and then)
   double two_features_until_s = -1;   ///< features 2 and 3 outside camera 2's view until then (a part entering it)
   double turn_in_grip_fraction = -1;  ///< >= 0: the planner's turn_in_grip_fraction
+  /// Identical parts: the tracker names the part track own_track_id (0: names none), own_track_after_gap
+  /// after the gap (the tracker lost it for longer than it bridges); a part neighbour_behind_m upstream,
+  /// from neighbour_from_s on, is track 1 and comes first in each pair (0: no neighbour).
+  int own_track_id = 0, own_track_after_gap = -1;
+  double neighbour_behind_m = 0, neighbour_from_s = 0;
 };
 
 struct Run {
@@ -201,6 +206,31 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
     t = static_cast<double>(utime - 1000000) / 1e6;
     if (planner.state() == State::Grip && speed == sc.belt_mps) speed = sc.belt_mps * sc.belt_step_at_grip;
     if (t > sc.appear_s) travel += speed * (t - std::max(t_prev, sc.appear_s));
+    if (utime >= next_frame_us && sc.neighbour_behind_m > 0 && t >= sc.neighbour_from_s) {  // the neighbour first
+      features_t f{};
+      f.utime = utime;
+      f.seq = features_seq++;
+      f.images_seq = f.seq;
+      msgs::to_lcm(arm.X_RF, f.X_RF);
+      f.status = features_t::STATUS_OK;
+      f.has_pose = true;
+      f.quality = 1.0;
+      f.track_id = 1;
+      f.num_tracks = 2;
+      const Transform X_C1W = (arm.X_RF * cell.taught.X_FC1).inverse() * Eigen::Translation3d(0, -sc.neighbour_behind_m, 0) * arm.part_now();
+      msgs::to_lcm(X_C1W, f.X_C1W);
+      for (int i = 0; i < 4; ++i) {
+        feature_t p{};
+        p.id = i;
+        p.seen_c1 = p.seen_c2 = true;
+        const Vec3 p_C1 = X_C1W * kPoints_W[i];
+        for (int k = 0; k < 3; ++k) p.p_C1[k] = p_C1[k];
+        f.features.push_back(p);
+      }
+      f.num_features = 4;
+      msgs::publish(lcm, pc.auth, pc.channels.features(), f);
+      pump();
+    }
     if (utime >= next_frame_us) {  // a stereo pair's features, exposed now, with the flange pose now
       next_frame_us = utime + frame_us;
       features_t f{};
@@ -213,6 +243,9 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
       f.status = visible ? +features_t::STATUS_OK : +features_t::STATUS_NO_OBJECT;
       f.has_pose = visible;
       f.quality = visible ? 1.0 : 0.0;
+      const bool after_gap = sc.gap_start_s >= 0 && t >= sc.gap_start_s + sc.gap_s && sc.own_track_after_gap >= 0;
+      f.track_id = visible ? (after_gap ? sc.own_track_after_gap : sc.own_track_id) : 0;
+      f.num_tracks = f.track_id > 0 ? 1 + (sc.neighbour_behind_m > 0 && t >= sc.neighbour_from_s) : 0;
       const Transform X_C1W = (arm.X_RF * cell.taught.X_FC1).inverse() * arm.part_now();
       msgs::to_lcm(visible ? X_C1W : Transform::Identity(), f.X_C1W);
       if (visible) {
@@ -498,6 +531,46 @@ TEST_CASE("planner: features gone in TRACK stop and hold the arm, and two fresh 
   CHECK(stop);
   REQUIRE(r.grasps.size() == 1);
   CHECK(r.grasps[0].held);
+}
+
+TEST_CASE("planner: identical parts side by side: it keeps to the tracker's instance it took, also under a new name after a gap, "
+          "and grips that part, both loop equations",
+          "[nodes]") {
+  for (const auto method : {nodes::GripMethod::Exterior15a, nodes::GripMethod::Relative15b}) {
+    for (const bool gap : {false, true}) {
+      Script sc;
+      sc.own_track_id = 2;
+      sc.neighbour_behind_m = 0.15;  // an identical part upstream, named first in every pair once it is in view
+      sc.neighbour_from_s = 0.5;
+      if (gap) sc.gap_start_s = 0.7, sc.gap_s = 0.4, sc.own_track_after_gap = 5;
+      const Run r = run_cell(sc, method);
+      INFO("(" << nodes::to_string(method) << ") gap " << gap << ": " << names(r.states));
+      REQUIRE(r.grasps.size() == 1);
+      CHECK(r.grasps[0].held);
+      // The jaws closed on its own part, where it really was.
+      CHECK((r.grasps[0].X_RG_target.translation() - r.X_RGa_true_at_close.translation()).norm() < 2e-3);
+      CHECK(r.holds == (gap ? 1 : 0));
+      // Not one TRACK target up to the grasp pulled towards the neighbour, 15 cm away: no step over 1 cm (the belt
+      // moves 0.4 mm a sample), or over the 4 cm the part travelled while the arm was held.
+      double worst_jump = 0;
+      for (std::size_t i = 1; i < r.track.size() && r.track[i].second.utime < r.grasps[0].utime; ++i)
+        worst_jump = std::max(worst_jump, (msgs::from_lcm(r.track[i].second.X_RG, "").translation() -
+                                           msgs::from_lcm(r.track[i - 1].second.X_RG, "").translation()).norm());
+      CHECK(worst_jump < (gap ? 0.045 : 0.01));
+    }
+  }
+  // The own part gone after the gap, the neighbour 0.15 m upstream still in view: held, then given up and
+  // back to Look; never followed onto the neighbour.
+  Script sc;
+  sc.own_track_id = 2;
+  sc.neighbour_behind_m = 0.15;
+  sc.neighbour_from_s = 0.5;
+  sc.gap_start_s = 0.7, sc.gap_s = 10;
+  const Run r = run_cell(sc);
+  INFO(names(r.states));
+  const std::vector<State> expected = {State::LookStart, State::LookMoving, State::Search, State::Track, State::Hold, State::LookStart};
+  REQUIRE(r.states.size() >= expected.size());
+  CHECK(names({r.states.begin(), r.states.begin() + static_cast<long>(expected.size())}) == names(expected));
 }
 
 TEST_CASE("planner: jaws shut on nothing: the gripper backs out along the approach opening them, then goes back to Look",

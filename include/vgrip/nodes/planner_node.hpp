@@ -82,6 +82,15 @@ struct PlannerNodeConfig {
   double give_up_s = 2.0;               ///< held this long while the tracker runs but sees no part: back to Look
   double tracker_alive_s = 0.2;         ///< HOLD: the tracker counts as running if it published within this
   double max_track_fraction = 0.9;      ///< a part faster than this fraction of the TRACK limits is given up
+  /// Identical parts side by side (features_t.track_id): the planner keeps to the instance it took. When
+  /// that track has been silent this long and another begins within rebind_m of where the part is
+  /// predicted, it is the same part under a new name (the tracker lost it for longer than it bridges, or
+  /// restarted). Parts side by side are more than twice rebind_m apart.
+  double rebind_after_s = 0.05;
+  /// SEARCH among several instances: the one nearest the taught part this long ahead (each moved on by its
+  /// own last motion) is taken, so that a part coming into the view is preferred to one leaving it.
+  double acquire_lead_s = 0.5;
+  double rebind_m = 0.03;
 
   // Motion.
   LinLimits track{1.5, 6.0, 2.5, 10.0}; ///< TRACK speed limits sent to the arm
@@ -99,6 +108,11 @@ struct PlannerNodeConfig {
   double jaws_settle_s = 0.05;          ///< after the CLOSE, the jaws' report is read no sooner than this
   double jaws_timeout_s = 1.0;          ///< the arm reports the jaws shut within this after the CLOSE, or the grasp failed
   double lift_m = 0.15;
+  /// LIFT goes on with the part's motion at closing as it rises, until the TCP is lift_clear_m higher (the
+  /// jaws above the parts on the belt) or the arm would leave the envelope or its reach: the parts behind it
+  /// keep their distance from the jaws (stopped over the belt, the jaws are in their way).
+  bool lift_with_belt = true;
+  double lift_clear_m = 0.07;
   double lift_reached_m = 0.005;        ///< LIFT ends with the TCP within this of the lift target
   /// (Re)started, or a part given up, with the TCP this far past the taught Gb along the approach (where
   /// parts pass): RETREAT back to Gb's plane along the approach before anything else.
@@ -169,6 +183,8 @@ class PlannerNode {
   /// One-shot commands (PTP, STOP, HOLD) sent again because the arm had not reported them.
   int resent() const { return resent_; }
   const std::string& last_message() const { return message_; }
+  /// The tracker's instance followed (features_t.track_id; 0: none, or a tracker that names none).
+  int track_id() const { return track_; }
   /// The newest TRACK target sent (TCP in R).
   const Transform& last_target() const { return last_target_; }
 
@@ -184,6 +200,11 @@ class PlannerNode {
     std::chrono::steady_clock::time_point t0;  ///< when the sample's computing began (latency, wall clock)
   };
   void on_features(const features_t& m);
+  /// SEARCH among identical parts: the tracker's instances gathered pair by pair, one taken (track_) once
+  /// seen acquire_samples times, its features then measured.
+  void choose_instance(const features_t& m, bool good, std::chrono::steady_clock::time_point t0);
+  /// A good measurement of the part followed: into the predictors.
+  void measure(const features_t& m, std::chrono::steady_clock::time_point t0);
   void on_status(const arm_status_t& m);
   void on_conveyor(const conveyor_t& m);
   /// The part's filtered pose in R at t (no earlier than the last measurement): carried by the belt's
@@ -262,6 +283,9 @@ class PlannerNode {
   double meas_compute_ms_ = 0;  // tracker + planner time for it, until the first command that uses it
   bool meas_latency_open_ = false;
   int good_in_row_ = 0;
+  int track_ = 0;                  ///< the tracker's instance (features_t.track_id) of the part followed; 0: none yet
+  std::map<int, std::vector<features_t>> candidates_;  ///< SEARCH: each instance's last good features, by track
+  std::int64_t track_utime_ = 0;   ///< its newest pose's exposure
   std::int64_t state_utime_ = 0, track_start_utime_ = 0, grip_start_utime_ = 0;
   std::int64_t last_features_utime_ = INT64_MIN / 2, last_status_utime_ = INT64_MIN / 2;
   /// The grip's turn about the part's axis (phi_, towards phi_goal_ at align_rad_s), last advanced at
@@ -269,7 +293,10 @@ class PlannerNode {
   double phi_ = 0, phi_goal_ = 0, grip_T_ = 0;
   std::optional<std::int64_t> turn_utime_;
   int settled_ = 0;
-  Transform lift_target_ = Transform::Identity();  ///< LIFT's and RETREAT's fixed TCP target
+  Transform lift_target_ = Transform::Identity();  ///< LIFT's and RETREAT's TCP target (LIFT's at lift_utime_)
+  Vec3 lift_velocity_ = Vec3::Zero();              ///< LIFT: the target moves on at the part's velocity at closing
+  std::int64_t lift_utime_ = 0;                    ///< LIFT: when the target was last moved on
+  double lift_z0_ = 0;                             ///< LIFT: the TCP's height at closing
   std::optional<msgs::CellDescription> cell_;  ///< cfg.cell with the planner's own arm and grip
   std::int64_t cmd_seq_ = 0, grip_seq_ = 0, health_seq_ = 0, cell_seq_ = 0, last_health_utime_ = INT64_MIN,
                last_grip_status_utime_ = INT64_MIN;
