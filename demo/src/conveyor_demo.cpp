@@ -110,6 +110,9 @@ nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, cons
   pc.q_place = taught.q_look;
   pc.q_place[0] -= 1.2;  // swing A1 away from the belt and drop the part beside the robot
   pc.cell = demo_cell_description(sc);
+  // Jaws that open only 15 mm past the part meet it 0.1 s sooner: closed within 1.5 mm of Ga they hold it
+  // 0.5-0.9 mm short along the approach (measured at 0.25 m/s); within 0.5 mm, 0.1-0.6 mm.
+  if (cfg.stream()) pc.close_tolerance_m = 0.0005;
   return pc;
 }
 
@@ -135,6 +138,10 @@ SimNodeConfig demo_cell(const ConveyorDemoConfig& cfg) {
   c.world.belt.length = 3.0;
   c.world.belt.width = 0.5;
   c.world.belt.speed = cfg.belt_speed;
+  // For a stream of parts side by side (kMinPartSpacing apart, any turn) the jaws open to the part's 80 mm
+  // across them and 15 mm each side: 150 mm open fingers touch the neighbours. Otherwise 150 mm, which leaves
+  // room for a part that moved on while the arm stood (a planner restarted mid-approach backs out clear).
+  c.world.jaw_max_opening = cfg.stream() ? 0.11 : 0.15;
   c.encoder.enabled = cfg.encoder;
   c.encoder.start_counts = cfg.encoder_start_counts;
   c.rig = StereoRigConfig::chapter(cfg.baseline);
@@ -197,6 +204,11 @@ std::string ConveyorDemoReport::to_json() const {
   j["parts"] = parts;
   j["grasped"] = grasped;
   j["success_rate"] = success_rate;
+  j["attempted"] = attempted;
+  j["attempts_missed"] = attempts_missed;
+  j["passed"] = passed;
+  j["wrong_instance"] = wrong_instance;
+  j["target_switches"] = target_switches;
   j["belt_speed_mps"] = config.belt_speed;
   j["method"] = nodes::to_string(config.method);
   j["predictor"] = config.predict;
@@ -250,7 +262,8 @@ std::string ConveyorDemoReport::to_json() const {
   for (const PartOutcome& p : outcomes)
     o.push_back({{"part", p.part}, {"grasped", p.grasped}, {"grasp_error_mm", p.grasp_error_mm},
                  {"grasp_offset_mm", {p.grasp_offset_mm.x(), p.grasp_offset_mm.y(), p.grasp_offset_mm.z()}},
-                 {"grasp_error_deg", p.grasp_error_deg}, {"t_grasp_s", p.t_grasp_s}, {"blind_s", p.blind_s}});
+                 {"grasp_error_deg", p.grasp_error_deg}, {"t_grasp_s", p.t_grasp_s}, {"blind_s", p.blind_s},
+                 {"attempted", p.attempted}, {"wrong_instance", p.wrong_instance}});
   j["outcomes"] = o;
   j["files"] = files;
   return j.dump(2);
@@ -307,6 +320,7 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   p << YAML::Key << "envelope-box" << YAML::Value;
   seq(p, box, 6);
   p << YAML::Key << "envelope-speed" << YAML::Value << pc.envelope.max_speed_mps;
+  p << YAML::Key << "close-tolerance-mm" << YAML::Value << 1e3 * pc.close_tolerance_m;
   if (!cfg.channel_prefix.empty()) p << YAML::Key << "channel-prefix" << YAML::Value << cfg.channel_prefix;
   p << YAML::Key << "cell" << YAML::Value << fs::absolute(dir).string();
   p << YAML::EndMap;

@@ -178,6 +178,9 @@ class ConveyorRun {
   std::vector<Sample> approach_;  // TCP and the tracked part's truth since tracking began
   std::size_t closes_seen_ = 0;
   int tracked_ = -1, pictured_parts_ = 0;
+  int locked_ = -1;  ///< the part nearest the prediction when tracking began (-1: no attempt under way)
+  bool stream_ = false;  ///< parts fed faster than one arm serves: most pass (ConveyorDemoConfig::stream())
+  int attempts_ended_ = 0;
   std::set<int> pictured_;
   double t_end_ = 0, belt_top_ = 0, last_report_t_ = 0;
   Phase last_phase_ = Phase::Search;
@@ -200,6 +203,11 @@ void ConveyorRun::check_config() {
   for (const auto& r : cfg_.restarts)
     if ((r.node != "tracker" && r.node != "planner") || !(r.t_s >= 0) || !(r.down_s >= 0))
       throw std::invalid_argument("restart '" + r.node + "': tracker or planner, at a time >= 0, down >= 0 s");
+  if (!(cfg_.spawn_period_s * cfg_.belt_speed >= kMinPartSpacing - 1e-9) && cfg_.belt_speed > 0)
+    throw std::invalid_argument("parts " + std::to_string(cfg_.spawn_period_s * cfg_.belt_speed) + " m apart on the belt: at least " +
+                                std::to_string(kMinPartSpacing) + " (--period " + std::to_string(kMinPartSpacing / cfg_.belt_speed) +
+                                " at this speed)");
+  stream_ = cfg_.stream();
   if (cfg_.belt_step_at_grip != 1.0 && (cfg_.node != DemoNode::All || !(cfg_.belt_step_at_grip >= 0)))
     throw std::invalid_argument("--belt-step-at-grip: a factor >= 0, in a one-process run (it watches the planner's phase)");
 }
@@ -274,6 +282,7 @@ void ConveyorRun::set_up_outputs() {
 // Every part fed was lifted off the belt or has left it, and the planner searches with empty jaws.
 bool ConveyorRun::done() {
   const World& w = sim_->world();
+  if (cfg_.attempts > 0 && attempts_ended_ >= cfg_.attempts) return w.held_part() < 0 && phase() == Phase::Search;
   if (w.part_count() < cfg_.parts) return false;
   for (int i = 0; i < cfg_.parts; ++i) {
     const bool lifted = outcome_.count(i) && outcome_[i].grasped;
@@ -333,6 +342,17 @@ void ConveyorRun::watch_following() {
     const World& w = sim_->world();
     if (last_phase_ != ph && ph == Phase::Track && tracked_ < 0) approach_.clear();
     tracked_ = w.nearest_part(pred_->translation());
+    // The part tracking began on; a prediction nearer another part is the planner following the wrong one.
+    if (locked_ < 0 && ph == Phase::Track) {
+      locked_ = tracked_;
+      outcome_[locked_].part = locked_;
+      outcome_[locked_].attempted = true;
+    }
+    if (locked_ >= 0 && tracked_ != locked_) {
+      if (rep_.target_switches++ == 0)
+        say("  t = " + std::to_string(t).substr(0, 6) + " s  the prediction is nearer part " + std::to_string(tracked_ + 1) +
+            " than part " + std::to_string(locked_ + 1) + ", the one tracking began on");
+    }
     approach_.push_back({t, w.X_RF() * sc_.world.X_FG, w.part_pose(tracked_)});
     if (sim_->steps() % 10 == 0) {
       t_pred_.push_back(t);
@@ -351,6 +371,10 @@ void ConveyorRun::watch_following() {
     if (ph == Phase::Grip) sim_->set_belt_factor(cfg_.belt_step_at_grip);
     if (last_phase_ == Phase::Grip) sim_->set_belt_factor(1.0);
   }
+  if ((ph == Phase::Search || ph == Phase::Place) && locked_ >= 0) {  // the attempt is over (gripped, or given up)
+    locked_ = -1;
+    ++attempts_ended_;
+  }
   if (ph != last_phase_) {
     char b[200];
     std::snprintf(b, sizeof b, "  t = %.2f s  %s -> %s: %s", t, nodes::to_string(last_phase_), nodes::to_string(ph),
@@ -366,9 +390,16 @@ void ConveyorRun::score_closings() {
     const GripperClose& c = sim_->gripper_closes()[closes_seen_++];
     if (c.part < 0) continue;
     double best_turn = 0;
-    const bool lifted = outcome_[c.part].grasped;
+    const bool lifted = outcome_[c.part].grasped, attempted = outcome_[c.part].attempted;
+    const bool wrong = locked_ >= 0 && c.part != locked_;
     outcome_[c.part] = score_close(c, teaching_.cell, X_WGa_true_, best_turn);
     outcome_[c.part].grasped = lifted;
+    outcome_[c.part].attempted = attempted;
+    outcome_[c.part].wrong_instance = wrong;
+    if (wrong) {
+      ++rep_.wrong_instance;
+      say("WRONG PART: the jaws closed on part " + std::to_string(c.part + 1) + ", tracking began on part " + std::to_string(locked_ + 1));
+    }
     if (!c.held) say("part " + std::to_string(c.part + 1) + ": the jaws closed on nothing");
     for (const Sample& a : approach_) {
       t_grip_.push_back(a.t);
@@ -433,22 +464,32 @@ void ConveyorRun::finish_report() {
   rep_.sim_time_s = sim_->time();
   rep_.wall_s = std::chrono::duration<double>(Clock::now() - wall0_).count();
   rep_.realtime_factor = rep_.sim_time_s / rep_.wall_s;
-  rep_.parts = cfg_.parts;
   std::vector<double> emm, edeg, eall;
-  for (int i = 0; i < cfg_.parts; ++i) {
+  // Every part fed, or every part asked for (one the run's end left unfed was not gripped either); with a
+  // count of attempts, the parts fed.
+  const int fed = cfg_.attempts > 0 ? sim_->world().part_count() : std::max(sim_->world().part_count(), cfg_.parts);
+  rep_.parts = fed;
+  for (int i = 0; i < fed; ++i) {
     PartOutcome o = outcome_.count(i) ? outcome_[i] : PartOutcome{};
     o.part = i;
     if (o.grasp_error_mm >= 0) eall.push_back(o.grasp_error_mm);
+    rep_.attempted += o.attempted;
+    rep_.attempts_missed += o.attempted && !o.grasped;
+    rep_.passed += !o.attempted && !o.grasped;
     if (o.grasped) {
       ++rep_.grasped;
       emm.push_back(o.grasp_error_mm);
       edeg.push_back(o.grasp_error_deg);
-    } else {
+    } else if (o.attempted || !stream_) {
       say("part " + std::to_string(i + 1) + "/" + std::to_string(cfg_.parts) + ": not gripped");
     }
     rep_.outcomes.push_back(o);
   }
-  rep_.success_rate = cfg_.parts > 0 ? static_cast<double>(rep_.grasped) / cfg_.parts : 0;
+  if (stream_)
+    say(std::to_string(rep_.attempted) + " parts gone for, " + std::to_string(rep_.attempts_missed) + " of them not gripped; " +
+        std::to_string(rep_.passed) + " let pass (a part every " + std::to_string(cfg_.spawn_period_s * cfg_.belt_speed).substr(0, 4) +
+        " m, closer than the arm's cycle)");
+  rep_.success_rate = fed > 0 ? static_cast<double>(rep_.grasped) / fed : 0;
   rep_.grasp_error_mm = Stats::of(emm);
   rep_.grasp_error_deg = Stats::of(edeg);
   rep_.close_error_mm = Stats::of(eall);

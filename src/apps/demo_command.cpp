@@ -104,6 +104,10 @@ int run_demo(DemoArgs& a) {
   if (tap) tap->release();  // the run's bus is gone
   std::printf("gripped %d of %d parts (%.0f %%) at %.2f m/s, method %s%s\n", r.grasped, r.parts, 100 * r.success_rate,
               a.cfg.belt_speed, a.method.c_str(), a.cfg.predict ? "" : ", predictor off");
+  if (a.cfg.stream() || a.cfg.attempts > 0)
+    std::printf("went for %d parts, %d of them not gripped, %d let pass; %d grasps on another part than the one tracked, "
+                "%d following samples nearer another part; %d collision samples\n",
+                r.attempted, r.attempts_missed, r.passed, r.wrong_instance, r.target_switches, r.collision_samples);
   std::printf("grasp error: median %.2f mm / %.2f deg, p95 %.2f mm / %.2f deg, max %.2f mm / %.2f deg\n",
               r.grasp_error_mm.median, r.grasp_error_deg.median, r.grasp_error_mm.p95, r.grasp_error_deg.p95,
               r.grasp_error_mm.max, r.grasp_error_deg.max);
@@ -125,7 +129,9 @@ int run_demo(DemoArgs& a) {
   std::printf("exposure-to-command compute: median %.2f ms, p95 %.2f ms; %.1f s simulated in %.1f s (%.2fx real time)\n",
               r.latency_ms.median, r.latency_ms.p95, r.sim_time_s, r.wall_s, r.realtime_factor);
   if (!a.cfg.out.empty()) std::printf("report and pictures in %s\n", a.cfg.out.c_str());
-  return r.grasped == r.parts ? 0 : 3;
+  // A stream closer than the arm's cycle is judged by the parts it went for; any other run by every part.
+  const bool ok = r.wrong_instance == 0 && (a.cfg.stream() || a.cfg.attempts > 0 ? r.attempts_missed == 0 : r.grasped == r.parts);
+  return ok ? 0 : 3;
 }
 }  // namespace
 
@@ -142,7 +148,12 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   c->add_option("--method", a->method, "loop equation: 15a (exterior orientation) or 15b (relative orientation)")
       ->check(CLI::IsMember({"15a", "15b"}));
   c->add_option("--baseline", a->cfg.baseline, "stereo baseline, m")->check(CLI::Range(0.1, 0.5));
-  c->add_option("--period", a->cfg.spawn_period_s, "seconds between parts")->check(CLI::Range(3.0, 60.0));
+  c->add_option("--period", a->cfg.spawn_period_s,
+                "seconds between parts (parts at least 0.15 m apart on the belt; under 3 s most pass, and the planner "
+                "picks one at a time)")
+      ->check(CLI::Range(0.1, 60.0));
+  c->add_option("--attempts", a->cfg.attempts, "end once the planner has gone for this many parts (--parts is then the most fed)")
+      ->check(CLI::Range(1, 10000));
   c->add_option("--out", a->cfg.out, "folder for report.json, pictures, overview.mp4 and the nodes' config files");
   c->add_option("--lcm-url", a->cfg.lcm_url, "LCM URL the nodes talk over (default memq://: one process, lockstep)");
   c->add_option("--channel-prefix", a->cfg.channel_prefix, "prefix of every channel");

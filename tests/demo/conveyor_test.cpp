@@ -79,6 +79,31 @@ TEST_CASE("lockstep demo: simulator, tracker and planner grip every part at 0.1 
   }
 }
 
+TEST_CASE("lockstep demo: identical parts 0.15 m apart at 0.25 m/s: each part gone for is gripped, and the jaws close on "
+          "no other, both loop equations",
+          "[demo][scenario]") {
+  for (const nodes::GripMethod m : {nodes::GripMethod::Exterior15a, nodes::GripMethod::Relative15b}) {
+    ConveyorDemoConfig cfg;
+    cfg.belt_speed = 0.25;
+    cfg.spawn_period_s = 0.6;  // 0.15 m: two or three parts in the cameras' view at Look
+    cfg.parts = 60;
+    cfg.attempts = 3;
+    cfg.seed = 57;
+    cfg.method = m;
+    const ConveyorDemoReport r = run_conveyor_demo(cfg);
+    INFO("method " << nodes::to_string(m) << ": " << r.to_json());
+    CHECK(r.attempted == 3);
+    CHECK(r.attempts_missed == 0);
+    CHECK(r.grasped == 3);
+    CHECK(r.passed > 10);            // most parts pass: one arm's cycle is about 5 s
+    CHECK(r.wrong_instance == 0);    // the simulator's truth: the jaws held the part tracking began on
+    CHECK(r.target_switches == 0);   // and the prediction never came nearer another
+    CHECK(r.collision_samples == 0); // the jaws clear the neighbours, coming in and lifting
+    CHECK(r.grasp_error_mm.max < 1.0);
+    CHECK(r.rejected_messages == 0);
+  }
+}
+
 TEST_CASE("lockstep demo: a belt 30 % faster at each blind approach is gripped with the conveyor's encoder (its counter "
           "near the top of int64) and missed without it",
           "[demo][scenario]") {

@@ -19,6 +19,8 @@ struct ConveyorBenchOptions {
   int belt_events = 0;
   double camera_hz = 30;
   int parts = 20;
+  double spacing_m = 0;  ///< > 0: parts this far apart on the belt (the period from each speed), not the demo's period
+  int attempts = 0;      ///< > 0: each run ends once the planner has gone for this many parts (--parts: the most fed)
   unsigned seed = 1;
   std::string json;  ///< also write the rows here
 };

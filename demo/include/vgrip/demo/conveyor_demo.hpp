@@ -65,7 +65,10 @@ struct ConveyorDemoConfig {
   int belt_events = 0;
   double camera_hz = 30;      ///< the stereo pair's rate
   double baseline = 0.22;     ///< stereo baseline, m
-  double spawn_period_s = 7;  ///< a part is fed every this many seconds
+  double spawn_period_s = 7;  ///< a part is fed every this many seconds (parts at least kMinPartSpacing apart on the belt)
+  /// > 0: the run ends once the planner has gone for this many parts (gripped or not) and is back at
+  /// Look; `parts` is then only the most fed.
+  int attempts = 0;
   TagFamily tag_family = TagFamily::Tag36h11;  ///< the AprilTags on the parts (simulator and tracker)
   std::string lcm_url = "memq://";
   std::string channel_prefix;  ///< before every channel name (two cells on one network)
@@ -75,7 +78,15 @@ struct ConveyorDemoConfig {
   std::string out;            ///< folder for the report and pictures; empty: nothing written
   bool pictures = true, video = true;
   std::function<void(const std::string&)> progress;  ///< a line per event (part gripped, missed, ...)
+  /// Parts fed faster than one arm's cycle (kStreamPeriod_s): most of them pass, and a run is judged by the
+  /// parts the planner went for (ConveyorDemoReport::attempted).
+  bool stream() const { return spawn_period_s < kStreamPeriod_s; }
+  static constexpr double kStreamPeriod_s = 3.0;
 };
+
+/// The closest parts are fed onto the demo's belt, centre to centre (any turn: 2 cm between them at the
+/// worst): spawn_period_s times the belt's speed, at the least.
+constexpr double kMinPartSpacing = 0.15;
 
 struct Stats {
   double median = 0, p95 = 0, max = 0;
@@ -89,12 +100,20 @@ struct PartOutcome {
   Vec3 grasp_offset_mm = Vec3::Zero();  ///< the TCP at closing from that grip pose, in the grip pose's frame
   double t_grasp_s = -1;
   double blind_s = 0;               ///< age of the newest features at closing (-1: not known, the arm on RSI)
+  /// The planner went for it: the part nearest its prediction when it began to track (one-process runs).
+  bool attempted = false;
+  /// The jaws closed on another part than the one the planner began to track (truth says which they hold).
+  bool wrong_instance = false;
 };
 
 struct ConveyorDemoReport {
   ConveyorDemoConfig config;
   int parts = 0, grasped = 0;
   double success_rate = 0;
+  /// A stream of parts closer than the arm can serve: the parts the planner went for, those of them not
+  /// gripped, and the parts it let pass (one-process runs). Closings on another part than the one tracked,
+  /// and following samples in which the predicted part was another than the one tracking began on.
+  int attempted = 0, attempts_missed = 0, passed = 0, wrong_instance = 0, target_switches = 0;
   Stats grasp_error_mm, grasp_error_deg, latency_ms, predictor_error_mm;
   Stats close_error_mm;  ///< at every closing of the jaws, gripped or not (how far off the misses were)
   /// The taught after-grip in the part's frame as vision saw the part at Look, against the same on the part's
