@@ -331,6 +331,8 @@ bool Scene::take_one(const std::string& channel, const void* data, int size, std
   if (channel == d.ch.features()) {
     features_t m;
     if (!d.open(channel, data, size, m)) return false;
+    // Several part instances in one pair (one message each, the oldest track first): the first is shown.
+    if (d.tracked && d.tracked->has_pose && d.tracked->utime == m.utime) return true;
     Tracked t{stamp, m.utime, m.has_pose != 0, m.status, Transform::Identity(), Eigen::Matrix3d::Zero(), m.quality, m.processing_ms,
               m.num_features};
     if (t.has_pose && !d.cell().cameras.empty()) {
