@@ -26,6 +26,7 @@
 #include "vgrip/vision/model_tracker.hpp"
 #include "vgrip/vision/pose_file.hpp"
 #include "vgrip/vision/tag_pose.hpp"
+#include "vgrip/vision/tag_instances.hpp"
 #include "vgrip/vision/tag_roi.hpp"
 #include "vgrip/geometry/se3.hpp"
 
@@ -247,7 +248,8 @@ void run_tracker_bench(const TrackerBenchOptions& opt) {
       raw_tags += raw.detect(a) + raw.detect(b);
       const double t_raw = ms_since(t3);
       // As the tracker node does it: the tags searched in the regions predicted from the last two poses,
-      // the whole images where there is no prediction or the regions give no pose.
+      // the whole images where there is no prediction or the regions give no pose; the tags grouped into
+      // part instances and each instance's pose fitted (one part here: one instance).
       const auto t4 = Clock::now();
       std::optional<PixelRect> r1, r2;
       if (past.size() == 2) {
@@ -259,13 +261,21 @@ void run_tracker_bench(const TrackerBenchOptions& opt) {
       auto g1 = in_regions ? d1.detect(a, *r1) : d1.detect(a);
       auto g2 = in_regions ? d2.detect(b, *r2) : d2.detect(b);
       const double t_roi_det = ms_since(t4);
-      TagPoseResult rr = est.estimate(g1, g2);
+      const auto instances = [&] {
+        TagPoseResult first;
+        for (const TagInstance& i : group_tag_instances(rig, tc.part, g1, g2, tc.instances)) {
+          TagPoseResult e = est.estimate(i.c1, i.c2);
+          if (!first.has_pose) first = std::move(e);
+        }
+        return first;
+      };
+      TagPoseResult rr = instances();
       bool missed = false;
       if (in_regions && !rr.has_pose) {
         missed = true;
         g1 = d1.detect(a);
         g2 = d2.detect(b);
-        rr = est.estimate(g1, g2);
+        rr = instances();
       }
       const double t_roi = ms_since(t4);
       if (rr.has_pose) {

@@ -23,7 +23,7 @@ struct TrackerArgs {
   TagFamily tag_family = TagFamily::Tag36h11;
   float quad_decimate = 3.0f;
   bool no_model = false, klt = false, no_roi = false;
-  double images_timeout_s = 0.25;
+  double images_timeout_s = 0.25, rescan_s = 1.0;
 };
 
 int run_tracker(const TrackerArgs& a) {
@@ -46,6 +46,7 @@ int run_tracker(const TrackerArgs& a) {
   cfg.detector.quad_decimate = a.quad_decimate;
   cfg.channels.prefix = a.node.prefix;
   cfg.images_timeout_us = static_cast<std::int64_t>(a.images_timeout_s * 1e6);
+  cfg.rescan_us = static_cast<std::int64_t>(a.rescan_s * 1e6);
   NodeRun r = a.node.run("tracker", cfg.channels, cfg.channels.stereo(), {cfg.channels.features(), cfg.channels.health()});
   cfg.auth = r.key.auth;
   // Live and free-running, the tracker watches the images' silence (in lockstep the simulator paces it).
@@ -87,6 +88,9 @@ void add_tracker_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.0, 60.0));
   c->add_flag("--no-roi", a->no_roi, "search the whole images every frame (default: the regions predicted from the last two poses, "
                                      "the whole images to (re)acquire)");
+  c->add_option("--rescan-s", a->rescan_s,
+                "while parts are followed in their regions, search the whole images this often for parts coming into view (0: only to reacquire)")
+      ->check(CLI::Range(0.0, 60.0));
   c->add_flag("--no-model-tracking", a->no_model, "publish tag poses only (no edge tracking where the tags fail)");
   c->add_flag("--model-klt", a->klt, "the model-based tracker also follows KLT points on textured faces (slow parts only)");
   c->callback([a, &exit_code] { exit_code = report_errors("tracker", [&] { return run_tracker(*a); }); });
