@@ -104,6 +104,21 @@ TEST_CASE("lockstep demo: identical parts 0.15 m apart at 0.25 m/s: each part go
   }
 }
 
+TEST_CASE("lockstep demo: parts closer than 0.15 m on the belt are refused before anything runs, with the period that would do",
+          "[demo][scenario]") {
+  ConveyorDemoConfig cfg;
+  cfg.belt_speed = 0.5;
+  cfg.spawn_period_s = 0.25;  // 0.125 m
+  try {
+    run_conveyor_demo(cfg);
+    FAIL("a denser stream than the cell is laid out for ran");
+  } catch (const std::invalid_argument& e) {
+    CHECK_THAT(e.what(), Catch::Contains("0.125") && Catch::Contains("--period 0.3"));
+  }
+  cfg.spawn_period_s = 0.3;
+  CHECK(cfg.stream());
+}
+
 TEST_CASE("lockstep demo: a belt 30 % faster at each blind approach is gripped with the conveyor's encoder (its counter "
           "near the top of int64) and missed without it",
           "[demo][scenario]") {
