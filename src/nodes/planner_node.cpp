@@ -339,6 +339,7 @@ void PlannerNode::closing(const arm_status_t& m) {
     lift_target_.translation().z() += cfg_.lift_m;
     lift_utime_ = m.utime;
     lift_z0_ = f->X_RGp.translation().z();
+    lift_start_ = lift_target_.translation();
     lift_velocity_ = Vec3::Zero();
     const double t = seconds(m.utime), dt = cfg_.feed_forward_dt_s;
     if (cfg_.lift_with_belt)
@@ -358,13 +359,17 @@ bool PlannerNode::track_to_lift_target(const arm_status_t& m, std::int8_t grippe
   c.X_RG = lift_target_;
   c.lin = cfg_.track;
   const Transform X_RG = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FG;
-  // LIFT moves on with the belt until the jaws are above the parts on it, or as far as the arm reaches.
+  // LIFT moves on with the belt until the jaws are above the parts on it, for lift_follow_max_m at most,
+  // and only where the arm reaches (the arm model's inverse from its joints now) inside the envelope.
   if (state_ == State::Lift && lift_velocity_.squaredNorm() > 0) {
     ArmCommand moved = c;
     moved.X_RG.translation() += lift_velocity_ * duration_s(since_us(m.utime, lift_utime_));
     moved.target_twist.head<3>() = lift_velocity_;
     lift_utime_ = m.utime;
-    if (X_RG.translation().z() < lift_z0_ + cfg_.lift_clear_m && cfg_.envelope.violation(moved, arm_, cfg_.taught.X_FG).empty()) {
+    const bool below = X_RG.translation().z() < lift_z0_ + cfg_.lift_clear_m;
+    const bool near = (moved.X_RG.translation() - lift_start_).head<2>().norm() <= cfg_.lift_follow_max_m;
+    if (below && near && cfg_.envelope.violation(moved, arm_, cfg_.taught.X_FG).empty() &&
+        arm_.inverse(moved.X_RG * cfg_.taught.X_FG.inverse(), Joints(Eigen::Map<const Joints>(m.q))).ok()) {
       lift_target_ = moved.X_RG;
       c = moved;
     } else {
@@ -391,6 +396,11 @@ void PlannerNode::lift(const arm_status_t& m) {
   if (track_to_lift_target(m, arm_command_t::GRIPPER_KEEP)) {
     send_stop();
     enter(State::LiftStopping);
+  } else if (since_us(m.utime, state_utime_) > us(cfg_.lift_timeout_s)) {
+    // Not there (a target the arm refuses, a part caught on something): stopped where it is, then to place.
+    ++refused_;
+    send_stop();
+    enter(State::LiftStopping, "the lift did not get there in " + std::to_string(cfg_.lift_timeout_s).substr(0, 4) + " s: stopped, placing from here");
   }
 }
 

@@ -36,6 +36,7 @@ struct Script {
   bool jaws_miss = false;       ///< the jaws shut on nothing, wherever they close
   bool start_at_ga = false;     ///< the planner (re)starts with the arm at rest at the taught Ga, jaws open
   bool track_refused = false;   ///< the arm takes TRACK commands but does not move (a target it refuses)
+  bool lift_refused = false;    ///< the same once the jaws have closed (a lift target it refuses)
   bool encoder = false;         ///< the belt's encoder (conveyor_t) published before each arm status
   double belt_step_at_grip = 1; ///< the belt's speed multiplied by this when the planner enters GRIP
   enum class EncoderFault { None, Jump, Silent, Malformed } encoder_fault = EncoderFault::None;
@@ -114,12 +115,12 @@ struct ScriptArm {
   Run* run = nullptr;
   std::int64_t answering_utime = 0;
   bool miss = false;  // the jaws shut on nothing
-  bool track_refused = false;
+  bool track_refused = false, lift_refused = false;
   void on_command(const arm_command_t& m) {
     command_seq = m.seq;
     if (m.mode == arm_command_t::MODE_TRACK) {
       run->track.emplace_back(answering_utime, m);
-      if (track_refused) return;
+      if (track_refused || (lift_refused && closed)) return;
       const IkResult ik = cell.arm.inverse(msgs::from_lcm(m.X_RG, "X_RG") * cell.taught.X_FG.inverse(), q);
       REQUIRE(ik.ok());
       q = ik.q;
@@ -169,6 +170,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   Run run;
   ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look, arm_command_t::MODE_HOLD, -1, false, false, {}, &run, 0, sc.jaws_miss};
   arm.track_refused = sc.track_refused;
+  arm.lift_refused = sc.lift_refused;
   if (sc.start_at_ga) {
     const IkResult ik = cell.arm.inverse(cell.taught.X_RGa * cell.taught.X_FG.inverse(), cell.taught.q_look);
     REQUIRE(ik.ok());
@@ -571,6 +573,23 @@ TEST_CASE("planner: identical parts side by side: it keeps to the tracker's inst
   const std::vector<State> expected = {State::LookStart, State::LookMoving, State::Search, State::Track, State::Hold, State::LookStart};
   REQUIRE(r.states.size() >= expected.size());
   CHECK(names({r.states.begin(), r.states.begin() + static_cast<long>(expected.size())}) == names(expected));
+}
+
+TEST_CASE("planner: a lift the arm does not carry out is stopped after lift_timeout_s, and the part is placed from there",
+          "[nodes]") {
+  Script sc;
+  sc.lift_refused = true;
+  sc.duration_s = 9;
+  const Run r = run_cell(sc);
+  INFO(names(r.states));
+  const auto lift = std::find(r.states.begin(), r.states.end(), State::Lift);
+  REQUIRE(lift != r.states.end());
+  REQUIRE(std::next(lift) != r.states.end());
+  CHECK(*std::next(lift) == State::LiftStopping);
+  const std::size_t k = static_cast<std::size_t>(lift - r.states.begin());
+  CHECK((r.state_utimes[k + 1] - r.state_utimes[k]) * 1e-6 == Approx(2.0).margin(0.02));
+  CHECK(std::find(r.states.begin(), r.states.end(), State::ToPlace) != r.states.end());
+  CHECK(r.refused == 1);
 }
 
 TEST_CASE("planner: jaws shut on nothing: the gripper backs out along the approach opening them, then goes back to Look",

@@ -113,6 +113,8 @@ struct PlannerNodeConfig {
   /// keep their distance from the jaws (stopped over the belt, the jaws are in their way).
   bool lift_with_belt = true;
   double lift_clear_m = 0.07;
+  double lift_follow_max_m = 0.1;       ///< LIFT follows the belt this far at most
+  double lift_timeout_s = 2.0;          ///< LIFT not at its target after this long: stop, then to place
   double lift_reached_m = 0.005;        ///< LIFT ends with the TCP within this of the lift target
   /// (Re)started, or a part given up, with the TCP this far past the taught Gb along the approach (where
   /// parts pass): RETREAT back to Gb's plane along the approach before anything else.
@@ -297,6 +299,7 @@ class PlannerNode {
   Vec3 lift_velocity_ = Vec3::Zero();              ///< LIFT: the target moves on at the part's velocity at closing
   std::int64_t lift_utime_ = 0;                    ///< LIFT: when the target was last moved on
   double lift_z0_ = 0;                             ///< LIFT: the TCP's height at closing
+  Vec3 lift_start_ = Vec3::Zero();                 ///< LIFT: its first target (above the TCP at closing)
   std::optional<msgs::CellDescription> cell_;  ///< cfg.cell with the planner's own arm and grip
   std::int64_t cmd_seq_ = 0, grip_seq_ = 0, health_seq_ = 0, cell_seq_ = 0, last_health_utime_ = INT64_MIN,
                last_grip_status_utime_ = INT64_MIN;
