@@ -211,7 +211,21 @@ std::vector<TrackerNode::Found> TrackerNode::find_instances(const std::vector<Ta
     gate[i] = cfg_.track_gate_m + (pred[i] ? 0.0 : cfg_.max_part_speed_mps * 1e-6 * static_cast<double>(utime - tracks_[i].past.back().utime));
   }
   std::vector<Found> found;
-  for (const TagInstance& inst : group_tag_instances(cfg_.rig, cfg_.part, d1, d2, cfg_.instances)) {
+  // No tag id twice in an image and at most one track: the tags taken as one part, as they are, when they
+  // fit one pose (two parts' tags do not, within max_rms_px). The grouping's single-tag poses cost more than
+  // the whole fit (0.1 ms a tag); they are needed where ids repeat, or the one fit fails.
+  const auto repeats = [](const std::vector<TagDetection>& d) {
+    for (std::size_t i = 0; i < d.size(); ++i)
+      for (std::size_t j = i + 1; j < d.size(); ++j)
+        if (d[i].id == d[j].id) return true;
+    return false;
+  };
+  if (tracks_.size() <= 1 && !repeats(d1) && !repeats(d2)) {
+    Found f;
+    f.r = estimator_.estimate(d1, d2, &monitor_, tracks_.empty() ? std::nullopt : pred[0]);
+    if (f.r.has_pose || f.r.features.empty()) found.push_back(std::move(f));
+  }
+  for (const TagInstance& inst : found.empty() ? group_tag_instances(cfg_.rig, cfg_.part, d1, d2, cfg_.instances) : std::vector<TagInstance>{}) {
     std::optional<Transform> prior;
     double best = INFINITY;
     for (std::size_t i = 0; i < tracks_.size(); ++i)

@@ -41,6 +41,7 @@ std::vector<TagInstance> group_tag_instances(const StereoRig& rig, const BoxPart
   hs.reserve(c1.size() + c2.size());
   PnpOptions opt;
   // SqPnP's seed alone is 1-3 px off on one tag's four corners; refined, the tag's centre is within a few mm.
+  opt.seed = PnpSeed::Ippe;
   opt.refine = true;
   const auto add = [&](const std::vector<TagDetection>& dets, bool camera1) {
     for (const TagDetection& d : dets) {
