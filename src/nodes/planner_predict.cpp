@@ -73,7 +73,7 @@ void PlannerNode::on_features(const features_t& m) {
   if (m.track_id != 0 && track_ != 0 && m.track_id != track_) {
     // The tracker lost this part's track and began another where the part is predicted (a gap longer
     // than it bridges, or the tracker restarted): the same part, under a new name.
-    const Transform X_RW = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FC1 * msgs::from_lcm(m.X_C1W, "X_C1W");
+    const Transform X_RW = part_in_base(m);
     const std::optional<Transform> X = good && have_meas_ && since_us(m.utime, track_utime_) >= us(cfg_.rebind_after_s)
                                            ? filtered_X_RW(t) : std::nullopt;
     if (!X || (X->translation() - X_RW.translation()).norm() > cfg_.rebind_m) return;
@@ -85,6 +85,10 @@ void PlannerNode::on_features(const features_t& m) {
     return;
   }
   measure(m, t0);
+}
+
+Transform PlannerNode::part_in_base(const features_t& m) const {
+  return msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FC1 * msgs::from_lcm(m.X_C1W, "X_C1W");
 }
 
 void PlannerNode::choose_instance(const features_t& m, bool good, Clock::time_point t0) {
@@ -109,9 +113,7 @@ void PlannerNode::choose_instance(const features_t& m, bool good, Clock::time_po
   double best_d = INFINITY;
   for (const auto& [id, v] : candidates_) {
     if (static_cast<int>(v.size()) < cfg_.acquire_samples || v.back().utime != m.utime) continue;
-    const auto p = [&](const features_t& f) {
-      return Vec3((msgs::from_lcm(f.X_RF, "X_RF") * cfg_.taught.X_FC1 * msgs::from_lcm(f.X_C1W, "X_C1W")).translation());
-    };
+    const auto p = [&](const features_t& f) { return Vec3(part_in_base(f).translation()); };
     Vec3 ahead = p(v.back());
     if (v.size() >= 2 && v.back().utime > v.front().utime)
       ahead += (p(v.back()) - p(v.front())) * (cfg_.acquire_lead_s / duration_s(v.back().utime - v.front().utime));

@@ -220,16 +220,26 @@ std::vector<TrackerNode::Found> TrackerNode::find_instances(const std::vector<Ta
         if (d[i].id == d[j].id) return true;
     return false;
   };
+  std::optional<Found> whole;  // that fit, failed: not made again for an instance holding every tag
   if (tracks_.size() <= 1 && !repeats(d1) && !repeats(d2)) {
     Found f;
     f.r = estimator_.estimate(d1, d2, &monitor_, tracks_.empty() ? std::nullopt : pred[0]);
     if (f.r.has_pose || f.r.features.empty()) found.push_back(std::move(f));
+    else whole = std::move(f);
   }
   for (const TagInstance& inst : found.empty() ? group_tag_instances(cfg_.rig, cfg_.part, d1, d2, cfg_.instances) : std::vector<TagInstance>{}) {
     std::optional<Transform> prior;
+    std::size_t prior_of = tracks_.size();
     double best = INFINITY;
     for (std::size_t i = 0; i < tracks_.size(); ++i)
-      if (pred[i] && (at_C1[i] - inst.centre_C1).norm() < std::min(best, gate[i])) best = (at_C1[i] - inst.centre_C1).norm(), prior = pred[i];
+      if (pred[i] && (at_C1[i] - inst.centre_C1).norm() < std::min(best, gate[i]))
+        best = (at_C1[i] - inst.centre_C1).norm(), prior = pred[i], prior_of = i;
+    // The same tags with the same prior as the whole fit: its result.
+    const bool same_prior = tracks_.empty() || !pred[0] ? !prior : prior_of == 0;
+    if (whole && same_prior && inst.c1.size() == d1.size() && inst.c2.size() == d2.size()) {
+      found.push_back(*whole);
+      continue;
+    }
     Found f;
     f.r = estimator_.estimate(inst.c1, inst.c2, &monitor_, prior);
     found.push_back(std::move(f));

@@ -205,6 +205,8 @@ class PlannerNode {
   /// SEARCH among identical parts: the tracker's instances gathered pair by pair, one taken (track_) once
   /// seen acquire_samples times, its features then measured.
   void choose_instance(const features_t& m, bool good, std::chrono::steady_clock::time_point t0);
+  /// The measured part in the robot base: the flange at the exposure, camera 1 on it, the part in camera 1.
+  Transform part_in_base(const features_t& m) const;
   /// A good measurement of the part followed: into the predictors.
   void measure(const features_t& m, std::chrono::steady_clock::time_point t0);
   void on_status(const arm_status_t& m);
