@@ -22,7 +22,7 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgcodecs imgproc videoio)
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d imgcodecs imgproc videoio aruco)
 find_package(yaml-cpp REQUIRED)
 find_package(Ceres 2 REQUIRED)
 find_package(spdlog REQUIRED)
@@ -98,7 +98,7 @@ vgrip_add_module(calib
           src/calib/station_poses.cpp src/calib/station_plan.cpp src/calib/refine.cpp src/calib/refine_ga.cpp
           src/calib/calibrate.cpp src/calib/intrinsics.cpp src/calib/calib_file.cpp
   PUBLIC_DEPS vgrip::pose vgrip::stereo
-  PRIVATE_DEPS Ceres::ceres yaml-cpp opencv_core opencv_calib3d opencv_imgcodecs opencv_imgproc)
+  PRIVATE_DEPS Ceres::ceres yaml-cpp opencv_core opencv_calib3d opencv_imgcodecs opencv_imgproc opencv_aruco)
 vgrip_add_module(verify
   SOURCES src/verify/experiment.cpp src/verify/experiment_run.cpp src/verify/report.cpp src/verify/figures.cpp
   PUBLIC_DEPS vgrip::calib

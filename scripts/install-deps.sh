@@ -8,6 +8,8 @@ PACKAGES=(
   build-essential cmake ninja-build git pkg-config ccache ca-certificates iproute2
   # math and vision
   libeigen3-dev libopencv-dev libvisp-dev libapriltag-dev libceres-dev
+  # ChArUco boards for `vgrip calibrate camera --pattern charuco` (OpenCV's aruco module)
+  libopencv-contrib-dev
   # transport, simulation
   liblcm-dev liblcm-bin liblcm-java default-jdk-headless libbullet-dev
   # configuration, command line, logging, reports

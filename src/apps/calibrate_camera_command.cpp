@@ -65,8 +65,9 @@ int run_camera(const CameraArgs& a) {
   nlohmann::json views = nlohmann::json::array();
   for (std::size_t i = 0; i < bv.views.size(); ++i) {
     const bool outlier = std::find(r.outliers.begin(), r.outliers.end(), i) != r.outliers.end();
-    std::fprintf(stderr, "  %-40s %.3f px%s\n", bv.files[i].c_str(), r.view_rms_px[i], outlier ? "  outlier" : "");
-    views.push_back({{"image", bv.files[i]}, {"rms_px", r.view_rms_px[i]}, {"outlier", outlier}});
+    std::fprintf(stderr, "  %-40s %.3f px, %zu points%s\n", bv.files[i].c_str(), r.view_rms_px[i], bv.views[i].ids.size(),
+                 outlier ? "  outlier" : "");
+    views.push_back({{"image", bv.files[i]}, {"rms_px", r.view_rms_px[i]}, {"points", bv.views[i].ids.size()}, {"outlier", outlier}});
   }
   if (!r.outliers.empty() && !a.drop_outliers)
     std::cerr << r.outliers.size() << " outlier view(s), more than " << a.opt.outlier_factor
@@ -127,7 +128,7 @@ int run_stereo(const StereoArgs& a) {
   };
   const BoardViews b1 = detect_board_views(f1, a.target, progress("camera 1"));
   const BoardViews b2 = detect_board_views(f2, a.target, progress("camera 2"));
-  std::vector<std::optional<std::vector<Vec2>>> v1(f1.size()), v2(f2.size());
+  std::vector<std::optional<BoardView>> v1(f1.size()), v2(f2.size());
   for (std::size_t i = 0; i < b1.views.size(); ++i) v1[b1.file_index[i]] = b1.views[i];
   for (std::size_t i = 0; i < b2.views.size(); ++i) v2[b2.file_index[i]] = b2.views[i];
   for (const std::string& f : b1.not_found) std::cerr << "no board in " << f << "\n";
@@ -178,9 +179,21 @@ void add_board_options(CLI::App* c, CalibBoard& board, std::string& pattern) {
                 "((2j + i mod 2) s, i s))")
       ->required()
       ->check(CLI::PositiveNumber);
-  c->add_option("--pattern", pattern, "chessboard (inner corners), circles or asymmetric-circles (--cols circles per row)")
-      ->check(CLI::IsMember({"chessboard", "circles", "asymmetric-circles"}))
+  c->add_option("--pattern", pattern,
+                "chessboard (inner corners), circles or asymmetric-circles (--cols circles per row), or charuco (inner corners: one "
+                "less than the squares; needs --marker)")
+      ->check(CLI::IsMember({"chessboard", "circles", "asymmetric-circles", "charuco"}))
       ->each([&board](const std::string& s) { board.pattern = board_pattern_from_string(s); });
+  c->add_option("--marker", board.marker, "charuco: the markers' side, m (less than --square)")->check(CLI::PositiveNumber);
+  c->add_option("--dictionary", board.dictionary, "charuco: the markers' ArUco dictionary, OpenCV's name without DICT_ (default 6X6_250)")
+      ->check([](const std::string& s) {
+        try {
+          aruco_dictionary_from_string(s);
+          return std::string();
+        } catch (const std::exception& e) {
+          return std::string(e.what());
+        }
+      });
 }
 
 }  // namespace

@@ -7,9 +7,12 @@
 #include <numeric>
 #include <filesystem>
 #include <glob.h>
+#include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
+#include <utility>
 
 #include "ceres_pose.hpp"
 #include "vgrip/camera/projection.hpp"
@@ -57,16 +60,59 @@ std::string check_views(const std::vector<Vec3>& corners, const std::vector<std:
     if (views[i].size() != corners.size())
       return "view " + std::to_string(i + 1) + ": " + std::to_string(views[i].size()) + " corners, the board has " +
              std::to_string(corners.size());
-    for (const Vec2& p : views[i])
-      if (!p.allFinite()) return "view " + std::to_string(i + 1) + ": a corner that is not finite";
   }
   return "";
+}
+
+// Each view: as many ids as points, kMinViewPoints or more, every id on the board and once, every point finite.
+std::string check_views(const std::vector<Vec3>& corners, const std::vector<BoardView>& views, CalibStatus& status) {
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    status = CalibStatus::InvalidInput;
+    const BoardView& v = views[i];
+    const std::string name = "view " + std::to_string(i + 1) + ": ";
+    if (v.ids.size() != v.px.size())
+      return name + std::to_string(v.px.size()) + " points but " + std::to_string(v.ids.size()) + " ids";
+    if (v.px.size() < kMinViewPoints)
+      return name + std::to_string(v.px.size()) + " points of the board, a view needs " + std::to_string(kMinViewPoints) + " or more";
+    std::vector<bool> seen(corners.size(), false);
+    for (int id : v.ids) {
+      if (id < 0 || static_cast<std::size_t>(id) >= corners.size())
+        return name + "point id " + std::to_string(id) + " is not on the board (" + std::to_string(corners.size()) + " points)";
+      if (seen[id]) return name + "point id " + std::to_string(id) + " twice";
+      seen[id] = true;
+    }
+    for (const Vec2& p : v.px)
+      if (!p.allFinite()) return name + "a corner that is not finite";
+  }
+  return "";
+}
+
+std::vector<BoardView> whole_views(const std::vector<std::vector<Vec2>>& views) {
+  std::vector<BoardView> out;
+  out.reserve(views.size());
+  for (const auto& v : views) out.push_back(whole_view(v));
+  return out;
+}
+
+std::vector<std::optional<BoardView>> whole_views(const std::vector<std::optional<std::vector<Vec2>>>& views) {
+  std::vector<std::optional<BoardView>> out;
+  out.reserve(views.size());
+  for (const auto& v : views) out.push_back(v ? std::optional<BoardView>(whole_view(*v)) : std::nullopt);
+  return out;
+}
+
+// The board points a view shows, in the view's order.
+std::vector<Vec3> points_of(const std::vector<Vec3>& corners, const BoardView& v) {
+  std::vector<Vec3> p;
+  p.reserve(v.ids.size());
+  for (int id : v.ids) p.push_back(corners[id]);
+  return p;
 }
 
 // One camera of the bundle: its parameters and, per shot, its view (nullptr: not seen).
 struct BundleCamera {
   double k[5], d[5];
-  std::vector<const std::vector<Vec2>*> views;
+  std::vector<const BoardView*> views;
   std::vector<double> view_rms;
   std::array<double, 10> stddev{};
 };
@@ -83,9 +129,10 @@ class CameraBundle {
     ceres::LossFunction* loss = opt.huber_px > 0 ? &loss_ : nullptr;
     for (std::size_t c = 0; c < cams_.size(); ++c)
       for (std::size_t i = 0; i < poses_.size(); ++i) {
-        if (!cams_[c].views[i]) continue;
-        for (std::size_t j = 0; j < corners.size(); ++j) {
-          auto* cost = new IntrinsicCornerCost{corners[j], (*cams_[c].views[i])[j]};
+        const BoardView* v = cams_[c].views[i];
+        if (!v) continue;
+        for (std::size_t j = 0; j < v->ids.size(); ++j) {
+          auto* cost = new IntrinsicCornerCost{corners[v->ids[j]], v->px[j]};
           blocks_.push_back(c == 0 ? problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<IntrinsicCornerCost, 2, 5, 5, 6>(cost), loss,
                                                                cams_[c].k, cams_[c].d, poses_[i].data())
                                    : problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<IntrinsicCornerCost, 2, 5, 5, 6, 6>(cost),
@@ -141,11 +188,10 @@ class CameraBundle {
       ss[owner_[b].first][owner_[b].second] += e;
       total += e;
     }
-    const double n = static_cast<double>(corners_.size());
     for (std::size_t c = 0; c < cams_.size(); ++c) {
       cams_[c].view_rms.clear();
       for (std::size_t i = 0; i < poses_.size(); ++i)
-        if (cams_[c].views[i]) cams_[c].view_rms.push_back(std::sqrt(ss[c][i] / n));
+        if (const BoardView* v = cams_[c].views[i]) cams_[c].view_rms.push_back(std::sqrt(ss[c][i] / static_cast<double>(v->ids.size())));
     }
     return std::sqrt(total / static_cast<double>(std::max<std::size_t>(1, owner_.size())));
   }
@@ -233,9 +279,10 @@ std::vector<std::size_t> outliers_of(const std::vector<double>& rms, double fact
 
 std::vector<Vec3> CalibBoard::points() const {
   std::vector<Vec3> p;
+  const int first = pattern == BoardPattern::Charuco ? 1 : 0;  // ChArUco's inner corners start a square in
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j < cols; ++j)
-      p.emplace_back((pattern == BoardPattern::AsymmetricCircles ? 2 * j + i % 2 : j) * spacing, i * spacing, 0.0);
+      p.emplace_back((pattern == BoardPattern::AsymmetricCircles ? 2 * j + i % 2 : j + first) * spacing, (i + first) * spacing, 0.0);
   return p;
 }
 
@@ -243,7 +290,40 @@ BoardPattern board_pattern_from_string(const std::string& s) {
   if (s == "chessboard") return BoardPattern::Chessboard;
   if (s == "circles") return BoardPattern::Circles;
   if (s == "asymmetric-circles") return BoardPattern::AsymmetricCircles;
-  throw std::invalid_argument("board pattern must be chessboard, circles or asymmetric-circles, got '" + s + "'");
+  if (s == "charuco") return BoardPattern::Charuco;
+  throw std::invalid_argument("board pattern must be chessboard, circles, asymmetric-circles or charuco, got '" + s + "'");
+}
+
+namespace {
+constexpr std::pair<const char*, int> kArucoDictionaries[] = {
+    {"4X4_50", cv::aruco::DICT_4X4_50},       {"4X4_100", cv::aruco::DICT_4X4_100},
+    {"4X4_250", cv::aruco::DICT_4X4_250},     {"4X4_1000", cv::aruco::DICT_4X4_1000},
+    {"5X5_50", cv::aruco::DICT_5X5_50},       {"5X5_100", cv::aruco::DICT_5X5_100},
+    {"5X5_250", cv::aruco::DICT_5X5_250},     {"5X5_1000", cv::aruco::DICT_5X5_1000},
+    {"6X6_50", cv::aruco::DICT_6X6_50},       {"6X6_100", cv::aruco::DICT_6X6_100},
+    {"6X6_250", cv::aruco::DICT_6X6_250},     {"6X6_1000", cv::aruco::DICT_6X6_1000},
+    {"7X7_50", cv::aruco::DICT_7X7_50},       {"7X7_100", cv::aruco::DICT_7X7_100},
+    {"7X7_250", cv::aruco::DICT_7X7_250},     {"7X7_1000", cv::aruco::DICT_7X7_1000},
+    {"ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL}, {"APRILTAG_16h5", cv::aruco::DICT_APRILTAG_16h5},
+    {"APRILTAG_25h9", cv::aruco::DICT_APRILTAG_25h9},   {"APRILTAG_36h10", cv::aruco::DICT_APRILTAG_36h10},
+    {"APRILTAG_36h11", cv::aruco::DICT_APRILTAG_36h11}};
+}  // namespace
+
+int aruco_dictionary_from_string(const std::string& s) {
+  std::string known;
+  for (const auto& [name, id] : kArucoDictionaries) {
+    if (s == name || s == std::string("DICT_") + name) return id;
+    known += (known.empty() ? "" : ", ") + std::string(name);
+  }
+  throw std::invalid_argument("unknown ArUco dictionary '" + s + "': one of " + known);
+}
+
+BoardView whole_view(std::vector<Vec2> px) {
+  BoardView v;
+  v.ids.resize(px.size());
+  std::iota(v.ids.begin(), v.ids.end(), 0);
+  v.px = std::move(px);
+  return v;
 }
 
 IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, int height,
@@ -253,6 +333,16 @@ IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, 
 
 IntrinsicsResult calibrate_intrinsics(const std::vector<Vec3>& corners, int width, int height,
                                       const std::vector<std::vector<Vec2>>& views, const IntrinsicsOptions& opt) {
+  IntrinsicsResult out;
+  if (std::string why = check_views(corners, views, out.status); !why.empty()) {
+    out.message = why;
+    return out;
+  }
+  return calibrate_intrinsics(corners, width, height, whole_views(views), opt);
+}
+
+IntrinsicsResult calibrate_intrinsics(const std::vector<Vec3>& corners, int width, int height, const std::vector<BoardView>& views,
+                                      const IntrinsicsOptions& opt) {
   IntrinsicsResult out;
   if (views.size() < 3) {
     out.status = CalibStatus::InsufficientData;
@@ -273,9 +363,10 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<Vec3>& corners, int widt
   std::vector<std::vector<cv::Point3f>> obj(views.size());
   std::vector<std::vector<cv::Point2f>> img(views.size());
   for (std::size_t i = 0; i < views.size(); ++i)
-    for (std::size_t j = 0; j < corners.size(); ++j) {
-      obj[i].emplace_back(static_cast<float>(corners[j].x()), static_cast<float>(corners[j].y()), 0.f);
-      img[i].emplace_back(static_cast<float>(views[i][j].x()), static_cast<float>(views[i][j].y()));
+    for (std::size_t j = 0; j < views[i].ids.size(); ++j) {
+      const Vec3& p = corners[views[i].ids[j]];
+      obj[i].emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.f);
+      img[i].emplace_back(static_cast<float>(views[i].px[j].x()), static_cast<float>(views[i].px[j].y()));
     }
   const cv::Mat K0 = cv::initCameraMatrix2D(obj, img, cv::Size(width, height), 0);
   std::vector<BundleCamera> cams(1);
@@ -293,7 +384,7 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<Vec3>& corners, int widt
   PnpOptions po;
   po.seed = PnpSeed::Ippe;
   for (std::size_t i = 0; i < views.size(); ++i) {
-    const PnpResult r = solve_pnp(start, corners, views[i], po);
+    const PnpResult r = solve_pnp(start, points_of(corners, views[i]), views[i].px, po);
     if (!r.fit.ok()) {
       out.status = CalibStatus::Degenerate;
       out.message = "view " + std::to_string(i + 1) + ": no board pose (" + r.fit.message + ")";
@@ -321,6 +412,12 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<Vec3>& corners, int widt
 StereoResult calibrate_stereo(const std::vector<Vec3>& board, int w1, int h1, int w2, int h2,
                               const std::vector<std::optional<std::vector<Vec2>>>& views1,
                               const std::vector<std::optional<std::vector<Vec2>>>& views2, const IntrinsicsOptions& opt) {
+  return calibrate_stereo(board, w1, h1, w2, h2, whole_views(views1), whole_views(views2), opt);
+}
+
+StereoResult calibrate_stereo(const std::vector<Vec3>& board, int w1, int h1, int w2, int h2,
+                              const std::vector<std::optional<BoardView>>& views1, const std::vector<std::optional<BoardView>>& views2,
+                              const IntrinsicsOptions& opt) {
   StereoResult out;
   if (views1.size() != views2.size()) {
     out.status = CalibStatus::InvalidInput;
@@ -329,7 +426,7 @@ StereoResult calibrate_stereo(const std::vector<Vec3>& board, int w1, int h1, in
     return out;
   }
   // Each camera on its own views first: the start of the pair's bundle.
-  std::vector<std::vector<Vec2>> own[2];
+  std::vector<BoardView> own[2];
   std::vector<std::size_t> shot_of[2];
   for (std::size_t i = 0; i < views1.size(); ++i) {
     if (views1[i]) own[0].push_back(*views1[i]), shot_of[0].push_back(i);
@@ -421,9 +518,73 @@ BoardViews detect_board_views(const std::vector<std::string>& files, const Chess
   return detect_board_views(files, CalibBoard{BoardPattern::Chessboard, board.cols, board.rows, board.square}, progress);
 }
 
+namespace {
+
+// A ChArUco board's detector: its markers by cv::aruco::detectMarkers, the inner corners beside them by
+// interpolateCornersCharuco (a local homography per corner from the two markers around it, then
+// cornerSubPix on the saddle).
+class CharucoDetector {
+ public:
+  explicit CharucoDetector(const CalibBoard& b)
+      : dict_(cv::aruco::getPredefinedDictionary(aruco_dictionary_from_string(b.dictionary))),
+        params_(cv::aruco::DetectorParameters::create()), spacing_(b.spacing), marker_(b.marker) {
+    if (!(b.marker > 0 && b.marker < b.spacing))
+      throw std::invalid_argument("a ChArUco board's marker side (--marker) must be between 0 and the square's (" +
+                                  std::to_string(b.spacing) + " m), got " + std::to_string(b.marker));
+    const int squares_x = b.cols + 1, squares_y = b.rows + 1, markers = squares_x * squares_y / 2;
+    if (markers > dict_->bytesList.rows)
+      throw std::invalid_argument("a ChArUco board of " + std::to_string(squares_x) + "x" + std::to_string(squares_y) + " squares holds " +
+                                  std::to_string(markers) + " markers, the dictionary " + b.dictionary + " only " +
+                                  std::to_string(dict_->bytesList.rows));
+    board_ = cv::aruco::CharucoBoard::create(squares_x, squares_y, static_cast<float>(b.spacing), static_cast<float>(b.marker), dict_);
+  }
+  std::optional<BoardView> detect(const cv::Mat& img) const {
+    std::vector<std::vector<cv::Point2f>> marker_px;
+    std::vector<int> marker_ids;
+    cv::aruco::detectMarkers(img, dict_, marker_px, marker_ids, params_);
+    if (marker_ids.empty()) return std::nullopt;
+    std::vector<cv::Point2f> px;
+    std::vector<int> ids;
+    cv::aruco::interpolateCornersCharuco(marker_px, marker_ids, img, board_, px, ids);
+    if (ids.size() < kMinViewPoints || cv::aruco::testCharucoCornersCollinear(board_, ids)) return std::nullopt;
+    // OpenCV 4.6's own refinement leaves the corners 0.5-1 px off the saddle (measured on its own drawing
+    // of a board, blurred: 0.76 px mean, 1.0 px max); cornerSubPix run to convergence here takes them to
+    // 0.00 px. Its window stays inside the white margin between a corner and the markers beside it.
+    std::vector<double> side;
+    for (const auto& q : marker_px) side.push_back(0.25 * cv::arcLength(q, true));
+    std::nth_element(side.begin(), side.begin() + side.size() / 2, side.end());
+    const double margin_px = 0.5 * (spacing_ - marker_) * side[side.size() / 2] / marker_;
+    const int half = std::clamp(static_cast<int>(0.6 * margin_px), 2, 12);
+    cv::cornerSubPix(img, px, cv::Size(half, half), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-3));
+    BoardView v;
+    v.ids = ids;
+    for (const auto& q : px) v.px.emplace_back(q.x, q.y);
+    return v;
+  }
+
+ private:
+  cv::Ptr<cv::aruco::Dictionary> dict_;
+  cv::Ptr<cv::aruco::DetectorParameters> params_;
+  cv::Ptr<cv::aruco::CharucoBoard> board_;
+  double spacing_, marker_;
+};
+
+const char* pattern_name(BoardPattern p) {
+  switch (p) {
+    case BoardPattern::Chessboard: return " chessboard (inner corners)";
+    case BoardPattern::Charuco: return " ChArUco board (inner corners)";
+    default: return " circle grid";
+  }
+}
+
+}  // namespace
+
 BoardViews detect_board_views(const std::vector<std::string>& files, const CalibBoard& board,
                               const std::function<void(std::size_t, std::size_t)>& progress) {
   const ChessboardTarget chess{board.cols, board.rows, board.spacing};
+  const std::optional<CharucoDetector> charuco =
+      board.pattern == BoardPattern::Charuco ? std::optional<CharucoDetector>(board) : std::nullopt;
   BoardViews out;
   for (std::size_t i = 0; i < files.size(); ++i) {
     const cv::Mat img = cv::imread(files[i], cv::IMREAD_GRAYSCALE);
@@ -432,34 +593,37 @@ BoardViews detect_board_views(const std::vector<std::string>& files, const Calib
     if (img.cols != out.width || img.rows != out.height)
       throw std::runtime_error(files[i] + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + ", but " + files[0] +
                                " is " + std::to_string(out.width) + "x" + std::to_string(out.height) + ": one camera's images are one size");
-    std::optional<std::vector<Vec2>> px;
+    std::optional<BoardView> view;
     if (board.pattern == BoardPattern::Chessboard) {
       GrayImage g;
       g.width = img.cols;
       g.height = img.rows;
       g.pixels.assign(img.datastart, img.dataend);
-      px = detect_chessboard(g, chess);
+      if (auto px = detect_chessboard(g, chess)) view = whole_view(std::move(*px));
+    } else if (charuco) {
+      view = charuco->detect(img);
     } else {
       std::vector<cv::Point2f> c;
       const int flags = board.pattern == BoardPattern::Circles ? cv::CALIB_CB_SYMMETRIC_GRID : cv::CALIB_CB_ASYMMETRIC_GRID;
       if (cv::findCirclesGrid(img, cv::Size(board.cols, board.rows), c, flags)) {
-        px.emplace();
-        for (const auto& q : c) px->emplace_back(q.x, q.y);
+        std::vector<Vec2> px;
+        for (const auto& q : c) px.emplace_back(q.x, q.y);
+        view = whole_view(std::move(px));
       }
     }
-    if (px) {
+    if (view) {
       out.files.push_back(files[i]);
       out.file_index.push_back(i);
-      out.views.push_back(std::move(*px));
+      out.views.push_back(std::move(*view));
     } else {
       out.not_found.push_back(files[i]);
     }
     if (progress) progress(i + 1, files.size());
   }
   if (out.views.empty())
-    throw std::runtime_error("a " + std::to_string(board.cols) + "x" + std::to_string(board.rows) +
-                             (board.pattern == BoardPattern::Chessboard ? " chessboard (inner corners)" : " circle grid") + " is in none of the " +
-                             std::to_string(files.size()) + " images (first: " + files[0] + "); check --cols and --rows");
+    throw std::runtime_error("a " + std::to_string(board.cols) + "x" + std::to_string(board.rows) + pattern_name(board.pattern) +
+                             " is in none of the " + std::to_string(files.size()) + " images (first: " + files[0] +
+                             "); check --cols and --rows" + (charuco ? ", --marker and --dictionary" : ""));
   return out;
 }
 

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -195,11 +196,13 @@ TEST_CASE("the real Franka images: the intrinsics next to cv::calibrateCamera's 
   const BoardViews bv = detect_board_views(image_files(dir), board);
   REQUIRE(bv.views.size() == 8);
   CHECK(bv.width == 640);
+  std::vector<std::vector<Vec2>> px;  // a chessboard is found whole
+  for (const BoardView& v : bv.views) px.push_back(v.px);
   IntrinsicsOptions o;
   o.fix_k3 = true;  // 8 views do not hold k3 (free, it goes to -5.4 with k2 1.5)
-  const IntrinsicsResult r = calibrate_intrinsics(board, bv.width, bv.height, bv.views, o);
+  const IntrinsicsResult r = calibrate_intrinsics(board, bv.width, bv.height, px, o);
   REQUIRE(r.ok());
-  const CvCalib cv = cv_calibrate(board, bv.views, bv.width, bv.height);
+  const CvCalib cv = cv_calibrate(board, px, bv.width, bv.height);
   INFO("vgrip fx " << r.camera.intr.fx << " fy " << r.camera.intr.fy << " cx " << r.camera.intr.cx << " cy " << r.camera.intr.cy
                    << " rms " << r.rms_px << "; cv (k3 free) fx " << cv.K.at<double>(0, 0) << " cx " << cv.K.at<double>(0, 2)
                    << " rms " << cv.rms);
@@ -210,7 +213,7 @@ TEST_CASE("the real Franka images: the intrinsics next to cv::calibrateCamera's 
   CHECK(std::abs(r.camera.intr.cx - 323.46) < 5);
   CHECK(std::abs(r.camera.intr.cy - 243.26) < 5);
   IntrinsicsOptions free_k3;
-  const IntrinsicsResult f = calibrate_intrinsics(board, bv.width, bv.height, bv.views, free_k3);
+  const IntrinsicsResult f = calibrate_intrinsics(board, bv.width, bv.height, px, free_k3);
   REQUIRE(f.ok());
   CHECK(f.rms_px == Approx(cv.rms).epsilon(0.02));  // the same model as cv's default
   CHECK(f.camera.intr.fx == Approx(cv.K.at<double>(0, 0)).margin(1.0));
@@ -366,7 +369,7 @@ TEST_CASE("circle grids, symmetric and asymmetric, on rendered images: found by 
   namespace fs = std::filesystem;
   PinholeCamera cam = true_camera();
   cam.dist = {};  // the warp renders a pinhole
-  for (const CalibBoard board : {CalibBoard{BoardPattern::Circles, 7, 5, 0.03}, CalibBoard{BoardPattern::AsymmetricCircles, 4, 11, 0.02}}) {
+  for (const CalibBoard& board : {CalibBoard{BoardPattern::Circles, 7, 5, 0.03}, CalibBoard{BoardPattern::AsymmetricCircles, 4, 11, 0.02}}) {
     const fs::path dir = fs::temp_directory_path() / "vgrip_circles";
     fs::remove_all(dir);
     fs::create_directories(dir);
@@ -399,4 +402,220 @@ TEST_CASE("circle grids, symmetric and asymmetric, on rendered images: found by 
     CHECK(std::abs(r.camera.dist.k1) < 0.02);
     fs::remove_all(dir);
   }
+}
+
+namespace {
+// A ChArUco board (OpenCV's own drawing, 48 px a square) seen by a camera with distortion: each pixel
+// of a 2x supersampled image is undistorted, its ray met with the board's plane and the drawing read
+// there; then 2x2 averaged. Grey outside the board.
+cv::Mat render_charuco(const cv::Ptr<cv::aruco::CharucoBoard>& cb, const PinholeCamera& cam, const Transform& X_CT) {
+  const cv::Size squares = cb->getChessboardSize();
+  const double s = cb->getSquareLength(), ppm = 48.0 / s;
+  cv::Mat tex;
+  cb->draw(cv::Size(static_cast<int>(squares.width * 48), static_cast<int>(squares.height * 48)), tex, 0, 1);
+  Eigen::Matrix3d Hn;  // board (X, Y, 1) to the ideal normalised image
+  Hn.col(0) = X_CT.linear().col(0);
+  Hn.col(1) = X_CT.linear().col(1);
+  Hn.col(2) = X_CT.translation();
+  const Eigen::Matrix3d Hinv = Hn.inverse();
+  cv::Mat mx(2 * cam.height, 2 * cam.width, CV_32FC1), my(mx.size(), CV_32FC1);
+  for (int r = 0; r < mx.rows; ++r)
+    for (int c = 0; c < mx.cols; ++c) {
+      float u = -1, v = -1;
+      if (const auto xn = cam.undistort(Vec2((c + 0.5) / 2 - 0.5, (r + 0.5) / 2 - 0.5))) {
+        const Vec3 b = Hinv * Vec3(xn->x(), xn->y(), 1.0);
+        if (b.z() > 0) u = static_cast<float>(b.x() / b.z() * ppm - 0.5), v = static_cast<float>(b.y() / b.z() * ppm - 0.5);
+      }
+      mx.at<float>(r, c) = u;
+      my.at<float>(r, c) = v;
+    }
+  cv::Mat big, img;
+  cv::remap(tex, big, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128));
+  cv::resize(big, img, cv::Size(cam.width, cam.height), 0, 0, cv::INTER_AREA);
+  return img;
+}
+}  // namespace
+
+TEST_CASE("ChArUco: the board's points are OpenCV's corners, and a board its dictionary cannot fill or a bad marker side is refused",
+          "[calib]") {
+  const CalibBoard b{BoardPattern::Charuco, 12, 9, 0.03, 0.022, "5X5_100"};
+  const auto cb = cv::aruco::CharucoBoard::create(13, 10, 0.03f, 0.022f, cv::aruco::getPredefinedDictionary(aruco_dictionary_from_string("5X5_100")));
+  const std::vector<Vec3> p = b.points();
+  REQUIRE(p.size() == cb->chessboardCorners.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    INFO("corner " << i);
+    CHECK((p[i] - Vec3(cb->chessboardCorners[i].x, cb->chessboardCorners[i].y, cb->chessboardCorners[i].z)).norm() < 1e-7);
+  }
+  CHECK(aruco_dictionary_from_string("DICT_6X6_250") == cv::aruco::DICT_6X6_250);
+  CHECK_THROWS_WITH(aruco_dictionary_from_string("6X6"), Catch::Contains("unknown ArUco dictionary '6X6'") && Catch::Contains("7X7_1000"));
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "vgrip_charuco_bad";
+  fs::create_directories(dir);
+  cv::imwrite((dir / "a.png").string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(128)));
+  CalibBoard big = b;  // 17 x 12 squares: 102 markers
+  big.cols = 16;
+  big.rows = 11;
+  CHECK_THROWS_WITH(detect_board_views(image_files(dir.string()), big), Catch::Contains("holds 102 markers") && Catch::Contains("only 100"));
+  CalibBoard thin = b;
+  thin.marker = 0.03;
+  CHECK_THROWS_WITH(detect_board_views(image_files(dir.string()), thin), Catch::Contains("--marker"));
+  CHECK_THROWS_WITH(detect_board_views(image_files(dir.string()), b), Catch::Contains("ChArUco board") && Catch::Contains("--dictionary"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("ChArUco on rendered images through a distorting lens: corners found where the board is, partial views calibrated, as "
+          "cv::calibrateCamera does on the same corners",
+          "[calib]") {
+  namespace fs = std::filesystem;
+  const PinholeCamera cam = true_camera();
+  const CalibBoard board{BoardPattern::Charuco, 12, 9, 0.03, 0.022, "6X6_250"};
+  const auto cb = cv::aruco::CharucoBoard::create(board.cols + 1, board.rows + 1, static_cast<float>(board.spacing),
+                                                  static_cast<float>(board.marker),
+                                                  cv::aruco::getPredefinedDictionary(aruco_dictionary_from_string(board.dictionary)));
+  // Poses that keep a 6 x 4 square middle of the board in view: the rest of it (13 x 10 squares, 0.39 m
+  // wide at 0.4 m) overhangs the image in most views.
+  SynthViewsOptions so;
+  so.views = 14;
+  so.distance = 0.4;
+  so.max_tilt_deg = 35;
+  so.seed = 19;
+  const SynthViews v = make_synth_views(cam, ChessboardTarget{7, 5, board.spacing}, so);
+  const Transform shift = make_transform(Mat3::Identity(), Vec3(-3.5 * board.spacing, -2.5 * board.spacing, 0));
+  const fs::path dir = fs::temp_directory_path() / "vgrip_charuco";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::vector<Transform> X_CT;
+  for (std::size_t i = 0; i < v.X_CT.size(); ++i) {
+    X_CT.push_back(v.X_CT[i] * shift);
+    cv::imwrite((dir / ("view_" + std::to_string(10 + i) + ".png")).string(), render_charuco(cb, cam, X_CT.back()));
+  }
+  const BoardViews bv = detect_board_views(image_files(dir.string()), board);
+  INFO("found in " << bv.views.size() << " of " << X_CT.size());
+  CHECK(bv.views.size() >= X_CT.size() - 1);
+  // Every corner found lies where the camera sees that corner.
+  const std::vector<Vec3> pts = board.points();
+  std::vector<double> err;
+  int partial = 0;
+  for (std::size_t k = 0; k < bv.views.size(); ++k) {
+    const BoardView& bvk = bv.views[k];
+    if (bvk.ids.size() < pts.size()) ++partial;
+    for (std::size_t j = 0; j < bvk.ids.size(); ++j) {
+      const auto uv = cam.project(X_CT[bv.file_index[k]] * pts[bvk.ids[j]]);
+      REQUIRE(uv);
+      err.push_back((*uv - bvk.px[j]).norm());
+    }
+  }
+  std::sort(err.begin(), err.end());
+  INFO(err.size() << " corners in " << partial << " partial views: median " << err[err.size() / 2] << " px, 99 % "
+                  << err[err.size() * 99 / 100] << " px, max " << err.back());
+  CHECK(partial >= 8);
+  CHECK(err[err.size() / 2] < 0.1);  // measured 0.047 px (OpenCV 4.6's own refinement alone: 0.5-1 px)
+  CHECK(err[err.size() * 99 / 100] < 0.3);  // 0.14 px
+  // Calibrated from those views; cv::calibrateCamera on the same corners is the peer.
+  const IntrinsicsResult r = calibrate_intrinsics(pts, bv.width, bv.height, bv.views);
+  REQUIRE(r.ok());
+  std::vector<std::vector<cv::Point3f>> obj;
+  std::vector<std::vector<cv::Point2f>> img;
+  for (const BoardView& bvk : bv.views) {
+    obj.emplace_back();
+    img.emplace_back();
+    for (std::size_t j = 0; j < bvk.ids.size(); ++j) {
+      obj.back().emplace_back(static_cast<float>(pts[bvk.ids[j]].x()), static_cast<float>(pts[bvk.ids[j]].y()), 0.f);
+      img.back().emplace_back(static_cast<float>(bvk.px[j].x()), static_cast<float>(bvk.px[j].y()));
+    }
+  }
+  cv::Mat K, D;
+  std::vector<cv::Mat> rv, tv;
+  const double cv_rms = cv::calibrateCamera(obj, img, cv::Size(bv.width, bv.height), K, D, rv, tv);
+  const auto focal_err = [&](double fx, double fy) {
+    return std::max(std::abs(fx - cam.intr.fx) / cam.intr.fx, std::abs(fy - cam.intr.fy) / cam.intr.fy);
+  };
+  const auto centre_err = [&](double cx, double cy) { return std::hypot(cx - cam.intr.cx, cy - cam.intr.cy); };
+  const double f_v = focal_err(r.camera.intr.fx, r.camera.intr.fy), f_cv = focal_err(K.at<double>(0, 0), K.at<double>(1, 1));
+  const double c_v = centre_err(r.camera.intr.cx, r.camera.intr.cy), c_cv = centre_err(K.at<double>(0, 2), K.at<double>(1, 2));
+  INFO("vgrip: rms " << r.rms_px << " px, focal " << 100 * f_v << " %, centre " << c_v << " px, k1 " << r.camera.dist.k1 << "; cv: rms "
+                     << cv_rms << ", focal " << 100 * f_cv << " %, centre " << c_cv << " px, k1 " << D.at<double>(0));
+  CHECK(r.rms_px < 0.2);  // measured 0.061 px
+  CHECK(r.view_rms_px.size() == bv.views.size());
+  CHECK(f_v < 0.0005);  // 0.0065 %
+  CHECK(c_v < 1.0);     // 0.25 px
+  CHECK(std::abs(r.camera.dist.k1 - cam.dist.k1) < 0.01);
+  CHECK(f_v <= 1.2 * f_cv + 1e-4);
+  CHECK(c_v <= 1.2 * c_cv + 0.1);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("views of part of a board: short views, unknown and doubled ids refused by name", "[calib]") {
+  const ChessboardTarget board{9, 6, 0.025};
+  const std::vector<Vec3> pts = board.corners();
+  std::vector<BoardView> views;
+  for (const auto& px : synth_views(true_camera(), board, 4, 0.0, 3)) views.push_back(whole_view(px));
+  CHECK(calibrate_intrinsics(pts, 640, 480, views).ok());
+  std::vector<BoardView> bad = views;
+  bad[1].ids.resize(5);
+  bad[1].px.resize(5);
+  IntrinsicsResult r = calibrate_intrinsics(pts, 640, 480, bad);
+  CHECK(r.status == CalibStatus::InvalidInput);
+  CHECK_THAT(r.message, Catch::Contains("view 2: 5 points") && Catch::Contains("needs 6"));
+  bad = views;
+  bad[2].ids[3] = 54;
+  r = calibrate_intrinsics(pts, 640, 480, bad);
+  CHECK_THAT(r.message, Catch::Contains("view 3: point id 54 is not on the board"));
+  bad = views;
+  bad[0].ids[7] = bad[0].ids[8];
+  r = calibrate_intrinsics(pts, 640, 480, bad);
+  CHECK_THAT(r.message, Catch::Contains("view 1: point id 8 twice"));
+  bad = views;
+  bad[3].ids.pop_back();
+  r = calibrate_intrinsics(pts, 640, 480, bad);
+  CHECK_THAT(r.message, Catch::Contains("view 4: 54 points but 53 ids"));
+}
+
+TEST_CASE("ChArUco stereo: both cameras' partial views of rendered shots give the pair's X_C1C2", "[calib]") {
+  namespace fs = std::filesystem;
+  const PinholeCamera c1 = true_camera();
+  PinholeCamera c2 = true_camera();
+  c2.intr = {598.0, 601.0, 0.0, 315.0, 244.0};
+  c2.dist = {-0.18, 0.05, -0.0006, 0.0009, 0.0};
+  const Transform X_C1C2 = make_transform(rotation_exp(Vec3(0.01, -0.12, 0.015)), Vec3(0.11, 0.004, 0.006));
+  const CalibBoard board{BoardPattern::Charuco, 12, 9, 0.03, 0.022, "6X6_250"};
+  const auto cb = cv::aruco::CharucoBoard::create(board.cols + 1, board.rows + 1, static_cast<float>(board.spacing),
+                                                  static_cast<float>(board.marker),
+                                                  cv::aruco::getPredefinedDictionary(aruco_dictionary_from_string(board.dictionary)));
+  SynthViewsOptions so;
+  so.views = 12;
+  so.distance = 0.45;
+  so.max_tilt_deg = 30;
+  so.seed = 23;
+  const SynthViews v = make_synth_views(c1, ChessboardTarget{7, 5, board.spacing}, so);
+  // The board's middle 0.055 m towards camera 2, so both see most of it.
+  const Transform shift = make_transform(Mat3::Identity(), Vec3(-3.5 * board.spacing + 0.055, -2.5 * board.spacing, 0));
+  const fs::path dir = fs::temp_directory_path() / "vgrip_charuco_stereo";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "c1");
+  fs::create_directories(dir / "c2");
+  for (std::size_t i = 0; i < v.X_CT.size(); ++i) {
+    const std::string name = "shot_" + std::to_string(10 + i) + ".png";
+    cv::imwrite((dir / "c1" / name).string(), render_charuco(cb, c1, v.X_CT[i] * shift));
+    cv::imwrite((dir / "c2" / name).string(), render_charuco(cb, c2, X_C1C2.inverse() * v.X_CT[i] * shift));
+  }
+  const BoardViews b1 = detect_board_views(image_files((dir / "c1").string()), board);
+  const BoardViews b2 = detect_board_views(image_files((dir / "c2").string()), board);
+  std::vector<std::optional<BoardView>> v1(v.X_CT.size()), v2(v.X_CT.size());
+  int partial = 0;
+  for (std::size_t i = 0; i < b1.views.size(); ++i) v1[b1.file_index[i]] = b1.views[i], partial += b1.views[i].ids.size() < 108;
+  for (std::size_t i = 0; i < b2.views.size(); ++i) v2[b2.file_index[i]] = b2.views[i], partial += b2.views[i].ids.size() < 108;
+  const StereoResult r = calibrate_stereo(board.points(), 640, 480, 640, 480, v1, v2);
+  REQUIRE(r.ok());
+  const double deg = rotation_distance(r.X_C1C2.linear(), X_C1C2.linear()) / kDeg;
+  const double mm = (r.X_C1C2.translation() - X_C1C2.translation()).norm() * 1e3;
+  INFO(b1.views.size() << " and " << b2.views.size() << " views, " << partial << " partial, " << r.pairs << " pairs: rms " << r.rms_px
+                       << " px, X_C1C2 off by " << deg << " deg, " << mm << " mm; fx2 " << r.c2.intr.fx);
+  CHECK(r.pairs >= 10);
+  CHECK(partial >= 6);
+  CHECK(r.rms_px < 0.2);
+  CHECK(deg < 0.08);  // measured 0.032 deg, 0.13 mm, fx2 0.07 % off
+  CHECK(mm < 0.3);
+  CHECK(std::abs(r.c2.intr.fx - c2.intr.fx) / c2.intr.fx < 0.002);
+  fs::remove_all(dir);
 }

@@ -1,6 +1,7 @@
-// Camera calibration from views of a chessboard: intrinsics (skew optional) and the 5-coefficient Plumb
-// Bob distortion by one robust Ceres bundle over every corner, with per-view errors, outlier views and the
-// parameters' standard deviations. cv::calibrateCamera is the peer it is measured against.
+// Camera calibration from views of a board (chessboard, circle grid, ChArUco): intrinsics (skew optional)
+// and the 5-coefficient Plumb Bob distortion by one robust Ceres bundle over every point seen, with per-view
+// errors, outlier views and the parameters' standard deviations. cv::calibrateCamera is the peer it is
+// measured against.
 #pragma once
 
 #include <array>
@@ -45,21 +46,46 @@ struct IntrinsicsResult {
 };
 
 /// A planar calibration board: what the detector finds on it, where, in the detector's order.
-enum class BoardPattern { Chessboard, Circles, AsymmetricCircles };
+enum class BoardPattern { Chessboard, Circles, AsymmetricCircles, Charuco };
 struct CalibBoard {
   BoardPattern pattern = BoardPattern::Chessboard;
-  int cols = 9, rows = 6;   ///< inner corners, or circles per row and rows of circles
+  /// Inner corners (chessboard, ChArUco: one less than its squares), or circles per row and rows of circles.
+  int cols = 9, rows = 6;
   /// The square's side; circles: the distance between neighbours; asymmetric circles: OpenCV's
   /// convention, circle j of row i at ((2 j + i mod 2) s, i s).
   double spacing = 0.0236;
-  std::vector<Vec3> points() const;  ///< in the board's frame, z = 0
+  /// ChArUco: the markers' side (m, less than the square) and their ArUco dictionary, by OpenCV's name
+  /// without DICT_ (4X4_50 ... 7X7_1000, ARUCO_ORIGINAL, APRILTAG_36h11, ...). The markers' ids start
+  /// at 0 in the board's first white square, as cv::aruco::CharucoBoard::create lays them out.
+  double marker = 0;
+  std::string dictionary = "6X6_250";
+  /// In the board's frame, z = 0. ChArUco: inner corner j of row i at ((j + 1) s, (i + 1) s), OpenCV's
+  /// chessboardCorners (corner id i * cols + j).
+  std::vector<Vec3> points() const;
 };
-BoardPattern board_pattern_from_string(const std::string& s);  ///< chessboard, circles, asymmetric-circles
+BoardPattern board_pattern_from_string(const std::string& s);  ///< chessboard, circles, asymmetric-circles, charuco
+/// OpenCV's cv::aruco::PREDEFINED_DICTIONARY_NAME for a name such as "6X6_250"; throws naming the known ones.
+int aruco_dictionary_from_string(const std::string& s);
+
+/// The points of a board found in one image: px[k] shows board point ids[k] (CalibBoard::points() order).
+/// A chessboard or a circle grid is found whole; a ChArUco board shows the corners beside the markers
+/// found, so a view may hold part of the board (the board at the image's edges and corners, where the
+/// lens distorts most, is what such views add).
+struct BoardView {
+  std::vector<int> ids;
+  std::vector<Vec2> px;
+};
+BoardView whole_view(std::vector<Vec2> px);  ///< every point of the board, in order (ids 0..n-1)
 
 /// views[i]: the board's points (CalibBoard::points() order) in view i. Needs 3 views or more; every
 /// view must hold every point.
 IntrinsicsResult calibrate_intrinsics(const std::vector<Vec3>& board_points, int width, int height,
                                       const std::vector<std::vector<Vec2>>& views, const IntrinsicsOptions& opt = {});
+/// The same from views of part of the board: each view needs kMinViewPoints points or more, each id once
+/// and on the board.
+inline constexpr std::size_t kMinViewPoints = 6;
+IntrinsicsResult calibrate_intrinsics(const std::vector<Vec3>& board_points, int width, int height, const std::vector<BoardView>& views,
+                                      const IntrinsicsOptions& opt = {});
 /// The same for a chessboard (ChessboardTarget::corners() order).
 IntrinsicsResult calibrate_intrinsics(const ChessboardTarget& board, int width, int height,
                                       const std::vector<std::vector<Vec2>>& views, const IntrinsicsOptions& opt = {});
@@ -84,6 +110,10 @@ struct StereoResult {
 StereoResult calibrate_stereo(const std::vector<Vec3>& board_points, int width1, int height1, int width2, int height2,
                               const std::vector<std::optional<std::vector<Vec2>>>& views1,
                               const std::vector<std::optional<std::vector<Vec2>>>& views2, const IntrinsicsOptions& opt = {});
+/// The same from views of part of the board (ChArUco).
+StereoResult calibrate_stereo(const std::vector<Vec3>& board_points, int width1, int height1, int width2, int height2,
+                              const std::vector<std::optional<BoardView>>& views1, const std::vector<std::optional<BoardView>>& views2,
+                              const IntrinsicsOptions& opt = {});
 inline StereoResult calibrate_stereo(const ChessboardTarget& board, int width1, int height1, int width2, int height2,
                                      const std::vector<std::optional<std::vector<Vec2>>>& views1,
                                      const std::vector<std::optional<std::vector<Vec2>>>& views2, const IntrinsicsOptions& opt = {}) {
@@ -99,12 +129,14 @@ struct BoardViews {
   int width = 0, height = 0;
   std::vector<std::string> files;  ///< one per view
   std::vector<std::size_t> file_index;  ///< per view, its place in the list of files
-  std::vector<std::vector<Vec2>> views;
+  std::vector<BoardView> views;
   std::vector<std::string> not_found;
 };
-/// Chessboards by cv::findChessboardCornersSB (detect_chessboard), circle grids by cv::findCirclesGrid.
-/// Throws std::runtime_error naming the file: unreadable, of another size than the first, or (after all)
-/// the board found in none of them.
+/// Chessboards by cv::findChessboardCornersSB (detect_chessboard), circle grids by cv::findCirclesGrid,
+/// ChArUco boards by cv::aruco (markers, then the corners between them, refined to the saddle; a view
+/// needs kMinViewPoints corners not all on one line). Throws std::runtime_error naming the file:
+/// unreadable, of another size than the first, or (after all) the board found in none of them; and a
+/// ChArUco board that its dictionary cannot fill.
 BoardViews detect_board_views(const std::vector<std::string>& files, const CalibBoard& board,
                               const std::function<void(std::size_t done, std::size_t total)>& progress = nullptr);
 /// The same for a chessboard.
