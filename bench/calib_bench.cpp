@@ -9,10 +9,12 @@
 #include <map>
 #include <memory>
 #include <opencv2/calib3d.hpp>
+#include <random>
 
 #include "timing.hpp"
 #include "vgrip/calib/calibrate.hpp"
 #include "vgrip/calib/intrinsics.hpp"
+#include "vgrip/calib/station_plan.hpp"
 #include "vgrip/calib/synth.hpp"
 #include "vgrip/geometry/rotation.hpp"
 #include "vgrip/geometry/units.hpp"
@@ -176,8 +178,49 @@ void accuracy_table(const CalibBenchOptions& opt, bool planned) {
   }
 }
 
+// The board's points that a camera sees at each pose (in front, 2 px inside the image), with Gaussian
+// noise: what a ChArUco detector gives of a board that overhangs the image.
+std::vector<BoardView> seen_views(const PinholeCamera& cam, const std::vector<Vec3>& points, const std::vector<Transform>& X_CT,
+                                  double noise_px, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, noise_px);
+  std::vector<BoardView> out;
+  for (const Transform& X : X_CT) {
+    BoardView v;
+    for (std::size_t j = 0; j < points.size(); ++j) {
+      const Vec3 p = X * points[j];
+      const auto uv = p.z() > 0 ? cam.project(p) : std::nullopt;
+      if (!uv || !cam.in_image(*uv, 2)) continue;
+      v.ids.push_back(static_cast<int>(j));
+      v.px.push_back(*uv + Vec2(g(rng), g(rng)));
+    }
+    if (v.ids.size() >= kMinViewPoints) out.push_back(std::move(v));
+  }
+  return out;
+}
+
+// cv::calibrateCamera on the same views: its K.
+cv::Mat cv_intrinsics(const PinholeCamera& cam, const std::vector<Vec3>& points, const std::vector<BoardView>& views) {
+  std::vector<std::vector<cv::Point3f>> obj;
+  std::vector<std::vector<cv::Point2f>> img;
+  for (const BoardView& v : views) {
+    obj.emplace_back();
+    img.emplace_back();
+    for (std::size_t j = 0; j < v.ids.size(); ++j) {
+      const Vec3& p = points[v.ids[j]];
+      obj.back().emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.f);
+      img.back().emplace_back(static_cast<float>(v.px[j].x()), static_cast<float>(v.px[j].y()));
+    }
+  }
+  cv::Mat K, D;
+  std::vector<cv::Mat> rv, tv;
+  cv::calibrateCamera(obj, img, cv::Size(cam.width, cam.height), K, D, rv, tv);
+  return K;
+}
+
 // Camera calibration over seeded trials: vgrip's bundle next to cv::calibrateCamera on the same corners,
-// clean and with 5 % of one view's corners moved 5 px.
+// clean and with 5 % of one view's corners moved 5 px; then views as `vgrip calibrate plan --intrinsics`
+// lays them out, of the same board and of a 12x9 ChArUco board around it that overhangs the image.
 void intrinsics_table(const CalibBenchOptions& opt) {
   PinholeCamera cam;
   cam.width = 640;
@@ -187,8 +230,31 @@ void intrinsics_table(const CalibBenchOptions& opt) {
   const ChessboardTarget board{9, 6, 0.025};
   std::map<std::string, std::vector<double>> f_pct, pp_px;
   std::vector<double> t_vgrip, t_cv;
-  const std::vector<std::string> rows = {"vgrip", "opencv", "vgrip, moved corners", "opencv, moved corners"};
+  const std::vector<std::string> rows = {"vgrip", "opencv", "vgrip, moved corners", "opencv, moved corners",
+                                         "vgrip, planned", "opencv, planned", "vgrip, planned ChArUco 24x18",
+                                         "opencv, planned ChArUco 24x18"};
+  IntrinsicsPlanOptions po;
+  po.max_tilt_deg = 40;
+  const std::vector<Transform> planned = plan_intrinsic_views(board, cam, po);
+  // A 24x18 ChArUco board (25 x 19 squares of 25 mm: 0.63 x 0.48 m, A1 paper) with the 9x6 board's
+  // corners at its middle: at the plan's distance it overhangs the image in every view.
+  const CalibBoard charuco{BoardPattern::Charuco, 24, 18, 0.025, 0.018};
+  std::vector<Vec3> charuco_points = charuco.points();
+  for (Vec3& p : charuco_points) p -= Vec3(8.5 * 0.025, 7.0 * 0.025, 0);
+  const auto add = [&](const std::string& name, double fx, double fy, double cx, double cy) {
+    f_pct[name].push_back(50 * (std::abs(fx - cam.intr.fx) / cam.intr.fx + std::abs(fy - cam.intr.fy) / cam.intr.fy));
+    pp_px[name].push_back(std::hypot(cx - cam.intr.cx, cy - cam.intr.cy));
+  };
   for (int trial = 0; trial < opt.trials; ++trial) {
+    for (const bool big : {false, true}) {
+      const std::vector<Vec3>& pts = big ? charuco_points : board.corners();
+      const std::vector<BoardView> views = seen_views(cam, pts, planned, 0.5, 5000 + trial);
+      const std::string tag = big ? ", planned ChArUco 24x18" : ", planned";
+      const IntrinsicsResult r = calibrate_intrinsics(pts, cam.width, cam.height, views);
+      if (r.ok()) add("vgrip" + tag, r.camera.intr.fx, r.camera.intr.fy, r.camera.intr.cx, r.camera.intr.cy);
+      const cv::Mat K = cv_intrinsics(cam, pts, views);
+      add("opencv" + tag, K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2));
+    }
     if (opt.progress && (trial % 10 == 0 || trial + 1 == opt.trials))
       std::fprintf(stderr, "bench calib (camera): trial %d/%d\n", trial + 1, opt.trials);
     SynthViewsOptions so;
@@ -222,24 +288,23 @@ void intrinsics_table(const CalibBenchOptions& opt) {
         t_vgrip.push_back(std::chrono::duration<double>(t1 - t0).count() * 1e3);
         t_cv.push_back(std::chrono::duration<double>(t2 - t1).count() * 1e3);
       }
-      const auto add = [&](const std::string& name, double fx, double fy, double cx, double cy) {
-        f_pct[name].push_back(50 * (std::abs(fx - cam.intr.fx) / cam.intr.fx + std::abs(fy - cam.intr.fy) / cam.intr.fy));
-        pp_px[name].push_back(std::hypot(cx - cam.intr.cx, cy - cam.intr.cy));
-      };
       if (r.ok()) add("vgrip" + tag, r.camera.intr.fx, r.camera.intr.fy, r.camera.intr.cx, r.camera.intr.cy);
       add("opencv" + tag, K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2));
     }
   }
   std::cout << "\ncamera calibration over " << opt.trials << " trials: 640x480, fx 610, k1 -0.21, 9x6 board of 25 mm at 0.24-0.36 m,\n"
-            << "15 views tilted up to 40 deg, 0.5 px; 'moved corners': 5 % of view 5's corners moved 5 px\n";
-  std::cout << std::left << std::setw(28) << "method" << std::right << std::setw(8) << "n" << std::setw(12) << "med f %"
+            << "15 views tilted up to 40 deg, 0.5 px; 'moved corners': 5 % of view 5's corners moved 5 px;\n"
+            << "'planned': the 15 views of `calibrate plan --intrinsics` (tilt 40 deg, the 9x6 board at half the image's width),\n"
+            << "of that board, and of a 24x18 ChArUco board of 25 mm around it, the corners in the image kept (what a ChArUco\n"
+            << "detector finds: " << seen_views(cam, charuco_points, planned, 0, 0).size() << " views)\n";
+  std::cout << std::left << std::setw(32) << "method" << std::right << std::setw(8) << "n" << std::setw(12) << "med f %"
             << std::setw(12) << "p95 f %" << std::setw(12) << "med pp px" << std::setw(12) << "p95 pp px" << "\n";
   for (const std::string& name : rows)
-    std::cout << std::left << std::setw(28) << name << std::right << std::setw(8) << f_pct[name].size() << std::fixed
+    std::cout << std::left << std::setw(32) << name << std::right << std::setw(8) << f_pct[name].size() << std::fixed
               << std::setprecision(3) << std::setw(12) << quantile(f_pct[name], 0.5) << std::setw(12) << quantile(f_pct[name], 0.95)
               << std::setw(12) << quantile(pp_px[name], 0.5) << std::setw(12) << quantile(pp_px[name], 0.95) << "\n";
   const double a = quantile(t_vgrip, 0.5), b = quantile(t_cv, 0.5);
-  std::cout << std::left << std::setw(28) << "time per call (ms, median)" << std::right << std::setw(12) << a << " vgrip"
+  std::cout << std::left << std::setw(32) << "time per call (ms, median)" << std::right << std::setw(12) << a << " vgrip"
             << std::setw(12) << b << " opencv" << std::setw(9) << std::setprecision(2) << a / b << "x\n";
 }
 

@@ -237,7 +237,7 @@ if(VGRIP_BUILD_APPS)
   set_tests_properties("apps: verify writes the report, Fig. 11 and 12 and the summary" PROPERTIES
     PASS_REGULAR_EXPRESSION "VERIFY-OK" TIMEOUT 120)
   add_test(NAME "apps: bench calib" COMMAND vgrip bench calib --trials 2 --ga-trials 1 --checked-trials 0 --min-time 0.001)
-  set_tests_properties("apps: bench calib" PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "opencv, moved corners.*lsq robot-noise")
+  set_tests_properties("apps: bench calib" PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "opencv, moved corners.*planned ChArUco 24x18.*lsq robot-noise")
   add_test(NAME "apps: bench conveyor with and without the encoder, the belt stepped at each grip"
     COMMAND vgrip bench conveyor --speeds 0.5 --methods 15a --predictor on --encoder on,off --belt-step-at-grip 1.3 --parts 1 --seed 41)
   set_tests_properties("apps: bench conveyor with and without the encoder, the belt stepped at each grip" PROPERTIES TIMEOUT 300
