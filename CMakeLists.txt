@@ -149,7 +149,7 @@ vgrip_add_module(runtime
   PUBLIC_DEPS vgrip::msgs
   PRIVATE_DEPS spdlog::spdlog)
 vgrip_add_module(rsi
-  SOURCES src/rsi/rsi_xml.cpp src/rsi/correction.cpp src/rsi/rsi_driver.cpp src/rsi/rsi_node.cpp src/rsi/rsi_record.cpp src/rsi/udp_address.cpp
+  SOURCES src/rsi/rsi_xml.cpp src/rsi/correction.cpp src/rsi/rsi_driver.cpp src/rsi/rsi_node.cpp src/rsi/rsi_record.cpp src/rsi/udp.cpp
   PUBLIC_DEPS vgrip::robot vgrip::runtime
   PRIVATE_DEPS spdlog::spdlog)
 vgrip_add_module(nodes

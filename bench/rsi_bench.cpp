@@ -24,6 +24,7 @@
 
 #include "vgrip/rsi/rsi_driver.hpp"
 #include "vgrip/rsi/rsi_node.hpp"
+#include "vgrip/rsi/udp.hpp"
 #include "vgrip/sim/rsi_controller.hpp"
 
 namespace vgrip::bench {
@@ -56,8 +57,8 @@ struct Spinners {
 /// The floor: a UDP socket on 127.0.0.1 that answers each datagram with a fixed correction and its IPOC,
 /// found by a string search (no parsing, no arm), with the same histogram as the node.
 struct BareAnswerer {
-  int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  int port = 0;
+  rsi::UdpSocket sock = rsi::UdpSocket::bound(rsi::parse_udp_address("127.0.0.1:0", "bench rsi", 0), "bench rsi: 127.0.0.1:0");
+  int fd = sock.fd(), port = sock.port();
   rsi::LatencyHistogram latency;
   bool poll_once(int timeout_ms) {
     pollfd p{fd, POLLIN, 0};
@@ -78,16 +79,6 @@ struct BareAnswerer {
     latency.add(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
     return true;
   }
-  BareAnswerer() {
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) throw std::runtime_error("bench rsi: bind failed");
-    socklen_t len = sizeof a;
-    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-    port = ntohs(a.sin_port);
-  }
-  ~BareAnswerer() { ::close(fd); }
 };
 
 struct Row {

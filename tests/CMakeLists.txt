@@ -42,7 +42,7 @@ vgrip_add_test(calib SCENARIOS SOURCES calib/hand_eye_test.cpp calib/rig_calibra
   DEPS vgrip::calib vgrip::vision opencv_core opencv_calib3d opencv_imgcodecs opencv_imgproc opencv_aruco yaml-cpp)
 vgrip_add_test(track SOURCES track/point_filter_test.cpp track/pose_filter_test.cpp track/belt_track_test.cpp DEPS vgrip::track)
 vgrip_add_test(robot SOURCES robot/arm_model_test.cpp robot/trajectory_test.cpp robot/envelope_test.cpp robot/arm_controller_test.cpp DEPS vgrip::robot)
-vgrip_add_test(rsi SOURCES rsi/rsi_xml_test.cpp rsi/correction_test.cpp rsi/rsi_driver_test.cpp rsi/rsi_node_test.cpp rsi/rsi_alloc_test.cpp rsi/rsi_replay_test.cpp rsi/rsi_record_test.cpp DEPS vgrip::rsi)
+vgrip_add_test(rsi SOURCES rsi/rsi_xml_test.cpp rsi/correction_test.cpp rsi/rsi_driver_test.cpp rsi/rsi_node_test.cpp rsi/rsi_alloc_test.cpp rsi/rsi_replay_test.cpp rsi/rsi_record_test.cpp rsi/udp_test.cpp DEPS vgrip::rsi)
 target_compile_definitions(test_rsi PRIVATE VGRIP_RSI_DATA="${CMAKE_CURRENT_SOURCE_DIR}/rsi/data")
 # The vision tests render their images with the simulated cameras (sim's StereoCamera).
 vgrip_add_test(vision SOURCES vision/render_test.cpp vision/tag_detector_test.cpp vision/part_model_test.cpp

@@ -17,7 +17,7 @@
 #include <tuple>
 
 #include "vgrip/geometry/kuka.hpp"
-#include "vgrip/rsi/udp_address.hpp"
+#include "vgrip/rsi/udp.hpp"
 
 namespace vgrip::sim {
 
@@ -31,24 +31,18 @@ double steady_s() { return std::chrono::duration<double>(Clock::now().time_since
 
 }  // namespace
 
-RsiController::RsiController(const ArmModel& model, const RsiControllerConfig& cfg) : model_(model), cfg_(cfg) {
+RsiController::RsiController(const ArmModel& model, const RsiControllerConfig& cfg)
+    : model_(model),
+      cfg_(cfg),
+      // Connected: only the sensor's answers come in, and send() needs no address.
+      socket_(rsi::UdpSocket::connected(rsi::parse_udp_address(cfg.peer, "--rsi-peer", 1), "RSI: " + cfg.peer)) {
   if (!(cfg.cycle_s >= 0.001 && cfg.cycle_s <= 0.1)) throw std::invalid_argument("RSI cycle: 1 to 100 ms");
   if (cfg.max_late < 1) throw std::invalid_argument("RSI: the late answers that stop the motion must be at least 1");
-  const sockaddr_in peer = rsi::parse_udp_address(cfg.peer, "--rsi-peer", 1);
-  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd_ < 0) throw std::runtime_error(std::string("RSI socket: ") + std::strerror(errno));
-  // Connected: only the sensor's answers come in, and send() needs no address.
-  if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) != 0) {
-    const std::string why = std::strerror(errno);
-    ::close(fd_);
-    throw std::runtime_error("RSI: cannot address " + cfg.peer + ": " + why);
-  }
 }
 
 RsiController::~RsiController() {
   quit_ = true;
   if (thread_.joinable()) thread_.join();
-  if (fd_ >= 0) ::close(fd_);
 }
 
 void RsiController::start(const Joints& q) {
@@ -183,7 +177,7 @@ void RsiController::run() {
     const std::size_t len = rsi::write_robot(d, buf, sizeof buf);
     const auto t_send = Clock::now();
     next += cycle;
-    if (len > 0 && ::send(fd_, buf, len, 0) >= 0) {
+    if (len > 0 && ::send(socket_.fd(), buf, len, 0) >= 0) {
       std::lock_guard<std::mutex> l(m_);
       ++n_.sent;
     }
@@ -192,10 +186,10 @@ void RsiController::run() {
     while (!got && !quit_) {
       const auto left = std::chrono::duration_cast<std::chrono::microseconds>(next - Clock::now()).count();
       if (left <= 0) break;
-      pollfd p{fd_, POLLIN, 0};
+      pollfd p{socket_.fd(), POLLIN, 0};
       const timespec ts{static_cast<time_t>(left / 1000000), static_cast<long>(left % 1000000) * 1000};
       if (::ppoll(&p, 1, &ts, nullptr) <= 0) continue;
-      const ssize_t r = ::recv(fd_, in, sizeof in, 0);
+      const ssize_t r = ::recv(socket_.fd(), in, sizeof in, 0);
       if (r <= 0) continue;  // ECONNREFUSED: no sensor there yet
       if (rsi::parse_answer(std::string_view(in, static_cast<std::size_t>(r)), a) != rsi::ParseError::None) {
         std::lock_guard<std::mutex> l(m_);

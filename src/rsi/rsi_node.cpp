@@ -15,7 +15,7 @@
 
 #include "vgrip/camera/clock.hpp"
 #include "vgrip/msgs/convert.hpp"
-#include "vgrip/rsi/udp_address.hpp"
+#include "vgrip/rsi/udp.hpp"
 #include "vgrip/runtime/inbox.hpp"
 
 namespace vgrip::rsi {
@@ -55,20 +55,9 @@ RsiNode::RsiNode(lcm::LCM& lcm, const RsiNodeConfig& cfg)
       cfg_(cfg),
       model_(cfg.geometry, cfg.limits),
       driver_(model_, cfg.X_FG, driver_config(cfg), cfg.envelope),
+      socket_(UdpSocket::bound(parse_udp_address(cfg.bind, "--bind", 0), "RSI: " + cfg.bind)),
       start_us_(steady_us()) {
   if (!(cfg.silence_s > 0)) throw std::invalid_argument("RSI: the silence window must be positive");
-  const sockaddr_in addr = parse_udp_address(cfg.bind, "--bind", 0);
-  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd_ < 0) throw std::runtime_error(std::string("RSI socket: ") + std::strerror(errno));
-  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
-    const std::string why = std::strerror(errno);
-    ::close(fd_);
-    throw std::runtime_error("RSI: cannot bind " + cfg.bind + ": " + why);
-  }
-  sockaddr_in bound{};
-  socklen_t len = sizeof bound;
-  ::getsockname(fd_, reinterpret_cast<sockaddr*>(&bound), &len);
-  port_ = ntohs(bound.sin_port);
   if (!cfg.record_path.empty()) record_ = std::make_unique<RsiRecorder>(cfg.record_path, 1e3 * cfg.driver.cycle_s);
   runtime::InboxConfig ic;
   ic.order = runtime::OrderConfig::strict();
@@ -77,9 +66,7 @@ RsiNode::RsiNode(lcm::LCM& lcm, const RsiNodeConfig& cfg)
                                                             runtime::command_guard(cfg.command_guard, [this] { return now_utime(); }));
 }
 
-RsiNode::~RsiNode() {
-  if (fd_ >= 0) ::close(fd_);
-}
+RsiNode::~RsiNode() = default;
 
 std::int64_t RsiNode::now_utime() const {
   // The cell's clock (what LCM utimes are), so a restarted node's status stays newer than its predecessor's.
@@ -99,7 +86,7 @@ void RsiNode::on_command(const arm_command_t& m) {
 }
 
 bool RsiNode::spin_once(double timeout_s) {
-  pollfd fds[2] = {{fd_, POLLIN, 0}, {lcm_.getFileno(), POLLIN, 0}};
+  pollfd fds[2] = {{socket_.fd(), POLLIN, 0}, {lcm_.getFileno(), POLLIN, 0}};
   const int ms = std::max(0, static_cast<int>(std::lround(timeout_s * 1e3)));
   const int r = ::poll(fds, 2, ms);
   if (r < 0 && errno != EINTR) return false;
@@ -107,13 +94,13 @@ bool RsiNode::spin_once(double timeout_s) {
     // The answer first: receive, answer, send; only then the bus.
     sockaddr_in from{};
     socklen_t from_len = sizeof from;
-    const ssize_t got = ::recvfrom(fd_, in_.data(), in_.size(), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+    const ssize_t got = ::recvfrom(socket_.fd(), in_.data(), in_.size(), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
     const std::int64_t t0 = steady_us();
     if (got >= 0) {
       const std::int64_t utime = now_utime();
       const std::size_t len = std::min(static_cast<std::size_t>(got), kMaxDatagram + 1);  // one over: refused as too long
       const std::size_t n = driver_.on_datagram(std::string_view(in_.data(), len), out_.data(), out_.size());
-      if (n > 0) ::sendto(fd_, out_.data(), n, 0, reinterpret_cast<const sockaddr*>(&from), from_len);
+      if (n > 0) ::sendto(socket_.fd(), out_.data(), n, 0, reinterpret_cast<const sockaddr*>(&from), from_len);
       const std::int64_t t1 = steady_us();
       latency_.add(static_cast<double>(t1 - t0));
       if (record_) {  // after the answer is out: the recording never delays it

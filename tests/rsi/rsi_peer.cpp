@@ -30,7 +30,7 @@
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/msgs/wire.hpp"
 #include "vgrip/rsi/rsi_xml.hpp"
-#include "vgrip/rsi/udp_address.hpp"
+#include "vgrip/rsi/udp.hpp"
 
 using namespace vgrip;
 using Clock = std::chrono::steady_clock;

@@ -19,6 +19,7 @@
 #include "vgrip/runtime/order.hpp"
 #include "vgrip/rsi/rsi_driver.hpp"
 #include "vgrip/rsi/rsi_record.hpp"
+#include "vgrip/rsi/udp.hpp"
 
 namespace vgrip::rsi {
 
@@ -56,7 +57,7 @@ class RsiNode {
   RsiNode& operator=(const RsiNode&) = delete;
   /// Waits up to timeout_s for a datagram or a bus message and handles what came; false on a socket error.
   bool spin_once(double timeout_s);
-  int port() const { return port_; }
+  int port() const { return socket_.port(); }
   const RsiDriver& driver() const { return driver_; }
   const runtime::Health& health() const { return health_; }
   const LatencyHistogram& latency() const { return latency_; }
@@ -74,7 +75,7 @@ class RsiNode {
   runtime::Health health_{"arm"};
   runtime::MessageClock clock_;
   std::unique_ptr<runtime::Inbox<arm_command_t>> commands_;
-  int fd_ = -1, port_ = 0;
+  UdpSocket socket_;
   std::array<char, kMaxDatagram + 1> in_{};
   std::array<char, 512> out_{};
   LatencyHistogram latency_;

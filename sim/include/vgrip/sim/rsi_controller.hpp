@@ -20,6 +20,7 @@
 #include "vgrip/robot/arm_model.hpp"
 #include "vgrip/rsi/rsi_node.hpp"
 #include "vgrip/rsi/rsi_xml.hpp"
+#include "vgrip/rsi/udp.hpp"
 
 namespace vgrip::sim {
 
@@ -79,7 +80,7 @@ class RsiController {
   void stop_if_late(int late_in_row);  // max_late in a row: the motion stops for the rest of the run; m_ held
   const ArmModel& model_;
   RsiControllerConfig cfg_;
-  int fd_ = -1;
+  rsi::UdpSocket socket_;
   std::thread thread_;
   std::atomic<bool> quit_{false};
   mutable std::mutex m_;
