@@ -29,6 +29,7 @@
       <ELEMENT TAG="AK.A5" TYPE="DOUBLE" INDX="5" HOLDON="1" />
       <ELEMENT TAG="AK.A6" TYPE="DOUBLE" INDX="6" HOLDON="1" />
       <ELEMENT TAG="Grip.Close" TYPE="BOOL" INDX="7" HOLDON="1" />
+      <ELEMENT TAG="Halt.Watchdog" TYPE="BOOL" INDX="8" HOLDON="1" />
     </ELEMENTS>
   </RECEIVE>
 </ROOT>

@@ -216,6 +216,7 @@ void RsiController::run() {
           const JointLimits& L = model_.limits();
           start_segment(target.cwiseMax(L.lower).cwiseMin(L.upper));  // a controller never commands past its software limits
           if (a.has_grip) out_.has_grip = true, out_.grip_close = a.grip_close;
+          if (a.has_halt) out_.halted = a.halted;
         }
       } else {
         ++n_.late;

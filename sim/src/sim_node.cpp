@@ -299,6 +299,9 @@ void SimNode::follow_rsi() {
   g.opening_mm = 1e3 * world_.jaw_opening();
   rsi_->report(world_.joint_positions(), behind_wall_clock_s(), g);
   const RsiSetpoint sp = rsi_->setpoint(behind_wall_clock_s());  // the setpoint of this step's instant
+  // The arm node's TRACK watchdog stopped the arm: the controller shows it on an output, which the
+  // conveyor's PLC reads as the LCM path's watchdog stop.
+  if (sp.halted) interlock_belt("the sensor's watchdog stopped the arm");
   // The gripper's output is a level: the jaws act on its changes (as the LCM path on CLOSE and OPEN).
   if (sp.has_grip && sp.grip_close != grip_level_) {
     grip_level_ = sp.grip_close;

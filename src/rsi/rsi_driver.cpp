@@ -56,7 +56,7 @@ void RsiDriver::link_lost() {
 }
 
 std::size_t RsiDriver::answer(SensorAnswer& a, char* out, std::size_t cap) {
-  put_grip(a);
+  put_outputs(a);
   last_.ak = a.ak;
   const std::size_t n = write_answer(a, out, cap);
   last_.answered = n > 0;
@@ -228,8 +228,9 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
     if (!ctl_.command(*cmd, correction_->commanded())) {
       ++n_.refused_commands;
       problem_ = ctl_.status().message;
-    } else if (cmd->mode == ArmMode::Track) {
-      cycles_since_track_ = 0;
+    } else {
+      if (cmd->mode == ArmMode::Track) cycles_since_track_ = 0;
+      if (halt_ && cmd->mode != ArmMode::Stop && cmd->mode != ArmMode::Hold) halt_ = false;  // steered again
     }
   }
   if (ctl_.status().mode == ArmMode::Track && ++cycles_since_track_ * cfg_.cycle_s > cfg_.track_timeout_s) {
@@ -237,6 +238,7 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
     stop.mode = ArmMode::Stop;
     ctl_.command(stop, correction_->commanded());
     ++n_.watchdog_stops;
+    halt_ = true;
     problem_ = "TRACK commands stopped: arm stopped";
   }
   const JointSample s = ctl_.step();

@@ -352,6 +352,11 @@ ParseError parse_answer(std::string_view xml, SensorAnswer& out) noexcept {
       a.has_grip = true;
       return one_value(c, "Close", a.grip_close);
     }
+    if (c.name == "Halt") {
+      if (a.has_halt) return ParseError::Repeated;
+      a.has_halt = true;
+      return one_value(c, "Watchdog", a.halted);
+    }
     return ParseError::None;
   });
   if (e != ParseError::None) return e;
@@ -366,6 +371,7 @@ std::size_t write_answer(const SensorAnswer& a, char* buf, std::size_t cap) noex
   w.put("<Sen Type=\"ImFree\">");
   w.values("AK", kAxes, a.ak);
   if (a.has_grip) w.put(a.grip_close ? "<Grip Close=\"1\"/>" : "<Grip Close=\"0\"/>");
+  if (a.has_halt) w.put(a.halted ? "<Halt Watchdog=\"1\"/>" : "<Halt Watchdog=\"0\"/>");
   w.put("<IPOC>");
   w.num(a.ipoc);
   w.put("</IPOC></Sen>");

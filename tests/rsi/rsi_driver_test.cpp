@@ -152,6 +152,28 @@ TEST_CASE("driver: TRACK follows its twist, and silence on the command stream st
   const Joints rest = ctl.q;
   for (int k = 0; k < 10; ++k) REQUIRE(ctl.cycle(drv));
   CHECK((ctl.q - rest).norm() < 1e-12);
+  // The stop is on the watchdog's output from then on (none before it), until a command moves the arm.
+  CHECK(ctl.last.has_halt);
+  CHECK(ctl.last.halted);
+  ArmCommand hold;
+  hold.mode = ArmMode::Hold;
+  drv.submit(hold);
+  REQUIRE(ctl.cycle(drv));
+  CHECK(ctl.last.halted);  // a HOLD steers nothing
+  track.X_RG = model.forward(ctl.q) * X_FG;
+  track.target_twist.setZero();
+  drv.submit(track);
+  REQUIRE(ctl.cycle(drv));
+  CHECK(ctl.last.has_halt);
+  CHECK_FALSE(ctl.last.halted);
+}
+
+TEST_CASE("driver: no watchdog output before the watchdog ever stopped the arm", "[rsi]") {
+  const ArmModel model;
+  RsiDriver drv(model, Transform(Eigen::Translation3d(0, 0, 0.2)), config());
+  Controller ctl(model);
+  for (int k = 0; k < 5; ++k) REQUIRE(ctl.cycle(drv));
+  CHECK_FALSE(ctl.last.has_halt);
 }
 
 TEST_CASE("driver: malformed datagrams, jumps and axes out of range hold, and a silent link restarts from hold", "[rsi]") {

@@ -230,4 +230,20 @@ TEST_CASE("datagram: the gripper's inputs and output ride along: written, read b
   CHECK_FALSE(b.has_grip);
   CHECK(parse_answer("<Sen Type=\"ImFree\"><AK A1=\"0\" A2=\"0\" A3=\"0\" A4=\"0\" A5=\"0\" A6=\"0\"/><Grip Close=\"yes\"/><IPOC>1</IPOC></Sen>", b) ==
         ParseError::BadNumber);
+  // The watchdog's output: a level like the gripper's, left out until set.
+  CHECK_FALSE(b.has_halt);
+  a.has_halt = true;
+  a.halted = true;
+  const std::size_t h = write_answer(a, buf, sizeof buf);
+  CHECK(std::string(buf, h).find("<Halt Watchdog=\"1\"/>") != std::string::npos);
+  REQUIRE(parse_answer(std::string_view(buf, h), b) == ParseError::None);
+  CHECK(b.has_halt);
+  CHECK(b.halted);
+  a.halted = false;
+  REQUIRE(parse_answer(std::string_view(buf, write_answer(a, buf, sizeof buf)), b) == ParseError::None);
+  CHECK(b.has_halt);
+  CHECK_FALSE(b.halted);
+  const std::string sen = "<Sen Type=\"ImFree\"><AK A1=\"0\" A2=\"0\" A3=\"0\" A4=\"0\" A5=\"0\" A6=\"0\"/>";
+  CHECK(parse_answer(sen + "<Halt Watchdog=\"1\"/><Halt Watchdog=\"0\"/><IPOC>1</IPOC></Sen>", b) == ParseError::Repeated);
+  CHECK(parse_answer(sen + "<Halt Watchdog=\"2\"/><IPOC>1</IPOC></Sen>", b) == ParseError::BadNumber);
 }

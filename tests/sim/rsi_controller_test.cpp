@@ -15,6 +15,7 @@
 #include <functional>
 #include <thread>
 
+#include "vgrip/geometry/rotation.hpp"
 #include "vgrip/rsi/rsi_driver.hpp"
 #include "vgrip/sim/sim_node.hpp"
 #include "support/arm_commands.hpp"
@@ -162,4 +163,47 @@ TEST_CASE("the simulated controller over RSI: a simulation that stalls (a frame 
   // setpoint's motion, 2.4-4.3 in four of eight (a late answer's braking carried backwards through a stall).
   CHECK(n.max_step_ratio < 2.0);
   CHECK(sensor.driver.counters().jumps == 0);
+}
+
+TEST_CASE("the simulated controller over RSI: the sensor's watchdog output stops the belt while the arm stands over it",
+          "[sim][scenario]") {
+  Sensor sensor;
+  lcm::LCM lcm("memq://");
+  SimNodeConfig c = rsi_cell(sensor.port);
+  c.world.with_belt = true;
+  c.parts = 1;
+  // The jaws pointing down 8 cm above the belt's top: a part would run into the fingers.
+  const BeltConfig& belt = c.world.belt;
+  const Transform X_RG = make_transform(rotation_from_euler_zyx({0, 0, M_PI}), belt.centre + Vec3(-0.2, 0.4, 0.08));
+  const ArmModel model;
+  const IkResult ik = model.inverse(X_RG * c.world.X_FG.inverse(), ArmModel::home());
+  REQUIRE(ik.ok());
+  c.world.q_initial = ik.q;
+  SimNode sim(lcm, c);
+  const auto part_speed = [&] { return sim.world().part_velocity(0).dot(belt.direction.normalized()); };
+  run_paced(sim, lcm, 0.2);
+  REQUIRE(sensor.driver.in_session());
+  // Followed where it stands, the arm leaves the belt running; the TRACK stream then stops.
+  ArmCommand track;
+  track.mode = ArmMode::Track;
+  track.X_RG = model.forward(sensor.driver.q_start()) * Transform(Eigen::Translation3d(0, 0, 0.2));
+  track.lin = LinLimits{1.5, 6.0, 2.5, 10.0};
+  run_paced(sim, lcm, 0.4, [&](int k) {
+    if (k % 2 == 0) sensor.driver.submit(track);
+  });
+  CHECK(sim.belt_interlock_stops() == 0);
+  CHECK(part_speed() == Approx(belt.speed).epsilon(0.02));
+  run_paced(sim, lcm, 0.4);
+  CHECK(sensor.driver.counters().watchdog_stops == 1);
+  CHECK(sim.belt_interlock_stops() == 1);
+  CHECK(sim.belt_interlocked());
+  CHECK(std::abs(part_speed()) < 1e-3);
+  // A PTP lifts the jaws out of the belt's zone: the output clears and the belt runs again.
+  Joints up = sensor.driver.q_start();
+  up[1] -= 15 * kDeg;
+  sensor.driver.submit(vgrip::testing::ptp_to(up));
+  run_paced(sim, lcm, 1.5);
+  CHECK_FALSE(sim.belt_interlocked());
+  CHECK(sim.belt_interlock_stops() == 1);
+  CHECK(part_speed() == Approx(belt.speed).epsilon(0.02));
 }

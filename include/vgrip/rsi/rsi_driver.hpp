@@ -96,9 +96,11 @@ class RsiDriver {
 
  private:
   std::size_t hold_answer(std::uint64_t ipoc, char* out, std::size_t cap, const char* why);
-  void put_grip(SensorAnswer& a) const {
+  void put_outputs(SensorAnswer& a) const {
     a.has_grip = grip_.has_value();
     a.grip_close = grip_.value_or(false);
+    a.has_halt = halt_.has_value();
+    a.halted = halt_.value_or(false);
   }
   const ArmModel& model_;
   Transform X_FG_;
@@ -111,6 +113,7 @@ class RsiDriver {
   bool lost_ = false;  // guarded by mailbox_mutex_
   std::optional<bool> grip_close_;  // guarded by mailbox_mutex_
   std::optional<bool> grip_;        // the level answered, the receiving thread's copy
+  std::optional<bool> halt_;        // the watchdog's output: set at its first stop, cleared by a command that moves the arm
   /// A new session is due: why (nullptr: none), from the datagram's IPOC and Delay against the last.
   const char* restart_reason(const RobotDatagram& d, std::uint64_t ipoc_before) const;
   /// The answer to the previous datagram: taken by the controller or not, from Delay (rebases the correction).

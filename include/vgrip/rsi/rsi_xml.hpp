@@ -32,14 +32,20 @@ struct RobotDatagram {
   bool has_r_ist = false, has_r_sol = false, has_as_pos = false, has_delay = false, has_gripper = false;
 };
 
-/// Sensor -> controller: `<Sen Type="ImFree"><AK A1..A6/><Grip Close="0|1"/><IPOC>n</IPOC></Sen>`: the axis
-/// corrections (deg, relative to the axes at RSI_ON in absolute correction mode), the gripper's output (a
-/// level, held by the controller when absent: HOLDON) and the IPOC of the datagram answered.
+/// Sensor -> controller: `<Sen Type="ImFree"><AK A1..A6/><Grip Close="0|1"/><Halt Watchdog="0|1"/><IPOC>n</IPOC></Sen>`:
+/// the axis corrections (deg, relative to the axes at RSI_ON in absolute correction mode), the gripper's
+/// output and the watchdog's (levels, held by the controller when absent: HOLDON) and the IPOC of the
+/// datagram answered.
 struct SensorAnswer {
   std::uint64_t ipoc = 0;
   std::array<double, 6> ak{};
   bool has_grip = false;
   bool grip_close = false;  ///< jaws commanded shut (else open)
+  /// The sensor stopped the motion on its own watchdog (its TRACK stream went silent) and no command has
+  /// moved the arm since. The controller cannot see that stop in the corrections; on an output of its own
+  /// it tells the conveyor's PLC, which stops the belt while the arm stands over it.
+  bool has_halt = false;
+  bool halted = false;
 };
 
 enum class ParseError {

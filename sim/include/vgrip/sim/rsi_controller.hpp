@@ -38,6 +38,7 @@ struct RsiSetpoint {
   Joints qd = Joints::Zero();
   bool has_grip = false;  ///< the sensor has set the gripper's output
   bool grip_close = false;
+  bool halted = false;    ///< the sensor's watchdog output (SensorAnswer::halted): the PLC's interlock reads it
 };
 
 struct RsiControllerCounters {
