@@ -81,6 +81,8 @@ add_executable(log_frames nodes/log_frames.cpp)
 target_link_libraries(log_frames PRIVATE vgrip::msgs vgrip::vision vgrip::calib CLI11::CLI11 opencv_core opencv_imgcodecs)
 add_executable(render_sequence vision/render_sequence.cpp)
 target_link_libraries(render_sequence PRIVATE vgrip::sim vgrip::calib CLI11::CLI11 opencv_core opencv_imgcodecs)
+add_executable(render_charuco calib/render_charuco.cpp)
+target_link_libraries(render_charuco PRIVATE vgrip::camera opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_aruco yaml-cpp)
 add_executable(rsi_peer rsi/rsi_peer.cpp)
 target_link_libraries(rsi_peer PRIVATE vgrip::rsi vgrip::msgs CLI11::CLI11)
 # The shared folder beside the checkout holds the real ViSP dataset.
@@ -125,6 +127,13 @@ if(VGRIP_BUILD_APPS)
   add_test(NAME "apps: calibrate camera on the Franka images, and a board size they do not hold refused"
     COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
       "test -d ${franka_images} || { echo 'SKIPPED: no images at ${franka_images}'; exit 77; }; rm -rf camera-cli && mkdir camera-cli && $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}/*.png' --cols 9 --rows 6 --square 0.0236 --fix-k3 --format ros --out camera-cli/camera.yaml --report camera-cli/report.json 2> camera-cli/err.txt && grep -q distortion_model camera-cli/camera.yaml && grep -q rms_px camera-cli/report.json && grep -q 'franka_image-8.png' camera-cli/err.txt && { $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}' --cols 8 --rows 6 --square 0.0236 --out camera-cli/bad.yaml 2> camera-cli/bad.txt; test $? -eq 2; } && grep -q 'in none of the 8 images' camera-cli/bad.txt && test ! -e camera-cli/bad.yaml && { $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}' --cols 9 --rows 6 --square 0.0236 --fix-k3 --format visp --out camera-cli/lens.xml 2> camera-cli/lens.txt; test $? -eq 2; } && grep -q 'write it as opencv or ros' camera-cli/lens.txt && test ! -e camera-cli/lens.xml && $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}' --cols 9 --rows 6 --square 0.0236 --no-distortion --format visp --out camera-cli/pinhole.xml 2> /dev/null && grep -q perspectiveProjWithoutDistortion camera-cli/pinhole.xml && { $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}' --cols 9 --rows 6 --square 0.0236 --pattern charuco --out camera-cli/ch.yaml 2> camera-cli/ch.txt; test $? -eq 2; } && grep -q 'marker side (--marker)' camera-cli/ch.txt && { $<TARGET_FILE:vgrip> calibrate camera --images '${franka_images}' --cols 9 --rows 6 --square 0.0236 --pattern charuco --marker 0.017 --dictionary 4X4_50 --out camera-cli/ch.yaml 2> camera-cli/ch.txt; test $? -eq 2; } && grep -q 'ChArUco board (inner corners) is in none of the 8 images' camera-cli/ch.txt && test ! -e camera-cli/ch.yaml && echo CAMERA-OK")
+  # calibrate camera and stereo on rendered ChArUco views (some of the board out of the image): the files they
+  # write hold the cameras that rendered them.
+  add_test(NAME "apps: calibrate camera and stereo on rendered ChArUco views recover the cameras that rendered them"
+    COMMAND ${CMAKE_COMMAND} -E chdir ${CMAKE_CURRENT_BINARY_DIR} sh -c
+      "rm -rf charuco-cli && $<TARGET_FILE:render_charuco> --out charuco-cli && $<TARGET_FILE:vgrip> calibrate camera --images 'charuco-cli/c1/*.png' --cols 12 --rows 9 --square 0.03 --pattern charuco --marker 0.022 --out charuco-cli/camera1.yaml --report charuco-cli/report.json 2> charuco-cli/err.txt && grep -q 'points' charuco-cli/err.txt && $<TARGET_FILE:render_charuco> --check charuco-cli/camera1.yaml && $<TARGET_FILE:vgrip> calibrate stereo --images1 charuco-cli/c1 --images2 charuco-cli/c2 --cols 12 --rows 9 --square 0.03 --pattern charuco --marker 0.022 --dictionary 6X6_250 --out charuco-cli/rig > charuco-cli/stereo.txt 2>&1 && $<TARGET_FILE:render_charuco> --check-stereo charuco-cli/rig")
+  set_tests_properties("apps: calibrate camera and stereo on rendered ChArUco views recover the cameras that rendered them"
+    PROPERTIES PASS_REGULAR_EXPRESSION "CHARUCO-OK.*CHARUCO-STEREO-OK")
   set_tests_properties("apps: calibrate camera on the Franka images, and a board size they do not hold refused"
     PROPERTIES PASS_REGULAR_EXPRESSION "CAMERA-OK" SKIP_RETURN_CODE 77)
   # vgrip track on ViSP's real cube sequence and AprilTag photo, and malformed inputs refused (exit 2, nothing written).
@@ -326,7 +335,7 @@ foreach(t ${vgrip_script_tests})
     set(label package)
   elseif(t MATCHES "processes|namespace|replayed through")
     set(label multiprocess)
-  elseif(t MATCHES "^demo:|^view: a recorded demo|^apps: (sim (runs|puts|holds|--insecure)|demo conveyor grips|verify|bench|calibrate (synth|plan)|keygen|--config: the command line|track on a rendered)")
+  elseif(t MATCHES "^demo:|^view: a recorded demo|^apps: (sim (runs|puts|holds|--insecure)|demo conveyor grips|verify|bench|calibrate (synth|plan|camera and stereo on rendered)|keygen|--config: the command line|track on a rendered)")
     set(label scenario)
   else()
     set(label unit)
