@@ -31,6 +31,15 @@ sockaddr_in parse_udp_address(const std::string& s, const char* flag, int min_po
   return a;
 }
 
+namespace {
+int local_port(int fd) {
+  sockaddr_in local{};
+  socklen_t len = sizeof local;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &len);
+  return ntohs(local.sin_port);
+}
+}  // namespace
+
 UdpSocket::UdpSocket(const std::string& what) : fd_(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0)) {
   if (fd_ < 0) throw std::runtime_error(what + ": no UDP socket: " + std::strerror(errno));
 }
@@ -39,10 +48,7 @@ UdpSocket UdpSocket::bound(const sockaddr_in& addr, const std::string& what) {
   UdpSocket s(what);
   if (::bind(s.fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0)
     throw std::runtime_error(what + ": cannot bind: " + std::strerror(errno));
-  sockaddr_in local{};
-  socklen_t len = sizeof local;
-  ::getsockname(s.fd_, reinterpret_cast<sockaddr*>(&local), &len);
-  s.port_ = ntohs(local.sin_port);
+  s.port_ = local_port(s.fd_);
   return s;
 }
 
@@ -50,10 +56,7 @@ UdpSocket UdpSocket::connected(const sockaddr_in& peer, const std::string& what)
   UdpSocket s(what);
   if (::connect(s.fd_, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) != 0)
     throw std::runtime_error(what + ": cannot address the peer: " + std::strerror(errno));
-  sockaddr_in local{};
-  socklen_t len = sizeof local;
-  ::getsockname(s.fd_, reinterpret_cast<sockaddr*>(&local), &len);
-  s.port_ = ntohs(local.sin_port);
+  s.port_ = local_port(s.fd_);
   return s;
 }
 

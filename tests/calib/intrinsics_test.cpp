@@ -405,6 +405,12 @@ TEST_CASE("circle grids, symmetric and asymmetric, on rendered images: found by 
 }
 
 namespace {
+// The same board as OpenCV's: its drawing, and its corners.
+cv::Ptr<cv::aruco::CharucoBoard> opencv_board(const CalibBoard& b) {
+  return cv::aruco::CharucoBoard::create(b.cols + 1, b.rows + 1, static_cast<float>(b.spacing), static_cast<float>(b.marker),
+                                         cv::aruco::getPredefinedDictionary(aruco_dictionary_from_string(b.dictionary)));
+}
+
 // A ChArUco board (OpenCV's own drawing, 48 px a square) seen by a camera with distortion: each pixel
 // of a 2x supersampled image is undistorted, its ray met with the board's plane and the drawing read
 // there; then 2x2 averaged. Grey outside the board.
@@ -439,7 +445,7 @@ cv::Mat render_charuco(const cv::Ptr<cv::aruco::CharucoBoard>& cb, const Pinhole
 TEST_CASE("ChArUco: the board's points are OpenCV's corners, and a board its dictionary cannot fill or a bad marker side is refused",
           "[calib]") {
   const CalibBoard b{BoardPattern::Charuco, 12, 9, 0.03, 0.022, "5X5_100"};
-  const auto cb = cv::aruco::CharucoBoard::create(13, 10, 0.03f, 0.022f, cv::aruco::getPredefinedDictionary(aruco_dictionary_from_string("5X5_100")));
+  const auto cb = opencv_board(b);  // 13 x 10 squares
   const std::vector<Vec3> p = b.points();
   REQUIRE(p.size() == cb->chessboardCorners.size());
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -469,9 +475,7 @@ TEST_CASE("ChArUco on rendered images through a distorting lens: corners found w
   namespace fs = std::filesystem;
   const PinholeCamera cam = true_camera();
   const CalibBoard board{BoardPattern::Charuco, 12, 9, 0.03, 0.022, "6X6_250"};
-  const auto cb = cv::aruco::CharucoBoard::create(board.cols + 1, board.rows + 1, static_cast<float>(board.spacing),
-                                                  static_cast<float>(board.marker),
-                                                  cv::aruco::getPredefinedDictionary(aruco_dictionary_from_string(board.dictionary)));
+  const auto cb = opencv_board(board);
   // Poses that keep a 6 x 4 square middle of the board in view: the rest of it (13 x 10 squares, 0.39 m
   // wide at 0.4 m) overhangs the image in most views.
   SynthViewsOptions so;
@@ -579,9 +583,7 @@ TEST_CASE("ChArUco stereo: both cameras' partial views of rendered shots give th
   c2.dist = {-0.18, 0.05, -0.0006, 0.0009, 0.0};
   const Transform X_C1C2 = make_transform(rotation_exp(Vec3(0.01, -0.12, 0.015)), Vec3(0.11, 0.004, 0.006));
   const CalibBoard board{BoardPattern::Charuco, 12, 9, 0.03, 0.022, "6X6_250"};
-  const auto cb = cv::aruco::CharucoBoard::create(board.cols + 1, board.rows + 1, static_cast<float>(board.spacing),
-                                                  static_cast<float>(board.marker),
-                                                  cv::aruco::getPredefinedDictionary(aruco_dictionary_from_string(board.dictionary)));
+  const auto cb = opencv_board(board);
   SynthViewsOptions so;
   so.views = 12;
   so.distance = 0.45;
