@@ -246,6 +246,8 @@ void intrinsics_table(const CalibBenchOptions& opt) {
     pp_px[name].push_back(std::hypot(cx - cam.intr.cx, cy - cam.intr.cy));
   };
   for (int trial = 0; trial < opt.trials; ++trial) {
+    if (opt.progress && (trial % 10 == 0 || trial + 1 == opt.trials))
+      std::fprintf(stderr, "bench calib (camera): trial %d/%d\n", trial + 1, opt.trials);
     for (const bool big : {false, true}) {
       const std::vector<Vec3>& pts = big ? charuco_points : board.corners();
       const std::vector<BoardView> views = seen_views(cam, pts, planned, 0.5, 5000 + trial);
@@ -255,8 +257,6 @@ void intrinsics_table(const CalibBenchOptions& opt) {
       const cv::Mat K = cv_intrinsics(cam, pts, views);
       add("opencv" + tag, K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2));
     }
-    if (opt.progress && (trial % 10 == 0 || trial + 1 == opt.trials))
-      std::fprintf(stderr, "bench calib (camera): trial %d/%d\n", trial + 1, opt.trials);
     SynthViewsOptions so;
     so.seed = 2000 + trial;
     so.distance = 0.3;
@@ -269,20 +269,9 @@ void intrinsics_table(const CalibBenchOptions& opt) {
       const auto t0 = std::chrono::steady_clock::now();
       const IntrinsicsResult r = calibrate_intrinsics(board, cam.width, cam.height, px);
       const auto t1 = std::chrono::steady_clock::now();
-      std::vector<std::vector<cv::Point3f>> obj;
-      std::vector<std::vector<cv::Point2f>> img;
-      for (const auto& view : px) {
-        obj.emplace_back();
-        img.emplace_back();
-        for (std::size_t j = 0; j < view.size(); ++j) {
-          const Vec3 p = board.corners()[j];
-          obj.back().emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.f);
-          img.back().emplace_back(static_cast<float>(view[j].x()), static_cast<float>(view[j].y()));
-        }
-      }
-      cv::Mat K, D;
-      std::vector<cv::Mat> rv, tv;
-      cv::calibrateCamera(obj, img, cv::Size(cam.width, cam.height), K, D, rv, tv);
+      std::vector<BoardView> whole;
+      for (const auto& view : px) whole.push_back(whole_view(view));
+      const cv::Mat K = cv_intrinsics(cam, board.corners(), whole);
       const auto t2 = std::chrono::steady_clock::now();
       if (!bad) {
         t_vgrip.push_back(std::chrono::duration<double>(t1 - t0).count() * 1e3);

@@ -26,6 +26,15 @@ PinholeCamera true_camera() {
   return c;
 }
 
+// The stereo tests' camera 2, and where it sits in camera 1.
+PinholeCamera second_camera() {
+  PinholeCamera c = true_camera();
+  c.intr = {598.0, 601.0, 0.0, 315.0, 244.0};
+  c.dist = {-0.18, 0.05, -0.0006, 0.0009, 0.0};
+  return c;
+}
+Transform true_X_C1C2() { return make_transform(rotation_exp(Vec3(0.01, -0.12, 0.015)), Vec3(0.11, 0.004, 0.006)); }
+
 std::vector<std::vector<Vec2>> synth_views(const PinholeCamera& cam, const ChessboardTarget& b, int n, double noise_px,
                                            unsigned seed, std::vector<Transform>* X_CT = nullptr) {
   SynthViewsOptions o;
@@ -41,22 +50,28 @@ struct CvCalib {
   cv::Mat K, D;
   double rms;
 };
-CvCalib cv_calibrate(const ChessboardTarget& b, const std::vector<std::vector<Vec2>>& views, int w, int h) {
+// cv::calibrateCamera on the same corners: views of the board's points (partial ones too).
+CvCalib cv_calibrate(const std::vector<Vec3>& points, const std::vector<BoardView>& views, int w, int h) {
   std::vector<std::vector<cv::Point3f>> obj;
   std::vector<std::vector<cv::Point2f>> img;
-  for (const auto& v : views) {
+  for (const BoardView& v : views) {
     obj.emplace_back();
     img.emplace_back();
-    for (std::size_t j = 0; j < v.size(); ++j) {
-      const Vec3 p = b.corners()[j];
+    for (std::size_t j = 0; j < v.ids.size(); ++j) {
+      const Vec3& p = points[v.ids[j]];
       obj.back().emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.f);
-      img.back().emplace_back(static_cast<float>(v[j].x()), static_cast<float>(v[j].y()));
+      img.back().emplace_back(static_cast<float>(v.px[j].x()), static_cast<float>(v.px[j].y()));
     }
   }
   CvCalib c;
   std::vector<cv::Mat> rv, tv;
   c.rms = cv::calibrateCamera(obj, img, cv::Size(w, h), c.K, c.D, rv, tv);
   return c;
+}
+CvCalib cv_calibrate(const ChessboardTarget& b, const std::vector<std::vector<Vec2>>& views, int w, int h) {
+  std::vector<BoardView> whole;
+  for (const auto& v : views) whole.push_back(whole_view(v));
+  return cv_calibrate(b.corners(), whole, w, h);
 }
 }  // namespace
 
@@ -223,10 +238,8 @@ TEST_CASE("the real Franka images: the intrinsics next to cv::calibrateCamera's 
 
 TEST_CASE("stereo calibration: both cameras and X_C1C2 from synchronised pairs, next to cv::stereoCalibrate", "[calib]") {
   const PinholeCamera c1 = true_camera();
-  PinholeCamera c2 = true_camera();
-  c2.intr = {598.0, 601.0, 0.0, 315.0, 244.0};
-  c2.dist = {-0.18, 0.05, -0.0006, 0.0009, 0.0};
-  const Transform X_C1C2 = make_transform(rotation_exp(Vec3(0.01, -0.12, 0.015)), Vec3(0.11, 0.004, 0.006));
+  const PinholeCamera c2 = second_camera();
+  const Transform X_C1C2 = true_X_C1C2();
   const ChessboardTarget board{9, 6, 0.025};
   double sum_deg = 0, sum_mm = 0, cv_sum_deg = 0, cv_sum_mm = 0;
   for (unsigned seed : {21u, 22u, 23u, 24u}) {
@@ -518,19 +531,9 @@ TEST_CASE("ChArUco on rendered images through a distorting lens: corners found w
   // Calibrated from those views; cv::calibrateCamera on the same corners is the peer.
   const IntrinsicsResult r = calibrate_intrinsics(pts, bv.width, bv.height, bv.views);
   REQUIRE(r.ok());
-  std::vector<std::vector<cv::Point3f>> obj;
-  std::vector<std::vector<cv::Point2f>> img;
-  for (const BoardView& bvk : bv.views) {
-    obj.emplace_back();
-    img.emplace_back();
-    for (std::size_t j = 0; j < bvk.ids.size(); ++j) {
-      obj.back().emplace_back(static_cast<float>(pts[bvk.ids[j]].x()), static_cast<float>(pts[bvk.ids[j]].y()), 0.f);
-      img.back().emplace_back(static_cast<float>(bvk.px[j].x()), static_cast<float>(bvk.px[j].y()));
-    }
-  }
-  cv::Mat K, D;
-  std::vector<cv::Mat> rv, tv;
-  const double cv_rms = cv::calibrateCamera(obj, img, cv::Size(bv.width, bv.height), K, D, rv, tv);
+  const CvCalib cvc = cv_calibrate(pts, bv.views, bv.width, bv.height);
+  const cv::Mat &K = cvc.K, &D = cvc.D;
+  const double cv_rms = cvc.rms;
   const auto focal_err = [&](double fx, double fy) {
     return std::max(std::abs(fx - cam.intr.fx) / cam.intr.fx, std::abs(fy - cam.intr.fy) / cam.intr.fy);
   };
@@ -578,10 +581,8 @@ TEST_CASE("views of part of a board: short views, unknown and doubled ids refuse
 TEST_CASE("ChArUco stereo: both cameras' partial views of rendered shots give the pair's X_C1C2", "[calib]") {
   namespace fs = std::filesystem;
   const PinholeCamera c1 = true_camera();
-  PinholeCamera c2 = true_camera();
-  c2.intr = {598.0, 601.0, 0.0, 315.0, 244.0};
-  c2.dist = {-0.18, 0.05, -0.0006, 0.0009, 0.0};
-  const Transform X_C1C2 = make_transform(rotation_exp(Vec3(0.01, -0.12, 0.015)), Vec3(0.11, 0.004, 0.006));
+  const PinholeCamera c2 = second_camera();
+  const Transform X_C1C2 = true_X_C1C2();
   const CalibBoard board{BoardPattern::Charuco, 12, 9, 0.03, 0.022, "6X6_250"};
   const auto cb = opencv_board(board);
   SynthViewsOptions so;
