@@ -96,7 +96,7 @@ vgrip_add_module(vision
 vgrip_add_module(calib
   SOURCES src/calib/hand_eye.cpp src/calib/dataset.cpp src/calib/synth.cpp src/calib/rig_calibration.cpp
           src/calib/station_poses.cpp src/calib/station_plan.cpp src/calib/refine.cpp src/calib/refine_ga.cpp
-          src/calib/calibrate.cpp src/calib/intrinsics.cpp src/calib/calib_file.cpp
+          src/calib/calibrate.cpp src/calib/intrinsics.cpp src/calib/board_views.cpp src/calib/calib_file.cpp
   PUBLIC_DEPS vgrip::pose vgrip::stereo
   PRIVATE_DEPS Ceres::ceres yaml-cpp opencv_core opencv_calib3d opencv_imgcodecs opencv_imgproc opencv_aruco)
 vgrip_add_module(verify
