@@ -54,6 +54,23 @@ RelativeGrip grip_relative(const TaughtGrip& taught, const std::vector<Vec3>& p_
   return out;
 }
 
+PlanarMotion planar_motion(const Transform& D_R, const Vec3& n_R, const Vec3& pivot_R) {
+  require_finite(D_R.matrix(), "D_R");
+  if (!n_R.allFinite() || std::abs(n_R.norm() - 1) > 1e-6)
+    throw std::invalid_argument("planar motion: the plane's normal must be a unit vector");
+  // Swing-twist: q = q_swing * q_twist with q_twist = (w, (v . n) n) normalised, the turn about n.
+  const Quaternion q = quat_from_rotation(D_R.linear());
+  const double w = q.w, along = q.vec().dot(n_R);
+  const double turn = std::hypot(w, along) > 1e-12 ? 2 * std::atan2(along, w) : 0.0;  // a half-turn swing: no twist
+  PlanarMotion out;
+  const Mat3 R = rotation_exp(turn * n_R);
+  out.tilt_rad = rotation_distance(D_R.linear(), R);
+  const Vec3 moved = D_R * pivot_R;
+  out.height_m = n_R.dot(moved - pivot_R);
+  out.D_R = make_transform(R, moved - out.height_m * n_R - R * pivot_R);
+  return out;
+}
+
 std::vector<Transform> lin_path(const Transform& X_RA, const Transform& X_RB, double step_m, double step_rad) {
   if (!(step_m > 0) || !(step_rad > 0))
     throw std::invalid_argument("LIN path: steps must be positive, got step_m=" + std::to_string(step_m) +

@@ -128,3 +128,43 @@ TEST_CASE("LIN path is straight, evenly stepped and ends exactly at Ga", "[grip]
   CHECK(max_abs_diff(m.ptp_target, A) == 0.0);
   CHECK(m.lin_targets.size() == 3);
 }
+
+TEST_CASE("planar_motion keeps a plane's motions exactly and drops the rest", "[grip]") {
+  std::mt19937 rng(2212);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Vec3 n = Vec3(0.1, -0.2, 1.0).normalized();  // a slightly tilted table
+  // Two directions in the plane.
+  const Vec3 e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+  const Vec3 pivot(1.1, 0.2, 0.45);
+  for (int i = 0; i < 50; ++i) {
+    // A motion of the plane: a turn about n through any point, a slide in the plane.
+    const Vec3 through(u(rng), u(rng), u(rng));
+    Transform planar = Transform::Identity();
+    planar.linear() = rotation_exp(3.0 * u(rng) * n);
+    planar.translation() = through - planar.linear() * through + 0.3 * u(rng) * e1 + 0.3 * u(rng) * e2;
+    const PlanarMotion kept = planar_motion(planar, n, pivot);
+    CHECK(max_abs_diff(kept.D_R, planar) < 1e-12);
+    CHECK(kept.tilt_rad < 1e-9);
+    CHECK(std::abs(kept.height_m) < 1e-12);
+    // The same motion tilted about an axis in the plane through the pivot and lifted along n: the tilt and
+    // the lift are reported and dropped, the turn and the pivot's slide kept.
+    const double tilt = 0.05 * u(rng), lift = 0.01 * u(rng);
+    const Vec3 axis = (u(rng) * e1 + u(rng) * e2).normalized();
+    const Vec3 moved = planar * pivot;
+    const Transform off = make_transform(rotation_exp(tilt * axis), moved + lift * n - rotation_exp(tilt * axis) * moved) * planar;
+    const PlanarMotion k = planar_motion(off, n, pivot);
+    CHECK(k.tilt_rad == Approx(std::abs(tilt)).margin(1e-9));
+    CHECK(k.height_m == Approx(lift).margin(1e-12));
+    // The turn about n kept (a tilt about an axis in the plane, after the turn, is exactly a swing); the
+    // pivot lands where the measured motion put it, on its taught height.
+    CHECK(rotation_distance(k.D_R.linear(), planar.linear()) < 1e-9);
+    CHECK((k.D_R * pivot - moved).norm() < 1e-12);
+    // Every point of the part keeps its height above the plane.
+    for (int j = 0; j < 5; ++j) {
+      const Vec3 p = pivot + 0.1 * Vec3(u(rng), u(rng), u(rng));
+      CHECK(n.dot(k.D_R * p - p) == Approx(0).margin(1e-12));
+    }
+  }
+  CHECK_THROWS_WITH(planar_motion(Transform::Identity(), Vec3(0, 0, 2), pivot), Catch::Contains("unit vector"));
+  CHECK_THROWS_AS(planar_motion(Transform::Identity(), Vec3(0, 0, NAN), pivot), std::invalid_argument);
+}

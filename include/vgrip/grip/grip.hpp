@@ -47,6 +47,20 @@ RelativeGrip grip_relative(const TaughtGrip& taught, const std::vector<Vec3>& p_
 /// Eq. (15b) given the camera motion X_C1C1p directly.
 GripTargets grip_relative(const TaughtGrip& taught, const Transform& X_C1C1p, const Transform& X_RGp);
 
+/// A part lying flat on a plane (a belt, a table) can only slide on it and turn about its normal: three
+/// of the six degrees of freedom. planar_motion keeps a measured motion D_R of the part (part now = D_R *
+/// part taught, in the robot base) to those three: the turn of D_R about the unit normal n_R (the twist of
+/// a swing-twist split), and the slide that takes pivot_R where D_R takes it, less its part along n_R. The
+/// height, roll and pitch vision measures (its least accurate directions at a camera looking down on the
+/// part) are dropped; every point of the part keeps its taught height. Throws std::invalid_argument for
+/// an n_R that is not a unit vector.
+struct PlanarMotion {
+  Transform D_R;            ///< the motion kept
+  double tilt_rad = 0;      ///< the swing dropped: how far D_R tilts the part off the plane
+  double height_m = 0;      ///< how far D_R lifts pivot_R off its taught height (signed, along n_R)
+};
+PlanarMotion planar_motion(const Transform& D_R, const Vec3& n_R, const Vec3& pivot_R);
+
 /// LIN: poses on the straight line from X_RA to X_RB (position linear, orientation by slerp), both
 /// ends included, no two consecutive poses more than step_m apart nor turned more than step_rad.
 /// Throws std::invalid_argument for non-positive steps.
