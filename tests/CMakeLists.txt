@@ -215,6 +215,10 @@ if(VGRIP_BUILD_APPS)
     COMMAND vgrip planner run --taught does-not-matter.yaml --place-deg "0 0 0 0 0" --lcm-url memq://)
   set_tests_properties("apps: planner run refuses a place position of five joints" PROPERTIES
     PASS_REGULAR_EXPRESSION "6 joint angles")
+  add_test(NAME "apps: planner run refuses a rest plane normal of zero length"
+    COMMAND vgrip planner run --taught does-not-matter.yaml --rest-normal "0 0 0" --lcm-url memq://)
+  set_tests_properties("apps: planner run refuses a rest plane normal of zero length" PROPERTIES
+    PASS_REGULAR_EXPRESSION "--rest-normal: 3 finite numbers, not all zero")
   add_test(NAME "apps: sim refuses a bad scenario"
     COMMAND sh -c "printf 'belt_speed: fast\\n' > bad-scenario.yaml && $<TARGET_FILE:vgrip> sim --config bad-scenario.yaml --lcm-url memq:// --duration 1 --insecure")
   set_tests_properties("apps: sim refuses a bad scenario" PROPERTIES PASS_REGULAR_EXPRESSION "belt.speed" FAIL_REGULAR_EXPRESSION "sim: t =")

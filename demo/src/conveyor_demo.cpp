@@ -102,6 +102,7 @@ nodes::PlannerNodeConfig demo_planner_config(const ConveyorDemoConfig& cfg, cons
   pc.method = cfg.method;
   pc.predict = cfg.predict;
   pc.use_encoder = cfg.encoder;
+  if (cfg.on_plane) pc.rest_normal_R = Vec3::UnitZ();  // the belt's top is level in the robot base (BeltConfig)
   pc.geometry = sc.world.geometry;
   pc.limits = sc.world.limits;
   pc.channels = sc.channels;
@@ -214,6 +215,7 @@ std::string ConveyorDemoReport::to_json() const {
   j["predictor"] = config.predict;
   j["tracker_roi"] = config.roi;
   j["encoder"] = config.encoder;
+  j["on_plane"] = config.on_plane;
   j["belt_step_at_grip"] = config.belt_step_at_grip;
   j["belt_events"] = config.belt_events;
   j["camera_hz"] = config.camera_hz;
@@ -232,6 +234,7 @@ std::string ConveyorDemoReport::to_json() const {
   j["sim_time_s"] = sim_time_s;
   j["wall_s"] = wall_s;
   j["refused_targets"] = refused;
+  j["off_plane_measurements"] = off_plane;
   j["watchdog_holds"] = watchdog_holds;
   j["belt_interlock_stops"] = belt_interlock_stops;
   j["resent_commands"] = resent_commands;
@@ -313,6 +316,10 @@ std::vector<std::string> write_node_configs(const std::string& dir, const Convey
   p << YAML::Key << "taught" << YAML::Value << path("taught_cell.yaml") << YAML::Key << "method" << YAML::Value
     << nodes::to_string(pc.method) << YAML::Key << "no-predict" << YAML::Value << !pc.predict << YAML::Key << "no-encoder"
     << YAML::Value << !pc.use_encoder;
+  if (pc.rest_normal_R) {
+    p << YAML::Key << "rest-normal" << YAML::Value;
+    seq(p, pc.rest_normal_R->data(), 3);
+  }
   p << YAML::Key << "place-rad" << YAML::Value;
   seq(p, pc.q_place.data(), 6);
   const double box[6] = {pc.envelope.tcp_min.x(), pc.envelope.tcp_min.y(), pc.envelope.tcp_min.z(),

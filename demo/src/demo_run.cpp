@@ -40,7 +40,7 @@ struct DemoNodes {
   nodes::PlannerNodeConfig planner_cfg;
   std::unique_ptr<nodes::TrackerNode> tracker;
   std::unique_ptr<nodes::PlannerNode> planner;
-  int refused = 0, holds = 0, resent = 0;
+  int refused = 0, holds = 0, resent = 0, off_plane = 0;
   std::int64_t rejected = 0;
   std::vector<double> latencies;
 
@@ -54,6 +54,7 @@ struct DemoNodes {
       tracker.reset();
     } else if (node == "planner" && planner) {
       refused += planner->refused();
+      off_plane += planner->off_plane();
       holds += planner->watchdog_holds();
       resent += planner->resent();
       rejected += planner->health().rejected_count();
@@ -498,6 +499,7 @@ void ConveyorRun::finish_report() {
   live_->kill("planner");
   rep_.latency_ms = Stats::of(live_->latencies);
   rep_.refused = live_->refused;
+  rep_.off_plane = live_->off_plane;
   rep_.watchdog_holds = live_->holds;
   rep_.belt_interlock_stops = sim_->belt_interlock_stops();
   if (const RsiController* r = sim_->rsi()) {

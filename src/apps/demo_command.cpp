@@ -20,7 +20,7 @@ struct DemoArgs {
   std::string method = "15a", node = "all", arm_interface = "lcm";
   double rsi_cycle_ms = 4;
   int view_port = -1;  ///< --view: off below 0
-  bool no_predict = false, no_video = false, no_encoder = false, no_roi = false;
+  bool no_predict = false, no_video = false, no_encoder = false, no_roi = false, free_pose = false;
   BusKeyArgs key;
   std::vector<std::string> faults, restarts;
 };
@@ -47,6 +47,7 @@ int run_demo(DemoArgs& a) {
   a.cfg.predict = !a.no_predict;
   a.cfg.roi = !a.no_roi;
   a.cfg.encoder = !a.no_encoder;
+  a.cfg.on_plane = !a.free_pose;
   a.cfg.video = !a.no_video;
   a.cfg.progress = [](const std::string& s) { std::fprintf(stderr, "demo: %s\n", s.c_str()); };
   a.cfg.node = a.node == "sim" ? demo::DemoNode::Sim : demo::DemoNode::All;
@@ -161,6 +162,8 @@ void add_demo_command(CLI::App& app, int& exit_code) {
   c->add_flag("--no-roi", a->no_roi, "the tracker searches the whole images every frame, not the regions predicted from its last poses");
   c->add_flag("--no-video", a->no_video, "skip overview.mp4");
   c->add_flag("--no-encoder", a->no_encoder, "the belt without its encoder: the planner predicts from vision alone");
+  c->add_flag("--free-pose", a->free_pose,
+              "the planner takes the part's height, roll and pitch from vision too (by default it lies flat on the belt)");
   c->add_option("--belt-profile", a->cfg.belt_profile,
                 "the belt's speed through the run: T:V points (s, m/s), linear in between (as vgrip sim takes it)")
       ->delimiter(' ');

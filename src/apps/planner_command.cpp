@@ -28,6 +28,7 @@ struct PlannerArgs {
   std::string method = "15a";
   std::vector<double> place_deg{-60, -80, 100, 0, 70, 0}, place_rad;
   bool no_predict = false, no_encoder = false;
+  std::vector<double> rest_normal;
   double close_tolerance_mm = 1.5;
   const CLI::Option* place_deg_option = nullptr;
   int frames = 10;
@@ -95,6 +96,12 @@ int run_planner(const PlannerArgs& a) {
   cfg.method = nodes::grip_method_from_string(a.method);
   cfg.predict = !a.no_predict;
   cfg.use_encoder = !a.no_encoder;
+  if (!a.rest_normal.empty()) {
+    const Vec3 n = a.rest_normal.size() == 3 ? Vec3(a.rest_normal[0], a.rest_normal[1], a.rest_normal[2]) : Vec3::Constant(NAN);
+    if (!n.allFinite() || !(n.norm() > 1e-6))
+      throw std::invalid_argument("--rest-normal: 3 finite numbers, not all zero (the plane's normal in the robot base)");
+    cfg.rest_normal_R = n.normalized();
+  }
   cfg.close_tolerance_m = 1e-3 * a.close_tolerance_mm;
   cfg.channels.prefix = a.node.prefix;
   if (!a.place_rad.empty() && a.place_deg_option->count() > 0)
@@ -144,6 +151,11 @@ void add_planner_command(CLI::App& app, int& exit_code) {
   run->add_flag("--no-predict", a->no_predict, "use each measurement as it is (horizon 0)");
   run->add_option("--cell", a->cell, "the cell's files (a demo's output folder): published as cell_t once a second for vgrip view");
   run->add_flag("--no-encoder", a->no_encoder, "ignore the conveyor's encoder (VGRIP_CONVEYOR): predict from vision alone");
+  run->add_option("--rest-normal", a->rest_normal,
+                  "the parts lie flat on a plane (a belt) with this normal in the robot base (\"NX NY NZ\"): only their slide on it "
+                  "and turn about it are taken from vision; height, roll and pitch stay as taught")
+      ->expected(1, 3)
+      ->delimiter(' ');
   run->add_option("--close-tolerance-mm", a->close_tolerance_mm, "the jaws close with the TCP this near the after-grip pose Ga, mm")
       ->check(CLI::Range(0.1, 10.0));
   a->place_deg_option = run->add_option("--place-deg", a->place_deg, "joints A1..A6 of the place position, degrees (\"A1 .. A6\")")

@@ -38,7 +38,7 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
   const auto exterior = [&]() -> std::optional<Transform> {
     const std::optional<Transform> X_RW = predicted_X_RW(t);
     if (!X_RW) return std::nullopt;
-    return grip_exterior(grip_, X_RC1p.inverse() * *X_RW, X_RGp).X_RGb;  // eq. (15a)
+    return grip_exterior(grip_, X_RC1p.inverse() * on_rest_plane(*X_RW), X_RGp).X_RGb;  // eq. (15a)
   };
   if (cfg_.method == GripMethod::Exterior15a) return exterior();
   // A part entering the views shows both cameras three taught features only some frames after its pose:
@@ -75,7 +75,14 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
   if (p_C1p.size() < 3) return acquiring();
   const RelativeGrip rg = grip_relative(g, p_C1p, X_RGp);  // eq. (15b)
   if (!rg.ok()) return acquiring();
-  return rg.targets.X_RGb;
+  if (!cfg_.rest_normal_R) return rg.targets.X_RGb;
+  // On the rest plane: the part's motion from the taught one, D_R = X_RC1p * X_C1pC1 * X_C1R(look) (what
+  // takes each taught point to where it is now), kept to the plane's motions as in (15a).
+  const Transform X_RC1_look = cfg_.taught.X_RF_look * cfg_.taught.X_FC1;
+  const Transform X_RW_look = cfg_.taught.X_RW_look();
+  const Transform X_RW_now = on_rest_plane(X_RC1p * rg.camera_motion.X.inverse() * X_RC1_look.inverse() * X_RW_look);
+  const Transform X_C1C1p = X_RC1_look.inverse() * X_RW_look * X_RW_now.inverse() * X_RC1p;
+  return grip_relative(grip_, X_C1C1p, X_RGp).X_RGb;
 }
 
 
@@ -110,7 +117,7 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
     const std::optional<Transform> Gb = before_grip(tt, X_RF, &from_pose);
     f.from_pose = f.from_pose || from_pose;
     if (!Gb) return std::nullopt;
-    const Transform turn = X_WGb_.inverse() * make_transform(rotation_exp(Vec3(0, 0, phi)), Vec3::Zero()) * X_WGb_;
+    const Transform turn = X_WGb_.inverse() * make_transform(rotation_exp(phi * turn_axis_W_), Vec3::Zero()) * X_WGb_;
     return *Gb * turn * partial(grip_.X_GbGa, ss);
   };
   const std::optional<Transform> X = target(t_act, phi_, s);

@@ -83,6 +83,7 @@ PlannerNode::PlannerNode(lcm::LCM& lcm, const PlannerNodeConfig& cfg)
       cfg_(cfg),
       grip_(cfg.taught.grip()),
       X_WGb_(cfg.taught.X_WGb()),
+      turn_axis_W_(cfg.rest_normal_R ? Vec3(cfg.taught.X_RW_look().linear().transpose() * *cfg.rest_normal_R) : Vec3::UnitZ()),
       arm_(cfg.geometry, cfg.limits),
       pose_(cfg.pose_filter),
       belt_(cfg.belt),
@@ -281,7 +282,7 @@ void PlannerNode::search(const arm_status_t& m) {
   bool from_pose = false;  // (15b) the part's pose will do until both cameras see its features
   const std::optional<Transform> Gb = before_grip(seconds(m.utime), X_RF, &from_pose);
   if (!Gb) return;
-  const Vec3 axis_Gb = X_WGb_.linear().transpose() * Vec3::UnitZ();
+  const Vec3 axis_Gb = X_WGb_.linear().transpose() * turn_axis_W_;
   const Mat3 R_GbGp = Gb->linear().transpose() * (X_RF * cfg_.taught.X_FG).linear();
   phi_ = rotation_log(R_GbGp).dot(axis_Gb);
   const double sector = 2 * M_PI / cfg_.taught.symmetry;
@@ -318,7 +319,7 @@ void PlannerNode::grip(const arm_status_t& m) {
   g.utime = m.utime;
   g.X_RG_target = f->command.X_RG;
   g.X_RG_measured = f->X_RGp;
-  g.X_WGa = make_transform(rotation_exp(Vec3(0, 0, phi_goal_)), Vec3::Zero()) * X_WGb_ * grip_.X_GbGa;
+  g.X_WGa = make_transform(rotation_exp(phi_goal_ * turn_axis_W_), Vec3::Zero()) * X_WGb_ * grip_.X_GbGa;
   g.turn_rad = phi_goal_;
   g.horizon_s = last_horizon_;
   g.blind_s = duration_s(f->age_us);

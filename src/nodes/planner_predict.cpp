@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "vgrip/msgs/convert.hpp"
 #include "planner_time.hpp"
@@ -130,7 +131,17 @@ void PlannerNode::measure(const features_t& m, Clock::time_point t0) {
   const double t = seconds(m.utime);
   if (m.track_id != 0) track_ = m.track_id, track_utime_ = m.utime;
   const Transform X_RC1 = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FC1;
-  const Transform X_RW = X_RC1 * msgs::from_lcm(m.X_C1W, "X_C1W");
+  PlanarMotion off;
+  const Transform X_RW = on_rest_plane(X_RC1 * msgs::from_lcm(m.X_C1W, "X_C1W"), &off);
+  if (off.tilt_rad > cfg_.off_plane_rad || std::abs(off.height_m) > cfg_.off_plane_m) {
+    ++off_plane_;
+    char what[160];
+    std::snprintf(what, sizeof what, "features seq %lld: the part %.1f mm off its taught height, tilted %.1f deg: not lying flat on the plane, refused",
+                  static_cast<long long>(m.seq), off.height_m * 1e3, off.tilt_rad * 180 / M_PI);
+    health_.event("part_off_plane", what);
+    good_in_row_ = 0;
+    return;
+  }
   // The tracker's covariance is of the right perturbation X_C1W * exp(xi): the same xi perturbs X_RW.
   const Mat6 cov = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.cov_X_C1W);
   const bool has_cov = cov.diagonal().minCoeff() > 0;
@@ -170,6 +181,14 @@ void PlannerNode::measure(const features_t& m, Clock::time_point t0) {
   meas_seq_ = m.seq;
   meas_compute_ms_ = m.processing_ms + ms_since(t0);
   meas_latency_open_ = true;
+}
+
+Transform PlannerNode::on_rest_plane(const Transform& X_RW, PlanarMotion* off) const {
+  if (!cfg_.rest_normal_R) return X_RW;
+  const Transform X_RW_look = cfg_.taught.X_RW_look();
+  const PlanarMotion p = planar_motion(X_RW * X_RW_look.inverse(), *cfg_.rest_normal_R, cfg_.taught.X_RGa.translation());
+  if (off) *off = p;
+  return p.D_R * X_RW_look;
 }
 
 bool PlannerNode::measurement_fresh(std::int64_t utime) const {

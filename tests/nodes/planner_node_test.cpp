@@ -4,6 +4,7 @@
 // arm status, and the turn the planner feeds forward must be the turn it commands at every rate.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <optional>
@@ -49,6 +50,11 @@ struct Script {
   /// from neighbour_from_s on, is track 1 and comes first in each pair (0: no neighbour).
   int own_track_id = 0, own_track_after_gap = -1;
   double neighbour_behind_m = 0, neighbour_from_s = 0;
+  /// The measurements (pose and features) lifted this far and tilted this much about R's x through the part's
+  /// centre, while the part lies flat on the belt: vision's error in height and tilt.
+  double bias_lift_m = 0, bias_tilt_rad = 0;
+  bool teach_biased = false;  ///< the same error in what was measured at teaching (X_C1W, p_C1)
+  bool rest_plane = false;  ///< the planner keeps the part on the belt's plane (rest_normal_R = z of R)
 };
 
 struct Run {
@@ -60,7 +66,7 @@ struct Run {
   Transform X_RGa_true_at_close = Transform::Identity();
   bool held = false;
   std::int64_t refused = 0, holds = 0;
-  std::int64_t encoder_jumps = 0, encoder_lost = 0, rejected = 0;
+  std::int64_t encoder_jumps = 0, encoder_lost = 0, rejected = 0, off_plane = 0;
   std::optional<grip_status_t> last_track_status;  ///< the planner's last grip status in TRACK
   int paths_outside_following = 0;                 ///< grip statuses with a path outside TRACK and GRIP
 };
@@ -161,11 +167,24 @@ struct ScriptArm {
   }
 };
 
+/// Vision's error of the script: the part lifted by bias_lift_m and tilted by bias_tilt_rad about R's x
+/// through its centre.
+Transform measured(const Script& sc, const Transform& X_RW_true) {
+  const Vec3 c = X_RW_true.translation();
+  const Mat3 tilt = rotation_exp(Vec3(sc.bias_tilt_rad, 0, 0));
+  return make_transform(tilt, c + Vec3(0, 0, sc.bias_lift_m) - tilt * c) * X_RW_true;
+}
+
 Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Exterior15a) {
   Cell cell;
+  if (sc.teach_biased) {
+    cell.taught.X_C1W = (cell.taught.X_RF_look * cell.taught.X_FC1).inverse() * measured(sc, cell.X_RW_look);
+    for (int i = 0; i < 4; ++i) cell.taught.p_C1[static_cast<std::size_t>(i)] = cell.taught.X_C1W * kPoints_W[i];
+  }
   lcm::LCM lcm("memq://");
   nodes::PlannerNodeConfig pc = cell.config(method);
   if (sc.turn_in_grip_fraction >= 0) pc.turn_in_grip_fraction = sc.turn_in_grip_fraction;
+  if (sc.rest_plane) pc.rest_normal_R = Vec3::UnitZ();
   nodes::PlannerNode planner(lcm, pc);
   Run run;
   ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look, arm_command_t::MODE_HOLD, -1, false, false, {}, &run, 0, sc.jaws_miss};
@@ -248,7 +267,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
       const bool after_gap = sc.gap_start_s >= 0 && t >= sc.gap_start_s + sc.gap_s && sc.own_track_after_gap >= 0;
       f.track_id = visible ? (after_gap ? sc.own_track_after_gap : sc.own_track_id) : 0;
       f.num_tracks = f.track_id > 0 ? 1 + (sc.neighbour_behind_m > 0 && t >= sc.neighbour_from_s) : 0;
-      const Transform X_C1W = (arm.X_RF * cell.taught.X_FC1).inverse() * arm.part_now();
+      const Transform X_C1W = (arm.X_RF * cell.taught.X_FC1).inverse() * measured(sc, arm.part_now());
       msgs::to_lcm(visible ? X_C1W : Transform::Identity(), f.X_C1W);
       if (visible) {
         for (int i = 0; i < 4; ++i) {
@@ -292,6 +311,8 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   run.encoder_jumps = planner.health().event_count("encoder_jump");
   run.encoder_lost = planner.health().event_count("encoder_lost");
   run.rejected = planner.health().rejected_count();
+  run.off_plane = planner.off_plane();
+  CHECK(run.off_plane == planner.health().event_count("part_off_plane"));
   if (sc.encoder_fault != Script::EncoderFault::Malformed) CHECK(run.rejected == 0);
   CHECK(health.rejected_count() == 0);  // every command the arm got was authentic and in order
   return run;
@@ -787,4 +808,51 @@ TEST_CASE("planner: publishes the cell's description once a second, with its own
   while (quiet.handleTimeout(0) > 0) {
   }
   CHECK(got.empty());
+}
+
+TEST_CASE("planner: parts lying flat on the belt: vision's height and tilt are dropped, the grip keeps the taught height, "
+          "and a part tipped over is refused",
+          "[nodes]") {
+  for (const auto method : {nodes::GripMethod::Exterior15a, nodes::GripMethod::Relative15b}) {
+    Script sc;
+    sc.bias_lift_m = 0.002;
+    sc.bias_tilt_rad = 0.02;  // 1.1 deg, inside off_plane_rad
+    const Run free = run_cell(sc, method);
+    sc.rest_plane = true;
+    const Run flat = run_cell(sc, method);
+    INFO("(" << nodes::to_string(method) << "): " << names(flat.states));
+    REQUIRE(free.grasps.size() == 1);
+    REQUIRE(flat.grasps.size() == 1);
+    CHECK(flat.held);
+    const auto dz = [](const Run& r) { return r.grasps[0].X_RG_target.translation().z() - r.X_RGa_true_at_close.translation().z(); };
+    // The tool's approach axis against the taught grip's (the part turns on the belt about the same axis).
+    const Vec3 z_taught = Cell().taught.X_RGa.linear().col(2);
+    const auto tilt = [&](const Run& r) {
+      return std::acos(std::clamp(r.grasps[0].X_RG_target.linear().col(2).dot(z_taught), -1.0, 1.0));
+    };
+    INFO("free: dz " << dz(free) * 1e3 << " mm, tilt " << tilt(free) << " rad; flat: dz " << dz(flat) * 1e3 << " mm, tilt " << tilt(flat));
+    // Free: the target carries vision's error; flat: none of it.
+    CHECK(dz(free) == Approx(0.002).margin(2e-4));
+    CHECK(tilt(free) == Approx(0.02).margin(2e-3));
+    CHECK(std::abs(dz(flat)) < 1e-6);
+    CHECK(tilt(flat) < 1e-6);
+    CHECK(flat.off_plane == 0);
+    // The same error at teaching too, and the part turned nearly half a turn on the belt, so that the jaws
+    // grip its symmetric twin: the turn is about the belt's normal, not about the part's axis as vision
+    // saw it at teaching (which would tilt the grip by twice vision's tilt).
+    sc.teach_biased = true;
+    sc.part_yaw_rad = 3.0;
+    const Run twin = run_cell(sc, method);
+    REQUIRE(twin.grasps.size() == 1);
+    CHECK(twin.held);
+    CHECK(std::abs(twin.grasps[0].turn_rad) == Approx(M_PI));
+    CHECK(tilt(twin) < 1e-6);
+    CHECK(std::abs(dz(twin)) < 1e-6);
+    // Tipped over (0.1 rad): every measurement refused and said; the planner never goes for it.
+    sc.bias_tilt_rad = 0.1;
+    const Run tipped = run_cell(sc, method);
+    CHECK(tipped.grasps.empty());
+    CHECK(tipped.off_plane > 100);
+    CHECK(names(tipped.states) == "LookStart LookMoving Search");
+  }
 }

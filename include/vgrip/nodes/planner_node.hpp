@@ -58,6 +58,14 @@ struct PlannerNodeConfig {
   /// log and in health). false: the encoder is ignored.
   bool use_encoder = true;
   BeltTrackConfig belt;
+  /// Parts that lie flat on a plane (a belt): its unit normal in R. Each measured pose of the part then keeps
+  /// only the plane's motions from the taught part's (planar_motion, grip/grip.hpp): the slide along it and
+  /// the turn about the normal; height, roll and pitch stay as taught, and the grip point (the taught Ga)
+  /// goes where vision puts it on the plane. A measurement further off the plane than off_plane_m or
+  /// off_plane_rad (a part tipped over, lying on another) is refused and said. nullopt: the full 6-DOF pose
+  /// from vision (a rack, a bin).
+  std::optional<Vec3> rest_normal_R;
+  double off_plane_m = 0.005, off_plane_rad = 0.05;
   /// What a viewer needs of the cell and the bus carries nowhere else (cameras, part size, belt):
   /// published as cell_t on VGRIP_CELL with every health message (once a second), the arm's dimensions
   /// (geometry), the tool frame and the taught grip on the part filled in by the planner. nullopt: none sent.
@@ -182,6 +190,8 @@ class PlannerNode {
   /// Commands refused before sending (out of reach, joint limits) and watchdog holds.
   int refused() const { return refused_; }
   int watchdog_holds() const { return watchdog_holds_; }
+  /// Measurements refused as off the rest plane (rest_normal_R).
+  int off_plane() const { return off_plane_; }
   /// One-shot commands (PTP, STOP, HOLD) sent again because the arm had not reported them.
   int resent() const { return resent_; }
   const std::string& last_message() const { return message_; }
@@ -207,6 +217,9 @@ class PlannerNode {
   void choose_instance(const features_t& m, bool good, std::chrono::steady_clock::time_point t0);
   /// The measured part in the robot base: the flange at the exposure, camera 1 on it, the part in camera 1.
   Transform part_in_base(const features_t& m) const;
+  /// The part's pose X_RW kept to the rest plane's motions from the taught part (unchanged without
+  /// rest_normal_R); *off says how far off the plane X_RW was.
+  Transform on_rest_plane(const Transform& X_RW, PlanarMotion* off = nullptr) const;
   /// A good measurement of the part followed: into the predictors.
   void measure(const features_t& m, std::chrono::steady_clock::time_point t0);
   void on_status(const arm_status_t& m);
@@ -259,6 +272,9 @@ class PlannerNode {
   PlannerNodeConfig cfg_;
   TaughtGrip grip_;
   Transform X_WGb_;  ///< the taught before-grip in the part frame
+  /// The part's axis of symmetry, in the part frame, that a symmetric grip turns about: its z, or on a rest
+  /// plane the plane's normal as the taught part was seen (vision's tilt at teaching is not turned into the grip).
+  Vec3 turn_axis_W_;
   ArmModel arm_;
   runtime::Health health_{"planner"};
   runtime::MessageClock clock_;
@@ -310,7 +326,7 @@ class PlannerNode {
   Transform last_target_ = Transform::Identity();
   std::vector<GraspEvent> grasps_;
   std::vector<double> latency_ms_;
-  int refused_ = 0, watchdog_holds_ = 0, resent_ = 0;
+  int refused_ = 0, watchdog_holds_ = 0, resent_ = 0, off_plane_ = 0;
   std::unique_ptr<arm_command_t> unacked_;
   std::int64_t unacked_sent_utime_ = 0;
   std::string message_;

@@ -14,6 +14,7 @@ struct ConveyorBenchOptions {
   std::vector<std::string> methods{"15a", "15b"};
   std::vector<std::string> predictor{"on", "off"};
   std::vector<std::string> encoder{"on"};
+  std::vector<std::string> plane{"on"};  ///< on: the parts lie flat on the belt (the planner's rest plane); off: full pose
   double belt_step_at_grip = 1.0;
   std::vector<std::string> belt_profile;
   int belt_events = 0;

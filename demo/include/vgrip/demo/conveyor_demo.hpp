@@ -55,6 +55,9 @@ struct ConveyorDemoConfig {
   bool predict = true;        ///< false: the planner uses each measurement as it is (horizon 0)
   bool roi = true;            ///< the tracker searches the tags in the regions predicted from its last poses (false: whole images)
   bool encoder = true;        ///< the belt's encoder published (conveyor_t) and used by the planner
+  /// The parts lie flat on the belt: the planner keeps each measured pose to the belt plane's motions
+  /// (PlannerNodeConfig::rest_normal_R). false: the full 6-DOF pose from vision.
+  bool on_plane = true;
   std::int64_t encoder_start_counts = 0;  ///< the encoder's count at the start
   /// The belt's speed multiplied by this when each blind approach (GRIP) starts, and set back when it
   /// ends: the directed worst case for a predictor (1: no step). One-process runs only.
@@ -122,6 +125,7 @@ struct ConveyorDemoReport {
   double teach_bias_mm = 0, teach_bias_deg = 0;
   double sim_time_s = 0, wall_s = 0, realtime_factor = 0;
   int refused = 0, watchdog_holds = 0, resent_commands = 0;
+  int off_plane = 0;  ///< measurements the planner refused as off the belt's plane (ConveyorDemoConfig::on_plane)
   int belt_interlock_stops = 0;  ///< the belt stopped with the arm stopped on its watchdog over it (SimNodeConfig::belt_interlock_m)
   std::int64_t rejected_messages = 0;
   /// Truth samples (every 4 ms) in which the gripper body touched the belt, the floor or a part it did not
