@@ -254,7 +254,7 @@ if(VGRIP_BUILD_APPS)
   add_test(NAME "apps: bench conveyor with and without the encoder, the belt stepped at each grip"
     COMMAND vgrip bench conveyor --speeds 0.5 --methods 15a --predictor on --encoder on,off --belt-step-at-grip 1.3 --parts 1 --seed 41)
   set_tests_properties("apps: bench conveyor with and without the encoder, the belt stepped at each grip" PROPERTIES TIMEOUT 300
-    PASS_REGULAR_EXPRESSION "0.50   15a    on    on     1.30     100%.*0.50   15a    on    off    1.30       0%")
+    PASS_REGULAR_EXPRESSION "0.50   15a    on    on    on     1.30     100%.*0.50   15a    on    off   on     1.30       0%")
   add_test(NAME "apps: bench math --json"
     COMMAND ${CMAKE_COMMAND} -DVGRIP=$<TARGET_FILE:vgrip> -P ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_json_check.cmake)
   set_tests_properties("apps: bench math --json" PROPERTIES TIMEOUT 300)
