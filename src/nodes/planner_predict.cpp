@@ -41,7 +41,7 @@ void PlannerNode::on_conveyor(const conveyor_t& m) {
 
 void PlannerNode::update_belt_use(double t) {
   const bool use = cfg_.use_encoder && belt_.active(t) && pose_on_belt_epoch_ == belt_.epoch() &&
-                   pose_on_belt_.predict(std::max(t, pose_on_belt_.last_time()));
+                   on_belt_X_BW(t);
   if (use == using_belt_) return;
   using_belt_ = use;
   // Falling back mid-track is said (the first time logged, every time counted); not having an encoder is not.
@@ -209,10 +209,15 @@ void PlannerNode::forget_part() {
   candidates_.clear();
 }
 
+std::optional<Transform> PlannerNode::on_belt_X_BW(double t) const {
+  const double t0 = pose_on_belt_.last_time();
+  return pose_on_belt_.predict(std::clamp(t, t0, t0 + cfg_.max_residual_extrapolation_s));
+}
+
 std::optional<Transform> PlannerNode::filtered_X_RW(double t) const {
   if (using_belt_) {
     const double tb = std::max(t, pose_on_belt_.last_time());
-    const std::optional<Transform> X_BW = pose_on_belt_.predict(tb);
+    const std::optional<Transform> X_BW = on_belt_X_BW(tb);
     const std::optional<double> s = belt_.travel(tb);
     if (X_BW && s) return Eigen::Translation3d(*s * belt_.direction()) * *X_BW;
   }
@@ -238,7 +243,7 @@ std::vector<Vec3> PlannerNode::predicted_path(double t, double dt, int n) const 
     const double tk = t + k * dt;
     std::optional<Transform> X;
     if (s0) {
-      if (const std::optional<Transform> X_BW = pose_on_belt_.predict(std::max(tk, t0)))
+      if (const std::optional<Transform> X_BW = on_belt_X_BW(tk))
         X = Eigen::Translation3d((*s0 + v * (std::max(tk, t0) - t0)) * belt_.direction()) * *X_BW;
     } else {
       X = pose_.predict(std::max(tk, pose_.last_time()));

@@ -55,6 +55,8 @@ struct Script {
   double bias_lift_m = 0, bias_tilt_rad = 0;
   bool teach_biased = false;  ///< the same error in what was measured at teaching (X_C1W, p_C1)
   bool rest_plane = false;  ///< the planner keeps the part on the belt's plane (rest_normal_R = z of R)
+  double slip_mps = 0;      ///< the part moves on the belt along y at this speed (the encoder shows only the belt)
+  double max_residual_extrapolation_s = -1;  ///< >= 0: the planner's
 };
 
 struct Run {
@@ -185,6 +187,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   nodes::PlannerNodeConfig pc = cell.config(method);
   if (sc.turn_in_grip_fraction >= 0) pc.turn_in_grip_fraction = sc.turn_in_grip_fraction;
   if (sc.rest_plane) pc.rest_normal_R = Vec3::UnitZ();
+  if (sc.max_residual_extrapolation_s >= 0) pc.max_residual_extrapolation_s = sc.max_residual_extrapolation_s;
   nodes::PlannerNode planner(lcm, pc);
   Run run;
   ScriptArm arm{cell, cell.taught.q_look, cell.taught.X_RF_look, arm_command_t::MODE_HOLD, -1, false, false, {}, &run, 0, sc.jaws_miss};
@@ -200,7 +203,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   double t = 0, travel = 0, speed = sc.belt_mps;  // the belt (and the part on it, from appear_s) along y
   arm.part_now = [&] {
     Transform X = X_RW0;
-    X.translation().y() += travel;
+    X.translation().y() += travel + sc.slip_mps * std::max(0.0, t - sc.appear_s);
     return X;
   };
   runtime::Health health("arm");
@@ -855,4 +858,25 @@ TEST_CASE("planner: parts lying flat on the belt: vision's height and tilt are d
     CHECK(tipped.off_plane > 100);
     CHECK(names(tipped.states) == "LookStart LookMoving Search");
   }
+}
+
+TEST_CASE("planner: with the encoder, a part's own motion on the belt is carried on only briefly past the last "
+          "measurement: through the blind approach the part rides with the belt as last seen",
+          "[nodes]") {
+  Script sc;
+  sc.encoder = true;
+  sc.slip_mps = 0.002;  // a part creeping 2 mm/s along the belt
+  const Run rides = run_cell(sc);
+  sc.max_residual_extrapolation_s = 10;
+  const Run carried = run_cell(sc);
+  REQUIRE(rides.grasps.size() == 1);
+  REQUIRE(carried.grasps.size() == 1);
+  const auto dy = [](const Run& r) { return r.grasps[0].X_RG_target.translation().y() - r.X_RGa_true_at_close.translation().y(); };
+  const double blind = rides.grasps[0].blind_s;
+  INFO("blind " << blind << " s: rides " << dy(rides) * 1e3 << " mm, carried " << dy(carried) * 1e3 << " mm");
+  CHECK(rides.encoder_lost == 0);
+  // Riding with the belt the jaws fall behind by the creep over the blind approach, less the 0.1 s carried.
+  CHECK(dy(rides) == Approx(-0.002 * (blind - 0.1)).margin(2e-4));
+  // Carried on, the creep is followed to the grasp.
+  CHECK(std::abs(dy(carried)) < 2e-4);
 }

@@ -58,6 +58,11 @@ struct PlannerNodeConfig {
   /// log and in health). false: the encoder is ignored.
   bool use_encoder = true;
   BeltTrackConfig belt;
+  /// With the encoder, the part's motion on the belt that vision measured (slip, a push, a turn) is carried
+  /// on at most this far past the newest measurement, then the part rides with the belt as last seen. Its
+  /// velocity on the belt is estimated to some 0.2 mm/s; carried through a blind approach of over a second
+  /// that put the jaws 0.3 mm off along the belt (measured at 0.25 m/s), for parts that do not move on it.
+  double max_residual_extrapolation_s = 0.1;
   /// Parts that lie flat on a plane (a belt): its unit normal in R. Each measured pose of the part then keeps
   /// only the plane's motions from the taught part's (planar_motion, grip/grip.hpp): the slide along it and
   /// the turn about the normal; height, roll and pitch stay as taught, and the grip point (the taught Ga)
@@ -227,6 +232,9 @@ class PlannerNode {
   /// The part's filtered pose in R at t (no earlier than the last measurement): carried by the belt's
   /// encoder while it is in use, else the vision-only predictor's.
   std::optional<Transform> filtered_X_RW(double t) const;
+  /// The part's pose on the belt at t (no earlier than its last measurement), its own motion on the belt
+  /// carried on for max_residual_extrapolation_s at most.
+  std::optional<Transform> on_belt_X_BW(double t) const;
   /// Whether the encoder serves the prediction now (checked on each arm status; its changes are said).
   void update_belt_use(double t);
   // The state handlers, one per State.
