@@ -30,7 +30,7 @@ void ArmController::hold(const std::string& why) {
   lin_ = {};
 }
 
-bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
+bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured, double age_s) {
   before_.valid = false;  // a new motion: the last step is not undone into it
   if (status_.mode == ArmMode::Hold && current_.qd.isZero()) current_.q = q_measured;
   status_.refused = false;
@@ -80,7 +80,7 @@ bool ArmController::command(const ArmCommand& cmd, const Joints& q_measured) {
       if (!ik.ok()) return hold(std::string("TRACK refused: ") + to_string(ik.status) + ": " + ik.message), false;
       if (outside()) return false;
       track_ = cmd;
-      track_age_ = 0;
+      track_age_ = std::isfinite(age_s) ? std::clamp(age_s, 0.0, kTrackExtrapolationS) : 0.0;
       status_.mode = ArmMode::Track;
       return true;
     }
@@ -121,8 +121,10 @@ JointSample ArmController::step() {
       }
       break;
     case ArmMode::Track: {
-      // The target moves on with its feed-forward twist (for at most kTrackExtrapolationS without news).
-      track_age_ = std::min(track_age_ + dt_, kTrackExtrapolationS);
+      // The target now: moved on with its feed-forward twist since it was made (for at most
+      // kTrackExtrapolationS without news). The step's correction aims at it and the feed-forward carries
+      // the setpoint on with it over the step (aimed at the target a step later, the setpoint ran a step,
+      // 1 ms on the simulator and 4 ms over RSI, ahead of the target).
       Transform X_RG = track_.X_RG;
       X_RG.translation() += track_.target_twist.head<3>() * track_age_;
       X_RG.linear() = rotation_exp(track_.target_twist.tail<3>() * track_age_) * X_RG.linear();
@@ -140,6 +142,7 @@ JointSample ArmController::step() {
       Vec6 ff = clamped ? Vec6::Zero() : Vec6(track_.target_twist);
       ff.head<3>() += ff.tail<3>().cross(X_RF.translation() - X_RG.translation());
       const TrackStep s = track_step(model_, current_.q, X_RF, track_.lin, dt_, ff);
+      track_age_ = std::min(track_age_ + dt_, kTrackExtrapolationS);
       if (!s.ok()) {
         hold("TRACK stopped: " + s.message);
         break;

@@ -39,9 +39,10 @@ RsiDriver::RsiDriver(const ArmModel& model, const Transform& X_FG, const RsiDriv
   if (!(cfg.track_timeout_s > 0)) throw std::invalid_argument("RSI: the TRACK timeout must be positive");
 }
 
-void RsiDriver::submit(const ArmCommand& c) {
+void RsiDriver::submit(const ArmCommand& c, std::int64_t made_utime) {
   std::lock_guard<std::mutex> l(mailbox_mutex_);
   mailbox_ = c;
+  mailbox_utime_ = made_utime;
 }
 
 void RsiDriver::set_gripper(bool close) {
@@ -118,13 +119,15 @@ void RsiDriver::account_previous_answer(const RobotDatagram& d, std::uint64_t ip
   }
 }
 
-std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::size_t cap) {
+std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::size_t cap, std::int64_t now_utime) {
   ++n_.datagrams;
   std::optional<ArmCommand> cmd;
+  std::int64_t cmd_utime = INT64_MIN;
   bool lost = false;
   {
     std::lock_guard<std::mutex> l(mailbox_mutex_);
     cmd.swap(mailbox_);
+    cmd_utime = mailbox_utime_;
     lost = lost_;
     lost_ = false;
     grip_ = grip_close_;
@@ -225,7 +228,9 @@ std::size_t RsiDriver::on_datagram(std::string_view datagram, char* out, std::si
   }
   last_.X_RF = model_.forward(q);
   if (cmd) {
-    if (!ctl_.command(*cmd, correction_->commanded())) {
+    // The command answers an earlier datagram's status: its target has moved on since it was made.
+    const double age_s = now_utime != INT64_MIN && cmd_utime != INT64_MIN ? 1e-6 * static_cast<double>(now_utime - cmd_utime) : 0.0;
+    if (!ctl_.command(*cmd, correction_->commanded(), age_s)) {
       ++n_.refused_commands;
       problem_ = ctl_.status().message;
     } else {

@@ -78,7 +78,7 @@ void RsiNode::on_command(const arm_command_t& m) {
     m.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
     record_->command(steady_us() - start_us_, bytes);
   }
-  driver_.submit(msgs::from_lcm(m));
+  driver_.submit(msgs::from_lcm(m), m.utime);
   if (m.gripper == arm_command_t::GRIPPER_CLOSE) driver_.set_gripper(true);
   if (m.gripper == arm_command_t::GRIPPER_OPEN) driver_.set_gripper(false);
 }
@@ -97,7 +97,7 @@ bool RsiNode::spin_once(double timeout_s) {
     if (got >= 0) {
       const std::int64_t utime = now_utime();
       const std::size_t len = std::min(static_cast<std::size_t>(got), kMaxDatagram + 1);  // one over: refused as too long
-      const std::size_t n = driver_.on_datagram(std::string_view(in_.data(), len), out_.data(), out_.size());
+      const std::size_t n = driver_.on_datagram(std::string_view(in_.data(), len), out_.data(), out_.size(), utime);
       if (n > 0) ::sendto(socket_.fd(), out_.data(), n, 0, reinterpret_cast<const sockaddr*>(&from), from_len);
       const std::int64_t t1 = steady_us();
       latency_.add(static_cast<double>(t1 - t0));

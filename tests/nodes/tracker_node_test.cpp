@@ -95,7 +95,7 @@ TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and c
 }
 
 TEST_CASE("tracker node: tags searched only in the region predicted from the last two poses give the whole image's poses, and a "
-          "part that jumps out of it is found in the same frame; a rescan of the whole images does not take the region's place",
+          "part that jumps out of it is found in the same frame, and a rescan of the whole images does not take the region's place",
           "[nodes]") {
   Cell c;
   lcm::LCM whole_lcm("memq://"), rescan_lcm("memq://");

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 
+#include "vgrip/geometry/rotation.hpp"
 #include "vgrip/robot/arm_controller.hpp"
 #include "support/arm_commands.hpp"
 
@@ -98,4 +99,40 @@ TEST_CASE("undo_step: one step back only, none after a new command or a reset", 
   ctl.undo_step();
   CHECK((ctl.step().q - s1).norm() == 0);
   CHECK(ctl.status().mode == ArmMode::Hold);
+}
+
+TEST_CASE("TRACK: the setpoint follows a moving target at the target's own instant, not a step ahead, from the "
+          "command's age on",
+          "[robot]") {
+  const ArmModel m;
+  const Transform X0 = m.forward(kStart) * kFG;
+  const Vec6 twist = (Vec6() << 0, 0.3, 0, 0, 0, 0.2).finished();  // a belt at 0.3 m/s, the part turning on it
+  const auto target = [&](double t) {
+    return make_transform(rotation_exp(twist.tail<3>() * t) * X0.linear(), X0.translation() + twist.head<3>() * t);
+  };
+  for (const double dt : {0.001, 0.004}) {
+    for (const double age : {0.0, 0.012}) {
+      ArmController ctl(m, kFG, dt);
+      ctl.reset(kStart);
+      // A planner's TRACK commands every 20 ms, each made `age` before the arm takes it; step k runs from
+      // k dt to (k + 1) dt, and its setpoint is for the step's end.
+      const int n = static_cast<int>(std::lround(1.5 / dt)), every = static_cast<int>(std::lround(0.02 / dt));
+      Joints q = kStart;
+      for (int k = 0; k < n; ++k) {
+        if (k % every == 0) {
+          ArmCommand c;
+          c.mode = ArmMode::Track;
+          c.X_RG = target(k * dt - age);
+          c.lin = LinLimits{1.5, 6.0, 2.5, 10.0};
+          c.target_twist = twist;
+          REQUIRE(ctl.command(c, q, age));
+        }
+        q = ctl.step().q;
+      }
+      const Transform X = m.forward(q) * kFG, T = target(n * dt);
+      INFO("dt " << dt << " s, age " << age << " s: " << 1e3 * (X.translation() - T.translation()).transpose() << " mm off");
+      CHECK((X.translation() - T.translation()).norm() < 1e-5);
+      CHECK(rotation_distance(X.linear(), T.linear()) < 1e-5);
+    }
+  }
 }

@@ -27,7 +27,9 @@ class ArmController {
   /// commands may move the TCP.
   ArmController(const ArmModel& model, const Transform& X_FG, double dt, const Envelope& envelope = {});
   /// Starts executing cmd from the measured joints q. Returns false (and holds) when it is refused.
-  bool command(const ArmCommand& cmd, const Joints& q_measured);
+  /// age_s: how long ago a TRACK target was made (the command's utime to now, the transport delay): the
+  /// target has moved on with its twist meanwhile.
+  bool command(const ArmCommand& cmd, const Joints& q_measured, double age_s = 0);
   /// Holds at q (the arm's joints when the controller starts, or after the arm was put somewhere).
   void reset(const Joints& q);
   /// The arm did not take the last step's targets (an RSI controller keeps its correction when an answer

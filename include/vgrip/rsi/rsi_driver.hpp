@@ -77,7 +77,9 @@ class RsiDriver {
  public:
   RsiDriver(const ArmModel& model, const Transform& X_FG, const RsiDriverConfig& cfg, const Envelope& envelope = {});
   /// A command accepted by the arm side's guard (any thread): executed from the next datagram on.
-  void submit(const ArmCommand& c);
+  /// made_utime: when it was made (arm_command_t.utime, the cell's clock): a TRACK target taken at a
+  /// datagram made later has moved on with its twist by then (INT64_MIN: not known, taken as made then).
+  void submit(const ArmCommand& c, std::int64_t made_utime = INT64_MIN);
   /// Any thread: the gripper's output from now on (true: close). It is a level, answered in every datagram
   /// once set and kept through holds, link losses and new sessions: a fault never opens jaws on a part.
   void set_gripper(bool close);
@@ -86,7 +88,8 @@ class RsiDriver {
   void link_lost();
   /// One controller datagram: writes the answer into out[0, cap) and returns its length (0: none can
   /// be given). Not thread-safe against itself: one receiving thread.
-  std::size_t on_datagram(std::string_view datagram, char* out, std::size_t cap);
+  /// now_utime: the datagram's arrival on the cell's clock (INT64_MIN: not known).
+  std::size_t on_datagram(std::string_view datagram, char* out, std::size_t cap, std::int64_t now_utime = INT64_MIN);
   const RsiCycle& last() const { return last_; }
   const RsiCounters& counters() const { return n_; }
   /// The newest refusal or hold reason ("" if none yet).
@@ -110,6 +113,7 @@ class RsiDriver {
   std::optional<AxisCorrection> correction_;
   std::mutex mailbox_mutex_;
   std::optional<ArmCommand> mailbox_;
+  std::int64_t mailbox_utime_ = INT64_MIN;  // guarded by mailbox_mutex_: when the command in it was made
   bool lost_ = false;  // guarded by mailbox_mutex_
   std::optional<bool> grip_close_;  // guarded by mailbox_mutex_
   std::optional<bool> grip_;        // the level answered, the receiving thread's copy
