@@ -53,8 +53,8 @@ for run in bus rsi; do
   [ "$(json "$work/$run/report.json" 'r["grasped"] == r["parts"] == 3')" = True ] || fail "$run: not every part gripped"
   [ "$(json "$work/$run/report.json" 'r["collisions"]["deepest_mm"] < 0.5')" = True ] || fail "$run: the gripper pushed into something"
 done
-# The issue's goal, p95 within 0.3 mm of the bus path's, is met in about half the runs here (differences of
-# -0.02 to +1.47 mm in eleven runs at 0.25 m/s, within 0.3 mm in six): printed, and only 2 mm fails.
+# The issue's goal, p95 within 0.3 mm of the bus path's, is not met reliably (session 22: +0.27, +0.31 and
+# +0.38 mm in three runs at 0.25 m/s, the bus path at 0.09-0.11 mm): printed, and only 2 mm fails.
 python3 -c "import json; a, b = (json.load(open('$work/' + n + '/report.json'))['grasp_error_mm']['p95'] for n in ('bus', 'rsi')); print('grasp error p95: bus %.2f mm, RSI %.2f mm (%+.2f mm)' % (a, b, b - a))"
 for run in bus rsi; do  # where the TCP closed, from the part's true grip pose in its frame: a lag along the belt shows here
   json "$work/$run/report.json" '"%s: TCP at closing from the grip pose (mm, grip frame): %s" % (sys.argv[1].split("/")[-2], "; ".join("part %d %+.2f %+.2f %+.2f" % ((o["part"] + 1,) + tuple(o["grasp_offset_mm"])) for o in r["outcomes"]))'
