@@ -74,26 +74,12 @@ void TrackerNode::on_images(const stereo_image_t& m) {
                 tracks_.end());
   std::vector<std::optional<Transform>> pred(tracks_.size());
   for (std::size_t i = 0; i < tracks_.size(); ++i) pred[i] = predicted_X_C1W(tracks_[i], m.utime, X_RC1);
-  // The two images are independent until matching: camera 2's tags are found on a second thread.
-  const auto detect = [&](const std::optional<PixelRect>& r1, const std::optional<PixelRect>& r2) {
-    const auto one = [](TagDetector& d, const GrayImage& i, const std::optional<PixelRect>& r) { return r ? d.detect(i, *r) : d.detect(i); };
-    std::vector<TagDetection> d2;
-    std::future<void> second;
-    if (cfg_.parallel_cameras) second = std::async(std::launch::async, [&] { d2 = one(det2_, i2, r2); });
-    std::vector<TagDetection> d1 = one(det1_, i1, r1);
-    if (cfg_.parallel_cameras)
-      second.get();
-    else
-      d2 = one(det2_, i2, r2);
-    return std::make_pair(std::move(d1), std::move(d2));
-  };
   // Where the tags will be: around each track's predicted pose, grown by its motion since its last pose;
-  // one region per camera holding them all. The whole images when a track has no prediction, and every
-  // rescan_us for parts coming into view.
+  // one region per camera holding them all. The whole images when a track has no prediction; every
+  // rescan_us for parts coming into view, after this pair's features are out.
   std::optional<PixelRect> roi1, roi2;
   const bool rescan_due = cfg_.rescan_us > 0 && (last_whole_utime_ == INT64_MIN || m.utime - last_whole_utime_ >= cfg_.rescan_us);
-  bool regions = cfg_.roi.enabled && !rescan_due &&
-                 std::any_of(tracks_.begin(), tracks_.end(), [](const Track& t) { return t.seen; });
+  bool regions = cfg_.roi.enabled && std::any_of(tracks_.begin(), tracks_.end(), [](const Track& t) { return t.seen; });
   const Transform X_C2C1 = cfg_.rig.X_C1C2.inverse();
   // On the whole image's grid of the detector's threshold tiles (4 decimated pixels): a tag inside the
   // region is found with the same corners as in the whole image.
@@ -118,7 +104,7 @@ void TrackerNode::on_images(const stereo_image_t& m) {
     return r && static_cast<double>(r->width()) * r->height() <= cfg_.roi.max_area_fraction * c.width * c.height;
   };
   regions = regions && small(roi1, cfg_.rig.c1) && small(roi2, cfg_.rig.c2);
-  auto [d1, d2] = regions ? detect(roi1, roi2) : detect(std::nullopt, std::nullopt);
+  auto [d1, d2] = regions ? detect(i1, i2, roi1, roi2) : detect(i1, i2, std::nullopt, std::nullopt);
   if (!regions) last_whole_utime_ = m.utime;
   std::vector<Found> found = find_instances(d1, d2, m.utime, X_RC1, pred);
   const auto matched = [&](std::size_t i) {
@@ -133,7 +119,7 @@ void TrackerNode::on_images(const stereo_image_t& m) {
       ++roi_misses_;
       std::vector<bool> before(tracks_.size());
       for (std::size_t i = 0; i < tracks_.size(); ++i) before[i] = matched(i);
-      std::tie(d1, d2) = detect(std::nullopt, std::nullopt);
+      std::tie(d1, d2) = detect(i1, i2, std::nullopt, std::nullopt);
       last_whole_utime_ = m.utime;
       found = find_instances(d1, d2, m.utime, X_RC1, pred);
       // Found away from its region (the tags, not the edges, which follow the prediction).
@@ -193,9 +179,58 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   for (Track& t : tracks_) t.seen = false;
   for (const Found& f : found)
     if (f.r.has_pose && f.track >= 0) tracks_[static_cast<std::size_t>(f.track)].seen = true;
+  if (rescan_due && last_whole_utime_ != m.utime) rescan(m, i1, i2, X_RC1, n, t0);
   if (last_health_utime_ == INT64_MIN || m.utime - last_health_utime_ >= 1000000) {
     msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
     last_health_utime_ = m.utime;
+  }
+}
+
+TrackerNode::Detections TrackerNode::detect(const GrayImage& i1, const GrayImage& i2, const std::optional<PixelRect>& r1,
+                                            const std::optional<PixelRect>& r2) {
+  // The two images are independent until matching: camera 2's tags are found on a second thread.
+  const auto one = [](TagDetector& d, const GrayImage& i, const std::optional<PixelRect>& r) { return r ? d.detect(i, *r) : d.detect(i); };
+  std::vector<TagDetection> d2;
+  std::future<void> second;
+  if (cfg_.parallel_cameras) second = std::async(std::launch::async, [&] { d2 = one(det2_, i2, r2); });
+  std::vector<TagDetection> d1 = one(det1_, i1, r1);
+  if (cfg_.parallel_cameras)
+    second.get();
+  else
+    d2 = one(det2_, i2, r2);
+  return {std::move(d1), std::move(d2)};
+}
+
+void TrackerNode::rescan(const stereo_image_t& m, const GrayImage& i1, const GrayImage& i2, const Transform& X_RC1, int shown,
+                         std::chrono::steady_clock::time_point t0) {
+  last_whole_utime_ = m.utime;
+  const auto [d1, d2] = detect(i1, i2, std::nullopt, std::nullopt);
+  // The tracks this pair moved on are predicted where they were just measured: their tags here are no news.
+  std::vector<std::optional<Transform>> pred(tracks_.size());
+  for (std::size_t i = 0; i < tracks_.size(); ++i) pred[i] = predicted_X_C1W(tracks_[i], m.utime, X_RC1);
+  std::vector<Found> found = find_instances(d1, d2, m.utime, X_RC1, pred);
+  const auto news = [&](const Found& f) {
+    return f.r.has_pose && (f.track < 0 || tracks_[static_cast<std::size_t>(f.track)].past.back().utime != m.utime);
+  };
+  const int n = shown + static_cast<int>(std::count_if(found.begin(), found.end(), news));
+  if (n == shown) return;
+  if (shown <= 1 && n > 1) ++multi_frames_;
+  for (Found& f : found) {
+    if (!news(f)) continue;
+    if (f.track < 0) {
+      Track t;
+      t.id = next_track_id_++;
+      tracks_.push_back(t);
+      f.track = static_cast<int>(tracks_.size()) - 1;
+    }
+    Track& t = tracks_[static_cast<std::size_t>(f.track)];
+    t.tag_cov = f.r.covariance;
+    t.past.push_back({m.utime, X_RC1 * f.r.X_C1W});
+    if (t.past.size() > 2) t.past.erase(t.past.begin(), t.past.end() - 2);
+    t.seen = true;
+    features_t msg = features_message(m, f.r, false, 0, t.id, n);
+    msg.processing_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), msg);
   }
 }
 

@@ -95,23 +95,27 @@ TEST_CASE("tracker node: wrong-size, NaN and truncated frames are rejected and c
 }
 
 TEST_CASE("tracker node: tags searched only in the region predicted from the last two poses give the whole image's poses, and a "
-          "part that jumps out of it is found in the same frame",
+          "part that jumps out of it is found in the same frame, and a rescan of the whole images does not take the region's place",
           "[nodes]") {
   Cell c;
-  lcm::LCM whole_lcm("memq://");
+  lcm::LCM whole_lcm("memq://"), rescan_lcm("memq://");
   nodes::TrackerNodeConfig cfg = c.config();
   cfg.detector.quad_decimate = 3;
   cfg.model_tracking = false;
   nodes::TrackerNode roi(c.lcm, cfg);
+  cfg.rescan_us = 1;  // every pair: searched after the regions' features went out
+  nodes::TrackerNode rescanning(rescan_lcm, cfg);
   cfg.roi.enabled = false;
   nodes::TrackerNode whole(whole_lcm, cfg);
   runtime::Health h("test");
   runtime::MessageClock clock;
-  std::vector<features_t> a_out, b_out;
+  std::vector<features_t> a_out, b_out, r_out;
   runtime::Inbox<features_t> a_in(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_FEATURES", h, clock,
                                   [&](const features_t& f) { a_out.push_back(f); }, listener());
   runtime::Inbox<features_t> b_in(whole_lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_FEATURES", h, clock,
                                   [&](const features_t& f) { b_out.push_back(f); }, listener());
+  runtime::Inbox<features_t> r_in(rescan_lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_FEATURES", h, clock,
+                                  [&](const features_t& f) { r_out.push_back(f); }, listener());
   // The part rides along R's y at 0.12 m/s (4 mm a frame at 30 Hz) through the view; at frame 14 it jumps
   // 45 mm back.
   for (int k = 0; k < 18; ++k) {
@@ -120,9 +124,11 @@ TEST_CASE("tracker node: tags searched only in the region predicted from the las
     const stereo_image_t m = c.message(a, b, k);
     msgs::publish(c.lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", m);
     msgs::publish(whole_lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", m);
+    msgs::publish(rescan_lcm, vgrip::msgs::BusAuth::insecure(), "VGRIP_STEREO", m);
     c.pump();
-    while (whole_lcm.handleTimeout(0) > 0) {
-    }
+    for (lcm::LCM* l : {&whole_lcm, &rescan_lcm})
+      while (l->handleTimeout(0) > 0) {
+      }
   }
   REQUIRE(a_out.size() == b_out.size());
   REQUIRE(a_out.size() >= 16);
@@ -136,10 +142,20 @@ TEST_CASE("tracker node: tags searched only in the region predicted from the las
   }
   // Two poses before a prediction; then regions every frame; the jump once missed and found at once, then
   // one frame whole (the step across the jump is no velocity), and regions again.
-  INFO("frames in regions " << roi.roi_frames() << ", missed " << roi.roi_misses());
+  INFO("frames in regions " << roi.roi_frames() << ", missed " << roi.roi_misses() << ", tracks " << roi.tracks_started() << " and " << rescanning.tracks_started() << " rescanning");
   CHECK(roi.roi_frames() == static_cast<std::int64_t>(a_out.size()) - 3);
   CHECK(roi.roi_misses() == 1);
   CHECK(whole.roi_frames() == 0);
+  // Rescanned every pair: the same messages, one a pair (the part's tags in the whole images are its
+  // track's, no news), its poses from the regions as often.
+  REQUIRE(r_out.size() == a_out.size());
+  for (std::size_t i = 0; i < r_out.size(); ++i) {
+    CHECK(r_out[i].images_seq == a_out[i].images_seq);
+    CHECK(r_out[i].track_id == a_out[i].track_id);
+    CHECK((msgs::from_lcm(r_out[i].X_C1W, "").translation() - msgs::from_lcm(a_out[i].X_C1W, "").translation()).norm() < 1e-9);
+  }
+  CHECK(rescanning.roi_frames() == roi.roi_frames());
+  CHECK(rescanning.tracks_started() == roi.tracks_started());
 }
 
 TEST_CASE("tracker node: random textures, half-covered tags and tags of another part give no features", "[nodes]") {

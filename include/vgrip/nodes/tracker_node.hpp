@@ -6,9 +6,12 @@
 // pose; health once a second of message time.
 #pragma once
 
+#include <chrono>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "vgrip/msgs/channels.hpp"
 #include "vgrip/msgs/auth.hpp"
@@ -38,7 +41,8 @@ struct TrackerNodeConfig {
   /// regions give no pose (then the whole images are searched again at once, in the same frame).
   TagRoiConfig roi;
   /// While every track is followed in its region, the whole images are searched this often anyway, for
-  /// parts coming into view beside them (message time). 0: only to (re)acquire.
+  /// parts coming into view beside them (message time), once the tracked parts' features are out (their
+  /// latency does not carry the search). 0: only to (re)acquire.
   std::int64_t rescan_us = 1000000;
   TagInstanceConfig instances;  ///< how tags are grouped into part instances
   /// A pose this near a track's predicted position (in the robot base) continues the track; a track with
@@ -104,6 +108,13 @@ class TrackerNode {
     double model_quality = 0;
   };
   void on_images(const stereo_image_t& m);
+  using Detections = std::pair<std::vector<TagDetection>, std::vector<TagDetection>>;
+  /// Both images' tags, in the regions given (the whole image where none), camera 2 on a second thread.
+  Detections detect(const GrayImage& i1, const GrayImage& i2, const std::optional<PixelRect>& r1, const std::optional<PixelRect>& r2);
+  /// The whole images searched after this pair's features went out (a rescan due while the regions served):
+  /// instances no track of this pair holds, published as well; `shown` instances went out before.
+  void rescan(const stereo_image_t& m, const GrayImage& i1, const GrayImage& i2, const Transform& X_RC1, int shown,
+              std::chrono::steady_clock::time_point t0);
   /// The pose of track t expected at utime: constant velocity in the base from its last two, seen from X_RC1.
   std::optional<Transform> predicted_X_C1W(const Track& t, std::int64_t utime, const Transform& X_RC1) const;
   /// Every instance's pose from these detections (prior: the nearest track's prediction), each matched to
