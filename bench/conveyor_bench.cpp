@@ -19,29 +19,29 @@ int run_conveyor_bench(const ConveyorBenchOptions& opt) {
       for (const std::string& p : opt.predictor)
         for (const std::string& e : opt.encoder)
           for (const std::string& pl : opt.plane) {
-          demo::ConveyorDemoConfig cfg;
-          cfg.belt_speed = v;
-          cfg.parts = opt.parts;
-          cfg.attempts = opt.attempts;
-          if (opt.spacing_m > 0 && v > 0) cfg.spawn_period_s = opt.spacing_m / v;
-          cfg.seed = opt.seed;
-          cfg.method = nodes::grip_method_from_string(m);
-          cfg.predict = p == "on";
-          cfg.encoder = e == "on";
-          cfg.on_plane = pl == "on";
-          cfg.belt_step_at_grip = opt.belt_step_at_grip;
-          cfg.belt_profile = opt.belt_profile;
-          cfg.belt_events = opt.belt_events;
-          cfg.camera_hz = opt.camera_hz;
-          cfg.progress = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };  // a line a part
-          std::fprintf(stderr, "bench conveyor [%zu/%zu] %.2f m/s, %s, predictor %s, encoder %s, plane %s, belt x%.2f at grip, %d parts\n",
-                       rows.size() + 1, total, v, m.c_str(), p.c_str(), e.c_str(), pl.c_str(), opt.belt_step_at_grip, opt.parts);
-          rows.push_back(demo::run_conveyor_demo(cfg));
-          const demo::ConveyorDemoReport& r = rows.back();
-          std::fprintf(stderr, "  gripped %d/%d (went for %d, %d of them missed, %d on another part), p95 %.2f mm %.2f deg, %.2fx real time\n",
-                       r.grasped, r.parts, r.attempted, r.attempts_missed, r.wrong_instance, r.grasp_error_mm.p95,
-                       r.grasp_error_deg.p95, r.realtime_factor);
-        }
+            demo::ConveyorDemoConfig cfg;
+            cfg.belt_speed = v;
+            cfg.parts = opt.parts;
+            cfg.attempts = opt.attempts;
+            if (opt.spacing_m > 0 && v > 0) cfg.spawn_period_s = opt.spacing_m / v;
+            cfg.seed = opt.seed;
+            cfg.method = nodes::grip_method_from_string(m);
+            cfg.predict = p == "on";
+            cfg.encoder = e == "on";
+            cfg.on_plane = pl == "on";
+            cfg.belt_step_at_grip = opt.belt_step_at_grip;
+            cfg.belt_profile = opt.belt_profile;
+            cfg.belt_events = opt.belt_events;
+            cfg.camera_hz = opt.camera_hz;
+            cfg.progress = [](const std::string& line) { std::fprintf(stderr, "  %s\n", line.c_str()); };  // a line a part
+            std::fprintf(stderr, "bench conveyor [%zu/%zu] %.2f m/s, %s, predictor %s, encoder %s, plane %s, belt x%.2f at grip, %d parts\n",
+                         rows.size() + 1, total, v, m.c_str(), p.c_str(), e.c_str(), pl.c_str(), opt.belt_step_at_grip, opt.parts);
+            rows.push_back(demo::run_conveyor_demo(cfg));
+            const demo::ConveyorDemoReport& r = rows.back();
+            std::fprintf(stderr, "  gripped %d/%d (went for %d, %d of them missed, %d on another part), p95 %.2f mm %.2f deg, %.2fx real time\n",
+                         r.grasped, r.parts, r.attempted, r.attempts_missed, r.wrong_instance, r.grasp_error_mm.p95,
+                         r.grasp_error_deg.p95, r.realtime_factor);
+          }
   std::printf("%-6s %-6s %-5s %-5s %-5s %5s %8s %6s %6s %6s %9s %9s %9s %9s %9s %10s %10s %8s %6s\n", "m/s", "method", "pred", "enc", "plane",
               "step", "success", "tried", "missed", "wrong", "mm med", "mm p95", "mm max", "deg p95", "deg max", "close mm", "lat med", "lat p95", "RTF");
   nlohmann::json j = nlohmann::json::array();
