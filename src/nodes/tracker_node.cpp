@@ -140,22 +140,8 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   }
   if (!edges_used && model_ && model_->tracking()) model_->stop();  // the tags are back (or the part is gone)
   // The tracks moved on, and new ones for instances no track predicted.
-  for (Found& f : found) {
-    if (!f.r.has_pose) continue;
-    if (f.track < 0) {
-      Track t;
-      t.id = next_track_id_++;
-      tracks_.push_back(t);
-      reacquired.push_back(false);
-      f.track = static_cast<int>(tracks_.size()) - 1;
-    }
-    Track& t = tracks_[static_cast<std::size_t>(f.track)];
-    if (!f.from_model) t.tag_cov = f.r.covariance;
-    t.past.push_back({m.utime, X_RC1 * f.r.X_C1W});
-    // Found away from its prediction: the step from the last pose is no velocity to predict with.
-    const bool reset = reacquired[static_cast<std::size_t>(f.track)];
-    if (t.past.size() > 2 || reset) t.past.erase(t.past.begin(), t.past.end() - 1 - (reset ? 0 : 1));
-  }
+  for (Found& f : found)
+    if (f.r.has_pose) move_on(f, m.utime, X_RC1, f.track >= 0 && reacquired[static_cast<std::size_t>(f.track)]);
   // One message per tracked instance, the oldest track first; none with a pose: one saying so.
   std::vector<const Found*> out;
   for (const Found& f : found)
@@ -164,16 +150,9 @@ void TrackerNode::on_images(const stereo_image_t& m) {
   if (out.size() > 1) ++multi_frames_;
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const int n = static_cast<int>(out.size());
-  for (const Found* f : out) {
-    features_t msg = features_message(m, f->r, f->from_model, f->model_quality, tracks_[static_cast<std::size_t>(f->track)].id, n);
-    msg.processing_ms = ms;
-    msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), msg);
-  }
-  if (out.empty()) {
-    features_t msg = features_message(m, found.empty() ? TagPoseResult{} : found.front().r, false, 0, 0, 0);
-    msg.processing_ms = ms;
-    msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), msg);
-  }
+  for (const Found* f : out)
+    publish(features_message(m, f->r, f->from_model, f->model_quality, tracks_[static_cast<std::size_t>(f->track)].id, n), ms);
+  if (out.empty()) publish(features_message(m, found.empty() ? TagPoseResult{} : found.front().r, false, 0, 0, 0), ms);
   // A track this pair did not show (nor its edges) is kept for a while, to be found again near its
   // prediction, but no region is searched for it.
   for (Track& t : tracks_) t.seen = false;
@@ -184,6 +163,26 @@ void TrackerNode::on_images(const stereo_image_t& m) {
     msgs::publish(lcm_, cfg_.auth, cfg_.channels.health(), health_.to_lcm(m.utime, health_seq_++));
     last_health_utime_ = m.utime;
   }
+}
+
+TrackerNode::Track& TrackerNode::move_on(Found& f, std::int64_t utime, const Transform& X_RC1, bool reset) {
+  if (f.track < 0) {
+    Track t;
+    t.id = next_track_id_++;
+    tracks_.push_back(t);
+    f.track = static_cast<int>(tracks_.size()) - 1;
+  }
+  Track& t = tracks_[static_cast<std::size_t>(f.track)];
+  if (!f.from_model) t.tag_cov = f.r.covariance;
+  t.past.push_back({utime, X_RC1 * f.r.X_C1W});
+  // Found away from its prediction: the step from the last pose is no velocity to predict with.
+  if (t.past.size() > 2 || reset) t.past.erase(t.past.begin(), t.past.end() - 1 - (reset ? 0 : 1));
+  return t;
+}
+
+void TrackerNode::publish(features_t msg, double processing_ms) {
+  msg.processing_ms = processing_ms;
+  msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), msg);
 }
 
 TrackerNode::Detections TrackerNode::detect(const GrayImage& i1, const GrayImage& i2, const std::optional<PixelRect>& r1,
@@ -217,20 +216,9 @@ void TrackerNode::rescan(const stereo_image_t& m, const GrayImage& i1, const Gra
   if (shown <= 1 && n > 1) ++multi_frames_;
   for (Found& f : found) {
     if (!news(f)) continue;
-    if (f.track < 0) {
-      Track t;
-      t.id = next_track_id_++;
-      tracks_.push_back(t);
-      f.track = static_cast<int>(tracks_.size()) - 1;
-    }
-    Track& t = tracks_[static_cast<std::size_t>(f.track)];
-    t.tag_cov = f.r.covariance;
-    t.past.push_back({m.utime, X_RC1 * f.r.X_C1W});
-    if (t.past.size() > 2) t.past.erase(t.past.begin(), t.past.end() - 2);
+    Track& t = move_on(f, m.utime, X_RC1, false);
     t.seen = true;
-    features_t msg = features_message(m, f.r, false, 0, t.id, n);
-    msg.processing_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    msgs::publish(lcm_, cfg_.auth, cfg_.channels.features(), msg);
+    publish(features_message(m, f.r, false, 0, t.id, n), std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
 }
 

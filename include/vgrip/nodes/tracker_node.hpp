@@ -108,6 +108,10 @@ class TrackerNode {
     double model_quality = 0;
   };
   void on_images(const stereo_image_t& m);
+  /// The track f's pose continues (a new one where f has none, f.track then set): its last two poses kept,
+  /// only the newest where reset (found away from its prediction).
+  Track& move_on(Found& f, std::int64_t utime, const Transform& X_RC1, bool reset);
+  void publish(features_t msg, double processing_ms);
   using Detections = std::pair<std::vector<TagDetection>, std::vector<TagDetection>>;
   /// Both images' tags, in the regions given (the whole image where none), camera 2 on a second thread.
   Detections detect(const GrayImage& i1, const GrayImage& i2, const std::optional<PixelRect>& r1, const std::optional<PixelRect>& r2);
