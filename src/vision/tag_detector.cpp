@@ -173,6 +173,13 @@ std::vector<TagDetection> TagDetector::detect(const GrayImage& img, const PixelR
     return out;
   const PixelRect roi{std::max(0, roi_in.x0), std::max(0, roi_in.y0), std::min(img.width, roi_in.x1), std::min(img.height, roi_in.y1)};
   if (roi.empty()) return out;
+  // Too small to hold a tag that would be kept (min_side_px inside the border margins), and below some
+  // size libapriltag 3.3 reads memory it never set: decimated to two rows or fewer, gradient_clusters
+  // runs no task and takes the size of a cluster list that was never made (a segfault: the tracker's
+  // region crashed the dense-stream demo at 380 s; apriltag issue #422). Never handed to it.
+  const double fits = cfg_.min_side_px + 2 * cfg_.border_margin_px;
+  const double min_rows = kMinDecimatedRows * cfg_.quad_decimate;
+  if (roi.width() < std::max(fits, min_rows) || roi.height() < std::max(fits, min_rows)) return out;
   // The region as an image of its own (contiguous: libapriltag's decimation and filters take any stride,
   // but a copy of a few hundred pixels square costs microseconds).
   const bool whole = roi.x0 == 0 && roi.y0 == 0 && roi.x1 == img.width && roi.y1 == img.height;

@@ -50,6 +50,39 @@ TEST_CASE("detected tag corners come in the part model's order at vgrip's pixel 
   CHECK(det.detect(broken).empty());
 }
 
+// libapriltag 3.3 reads memory it never set for an image decimated to two rows: such regions never reach it.
+TEST_CASE("regions too small to hold a tag give none and never crash the detector, at any decimation", "[vision]") {
+  PinholeCamera cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.intr = {600, 600, 0.0, 320, 240};
+  const CameraRenderer r(cam);
+  const BoxPartModel part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);
+  std::mt19937 rng(5);
+  const Transform X_CW = make_transform(rotation_from_euler_zyx({0.3, 0.1, M_PI + 0.15}), Vec3(0.0, 0.0, 0.45));
+  const GrayImage img = r.render(part.quads(X_CW), 150, 0.5, rng);
+  for (const float decimate : {1.0f, 2.0f, 3.0f, 8.0f}) {
+    TagDetectorConfig dc;
+    dc.quad_decimate = decimate;
+    TagDetector det(dc);
+    INFO("quad_decimate " << decimate);
+    if (decimate <= 3) REQUIRE(!det.detect(img).empty());
+    // Thin strips across the tags, at the bottom and right edges (as a clipped region comes), and tiny boxes.
+    for (int n = 1; n < 20; ++n) {
+      CHECK(det.detect(img, PixelRect{0, 480 - n, 640, 480}).empty());
+      CHECK(det.detect(img, PixelRect{640 - n, 0, 640, 480}).empty());
+      CHECK(det.detect(img, PixelRect{0, 240 - n / 2, 640, 240 - n / 2 + n}).empty());
+      CHECK(det.detect(img, PixelRect{320 - n / 2, 0, 320 - n / 2 + n, 480}).empty());
+      CHECK(det.detect(img, PixelRect{300, 220, 300 + n, 220 + n}).empty());
+    }
+  }
+  // The smallest strip handed to libapriltag at decimation 8: 4 decimated rows.
+  TagDetectorConfig dc;
+  dc.quad_decimate = 8;
+  TagDetector det(dc);
+  CHECK(det.detect(img, PixelRect{0, 0, 640, 32}).empty());
+}
+
 TEST_CASE("tags in a predicted region: the whole image's corners (to a thousandth of a pixel) at a fraction of its pixels, none cut by the region's edge, "
           "and the region grows with the part's motion",
           "[vision]") {

@@ -77,8 +77,10 @@ class TagDetector {
   std::vector<TagDetection> detect(const GrayImage& img);
   /// Tags found within `roi` of the image (clipped to it), corners in the whole image's pixels. A tag
   /// with a corner within border_margin_px of the region's edge is dropped as cut off, like one at the
-  /// image's edge. Cheaper than the whole image by about the ratio of the areas.
+  /// image's edge. Cheaper than the whole image by about the ratio of the areas. A region (or image)
+  /// narrower than min_side_px + 2 border_margin_px, or than kMinDecimatedRows decimated pixels, gives none.
   std::vector<TagDetection> detect(const GrayImage& img, const PixelRect& roi);
+  static constexpr int kMinDecimatedRows = 4;
   const TagDetectorConfig& config() const { return cfg_; }
 
  private:
