@@ -15,6 +15,10 @@ namespace vgrip::nodes {
 
 using namespace planner_time;
 
+namespace {
+constexpr double kMovingMps = 0.02;  // a part moving faster than this: carried (two samples' noise is some 1 cm/s)
+}  // namespace
+
 PointFilterConfig PlannerNodeConfig::belt_point_filter() {
   PointFilterConfig c;
   c.process_sigma = 0.005;  // a belt runs steadily: little process noise, long memory
@@ -108,7 +112,8 @@ void PlannerNode::choose_instance(const features_t& m, bool good, Clock::time_po
   for (const auto& [id, v] : candidates_) in_pair += !v.empty() && v.back().utime == m.utime;
   if (in_pair < m.num_tracks) return;
   // Of those seen well enough, the one nearest the taught part acquire_lead_s from now: a part coming into
-  // the view rather than one leaving it.
+  // the view rather than one leaving it. One already acquire_past_m past the taught part along its own
+  // motion is let pass: it would leave the view while the arm sets off after it.
   const Vec3 p_taught = cfg_.taught.X_RW_look().translation();
   int best = 0;
   double best_d = INFINITY;
@@ -116,8 +121,11 @@ void PlannerNode::choose_instance(const features_t& m, bool good, Clock::time_po
     if (static_cast<int>(v.size()) < cfg_.acquire_samples || v.back().utime != m.utime) continue;
     const auto p = [&](const features_t& f) { return Vec3(part_in_base(f).translation()); };
     Vec3 ahead = p(v.back());
-    if (v.size() >= 2 && v.back().utime > v.front().utime)
-      ahead += (p(v.back()) - p(v.front())) * (cfg_.acquire_lead_s / duration_s(v.back().utime - v.front().utime));
+    if (v.size() >= 2 && v.back().utime > v.front().utime) {
+      const Vec3 velocity = (p(v.back()) - p(v.front())) / duration_s(v.back().utime - v.front().utime);
+      if (velocity.norm() > kMovingMps && (p(v.back()) - p_taught).dot(velocity.normalized()) > cfg_.acquire_past_m) continue;
+      ahead += velocity * cfg_.acquire_lead_s;
+    }
     if ((ahead - p_taught).norm() < best_d) best_d = (ahead - p_taught).norm(), best = id;
   }
   if (best == 0) return;

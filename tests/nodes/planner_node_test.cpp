@@ -31,6 +31,7 @@ struct Script {
   double belt_mps = 0.1;
   double part_yaw_rad = 0.3;    ///< the part turned on the belt against the taught one: the grip turns with it
   double appear_s = 0.3;        ///< features of the part from then on
+  double start_y_m = -0.05;     ///< where the part is along the belt (y of R) then, against the taught part
   double gap_start_s = -1;      ///< features withheld from then ...
   double gap_s = 0;             ///< ... this long
   double duration_s = 6;
@@ -70,6 +71,7 @@ struct Run {
   std::int64_t refused = 0, holds = 0;
   std::int64_t encoder_jumps = 0, encoder_lost = 0, rejected = 0, off_plane = 0;
   std::optional<grip_status_t> last_track_status;  ///< the planner's last grip status in TRACK
+  int first_track_id = -1;                         ///< the tracker's instance the planner followed in its first TRACK
   int paths_outside_following = 0;                 ///< grip statuses with a path outside TRACK and GRIP
 };
 
@@ -199,7 +201,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
     arm.q = ik.q;
     arm.X_RF = cell.arm.forward(ik.q);
   }
-  const Transform X_RW0 = make_transform(rotation_from_euler_zyx({sc.part_yaw_rad, 0, 0}), Vec3(1.2, -0.05, 0.5));
+  const Transform X_RW0 = make_transform(rotation_from_euler_zyx({sc.part_yaw_rad, 0, 0}), Vec3(1.2, sc.start_y_m, 0.5));
   double t = 0, travel = 0, speed = sc.belt_mps;  // the belt (and the part on it, from appear_s) along y
   arm.part_now = [&] {
     Transform X = X_RW0;
@@ -304,6 +306,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
     msgs::publish(lcm, pc.auth, pc.channels.arm_status(), arm.status(utime, status_seq++));
     pump();
     if (planner.state() != run.states.back()) {
+      if (planner.state() == State::Track && run.first_track_id < 0) run.first_track_id = planner.track_id();
       run.states.push_back(planner.state());
       run.state_utimes.push_back(utime);
     }
@@ -597,6 +600,37 @@ TEST_CASE("planner: identical parts side by side: it keeps to the tracker's inst
   const std::vector<State> expected = {State::LookStart, State::LookMoving, State::Search, State::Track, State::Hold, State::LookStart};
   REQUIRE(r.states.size() >= expected.size());
   CHECK(names({r.states.begin(), r.states.begin() + static_cast<long>(expected.size())}) == names(expected));
+}
+
+TEST_CASE("planner: identical parts: one first seen already past the taught part, leaving the view, is let pass and the "
+          "next one taken; alone, nothing is sent for it",
+          "[nodes]") {
+  // The part 4 cm past the taught one and moving away at 0.1 m/s (acquire_past_m 3 cm); an identical part
+  // 0.15 m upstream comes into view 0.2 s later.
+  Script sc;
+  sc.start_y_m = 0.04;
+  sc.own_track_id = 2;
+  sc.neighbour_behind_m = 0.15;
+  sc.neighbour_from_s = 0.5;
+  sc.duration_s = 2;
+  const Run r = run_cell(sc);
+  INFO(names(r.states));
+  CHECK(r.first_track_id == 1);
+  REQUIRE(!r.track.empty());
+  // The first TRACK target is over the part upstream (at y -0.11 + 0.1 t), not 0.15 m downstream of it.
+  const double t_first = static_cast<double>(r.track.front().first - 1000000) / 1e6;
+  const double y_neighbour = sc.start_y_m - sc.neighbour_behind_m + sc.belt_mps * (t_first - sc.appear_s);
+  CHECK(std::abs(msgs::from_lcm(r.track.front().second.X_RG, "").translation().y() - y_neighbour) < 0.02);
+  // Alone, it passes: the planner stays in SEARCH and sends no TRACK.
+  sc.neighbour_behind_m = 0;
+  const Run alone = run_cell(sc);
+  INFO(names(alone.states));
+  CHECK(alone.states.back() == State::Search);
+  CHECK(alone.track.empty());
+  // 1 cm past (within acquire_past_m) it is taken.
+  sc.start_y_m = 0.01;
+  const Run taken = run_cell(sc);
+  CHECK(taken.first_track_id == 2);
 }
 
 TEST_CASE("planner: a lift the arm does not carry out is stopped after lift_timeout_s, and the part is placed from there",

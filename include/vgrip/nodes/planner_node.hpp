@@ -103,6 +103,11 @@ struct PlannerNodeConfig {
   /// SEARCH among several instances: the one nearest the taught part this long ahead (each moved on by its
   /// own last motion) is taken, so that a part coming into the view is preferred to one leaving it.
   double acquire_lead_s = 0.5;
+  /// SEARCH among the tracker's instances: a moving part first seen this far past the taught part along its
+  /// motion is let pass (the next one is taken): the arm, setting off after it, would lose it from the view.
+  /// The demo's cameras see some 5 cm either side of the taught part; parts taken 4.9 cm past it were lost
+  /// (0.25 m/s, parts 0.15 m apart).
+  double acquire_past_m = 0.03;
   double rebind_m = 0.03;
 
   // Motion.
