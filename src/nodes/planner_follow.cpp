@@ -89,16 +89,21 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
 std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   Follow f;
   f.t0 = Clock::now();
+  // The command is stamped with the node's now (send: the newest message taken), and the arm takes its
+  // target as of that instant. So the target is for that instant too, which may be later than the status
+  // answered: a conveyor sample can come after it (over RSI, the simulator's samples and the arm node's
+  // statuses come from two processes).
+  f.utime = std::max(m.utime, clock_.now());
   // Take up the turn for the time since the last command: the rate the twist below feeds forward.
   if (turn_utime_) {
-    const double step = cfg_.align_rad_s * duration_s(since_us(m.utime, *turn_utime_));
+    const double step = cfg_.align_rad_s * duration_s(since_us(f.utime, *turn_utime_));
     phi_ = std::abs(phi_goal_ - phi_) <= step ? phi_goal_ : phi_ + std::copysign(step, phi_goal_ - phi_);
     turn_utime_.reset();
   }
-  const double t = seconds(m.utime);
+  const double t = seconds(f.utime);
   const Transform X_RF = msgs::from_lcm(m.X_RF, "X_RF");
   f.X_RGp = X_RF * cfg_.taught.X_FG;
-  f.age_us = since_us(m.utime, meas_utime_);
+  f.age_us = since_us(f.utime, meas_utime_);
   const double limit_s = state_ == State::Track ? cfg_.max_feature_age_s : cfg_.max_blind_s;
   if (!have_meas_ || f.age_us > us(limit_s)) {
     watchdog_hold("watchdog: features " + std::to_string(f.age_us / 1000) + " ms old: arm held");
@@ -106,7 +111,7 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   }
   // Alignment turn and the grip's progress.
   const double phi_rate = phi_ == phi_goal_ ? 0.0 : std::copysign(cfg_.align_rad_s, phi_goal_ - phi_);
-  f.grip_t_s = state_ == State::Track ? 0.0 : duration_s(since_us(m.utime, grip_start_utime_));
+  f.grip_t_s = state_ == State::Track ? 0.0 : duration_s(since_us(f.utime, grip_start_utime_));
   const double u = f.grip_t_s / grip_T_;
   const double s = state_ == State::Track ? 0.0 : smoothstep(u);
   const double s_rate = state_ == State::Track || f.grip_t_s >= grip_T_ ? 0.0 : 6 * u * (1 - u) / grip_T_;
@@ -169,13 +174,13 @@ std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   return f;
 }
 
-void PlannerNode::send_follow(const Follow& f, std::int8_t gripper, const arm_status_t& m) {
+void PlannerNode::send_follow(const Follow& f, std::int8_t gripper) {
   send(f.command, gripper);
   if (meas_latency_open_) {
     latency_ms_.push_back(meas_compute_ms_ + ms_since(f.t0));
     meas_latency_open_ = false;
   }
-  turn_utime_ = m.utime;
+  turn_utime_ = f.utime;
 }
 
 }  // namespace vgrip::nodes

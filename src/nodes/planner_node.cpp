@@ -300,7 +300,7 @@ void PlannerNode::track(const arm_status_t& m) {
   // The rest of the turn about the part's axis may go into the approach, if it is taken up early in it.
   const bool aligned = std::abs(phi_goal_ - phi_) <= std::max(kAlignedRad, cfg_.align_rad_s * cfg_.turn_in_grip_fraction * grip_T);
   settled_ = aligned && !f->from_pose && f->pos_err_m < cfg_.at_gb_m && f->rot_err_rad < cfg_.at_gb_rad ? settled_ + 1 : 0;
-  send_follow(*f, arm_command_t::GRIPPER_KEEP, m);
+  send_follow(*f, arm_command_t::GRIPPER_KEEP);
   if (settled_ >= cfg_.settle_samples && since_us(m.utime, track_start_utime_) >= us(cfg_.min_track_s)) {
     grip_T_ = grip_T;
     grip_start_utime_ = m.utime;
@@ -313,7 +313,7 @@ void PlannerNode::grip(const arm_status_t& m) {
   if (!f) return;
   const bool close = f->grip_t_s >= grip_T_ && std::abs(phi_goal_ - phi_) < kAlignedRad &&
                      (f->pos_err_m < cfg_.close_tolerance_m || f->grip_t_s >= grip_T_ + cfg_.close_timeout_s);
-  send_follow(*f, close ? arm_command_t::GRIPPER_CLOSE : arm_command_t::GRIPPER_KEEP, m);
+  send_follow(*f, close ? arm_command_t::GRIPPER_CLOSE : arm_command_t::GRIPPER_KEEP);
   if (!close) return;
   GraspEvent g;
   g.utime = m.utime;
@@ -331,7 +331,7 @@ void PlannerNode::closing(const arm_status_t& m) {
   const std::optional<Follow> f = follow(m);
   if (!f) return;
   // CLOSE again on every sample until the arm reports its jaws shut: one lost command must not cost the part.
-  send_follow(*f, m.gripper_closed ? arm_command_t::GRIPPER_KEEP : arm_command_t::GRIPPER_CLOSE, m);
+  send_follow(*f, m.gripper_closed ? arm_command_t::GRIPPER_KEEP : arm_command_t::GRIPPER_CLOSE);
   const std::int64_t waited = since_us(m.utime, state_utime_);
   if (!((waited >= us(cfg_.jaws_settle_s) && m.gripper_closed) || waited >= us(cfg_.jaws_timeout_s))) return;
   if (m.holding_part) {

@@ -42,6 +42,7 @@ struct Script {
   bool encoder = false;         ///< the belt's encoder (conveyor_t) published before each arm status
   double belt_step_at_grip = 1; ///< the belt's speed multiplied by this when the planner enters GRIP
   enum class EncoderFault { None, Jump, Silent, Malformed } encoder_fault = EncoderFault::None;
+  std::int64_t encoder_lead_us = 0;  ///< each encoder sample stamped this much later than the arm status after it
   double encoder_fault_s = -1;  ///< from then on: counts 1 m further on, no samples, or a scale of 0
   bool point0_every_other = false;    ///< feature 0 in every second measurement only (a corner lost now and then)
   double two_features_until_s = -1;   ///< features 2 and 3 outside camera 2's view until then (a part entering it)
@@ -293,7 +294,7 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
     const bool faulty = sc.encoder_fault_s >= 0 && t >= sc.encoder_fault_s;
     if (sc.encoder && !(faulty && sc.encoder_fault == Script::EncoderFault::Silent)) {
       conveyor_t e{};
-      e.utime = utime;
+      e.utime = utime + sc.encoder_lead_us;
       e.seq = conveyor_seq++;
       e.counts_per_m = faulty && sc.encoder_fault == Script::EncoderFault::Malformed ? 0.0 : 20000.0;
       e.position_counts = 7000000000000 + static_cast<std::int64_t>(std::floor(travel * 20000)) +
@@ -913,4 +914,39 @@ TEST_CASE("planner: with the encoder, a part's own motion on the belt is carried
   CHECK(dy(rides) == Approx(-0.002 * (blind - 0.1)).margin(2e-4));
   // Carried on, the creep is followed to the grasp.
   CHECK(std::abs(dy(carried)) < 2e-4);
+}
+
+TEST_CASE("planner: a TRACK target is for the instant its command is stamped with, also when a message newer than the "
+          "arm status it answers came first",
+          "[nodes]") {
+  // The encoder's samples stamped 3 ms after the arm status that follows each (two processes' clocks over
+  // RSI: the simulator's samples and the arm node's statuses): the commands then go out stamped 3 ms later,
+  // and their targets must be 3 ms further on (0.3 mm at 0.1 m/s), or the arm, taking each as of its
+  // stamp, follows 3 ms behind.
+  Script sc;
+  sc.encoder = true;
+  const auto offsets = [&](std::int64_t lead_us) {
+    sc.encoder_lead_us = lead_us;
+    const Run r = run_cell(sc);
+    // TRACK commands in TRACK: the target's y against the part's true y at the command's own stamp.
+    std::int64_t grip_utime = 0;
+    for (std::size_t i = 0; i < r.states.size(); ++i)
+      if (r.states[i] == State::Grip) grip_utime = r.state_utimes[i];
+    REQUIRE(grip_utime > 0);
+    std::vector<double> e;
+    for (const auto& [status_utime, c] : r.track) {
+      if (status_utime < grip_utime - 300000 || status_utime >= grip_utime) continue;
+      CHECK(c.utime - status_utime == lead_us);
+      const double t = static_cast<double>(c.utime - 1000000) / 1e6;
+      e.push_back(msgs::from_lcm(c.X_RG, "").translation().y() - (sc.start_y_m + sc.belt_mps * (t - sc.appear_s)));
+    }
+    REQUIRE(e.size() > 50);
+    return e;
+  };
+  const std::vector<double> same = offsets(0), later = offsets(3000);
+  REQUIRE(same.size() == later.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < same.size(); ++i) worst = std::max(worst, std::abs(later[i] - same[i]));
+  // The target's offset from the part (the taught Gb over it) is the same either way.
+  CHECK(worst < 2e-5);
 }

@@ -217,7 +217,8 @@ class PlannerNode {
     Transform X_RGp;          ///< the TCP now
     double pos_err_m = 0, rot_err_rad = 0;
     double grip_t_s = 0;      ///< time into the Gb -> Ga motion (0 in TRACK)
-    std::int64_t age_us = 0;  ///< of the newest features
+    std::int64_t utime = 0;   ///< the instant the command is for and stamped with
+    std::int64_t age_us = 0;  ///< of the newest features at that instant
     bool from_pose = false;   ///< (15b) Gb from the part's pose: too few features yet (TRACK does not settle on it)
     std::chrono::steady_clock::time_point t0;  ///< when the sample's computing began (latency, wall clock)
   };
@@ -271,7 +272,7 @@ class PlannerNode {
   /// The TRACK command of this sample; on a watchdog or a refusal it makes the transition itself and
   /// returns nothing.
   std::optional<Follow> follow(const arm_status_t& m);
-  void send_follow(const Follow& f, std::int8_t gripper, const arm_status_t& m);
+  void send_follow(const Follow& f, std::int8_t gripper);
   /// LIFT's and RETREAT's move: a TRACK command to lift_target_ with this gripper command; whether the
   /// TCP is within lift_reached_m of it.
   bool track_to_lift_target(const arm_status_t& m, std::int8_t gripper);
