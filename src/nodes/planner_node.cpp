@@ -235,17 +235,21 @@ void PlannerNode::on_status(const arm_status_t& m) {
 // A planner that starts (or restarts) goes to Look from wherever the arm is; one that finds the arm at
 // rest takes it as already sent there (if it stands at Look, the search starts as soon as the PTP ends).
 void PlannerNode::look_start(const arm_status_t& m) {
-  // How far past the taught Gb the TCP is along the approach: beyond its plane lies the work zone, where
-  // parts pass (a restart after the arm stopped in the final approach, a part given up in GRIP).
+  // The approach as the gripper makes it: the taught one turned with the gripper (a grip turns with the
+  // part on the belt, and by its symmetric turn). How far past the taught Gb the TCP is along it: beyond
+  // Gb's plane lies the work zone, where parts pass (a restart after the arm stopped in the final approach,
+  // a part given up in GRIP). Backing out along the taught approach instead, a gripper turned 92 deg
+  // dragged its fingers 4 mm into the part it had come for.
   const Vec3 p_Gb = cfg_.taught.X_RGb.translation(), a = (cfg_.taught.X_RGa.translation() - p_Gb).normalized();
   const Transform X_RGp = msgs::from_lcm(m.X_RF, "X_RF") * cfg_.taught.X_FG;
-  const double past_gb = (X_RGp.translation() - p_Gb).dot(a);
+  const Vec3 a_now = X_RGp.linear() * cfg_.taught.X_RGb.linear().transpose() * a;
+  const double past_gb = (X_RGp.translation() - p_Gb).dot(a_now);
   if (m.holding_part) {  // (re)started with a part in the jaws: put it down first
     send_stop();
     enter(State::LiftStopping, "a part in the jaws: placing it first");
   } else if (from_ != State::Release && past_gb > cfg_.work_zone_margin_m) {
     lift_target_ = X_RGp;
-    lift_target_.translation() -= past_gb * a;
+    lift_target_.translation() -= past_gb * a_now;
     enter(State::Retreat, "the jaws in the work zone: backing out along the approach first");
   } else if (m.mode != arm_command_t::MODE_HOLD) {  // PTP needs the arm at rest
     send_stop();

@@ -37,6 +37,8 @@ struct Script {
   double duration_s = 6;
   bool jaws_miss = false;       ///< the jaws shut on nothing, wherever they close
   bool start_at_ga = false;     ///< the planner (re)starts with the arm at rest at the taught Ga, jaws open
+  double start_turn_rad = 0;    ///< ... the gripper turned about the vertical by this there (a part turned on the belt)
+  double gb_shift_y_m = 0;      ///< the taught Gb this far along y from above Ga: an approach that slants
   bool track_refused = false;   ///< the arm takes TRACK commands but does not move (a target it refuses)
   bool lift_refused = false;    ///< the same once the jaws have closed (a lift target it refuses)
   bool encoder = false;         ///< the belt's encoder (conveyor_t) published before each arm status
@@ -182,6 +184,7 @@ Transform measured(const Script& sc, const Transform& X_RW_true) {
 
 Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Exterior15a) {
   Cell cell;
+  cell.taught.X_RGb.translation().y() += sc.gb_shift_y_m;
   if (sc.teach_biased) {
     cell.taught.X_C1W = (cell.taught.X_RF_look * cell.taught.X_FC1).inverse() * measured(sc, cell.X_RW_look);
     for (int i = 0; i < 4; ++i) cell.taught.p_C1[static_cast<std::size_t>(i)] = cell.taught.X_C1W * kPoints_W[i];
@@ -197,7 +200,9 @@ Run run_cell(const Script& sc, nodes::GripMethod method = nodes::GripMethod::Ext
   arm.track_refused = sc.track_refused;
   arm.lift_refused = sc.lift_refused;
   if (sc.start_at_ga) {
-    const IkResult ik = cell.arm.inverse(cell.taught.X_RGa * cell.taught.X_FG.inverse(), cell.taught.q_look);
+    const Transform X_RG0 = make_transform(rotation_exp(Vec3(0, 0, sc.start_turn_rad)) * cell.taught.X_RGa.linear(),
+                                           cell.taught.X_RGa.translation());
+    const IkResult ik = cell.arm.inverse(X_RG0 * cell.taught.X_FG.inverse(), cell.taught.q_look);
     REQUIRE(ik.ok());
     arm.q = ik.q;
     arm.X_RF = cell.arm.forward(ik.q);
@@ -708,6 +713,25 @@ TEST_CASE("planner: started with the jaws in the work zone, it backs out to Gb's
   const std::int64_t ptp_from = r.state_utimes[3];
   for (const auto& [utime, c] : r.track) CHECK(utime < ptp_from);
   CHECK(r.grasps.empty());
+  // An approach that slants (Gb 10 cm along y from above Ga), and the gripper turned 1.6 rad at Ga, as it
+  // is for a part turned on the belt: back along the approach it came in on (the taught one turned with
+  // it), never along the taught one, to the plane through the taught Gb across it; one retreat.
+  sc.gb_shift_y_m = 0.1;
+  sc.start_turn_rad = 1.6;
+  const Run turned = run_cell(sc);
+  INFO(names(turned.states));
+  CHECK(names({turned.states.begin(), turned.states.begin() + static_cast<long>(expected.size())}) == names(expected));
+  REQUIRE_FALSE(turned.track.empty());
+  const Vec3 p_Ga = cell.taught.X_RGa.translation(), Ga_to_Gb(0, 0.1, 0.25);
+  const Vec3 d = (rotation_exp(Vec3(0, 0, 1.6)) * Ga_to_Gb).normalized();
+  const Vec3 end = msgs::from_lcm(turned.track.back().second.X_RG, "X_RG").translation();
+  CHECK((end - (p_Ga + Ga_to_Gb.dot(d) * d)).norm() < 1e-6);
+  CHECK(end.z() - p_Ga.z() > 0.2);  // the fingers well above the part
+  // Every target on that line: the fingers leave the part the way they came.
+  for (const auto& [utime, c] : turned.track) {
+    const Vec3 p = msgs::from_lcm(c.X_RG, "X_RG").translation() - p_Ga;
+    CHECK((p - p.dot(d) * d).norm() < 1e-6);
+  }
 }
 
 TEST_CASE("planner: backing out that does not get there stops after retreat_timeout_s and goes to Look by PTP", "[nodes]") {
