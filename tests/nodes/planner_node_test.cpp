@@ -609,7 +609,7 @@ TEST_CASE("planner: identical parts side by side: it keeps to the tracker's inst
 }
 
 TEST_CASE("planner: identical parts: one first seen already past the taught part, leaving the view, is let pass and the "
-          "next one taken; alone, nothing is sent for it",
+          "next one taken, and alone nothing is sent for it",
           "[nodes]") {
   // The part 4 cm past the taught one and moving away at 0.1 m/s (acquire_past_m 3 cm); an identical part
   // 0.15 m upstream comes into view 0.2 s later.
