@@ -50,12 +50,20 @@ TEST_CASE("detected tag corners come in the part model's order at vgrip's pixel 
   CHECK(det.detect(broken).empty());
 }
 
-// libapriltag 3.3 reads memory it never set for an image decimated to two rows: such regions never reach it.
-TEST_CASE("regions too small to hold a tag give none and never crash the detector, at any decimation", "[vision]") {
+namespace {
+/// 640x480, f 600 px, no distortion.
+PinholeCamera plain_camera() {
   PinholeCamera cam;
   cam.width = 640;
   cam.height = 480;
   cam.intr = {600, 600, 0.0, 320, 240};
+  return cam;
+}
+}  // namespace
+
+// libapriltag 3.3 reads memory it never set for an image decimated to two rows: such regions never reach it.
+TEST_CASE("regions too small to hold a tag give none and never crash the detector, at any decimation", "[vision]") {
+  const PinholeCamera cam = plain_camera();
   const CameraRenderer r(cam);
   const BoxPartModel part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);
   std::mt19937 rng(5);
@@ -86,10 +94,7 @@ TEST_CASE("regions too small to hold a tag give none and never crash the detecto
 TEST_CASE("tags in a predicted region: the whole image's corners (to a thousandth of a pixel) at a fraction of its pixels, none cut by the region's edge, "
           "and the region grows with the part's motion",
           "[vision]") {
-  PinholeCamera cam;
-  cam.width = 640;
-  cam.height = 480;
-  cam.intr = {600, 600, 0.0, 320, 240};
+  const PinholeCamera cam = plain_camera();
   const CameraRenderer r(cam);
   const BoxPartModel part = BoxPartModel::with_tags(Vec3(0.10, 0.08, 0.06), 0);
   TagDetectorConfig dc;
