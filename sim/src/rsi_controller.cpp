@@ -81,10 +81,22 @@ void RsiController::start_segment(const Joints& to) {
 }
 
 RsiSetpoint RsiController::setpoint(double behind_s) const {
-  const double at = steady_s() - std::max(0.0, behind_s);
+  const double at = steady_s() - behind_s;
   std::lock_guard<std::mutex> l(m_);
   RsiSetpoint s = out_;
   std::tie(s.q, s.qd) = interpolated_at(at);
+  // An instant just past the newest cycle's end, its successor's answer not in yet (it comes a round trip
+  // after the cycle starts): that cycle's motion carried on, as the next answer will almost always carry
+  // it. For at most kCarryCycles of a cycle: past that the answer is late, and the setpoint stands where
+  // the controller keeps it.
+  if (segments_n_ > 0) {
+    const Segment& c = segments_[(segments_n_ - 1) % kSegments];
+    const double over = at - (c.t0 + cfg_.cycle_s);
+    if (over > 0 && over <= kCarryCycles * cfg_.cycle_s && !n_.stopped) {
+      s.qd = (c.to - c.from) / cfg_.cycle_s;
+      s.q = c.to + over * s.qd;
+    }
+  }
   return s;
 }
 

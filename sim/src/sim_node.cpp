@@ -300,7 +300,10 @@ void SimNode::follow_rsi() {
   g.holding = world_.held_part() >= 0;
   g.opening_mm = 1e3 * world_.jaw_opening();
   rsi_->report(world_.joint_positions(), behind_wall_clock_s(), g);
-  const RsiSetpoint sp = rsi_->setpoint(behind_wall_clock_s());  // the setpoint of this step's instant
+  // The setpoint of this step's end, as the bus path's controller step gives the motors. With the step's
+  // start's, the arm ran a step (and the round trip) behind: the jaws closed 0.3-0.45 mm behind the part at
+  // 0.25 m/s, against 0.0-0.1 mm on the bus path.
+  const RsiSetpoint sp = rsi_->setpoint(behind_wall_clock_s() - cfg_.world.dt);
   // The arm node's TRACK watchdog stopped the arm: the controller shows it on an output, which the
   // conveyor's PLC reads as the LCM path's watchdog stop.
   if (sp.halted) interlock_belt("the sensor's watchdog stopped the arm");

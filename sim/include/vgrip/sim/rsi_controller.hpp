@@ -69,9 +69,12 @@ class RsiController {
   /// braking on a late answer's standing setpoint would carry the axes backwards through a whole stall.
   void report(const Joints& q, double behind_s, const rsi::GripperInputs& g);
   static constexpr double kMaxCarryS = 0.05;
-  /// The setpoint behind_s before now: the simulator asks for its step's own instant, so a simulation
-  /// catching up after a stall replays the cycles it missed instead of jumping to the newest setpoint.
+  /// The setpoint behind_s before now (negative: after now): the simulator asks for its step's end (as the
+  /// bus path's controller gives it: the motors head for it over the step), so a simulation catching up
+  /// after a stall replays the cycles it missed instead of jumping to the newest setpoint. Just past the
+  /// newest cycle's end, before the next answer is in, that cycle's motion carried on (kCarryCycles at most).
   RsiSetpoint setpoint(double behind_s = 0) const;
+  static constexpr double kCarryCycles = 0.25;
   RsiControllerCounters counters() const;
   /// Round trip, datagram sent to answer received, of the answers in time.
   rsi::LatencyHistogram round_trip() const;
