@@ -53,8 +53,8 @@ for run in bus rsi; do
   [ "$(json "$work/$run/report.json" 'r["grasped"] == r["parts"] == 3')" = True ] || fail "$run: not every part gripped"
   [ "$(json "$work/$run/report.json" 'r["collisions"]["deepest_mm"] < 0.5')" = True ] || fail "$run: the gripper pushed into something"
 done
-# The issue's goal: the grasp error's p95 over RSI within 0.3 mm of the bus path's. Session 23, six runs at
-# 0.25 m/s: +0.02 to +0.12 mm (the bus path at 0.07-0.12 mm). Before the simulated controller gave its
+# The issue's goal: the grasp error's p95 over RSI within 0.3 mm of the bus path's. Session 23, nine runs at
+# 0.25 m/s: +0.01 to +0.12 mm (the bus path at 0.07-0.12 mm). Before the simulated controller gave its
 # motors the setpoint of the step's end: +0.27 to +0.38 mm.
 python3 -c "import json; a, b = (json.load(open('$work/' + n + '/report.json'))['grasp_error_mm']['p95'] for n in ('bus', 'rsi')); print('grasp error p95: bus %.2f mm, RSI %.2f mm (%+.2f mm)' % (a, b, b - a))"
 python3 -c "import json, sys; a, b = (json.load(open('$work/' + n + '/report.json'))['grasp_error_mm']['p95'] for n in ('bus', 'rsi')); sys.exit(0 if b - a <= 0.3 else 1)" \
