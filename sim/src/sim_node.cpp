@@ -193,7 +193,7 @@ void SimNode::on_command(const arm_command_t& m) {
   }
   // A TRACK target made for an earlier status (a real-time bus's transport delay; none in lockstep) has
   // moved on with its twist since.
-  if (!ctl_.command(c, world_.joint_positions(), std::max(0.0, 1e-6 * static_cast<double>(utime() - m.utime))))
+  if (!ctl_.command(c, world_.joint_positions(), 1e-6 * static_cast<double>(utime() - m.utime)))
     health_.reject(msgs::Reject::Invalid, cfg_.channels.arm_command(), ctl_.status().message);
 }
 

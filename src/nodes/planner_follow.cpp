@@ -89,11 +89,11 @@ std::optional<Transform> PlannerNode::before_grip(double t, const Transform& X_R
 std::optional<PlannerNode::Follow> PlannerNode::follow(const arm_status_t& m) {
   Follow f;
   f.t0 = Clock::now();
-  // The command is stamped with the node's now (send: the newest message taken), and the arm takes its
-  // target as of that instant. So the target is for that instant too, which may be later than the status
-  // answered: a conveyor sample can come after it (over RSI, the simulator's samples and the arm node's
-  // statuses come from two processes).
-  f.utime = std::max(m.utime, clock_.now());
+  // The command is stamped with the node's now (send: the newest message taken, this status included),
+  // and the arm takes its target as of that instant. So the target is for that instant too, which may be
+  // later than the status answered: a conveyor sample can come after it (over RSI, the simulator's samples
+  // and the arm node's statuses come from two processes).
+  f.utime = clock_.now();
   // Take up the turn for the time since the last command: the rate the twist below feeds forward.
   if (turn_utime_) {
     const double step = cfg_.align_rad_s * duration_s(since_us(f.utime, *turn_utime_));

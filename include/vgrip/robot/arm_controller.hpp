@@ -28,7 +28,7 @@ class ArmController {
   ArmController(const ArmModel& model, const Transform& X_FG, double dt, const Envelope& envelope = {});
   /// Starts executing cmd from the measured joints q. Returns false (and holds) when it is refused.
   /// age_s: how long ago a TRACK target was made (the command's utime to now, the transport delay): the
-  /// target has moved on with its twist meanwhile.
+  /// target has moved on with its twist meanwhile (taken within [0, kTrackExtrapolationS]; not finite: 0).
   bool command(const ArmCommand& cmd, const Joints& q_measured, double age_s = 0);
   /// Holds at q (the arm's joints when the controller starts, or after the arm was put somewhere).
   void reset(const Joints& q);
